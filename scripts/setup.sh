@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Installs every system package vkrt needs on a fresh Debian 12 machine. Idempotent; run as root.
+# Lavapipe with ray tracing needs Mesa >= 24.1, which only bookworm-backports carries.
+set -euo pipefail
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "setup.sh: must run as root (it installs Debian packages)" >&2
+  exit 1
+fi
+export DEBIAN_FRONTEND=noninteractive
+
+# Reuse the mirror the system already uses, so the backports suite comes from the same place.
+mirror=""
+for f in /etc/apt/sources.list.d/debian.sources /etc/apt/sources.list.d/*.sources; do
+  [ -f "$f" ] || continue
+  mirror=$(awk '/^URIs:/{u=$2} /^Suites:/ && / bookworm( |$)|^Suites: bookworm$/{print u; exit}' "$f")
+  [ -n "$mirror" ] && break
+done
+if [ -z "$mirror" ] && [ -f /etc/apt/sources.list ]; then
+  mirror=$(awk '$1=="deb" && $3=="bookworm"{print $2; exit}' /etc/apt/sources.list)
+fi
+mirror=${mirror:-http://deb.debian.org/debian}
+
+backports=/etc/apt/sources.list.d/vkrt-bookworm-backports.sources
+if ! grep -rqs "bookworm-backports" /etc/apt/sources.list /etc/apt/sources.list.d/; then
+  cat >"$backports" <<SRC
+Types: deb
+URIs: $mirror
+Suites: bookworm-backports
+Components: main
+Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
+SRC
+fi
+
+need_update=1
+pkgs="libvulkan-dev libshaderc-dev glslang-dev glslang-tools spirv-tools vulkan-validationlayers vulkan-tools pkg-config build-essential"
+if dpkg-query -W -f='${Status}\n' $pkgs mesa-vulkan-drivers 2>/dev/null | grep -vq "install ok installed"; then :; else
+  mesa=$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || true)
+  if dpkg --compare-versions "${mesa:-0}" ge 24.1; then need_update=0; fi
+fi
+
+if [ "$need_update" -eq 1 ]; then
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends $pkgs
+  apt-get install -y -q --no-install-recommends -t bookworm-backports mesa-vulkan-drivers
+fi
+
+mesa=$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers)
+if ! dpkg --compare-versions "$mesa" ge 24.1; then
+  echo "setup.sh: mesa-vulkan-drivers $mesa is older than 24.1; lavapipe lacks ray tracing" >&2
+  exit 1
+fi
+
+if ! command -v cargo >/dev/null 2>&1; then
+  echo "setup.sh: cargo not found; install a Rust toolchain (1.85+) first" >&2
+  exit 1
+fi
+echo "setup.sh: system packages ready (mesa-vulkan-drivers $mesa)"

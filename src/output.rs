@@ -1,0 +1,1 @@
+//! EXR/PNG output (to be written).

@@ -1,0 +1,1 @@
+//! Emissive triangles (to be written).

@@ -1,0 +1,1 @@
+//! Morton order (to be written).

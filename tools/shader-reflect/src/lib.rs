@@ -1,0 +1,3 @@
+//! SPIR-V in, binding layouts out.
+mod layout;
+pub use layout::*;
