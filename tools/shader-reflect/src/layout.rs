@@ -101,7 +101,9 @@ pub struct Layout {
 
 impl Layout {
     pub fn binding(&self, set: u32, binding: u32) -> Option<&Binding> {
-        self.bindings.iter().find(|b| b.set == set && b.binding == binding)
+        self.bindings
+            .iter()
+            .find(|b| b.set == set && b.binding == binding)
     }
 
     pub fn binding_by_name(&self, name: &str) -> Option<&Binding> {
