@@ -3,6 +3,10 @@
 //! build.rs calls [`reflect_module`] on every compiled shader, [`merge`] on the stages of each
 //! pipeline, [`check_conventions`] on the result, and [`to_rust`] to embed it as static data.
 
+// Errors end a build script; their size on the return path does not matter, and flat named
+// fields are what callers and tests match on.
+#![allow(clippy::result_large_err)]
+
 mod codegen;
 mod conventions;
 mod error;
