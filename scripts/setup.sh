@@ -32,14 +32,17 @@ Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
 SRC
 fi
 
-need_update=1
-pkgs="libvulkan-dev libshaderc-dev glslang-dev glslang-tools spirv-tools vulkan-validationlayers vulkan-tools pkg-config build-essential"
-if dpkg-query -W -f='${Status}\n' $pkgs mesa-vulkan-drivers 2>/dev/null | grep -vq "install ok installed"; then :; else
-  mesa=$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || true)
-  if dpkg --compare-versions "${mesa:-0}" ge 24.1; then need_update=0; fi
-fi
+pkgs="ca-certificates libvulkan-dev libshaderc-dev glslang-dev glslang-tools spirv-tools vulkan-validationlayers vulkan-tools pkg-config build-essential"
 
-if [ "$need_update" -eq 1 ]; then
+installed() {
+  [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]
+}
+missing=""
+for p in $pkgs; do
+  installed "$p" || missing="$missing $p"
+done
+mesa=$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || true)
+if [ -n "$missing" ] || ! installed mesa-vulkan-drivers || ! dpkg --compare-versions "${mesa:-0}" ge 24.1; then
   apt-get update -q
   apt-get install -y -q --no-install-recommends $pkgs
   apt-get install -y -q --no-install-recommends -t bookworm-backports mesa-vulkan-drivers

@@ -1,3 +1,11 @@
 //! vkrt: a raw-Vulkan hardware ray-tracing renderer.
+//!
+//! Data flows one way: `scene` (CPU) -> `render::SceneGpu` (buffers, BLAS/TLAS) -> a technique
+//! (`render::PathTracer`) -> an image -> `output` (EXR/PNG). `gpu` never imports `scene` or
+//! `render`; `scene` never imports `gpu`.
+
+pub mod gpu;
 pub mod output;
+pub mod render;
 pub mod scene;
+pub mod shaders;

@@ -1,1 +1,397 @@
-fn main(){}
+//! The vkrt command line: render | info | bench.
+
+use anyhow::Context as _;
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+use vkrt::gpu::{Context, ContextOptions, GpuError, RayTracingPath};
+use vkrt::output::{self, ImageMeta, OutputFormat};
+use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu};
+use vkrt::scene::{builtin, Scene};
+
+/// Exit codes scripts can rely on.
+const EXIT_USAGE: u8 = 2;
+const EXIT_NO_DEVICE: u8 = 3;
+
+#[derive(Parser)]
+#[command(
+    name = "vkrt",
+    version,
+    about = "A Vulkan hardware ray-tracing renderer"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene headless to EXR and/or PNG.
+    Render(RenderArgs),
+    /// List Vulkan devices and which ray-tracing paths each supports.
+    Info,
+    /// Render the embedded Cornell box and print samples/s and rays/s.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct DeviceArgs {
+    /// Use this device (index from `vkrt info`) instead of the best one.
+    #[arg(long)]
+    device: Option<usize>,
+    /// Enable the Khronos validation layer (also VKRT_VALIDATION=1).
+    #[arg(long)]
+    validation: bool,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// A built-in scene name (cornell, furnace, lit_plane); the Cornell box when omitted.
+    scene: Option<String>,
+    /// Samples per pixel.
+    #[arg(long, default_value_t = 256)]
+    spp: u32,
+    #[arg(long, default_value_t = 512)]
+    width: u32,
+    #[arg(long, default_value_t = 512)]
+    height: u32,
+    /// Maximum bounces (Russian roulette ends most paths long before).
+    #[arg(long, default_value_t = 32)]
+    max_depth: u32,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Output file (.exr: linear float32 RGBA; .png: tonemapped sRGB). May be given twice.
+    #[arg(short = 'o', long = "output")]
+    outputs: Vec<PathBuf>,
+    /// Clamp each sample's largest component to L (removes fireflies, adds bias). Off by default.
+    #[arg(long, value_name = "L")]
+    clamp: Option<f32>,
+    /// Samples per pixel in each dispatch.
+    #[arg(long, default_value_t = 1)]
+    samples_per_dispatch: u32,
+    #[command(flatten)]
+    device: DeviceArgs,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    #[arg(long, default_value_t = 256)]
+    width: u32,
+    #[arg(long, default_value_t = 256)]
+    height: u32,
+    /// Measured samples per pixel (after 2 warm-up samples).
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    #[command(flatten)]
+    device: DeviceArgs,
+}
+
+/// A mistake in the command line: exit code 2.
+#[derive(Debug)]
+struct UsageError(String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for UsageError {}
+
+fn usage(msg: impl Into<String>) -> anyhow::Error {
+    UsageError(msg.into()).into()
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render(args),
+        Command::Info => info(),
+        Command::Bench(args) => bench(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("vkrt: {e:#}");
+            if e.downcast_ref::<UsageError>().is_some() {
+                ExitCode::from(EXIT_USAGE)
+            } else if matches!(
+                e.downcast_ref::<GpuError>(),
+                Some(GpuError::NoSuitableDevice(_))
+            ) {
+                ExitCode::from(EXIT_NO_DEVICE)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn context(args: &DeviceArgs) -> anyhow::Result<Arc<Context>> {
+    let mut options = ContextOptions::from_env();
+    options.validation |= args.validation;
+    options.device_index = args.device;
+    options.require = Some(RayTracingPath::RayQuery);
+    Ok(Context::new(&options)?)
+}
+
+fn load_scene(name: Option<&str>) -> anyhow::Result<Scene> {
+    let Some(name) = name else {
+        return Ok(builtin::cornell_box());
+    };
+    if let Some(scene) = builtin::by_name(name) {
+        return Ok(scene);
+    }
+    if Path::new(name).exists() {
+        return Err(usage(format!(
+            "{name}: loading scene files is not supported yet; built-in scenes: {}",
+            builtin::NAMES.join(", ")
+        )));
+    }
+    Err(usage(format!(
+        "{name}: no such file or built-in scene (built-in: {})",
+        builtin::NAMES.join(", ")
+    )))
+}
+
+/// Checks every output before any rendering, so a typo costs nothing and no half-written file is left.
+fn check_outputs(outputs: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, OutputFormat)>> {
+    if outputs.len() > 2 {
+        return Err(usage(
+            "-o may be given at most twice (one .exr and one .png)",
+        ));
+    }
+    let mut checked = Vec::new();
+    for path in outputs {
+        let format = OutputFormat::from_path(path).map_err(|e| usage(e.to_string()))?;
+        if checked.iter().any(|(_, f)| *f == format) {
+            return Err(usage(format!(
+                "{}: a second output of the same format",
+                path.display()
+            )));
+        }
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&dir).map_err(|e| {
+            usage(format!(
+                "{}: cannot create directory {}: {e}",
+                path.display(),
+                dir.display()
+            ))
+        })?;
+        let probe = dir.join(format!(".vkrt-write-test-{}", std::process::id()));
+        std::fs::write(&probe, b"").map_err(|e| {
+            usage(format!(
+                "{}: directory {} is not writable: {e}",
+                path.display(),
+                dir.display()
+            ))
+        })?;
+        let _ = std::fs::remove_file(&probe);
+        if path.is_dir() {
+            return Err(usage(format!("{}: is a directory", path.display())));
+        }
+        checked.push((path.clone(), format));
+    }
+    Ok(checked)
+}
+
+fn check_size(width: u32, height: u32) -> anyhow::Result<()> {
+    const MAX: u32 = 16384;
+    if width == 0 || height == 0 || width > MAX || height > MAX {
+        return Err(usage(format!(
+            "image size {width}x{height}: each side must be 1..={MAX}"
+        )));
+    }
+    Ok(())
+}
+
+fn render(args: RenderArgs) -> anyhow::Result<()> {
+    check_size(args.width, args.height)?;
+    if args.spp == 0 {
+        return Err(usage("--spp must be at least 1"));
+    }
+    if args.samples_per_dispatch == 0 {
+        return Err(usage("--samples-per-dispatch must be at least 1"));
+    }
+    if let Some(c) = args.clamp {
+        if !(c.is_finite() && c > 0.0) {
+            return Err(usage(format!("--clamp {c}: must be a positive number")));
+        }
+    }
+    let outputs = if args.outputs.is_empty() {
+        vec![
+            PathBuf::from("out/render.exr"),
+            PathBuf::from("out/render.png"),
+        ]
+    } else {
+        args.outputs.clone()
+    };
+    let outputs = check_outputs(&outputs)?;
+    let scene = load_scene(args.scene.as_deref())?;
+
+    let ctx = context(&args.device)?;
+    let scene_gpu = Arc::new(SceneGpu::upload(&ctx, &scene).context("uploading the scene")?);
+    let settings = PathTracerSettings {
+        width: args.width,
+        height: args.height,
+        max_depth: args.max_depth,
+        seed: args.seed,
+        clamp: args.clamp,
+        samples_per_dispatch: args.samples_per_dispatch,
+        ..Default::default()
+    };
+    let mut tracer = PathTracer::new(&ctx, scene_gpu, &scene.camera, settings)?;
+
+    let bar = indicatif::ProgressBar::new(args.spp as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{bar:40}] {pos}/{len} spp  {msg}  eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let pixels = args.width as f64 * args.height as f64;
+    let start = Instant::now();
+    let stats = tracer.render(args.spp, |done| {
+        let secs = start.elapsed().as_secs_f64().max(1e-9);
+        bar.set_message(format!(
+            "{:.2} Msamples/s",
+            done as f64 * pixels / secs / 1e6
+        ));
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    let elapsed = start.elapsed();
+    let rgba = tracer.read_image()?;
+
+    let meta = ImageMeta {
+        spp: args.spp,
+        seed: args.seed,
+        scene: scene.name.clone(),
+        max_depth: args.max_depth,
+    };
+    for (path, format) in &outputs {
+        match format {
+            OutputFormat::Exr => output::write_exr(path, args.width, args.height, &rgba, &meta)?,
+            OutputFormat::Png => output::write_png(path, args.width, args.height, &rgba)?,
+        }
+    }
+    check_validation(&ctx)?;
+    let secs = elapsed.as_secs_f64();
+    println!(
+        "vkrt: {} {}x{} {} spp in {:.2} s: {:.2} Msamples/s, {:.2} Mrays/s{}; wrote {}",
+        scene.name,
+        args.width,
+        args.height,
+        args.spp,
+        secs,
+        pixels * args.spp as f64 / secs / 1e6,
+        stats.rays as f64 / secs / 1e6,
+        if stats.invalid_samples > 0 {
+            format!(", {} NaN/Inf samples discarded", stats.invalid_samples)
+        } else {
+            String::new()
+        },
+        outputs
+            .iter()
+            .map(|(p, _)| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}
+
+fn check_validation(ctx: &Context) -> anyhow::Result<()> {
+    let messages = ctx.validation_messages();
+    if !messages.is_empty() {
+        anyhow::bail!(
+            "{} Vulkan validation messages (first: {})",
+            messages.len(),
+            messages[0]
+        );
+    }
+    Ok(())
+}
+
+fn info() -> anyhow::Result<()> {
+    let devices = vkrt::gpu::context::list_devices()?;
+    if devices.is_empty() {
+        println!("no Vulkan devices found");
+    }
+    for d in &devices {
+        println!(
+            "[{}] {} ({}, Vulkan {})",
+            d.index, d.name, d.device_type, d.api_version
+        );
+        println!("    driver: {}", d.driver);
+        println!(
+            "    ray query: {}",
+            if d.caps.supports(RayTracingPath::RayQuery) {
+                "yes"
+            } else {
+                "no"
+            }
+        );
+        println!(
+            "    ray-tracing pipeline: {}",
+            if d.caps.supports(RayTracingPath::Pipeline) {
+                "yes"
+            } else {
+                "no"
+            }
+        );
+        if !d.missing.is_empty() {
+            println!("    missing: {}", d.missing.join(", "));
+        }
+    }
+    println!(
+        "validation layer: {}",
+        if vkrt::gpu::context::validation_layer_available() {
+            "installed"
+        } else {
+            "not installed"
+        }
+    );
+    Ok(())
+}
+
+fn bench(args: BenchArgs) -> anyhow::Result<()> {
+    check_size(args.width, args.height)?;
+    if args.spp == 0 {
+        return Err(usage("--spp must be at least 1"));
+    }
+    let ctx = context(&args.device)?;
+    let scene = builtin::cornell_box();
+    let scene_gpu = Arc::new(SceneGpu::upload(&ctx, &scene)?);
+    let settings = PathTracerSettings {
+        width: args.width,
+        height: args.height,
+        ..Default::default()
+    };
+    let mut tracer = PathTracer::new(&ctx, scene_gpu, &scene.camera, settings)?;
+    tracer.render(2, |_| {})?;
+    let start = Instant::now();
+    let stats = tracer.render(args.spp, |_| {})?;
+    let secs = start.elapsed().as_secs_f64();
+    let pixels = args.width as f64 * args.height as f64;
+    println!("device: {} ({})", ctx.report.name, ctx.report.driver);
+    println!("| scene | size | spp | time (s) | Msamples/s | Mrays/s | rays/sample |");
+    println!("|---|---|---|---|---|---|---|");
+    println!(
+        "| {} | {}x{} | {} | {:.2} | {:.3} | {:.3} | {:.2} |",
+        scene.name,
+        args.width,
+        args.height,
+        args.spp,
+        secs,
+        pixels * args.spp as f64 / secs / 1e6,
+        stats.rays as f64 / secs / 1e6,
+        stats.rays as f64 / (pixels * args.spp as f64)
+    );
+    check_validation(&ctx)
+}

@@ -48,11 +48,19 @@ pub struct Material {
 
 impl Material {
     pub fn diffuse(name: &str, base_color: Vec3) -> Self {
-        Self { name: name.into(), base_color, emission: Vec3::ZERO }
+        Self {
+            name: name.into(),
+            base_color,
+            emission: Vec3::ZERO,
+        }
     }
 
     pub fn emitter(name: &str, base_color: Vec3, emission: Vec3) -> Self {
-        Self { name: name.into(), base_color, emission }
+        Self {
+            name: name.into(),
+            base_color,
+            emission,
+        }
     }
 
     pub fn is_emissive(&self) -> bool {
@@ -80,8 +88,15 @@ pub struct Camera {
 impl Camera {
     /// A camera at `eye` looking at `target`, +Y up.
     pub fn look_at(eye: Vec3, target: Vec3, yfov: f32) -> Self {
-        let up = if (target - eye).normalize().abs().dot(Vec3::Y) > 0.999 { Vec3::Z } else { Vec3::Y };
-        Self { transform: Mat4::look_at_rh(eye, target, up).inverse(), yfov }
+        let up = if (target - eye).normalize().abs().dot(Vec3::Y) > 0.999 {
+            Vec3::Z
+        } else {
+            Vec3::Y
+        };
+        Self {
+            transform: Mat4::look_at_rh(eye, target, up).inverse(),
+            yfov,
+        }
     }
 }
 
@@ -96,7 +111,10 @@ pub struct Scene {
 
 impl Scene {
     pub fn triangle_count(&self) -> usize {
-        self.instances.iter().map(|i| self.meshes[i.mesh as usize].triangle_count()).sum()
+        self.instances
+            .iter()
+            .map(|i| self.meshes[i.mesh as usize].triangle_count())
+            .sum()
     }
 
     /// Reorders every mesh's triangles along a Morton curve of their centroids. BVH builders that keep
@@ -111,16 +129,36 @@ impl Scene {
     pub fn validate(&self) -> Result<(), String> {
         for (m, mesh) in self.meshes.iter().enumerate() {
             if mesh.indices.len() % 3 != 0 {
-                return Err(format!("mesh {m} ('{}'): index count {} is not a multiple of 3", mesh.name, mesh.indices.len()));
+                return Err(format!(
+                    "mesh {m} ('{}'): index count {} is not a multiple of 3",
+                    mesh.name,
+                    mesh.indices.len()
+                ));
             }
-            if let Some(&bad) = mesh.indices.iter().find(|&&i| i as usize >= mesh.positions.len()) {
-                return Err(format!("mesh {m} ('{}'): index {bad} out of range ({} vertices)", mesh.name, mesh.positions.len()));
+            if let Some(&bad) = mesh
+                .indices
+                .iter()
+                .find(|&&i| i as usize >= mesh.positions.len())
+            {
+                return Err(format!(
+                    "mesh {m} ('{}'): index {bad} out of range ({} vertices)",
+                    mesh.name,
+                    mesh.positions.len()
+                ));
             }
             if !mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len() {
-                return Err(format!("mesh {m} ('{}'): {} normals for {} positions", mesh.name, mesh.normals.len(), mesh.positions.len()));
+                return Err(format!(
+                    "mesh {m} ('{}'): {} normals for {} positions",
+                    mesh.name,
+                    mesh.normals.len(),
+                    mesh.positions.len()
+                ));
             }
             if mesh.material as usize >= self.materials.len() {
-                return Err(format!("mesh {m} ('{}'): material {} out of range", mesh.name, mesh.material));
+                return Err(format!(
+                    "mesh {m} ('{}'): material {} out of range",
+                    mesh.name, mesh.material
+                ));
             }
         }
         for (i, inst) in self.instances.iter().enumerate() {

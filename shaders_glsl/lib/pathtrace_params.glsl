@@ -1,0 +1,23 @@
+#ifndef VKRT_PATHTRACE_PARAMS_GLSL
+#define VKRT_PATHTRACE_PARAMS_GLSL
+
+#include "bindings.glsl"
+
+layout(push_constant, std430) uniform PathTraceParams {
+    uint sample_index;       // index of this dispatch's first sample per pixel
+    uint samples_per_dispatch;
+    uint seed;
+    uint max_depth;          // bounces: 0 = emission only, 1 = direct light, ...
+    float clamp_radiance;    // firefly clamp on a sample's max component; 0 = off
+} params;
+
+// Per-pass counters, reset before each submission and read back after it.
+layout(set = SET_PASS, binding = 0, std430) buffer PathTraceStats {
+    uint rays;            // every ray traced: camera, bounce and shadow
+    uint invalid_samples; // NaN or Inf samples, never accumulated
+} stats;
+
+// Running mean: rgb = mean radiance, a = number of samples accepted so far.
+layout(set = SET_VIEW, binding = 1, rgba32f) uniform image2D accumulation;
+
+#endif

@@ -1,0 +1,80 @@
+#version 460
+// Progressive path tracing with ray queries: each invocation traces `samples_per_dispatch` paths
+// through its pixel and folds them into the running mean.
+#extension GL_EXT_ray_query : require
+#extension GL_GOOGLE_include_directive : require
+
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+
+#include "surface.glsl"
+
+Hit trace_closest(vec3 origin, vec3 direction, float t_max) {
+    rayQueryEXT rq;
+    rayQueryInitializeEXT(rq, tlas, gl_RayFlagsOpaqueEXT, 0xFF, origin, 0.0, direction, t_max);
+    while (rayQueryProceedEXT(rq)) {
+    }
+    Hit hit;
+    hit.valid = rayQueryGetIntersectionTypeEXT(rq, true) == gl_RayQueryCommittedIntersectionTriangleEXT;
+    if (hit.valid) {
+        hit.t = rayQueryGetIntersectionTEXT(rq, true);
+        hit.instance = uint(rayQueryGetIntersectionInstanceCustomIndexEXT(rq, true));
+        hit.primitive = uint(rayQueryGetIntersectionPrimitiveIndexEXT(rq, true));
+        hit.bary = rayQueryGetIntersectionBarycentricsEXT(rq, true);
+        hit.object_to_world = rayQueryGetIntersectionObjectToWorldEXT(rq, true);
+        hit.world_to_object = rayQueryGetIntersectionWorldToObjectEXT(rq, true);
+    }
+    return hit;
+}
+
+bool trace_visible(vec3 origin, vec3 direction, float t_max) {
+    rayQueryEXT rq;
+    rayQueryInitializeEXT(rq, tlas, gl_RayFlagsOpaqueEXT | gl_RayFlagsTerminateOnFirstHitEXT, 0xFF,
+                          origin, 0.0, direction, t_max);
+    while (rayQueryProceedEXT(rq)) {
+    }
+    return rayQueryGetIntersectionTypeEXT(rq, true) == gl_RayQueryCommittedIntersectionNoneEXT;
+}
+
+#include "pathtrace.glsl"
+
+void main() {
+    uvec2 pixel = gl_GlobalInvocationID.xy;
+    if (pixel.x >= camera.width || pixel.y >= camera.height) {
+        return;
+    }
+    uint pixel_index = pixel.y * camera.width + pixel.x;
+    vec3 sum = vec3(0.0);
+    uint accepted = 0u;
+    uint invalid = 0u;
+    uint rays = 0u;
+    for (uint i = 0u; i < params.samples_per_dispatch; ++i) {
+        Rng rng = rng_init(pixel_index, params.sample_index + i, params.seed);
+        vec3 origin, direction;
+        camera_ray(vec2(pixel), rng_next2(rng), origin, direction);
+        PathResult path = trace_path(origin, direction, rng);
+        rays += path.rays;
+        vec3 c = path.radiance;
+        if (any(isnan(c)) || any(isinf(c))) {
+            invalid += 1u;
+            continue;
+        }
+        if (params.clamp_radiance > 0.0) {
+            float m = max_component(c);
+            if (m > params.clamp_radiance) {
+                c *= params.clamp_radiance / m;
+            }
+        }
+        sum += c;
+        accepted += 1u;
+    }
+    atomicAdd(stats.rays, rays);
+    if (invalid > 0u) {
+        atomicAdd(stats.invalid_samples, invalid);
+    }
+    if (accepted > 0u) {
+        vec4 acc = imageLoad(accumulation, ivec2(pixel));
+        float n = acc.w + float(accepted);
+        vec3 mean = acc.rgb + (sum - float(accepted) * acc.rgb) / n;
+        imageStore(accumulation, ivec2(pixel), vec4(mean, n));
+    }
+}

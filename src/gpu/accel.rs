@@ -1,0 +1,374 @@
+//! Bottom- and top-level acceleration structures: building, and compaction of BLASes.
+
+use super::commands::{memory_barrier, Recorder};
+use super::context::Context;
+use super::error::{GpuResult, VkContext};
+use super::memory::{upload_buffer, Buffer, Location};
+use ash::vk;
+use std::sync::Arc;
+
+pub struct AccelerationStructure {
+    ctx: Arc<Context>,
+    pub raw: vk::AccelerationStructureKHR,
+    pub address: vk::DeviceAddress,
+    _buffer: Buffer,
+}
+
+impl Drop for AccelerationStructure {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU no longer uses it; the buffer is dropped after.
+        unsafe {
+            self.ctx
+                .accel
+                .destroy_acceleration_structure(self.raw, None)
+        };
+    }
+}
+
+/// One mesh's triangles, already on the GPU: positions are the first 3 floats of each vertex.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleGeometry {
+    pub vertex_address: vk::DeviceAddress,
+    pub vertex_stride: u64,
+    pub vertex_count: u32,
+    pub index_address: vk::DeviceAddress,
+    pub triangle_count: u32,
+}
+
+/// A TLAS instance: `transform` is the top 3 rows of world-from-object, row-major.
+#[derive(Clone, Copy, Debug)]
+pub struct Instance {
+    pub transform: [f32; 12],
+    /// Read by shaders as the instance custom index (24 bits).
+    pub custom_index: u32,
+    pub mask: u8,
+    pub blas_address: vk::DeviceAddress,
+}
+
+/// `VkAccelerationStructureInstanceKHR` as plain bytes.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct RawInstance {
+    transform: [f32; 12],
+    custom_index_and_mask: u32,
+    sbt_offset_and_flags: u32,
+    blas: u64,
+}
+
+fn create_structure(
+    ctx: &Arc<Context>,
+    ty: vk::AccelerationStructureTypeKHR,
+    size: u64,
+    name: &str,
+) -> GpuResult<AccelerationStructure> {
+    let buffer = Buffer::new(
+        ctx,
+        size,
+        vk::BufferUsageFlags::ACCELERATION_STRUCTURE_STORAGE_KHR
+            | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS,
+        Location::Gpu,
+        &format!("{name} storage"),
+    )?;
+    let info = vk::AccelerationStructureCreateInfoKHR::default()
+        .buffer(buffer.raw)
+        .size(size)
+        .ty(ty);
+    // SAFETY: the buffer is large enough and has AS storage usage.
+    let raw = unsafe { ctx.accel.create_acceleration_structure(&info, None) }
+        .vk("vkCreateAccelerationStructureKHR")?;
+    // SAFETY: raw was just created.
+    let address = unsafe {
+        ctx.accel.get_acceleration_structure_device_address(
+            &vk::AccelerationStructureDeviceAddressInfoKHR::default().acceleration_structure(raw),
+        )
+    };
+    ctx.set_name(raw, name);
+    Ok(AccelerationStructure {
+        ctx: ctx.clone(),
+        raw,
+        address,
+        _buffer: buffer,
+    })
+}
+
+fn align_up(x: u64, a: u64) -> u64 {
+    x.div_ceil(a) * a
+}
+
+fn triangles(g: &TriangleGeometry) -> vk::AccelerationStructureGeometryKHR<'static> {
+    let tri = vk::AccelerationStructureGeometryTrianglesDataKHR::default()
+        .vertex_format(vk::Format::R32G32B32_SFLOAT)
+        .vertex_data(vk::DeviceOrHostAddressConstKHR {
+            device_address: g.vertex_address,
+        })
+        .vertex_stride(g.vertex_stride)
+        .max_vertex(g.vertex_count.saturating_sub(1))
+        .index_type(vk::IndexType::UINT32)
+        .index_data(vk::DeviceOrHostAddressConstKHR {
+            device_address: g.index_address,
+        });
+    vk::AccelerationStructureGeometryKHR::default()
+        .geometry_type(vk::GeometryTypeKHR::TRIANGLES)
+        .geometry(vk::AccelerationStructureGeometryDataKHR { triangles: tri })
+        .flags(vk::GeometryFlagsKHR::OPAQUE)
+}
+
+/// Builds one BLAS per geometry in a single submission, then compacts them in a second one.
+pub fn build_blases(
+    ctx: &Arc<Context>,
+    geometries: &[TriangleGeometry],
+    names: &[String],
+) -> GpuResult<Vec<AccelerationStructure>> {
+    if geometries.is_empty() {
+        return Ok(Vec::new());
+    }
+    let flags = vk::BuildAccelerationStructureFlagsKHR::PREFER_FAST_TRACE
+        | vk::BuildAccelerationStructureFlagsKHR::ALLOW_COMPACTION;
+    let geoms: Vec<[vk::AccelerationStructureGeometryKHR; 1]> =
+        geometries.iter().map(|g| [triangles(g)]).collect();
+    let scratch_align = ctx.limits.min_scratch_alignment;
+
+    let mut structures = Vec::with_capacity(geometries.len());
+    let mut scratch_offsets = Vec::with_capacity(geometries.len());
+    let mut scratch_total = 0u64;
+    for (i, g) in geometries.iter().enumerate() {
+        let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
+            .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
+            .flags(flags)
+            .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
+            .geometries(&geoms[i]);
+        let mut sizes = vk::AccelerationStructureBuildSizesInfoKHR::default();
+        // SAFETY: valid build info.
+        unsafe {
+            ctx.accel.get_acceleration_structure_build_sizes(
+                vk::AccelerationStructureBuildTypeKHR::DEVICE,
+                &info,
+                &[g.triangle_count],
+                &mut sizes,
+            )
+        };
+        let name = names.get(i).cloned().unwrap_or_else(|| format!("blas {i}"));
+        structures.push(create_structure(
+            ctx,
+            vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL,
+            sizes.acceleration_structure_size,
+            &name,
+        )?);
+        scratch_offsets.push(scratch_total);
+        scratch_total = align_up(scratch_total + sizes.build_scratch_size, scratch_align);
+    }
+    let scratch = Buffer::with_alignment(
+        ctx,
+        scratch_total,
+        vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS,
+        Location::Gpu,
+        scratch_align,
+        "blas scratch",
+    )?;
+
+    let count = geometries.len() as u32;
+    let query_info = vk::QueryPoolCreateInfo::default()
+        .query_type(vk::QueryType::ACCELERATION_STRUCTURE_COMPACTED_SIZE_KHR)
+        .query_count(count);
+    // SAFETY: valid device.
+    let query_pool =
+        unsafe { ctx.device.create_query_pool(&query_info, None) }.vk("vkCreateQueryPool")?;
+    let result = (|| {
+        let rec = Recorder::new(ctx, "blas build")?;
+        let cmd = rec.begin()?;
+        let infos: Vec<_> = (0..geometries.len())
+            .map(|i| {
+                vk::AccelerationStructureBuildGeometryInfoKHR::default()
+                    .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
+                    .flags(flags)
+                    .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
+                    .geometries(&geoms[i])
+                    .dst_acceleration_structure(structures[i].raw)
+                    .scratch_data(vk::DeviceOrHostAddressKHR {
+                        device_address: scratch.address + scratch_offsets[i],
+                    })
+            })
+            .collect();
+        let ranges: Vec<[vk::AccelerationStructureBuildRangeInfoKHR; 1]> = geometries
+            .iter()
+            .map(|g| {
+                [vk::AccelerationStructureBuildRangeInfoKHR::default()
+                    .primitive_count(g.triangle_count)]
+            })
+            .collect();
+        let range_refs: Vec<&[vk::AccelerationStructureBuildRangeInfoKHR]> =
+            ranges.iter().map(|r| &r[..]).collect();
+        // SAFETY: scratch regions do not overlap, so the builds need no barriers between them.
+        unsafe {
+            ctx.device.cmd_reset_query_pool(cmd, query_pool, 0, count);
+            // Geometry came from transfers in earlier submissions.
+            memory_barrier(
+                ctx,
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+                vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+                vk::AccessFlags::SHADER_READ,
+            );
+            ctx.accel
+                .cmd_build_acceleration_structures(cmd, &infos, &range_refs);
+            memory_barrier(
+                ctx,
+                cmd,
+                vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+                vk::AccessFlags::ACCELERATION_STRUCTURE_WRITE_KHR,
+                vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+                vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR,
+            );
+            let handles: Vec<_> = structures.iter().map(|s| s.raw).collect();
+            ctx.accel.cmd_write_acceleration_structures_properties(
+                cmd,
+                &handles,
+                vk::QueryType::ACCELERATION_STRUCTURE_COMPACTED_SIZE_KHR,
+                query_pool,
+                0,
+            );
+        }
+        rec.submit_and_wait()?;
+
+        let mut compacted = vec![0u64; geometries.len()];
+        // SAFETY: the queries were written by the submission that just finished.
+        unsafe {
+            ctx.device.get_query_pool_results(
+                query_pool,
+                0,
+                &mut compacted,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .vk("vkGetQueryPoolResults")?;
+
+        let mut compact = Vec::with_capacity(structures.len());
+        let cmd = rec.begin()?;
+        for (i, s) in structures.iter().enumerate() {
+            let name = names.get(i).cloned().unwrap_or_else(|| format!("blas {i}"));
+            let c = create_structure(
+                ctx,
+                vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL,
+                compacted[i].max(256),
+                &name,
+            )?;
+            let copy = vk::CopyAccelerationStructureInfoKHR::default()
+                .src(s.raw)
+                .dst(c.raw)
+                .mode(vk::CopyAccelerationStructureModeKHR::COMPACT);
+            // SAFETY: both structures are valid; the source build finished.
+            unsafe { ctx.accel.cmd_copy_acceleration_structure(cmd, &copy) };
+            compact.push(c);
+        }
+        rec.submit_and_wait()?;
+        let before: u64 = structures.iter().map(|s| s._buffer.size).sum();
+        let after: u64 = compact.iter().map(|s| s._buffer.size).sum();
+        log::info!(
+            "{} BLAS: {} KiB, compacted to {} KiB",
+            compact.len(),
+            before / 1024,
+            after / 1024
+        );
+        Ok(compact)
+    })();
+    // SAFETY: no submission using the pool is in flight.
+    unsafe { ctx.device.destroy_query_pool(query_pool, None) };
+    result
+}
+
+/// Builds the TLAS over `instances`.
+pub fn build_tlas(
+    ctx: &Arc<Context>,
+    instances: &[Instance],
+    name: &str,
+) -> GpuResult<AccelerationStructure> {
+    let raw: Vec<RawInstance> = instances
+        .iter()
+        .map(|i| RawInstance {
+            transform: i.transform,
+            custom_index_and_mask: (i.custom_index & 0x00FF_FFFF) | ((i.mask as u32) << 24),
+            // Shading is two-sided (emission decides sidedness itself), so no facing cull.
+            sbt_offset_and_flags: (vk::GeometryInstanceFlagsKHR::TRIANGLE_FACING_CULL_DISABLE
+                .as_raw()
+                & 0xFF)
+                << 24,
+            blas: i.blas_address,
+        })
+        .collect();
+    let instance_buffer = upload_buffer(
+        ctx,
+        &raw,
+        vk::BufferUsageFlags::ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_KHR
+            | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS,
+        &format!("{name} instances"),
+    )?;
+    let geometry = [vk::AccelerationStructureGeometryKHR::default()
+        .geometry_type(vk::GeometryTypeKHR::INSTANCES)
+        .geometry(vk::AccelerationStructureGeometryDataKHR {
+            instances: vk::AccelerationStructureGeometryInstancesDataKHR::default()
+                .array_of_pointers(false)
+                .data(vk::DeviceOrHostAddressConstKHR {
+                    device_address: instance_buffer.address,
+                }),
+        })];
+    let flags = vk::BuildAccelerationStructureFlagsKHR::PREFER_FAST_TRACE;
+    let count = instances.len() as u32;
+    let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
+        .ty(vk::AccelerationStructureTypeKHR::TOP_LEVEL)
+        .flags(flags)
+        .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
+        .geometries(&geometry);
+    let mut sizes = vk::AccelerationStructureBuildSizesInfoKHR::default();
+    // SAFETY: valid build info.
+    unsafe {
+        ctx.accel.get_acceleration_structure_build_sizes(
+            vk::AccelerationStructureBuildTypeKHR::DEVICE,
+            &info,
+            &[count],
+            &mut sizes,
+        )
+    };
+    let tlas = create_structure(
+        ctx,
+        vk::AccelerationStructureTypeKHR::TOP_LEVEL,
+        sizes.acceleration_structure_size,
+        name,
+    )?;
+    let scratch = Buffer::with_alignment(
+        ctx,
+        sizes.build_scratch_size,
+        vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS,
+        Location::Gpu,
+        ctx.limits.min_scratch_alignment,
+        &format!("{name} scratch"),
+    )?;
+    let info = info
+        .dst_acceleration_structure(tlas.raw)
+        .scratch_data(vk::DeviceOrHostAddressKHR {
+            device_address: scratch.address,
+        });
+    let range = [vk::AccelerationStructureBuildRangeInfoKHR::default().primitive_count(count)];
+    let rec = Recorder::new(ctx, "tlas build")?;
+    let cmd = rec.begin()?;
+    // SAFETY: the instance buffer and BLASes were finished by earlier submissions; barriers below
+    // make those writes visible to this build.
+    unsafe {
+        memory_barrier(
+            ctx,
+            cmd,
+            vk::PipelineStageFlags::TRANSFER
+                | vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+            vk::AccessFlags::TRANSFER_WRITE | vk::AccessFlags::ACCELERATION_STRUCTURE_WRITE_KHR,
+            vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+            vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR | vk::AccessFlags::SHADER_READ,
+        );
+        ctx.accel.cmd_build_acceleration_structures(
+            cmd,
+            std::slice::from_ref(&info),
+            &[&range[..]],
+        );
+    }
+    rec.submit_and_wait()?;
+    Ok(tlas)
+}

@@ -1,0 +1,328 @@
+//! Buffers and images on the vk-mem allocator. Each resource holds its context, so it cannot
+//! outlive the device; callers wait for the GPU before dropping what it still reads.
+
+use super::context::Context;
+use super::error::{GpuError, GpuResult, VkContext};
+use ash::vk;
+use std::sync::Arc;
+use vk_mem::Alloc;
+
+/// Where a buffer lives, which decides how the CPU reaches it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Location {
+    /// Device-local; filled by copies.
+    Gpu,
+    /// Host-visible, written by the CPU sequentially (staging, uniforms).
+    Upload,
+    /// Host-visible and cached, read back by the CPU.
+    Readback,
+}
+
+pub struct Buffer {
+    ctx: Arc<Context>,
+    pub raw: vk::Buffer,
+    allocation: vk_mem::Allocation,
+    pub size: u64,
+    /// Device address, when created with SHADER_DEVICE_ADDRESS usage (else 0).
+    pub address: vk::DeviceAddress,
+    mapped: *mut u8,
+}
+
+// SAFETY: the mapped pointer is only dereferenced through &mut self or for reads the caller
+// synchronises with the GPU; vk-mem allocations may be used from any thread.
+unsafe impl Send for Buffer {}
+unsafe impl Sync for Buffer {}
+
+impl Buffer {
+    pub fn new(
+        ctx: &Arc<Context>,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: Location,
+        name: &str,
+    ) -> GpuResult<Buffer> {
+        Self::with_alignment(ctx, size, usage, location, 0, name)
+    }
+
+    pub fn with_alignment(
+        ctx: &Arc<Context>,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: Location,
+        alignment: u64,
+        name: &str,
+    ) -> GpuResult<Buffer> {
+        let size = size.max(4);
+        let usage = match location {
+            Location::Gpu => usage | vk::BufferUsageFlags::TRANSFER_DST,
+            _ => usage,
+        };
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let (mem_usage, flags) = match location {
+            Location::Gpu => (
+                vk_mem::MemoryUsage::AutoPreferDevice,
+                vk_mem::AllocationCreateFlags::empty(),
+            ),
+            Location::Upload => (
+                vk_mem::MemoryUsage::AutoPreferHost,
+                vk_mem::AllocationCreateFlags::HOST_ACCESS_SEQUENTIAL_WRITE
+                    | vk_mem::AllocationCreateFlags::MAPPED,
+            ),
+            Location::Readback => (
+                vk_mem::MemoryUsage::AutoPreferHost,
+                vk_mem::AllocationCreateFlags::HOST_ACCESS_RANDOM
+                    | vk_mem::AllocationCreateFlags::MAPPED,
+            ),
+        };
+        let alloc_info = vk_mem::AllocationCreateInfo {
+            usage: mem_usage,
+            flags,
+            ..Default::default()
+        };
+        let allocator = ctx.allocator();
+        // SAFETY: valid create infos; the allocator outlives the buffer (it holds the context).
+        let (raw, allocation) = unsafe {
+            if alignment > 0 {
+                allocator.create_buffer_with_alignment(&info, &alloc_info, alignment)
+            } else {
+                allocator.create_buffer(&info, &alloc_info)
+            }
+        }
+        .vk("vmaCreateBuffer")?;
+        let mapped = allocator.get_allocation_info(&allocation).mapped_data as *mut u8;
+        if location != Location::Gpu && mapped.is_null() {
+            return Err(GpuError::Invalid(format!(
+                "buffer '{name}' is not host-mapped"
+            )));
+        }
+        let address = if usage.contains(vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS) {
+            // SAFETY: the buffer was created with device-address usage.
+            unsafe {
+                ctx.device
+                    .get_buffer_device_address(&vk::BufferDeviceAddressInfo::default().buffer(raw))
+            }
+        } else {
+            0
+        };
+        ctx.set_name(raw, name);
+        Ok(Buffer {
+            ctx: ctx.clone(),
+            raw,
+            allocation,
+            size,
+            address,
+            mapped,
+        })
+    }
+
+    /// Writes `data` at byte `offset` of a host-visible buffer.
+    pub fn write<T: bytemuck::Pod>(&mut self, offset: u64, data: &[T]) -> GpuResult<()> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        if self.mapped.is_null() || offset + bytes.len() as u64 > self.size {
+            return Err(GpuError::Invalid(format!(
+                "write of {} bytes at {offset} into a {}-byte {} buffer",
+                bytes.len(),
+                self.size,
+                if self.mapped.is_null() {
+                    "device-local"
+                } else {
+                    "mapped"
+                }
+            )));
+        }
+        // SAFETY: bounds checked above; the mapping covers the whole buffer.
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                bytes.as_ptr(),
+                self.mapped.add(offset as usize),
+                bytes.len(),
+            )
+        };
+        self.ctx
+            .allocator()
+            .flush_allocation(&self.allocation, offset, bytes.len() as u64)
+            .vk("vmaFlushAllocation")?;
+        Ok(())
+    }
+
+    /// Reads `count` values of T from a host-visible buffer (after the GPU finished writing it).
+    pub fn read<T: bytemuck::Pod>(&self, offset: u64, count: usize) -> GpuResult<Vec<T>> {
+        let len = count * std::mem::size_of::<T>();
+        if self.mapped.is_null() || offset + len as u64 > self.size {
+            return Err(GpuError::Invalid(format!(
+                "read of {len} bytes at {offset} from a {}-byte buffer",
+                self.size
+            )));
+        }
+        self.ctx
+            .allocator()
+            .invalidate_allocation(&self.allocation, offset, len as u64)
+            .vk("vmaInvalidateAllocation")?;
+        let mut out = vec![T::zeroed(); count];
+        // SAFETY: bounds checked; `out` has exactly `len` bytes.
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                self.mapped.add(offset as usize),
+                out.as_mut_ptr() as *mut u8,
+                len,
+            );
+        }
+        Ok(out)
+    }
+
+    pub fn descriptor(&self) -> vk::DescriptorBufferInfo {
+        vk::DescriptorBufferInfo::default()
+            .buffer(self.raw)
+            .offset(0)
+            .range(vk::WHOLE_SIZE)
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU no longer uses the buffer.
+        unsafe {
+            self.ctx
+                .allocator()
+                .destroy_buffer(self.raw, &mut self.allocation)
+        };
+    }
+}
+
+/// A 2D image with one mip level and a view.
+pub struct Image {
+    ctx: Arc<Context>,
+    pub raw: vk::Image,
+    pub view: vk::ImageView,
+    allocation: vk_mem::Allocation,
+    pub format: vk::Format,
+    pub extent: vk::Extent2D,
+}
+
+// SAFETY: handles only; vk-mem allocations may be used from any thread.
+unsafe impl Send for Image {}
+unsafe impl Sync for Image {}
+
+impl Image {
+    pub fn new_2d(
+        ctx: &Arc<Context>,
+        width: u32,
+        height: u32,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+        name: &str,
+    ) -> GpuResult<Image> {
+        if width == 0 || height == 0 {
+            return Err(GpuError::Invalid(format!(
+                "image '{name}' has zero size {width}x{height}"
+            )));
+        }
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        let alloc_info = vk_mem::AllocationCreateInfo {
+            usage: vk_mem::MemoryUsage::AutoPreferDevice,
+            ..Default::default()
+        };
+        // SAFETY: valid create infos.
+        let (raw, mut allocation) =
+            unsafe { ctx.allocator().create_image(&info, &alloc_info) }.vk("vmaCreateImage")?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(format)
+            .subresource_range(color_range());
+        // SAFETY: the image is valid.
+        let view = match unsafe { ctx.device.create_image_view(&view_info, None) } {
+            Ok(v) => v,
+            Err(e) => {
+                // SAFETY: the image was never used.
+                unsafe { ctx.allocator().destroy_image(raw, &mut allocation) };
+                return Err(GpuError::Vulkan {
+                    what: "vkCreateImageView",
+                    result: e,
+                });
+            }
+        };
+        ctx.set_name(raw, name);
+        ctx.set_name(view, &format!("{name} view"));
+        Ok(Image {
+            ctx: ctx.clone(),
+            raw,
+            view,
+            allocation,
+            format,
+            extent: vk::Extent2D { width, height },
+        })
+    }
+}
+
+pub fn color_range() -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange::default()
+        .aspect_mask(vk::ImageAspectFlags::COLOR)
+        .base_mip_level(0)
+        .level_count(1)
+        .base_array_layer(0)
+        .layer_count(1)
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU no longer uses the image.
+        unsafe {
+            self.ctx.device.destroy_image_view(self.view, None);
+            self.ctx
+                .allocator()
+                .destroy_image(self.raw, &mut self.allocation);
+        }
+    }
+}
+
+/// A device-local buffer filled with `data` through a staging copy.
+pub fn upload_buffer<T: bytemuck::Pod>(
+    ctx: &Arc<Context>,
+    data: &[T],
+    usage: vk::BufferUsageFlags,
+    name: &str,
+) -> GpuResult<Buffer> {
+    let bytes = std::mem::size_of_val(data) as u64;
+    let buffer = Buffer::new(ctx, bytes, usage, Location::Gpu, name)?;
+    if bytes > 0 {
+        let mut staging = Buffer::new(
+            ctx,
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            Location::Upload,
+            &format!("{name} staging"),
+        )?;
+        staging.write(0, data)?;
+        super::commands::one_shot(ctx, |cmd| {
+            let region = [vk::BufferCopy {
+                src_offset: 0,
+                dst_offset: 0,
+                size: bytes,
+            }];
+            // SAFETY: both buffers are valid and large enough.
+            unsafe {
+                ctx.device
+                    .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region)
+            };
+        })?;
+    }
+    Ok(buffer)
+}

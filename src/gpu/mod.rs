@@ -1,0 +1,14 @@
+//! Vulkan over ash. Knows nothing of scenes or techniques.
+
+pub mod accel;
+pub mod commands;
+pub mod context;
+pub mod descriptors;
+pub mod error;
+pub mod memory;
+pub mod pipeline;
+mod validation;
+
+pub use context::{Capabilities, Context, ContextOptions, DeviceReport, RayTracingPath};
+pub use error::{GpuError, GpuResult};
+pub use validation::ValidationLog;

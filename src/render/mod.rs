@@ -1,0 +1,8 @@
+//! Techniques on top of gpu/: scene upload and the path tracer.
+
+pub mod gpu_types;
+pub mod pathtracer;
+pub mod scene_gpu;
+
+pub use pathtracer::{PathTracer, PathTracerSettings, RenderStats};
+pub use scene_gpu::SceneGpu;

@@ -1,0 +1,135 @@
+//! The command-line contract: outputs of the asked size with finite values, and bad arguments
+//! rejected with exit code 2 and a message, before any rendering and without leaving files.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn vkrt(args: &[&str]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
+    cmd.args(args);
+    if vkrt::gpu::context::validation_layer_available() {
+        cmd.env("VKRT_VALIDATION", "1");
+    }
+    cmd.output().expect("run vkrt")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("vkrt-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+#[test]
+fn render_writes_exr_and_png_of_the_asked_size() {
+    let Some(_gpu) = common::gpu("render_writes_exr_and_png_of_the_asked_size") else {
+        return;
+    };
+    let dir = temp_dir("render");
+    let exr = dir.join("cornell.exr");
+    let png = dir.join("cornell.png");
+    let out = vkrt(&[
+        "render",
+        "--width",
+        "48",
+        "--height",
+        "32",
+        "--spp",
+        "4",
+        "--seed",
+        "9",
+        "-o",
+        exr.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "vkrt render failed: {}", stderr(&out));
+    let summary = String::from_utf8_lossy(&out.stdout);
+    assert!(summary.contains("Mrays/s"), "no summary line: {summary}");
+
+    let (w, h, rgba, attrs) = vkrt::output::read_exr(&exr).expect("read exr");
+    assert_eq!((w, h), (48, 32));
+    assert_eq!(rgba.len(), 48 * 32 * 4);
+    assert!(
+        rgba.iter().all(|v| v.is_finite()),
+        "non-finite values in the EXR"
+    );
+    assert!(rgba.chunks_exact(4).any(|p| p[0] > 0.0), "the EXR is black");
+    assert_eq!(attrs.get("vkrt.spp").map(String::as_str), Some("4"));
+    assert_eq!(attrs.get("vkrt.seed").map(String::as_str), Some("9"));
+    assert_eq!(attrs.get("vkrt.scene").map(String::as_str), Some("cornell"));
+    assert!(attrs.contains_key("vkrt.version"));
+
+    let img = image::open(&png).expect("decode png").to_rgba8();
+    assert_eq!(img.dimensions(), (48, 32));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn assert_usage_error(args: &[&str], needle: &str) {
+    let out = vkrt(args);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{args:?}: expected exit 2, got {:?}: {}",
+        out.status,
+        stderr(&out)
+    );
+    let err = stderr(&out);
+    assert!(
+        err.contains(needle),
+        "{args:?}: message does not mention '{needle}': {err}"
+    );
+}
+
+#[test]
+fn bad_arguments_exit_2_with_a_message() {
+    let dir = temp_dir("bad");
+    let ok = dir.join("x.exr");
+    let ok = ok.to_str().unwrap();
+    assert_usage_error(&["render", "--width", "0", "-o", ok], "image size 0x512");
+    assert_usage_error(&["render", "--height", "0", "-o", ok], "image size 512x0");
+    assert_usage_error(&["render", "--spp", "0", "-o", ok], "--spp");
+    assert_usage_error(&["render", "--width", "abc"], "invalid value");
+    let jpg = dir.join("x.jpg");
+    assert_usage_error(&["render", "-o", jpg.to_str().unwrap()], "x.jpg");
+    // A regular file where a directory should be: unwritable whoever runs the test.
+    let file = dir.join("a-file");
+    std::fs::write(&file, b"").unwrap();
+    let under_file = file.join("out.exr");
+    assert_usage_error(&["render", "-o", under_file.to_str().unwrap()], "out.exr");
+    assert_usage_error(&["render", "no-such-scene", "-o", ok], "no-such-scene");
+    assert_usage_error(&["render", "--clamp", "-1", "-o", ok], "--clamp");
+    // Nothing was written by any of them.
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(
+        left,
+        vec![std::ffi::OsString::from("a-file")],
+        "files left behind"
+    );
+    assert!(!Path::new(ok).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn info_lists_devices() {
+    let out = vkrt(&["info"]);
+    assert!(out.status.success(), "vkrt info failed: {}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("validation layer:"), "{text}");
+    if common::gpu("info_lists_devices").is_some() {
+        assert!(
+            text.contains("ray query: yes"),
+            "a ray-query device exists but info says: {text}"
+        );
+    }
+}
