@@ -66,7 +66,7 @@ struct RenderArgs {
     #[arg(short = 'o', long = "output")]
     outputs: Vec<PathBuf>,
     /// Clamp each sample's largest component to L (removes fireflies, adds bias). Off by default.
-    #[arg(long, value_name = "L")]
+    #[arg(long, value_name = "L", allow_negative_numbers = true)]
     clamp: Option<f32>,
     /// Samples per pixel in each dispatch.
     #[arg(long, default_value_t = 1)]

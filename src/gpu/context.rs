@@ -384,7 +384,17 @@ fn create_instance(entry: &ash::Entry, validation: bool) -> GpuResult<(ash::Inst
         info = info.push_next(&mut features);
     }
     // SAFETY: all pointers in `info` outlive the call.
-    let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
+    let instance = match unsafe { entry.create_instance(&info, None) } {
+        Ok(i) => i,
+        // The loader's answer when it finds no driver at all.
+        Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => return Err(GpuError::NoDriver),
+        Err(result) => {
+            return Err(GpuError::Vulkan {
+                what: "vkCreateInstance",
+                result,
+            })
+        }
+    };
     Ok((instance, debug_utils, use_layer))
 }
 
@@ -404,7 +414,10 @@ fn enumerate(
 /// Every device the loader sees, for `vkrt info`.
 pub fn list_devices() -> GpuResult<Vec<DeviceReport>> {
     let entry = load_entry()?;
-    let (instance, _, _) = create_instance(&entry, false)?;
+    let (instance, _, _) = match create_instance(&entry, false) {
+        Err(GpuError::NoDriver) => return Ok(Vec::new()),
+        other => other?,
+    };
     let result = enumerate(&instance, None).map(|v| v.into_iter().map(|(_, p)| p.report).collect());
     // SAFETY: nothing created from the instance survives.
     unsafe { instance.destroy_instance(None) };
@@ -414,8 +427,14 @@ pub fn list_devices() -> GpuResult<Vec<DeviceReport>> {
 impl Context {
     pub fn new(options: &ContextOptions) -> GpuResult<Arc<Context>> {
         let entry = load_entry()?;
+        let want = options.require.unwrap_or(RayTracingPath::RayQuery);
         let (instance, debug_utils, validation_enabled) =
-            create_instance(&entry, options.validation)?;
+            match create_instance(&entry, options.validation) {
+                Err(GpuError::NoDriver) => {
+                    return Err(GpuError::NoSuitableDevice(describe_unsuitable(&[], want)))
+                }
+                other => other?,
+            };
         let validation_log = Box::<ValidationLog>::default();
         let messenger = if validation_enabled && debug_utils {
             let loader = ext::debug_utils::Instance::new(&entry, &instance);
@@ -483,10 +502,7 @@ impl Context {
                 .max_by_key(|(_, p)| (p.score, std::cmp::Reverse(p.report.index)))
                 .ok_or_else(|| {
                     let reports: Vec<_> = probes.iter().map(|(_, p)| p.report.clone()).collect();
-                    GpuError::NoSuitableDevice(describe_unsuitable(
-                        &reports,
-                        options.require.unwrap_or(RayTracingPath::RayQuery),
-                    ))
+                    GpuError::NoSuitableDevice(describe_unsuitable(&reports, want))
                 }),
         };
         let (physical, probe) = match chosen {

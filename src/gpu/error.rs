@@ -11,6 +11,8 @@ pub enum GpuError {
     },
     #[error("{0}")]
     NoSuitableDevice(String),
+    #[error("the Vulkan loader found no driver")]
+    NoDriver,
     #[error("{0}")]
     Unsupported(String),
     #[error("{0}")]
