@@ -9,3 +9,4 @@ pub mod output;
 pub mod render;
 pub mod scene;
 pub mod shaders;
+pub mod stats;
