@@ -13,7 +13,8 @@ layout(push_constant, std430) uniform PathTraceParams {
 
 // Per-pass counters, reset before each submission and read back after it.
 layout(set = SET_PASS, binding = 0, std430) buffer PathTraceStats {
-    uint rays;            // every ray traced: camera, bounce and shadow
+    uint rays_lo;         // every ray traced (camera, bounce, shadow): low word
+    uint rays_hi;         // and high word, carried when rays_lo wraps
     uint invalid_samples; // NaN or Inf samples, never accumulated
 } stats;
 

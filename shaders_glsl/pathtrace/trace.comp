@@ -67,7 +67,10 @@ void main() {
         sum += c;
         accepted += 1u;
     }
-    atomicAdd(stats.rays, rays);
+    uint before = atomicAdd(stats.rays_lo, rays);
+    if (before + rays < before) {
+        atomicAdd(stats.rays_hi, 1u);
+    }
     if (invalid > 0u) {
         atomicAdd(stats.invalid_samples, invalid);
     }

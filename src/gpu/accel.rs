@@ -245,6 +245,15 @@ pub fn build_blases(
 
         let mut compact = Vec::with_capacity(structures.len());
         let cmd = rec.begin()?;
+        // A fence makes the builds' writes available to the host only; the copies need a barrier.
+        memory_barrier(
+            ctx,
+            cmd,
+            vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+            vk::AccessFlags::ACCELERATION_STRUCTURE_WRITE_KHR,
+            vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+            vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR,
+        );
         for (i, s) in structures.iter().enumerate() {
             let name = names.get(i).cloned().unwrap_or_else(|| format!("blas {i}"));
             let c = create_structure(

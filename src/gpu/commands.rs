@@ -1,37 +1,59 @@
 //! Command buffers, submission and fences.
 
 use super::context::Context;
-use super::error::{GpuResult, VkContext};
+use super::error::{GpuError, GpuResult, VkContext};
 use ash::vk;
 use std::sync::Arc;
 
-/// A primary command buffer with its own fence, reused across submissions.
+/// A primary command buffer with its own pool and fence, reused across submissions. Owning the
+/// pool makes a recorder independent of every other: Vulkan requires pools to be externally
+/// synchronised, and no two recorders share one.
 pub struct Recorder {
     ctx: Arc<Context>,
+    pool: vk::CommandPool,
     pub cmd: vk::CommandBuffer,
     fence: vk::Fence,
 }
 
 impl Recorder {
     pub fn new(ctx: &Arc<Context>, name: &str) -> GpuResult<Recorder> {
-        let pool = *ctx.command_pool.lock().expect("command pool lock");
+        let device = &ctx.device;
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(ctx.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid device.
+        let pool =
+            unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
         let info = vk::CommandBufferAllocateInfo::default()
             .command_pool(pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
-        // SAFETY: valid pool; access serialised by the lock.
-        let cmd = unsafe { ctx.device.allocate_command_buffers(&info) }
-            .vk("vkAllocateCommandBuffers")?[0];
-        // SAFETY: valid device.
-        let fence = unsafe {
-            ctx.device
-                .create_fence(&vk::FenceCreateInfo::default(), None)
-        }
-        .vk("vkCreateFence")?;
+        // SAFETY: valid pool and device; on failure the pool (and its buffers) is destroyed.
+        let made = unsafe {
+            device
+                .allocate_command_buffers(&info)
+                .vk("vkAllocateCommandBuffers")
+                .and_then(|cmds| {
+                    let fence = device
+                        .create_fence(&vk::FenceCreateInfo::default(), None)
+                        .vk("vkCreateFence")?;
+                    Ok((cmds[0], fence))
+                })
+        };
+        let (cmd, fence) = match made {
+            Ok(v) => v,
+            Err(e) => {
+                // SAFETY: nothing from the pool was submitted.
+                unsafe { device.destroy_command_pool(pool, None) };
+                return Err(e);
+            }
+        };
+        ctx.set_name(pool, &format!("{name} pool"));
         ctx.set_name(cmd, name);
         ctx.set_name(fence, &format!("{name} fence"));
         Ok(Recorder {
             ctx: ctx.clone(),
+            pool,
             cmd,
             fence,
         })
@@ -57,16 +79,24 @@ impl Recorder {
     /// Ends, submits and waits for the GPU to finish.
     pub fn submit_and_wait(&self) -> GpuResult<()> {
         let device = &self.ctx.device;
-        // SAFETY: recording began in `begin`; the fence is unsignalled.
+        // SAFETY: recording began in `begin`; the fence is unsignalled; the queue lock serialises
+        // vkQueueSubmit, which requires external synchronisation of the queue.
         unsafe {
             device
                 .end_command_buffer(self.cmd)
                 .vk("vkEndCommandBuffer")?;
             let cmds = [self.cmd];
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-            device
-                .queue_submit(self.ctx.queue, &submit, self.fence)
-                .vk("vkQueueSubmit")?;
+            {
+                let queue = self
+                    .ctx
+                    .queue
+                    .lock()
+                    .map_err(|_| GpuError::Invalid("queue lock poisoned".into()))?;
+                device
+                    .queue_submit(*queue, &submit, self.fence)
+                    .vk("vkQueueSubmit")?;
+            }
             device
                 .wait_for_fences(&[self.fence], true, u64::MAX)
                 .vk("vkWaitForFences")?;
@@ -81,9 +111,7 @@ impl Drop for Recorder {
         // SAFETY: submit_and_wait leaves nothing in flight.
         unsafe {
             self.ctx.device.destroy_fence(self.fence, None);
-            if let Ok(pool) = self.ctx.command_pool.lock() {
-                self.ctx.device.free_command_buffers(*pool, &[self.cmd]);
-            }
+            self.ctx.device.destroy_command_pool(self.pool, None);
         }
     }
 }
@@ -96,7 +124,7 @@ pub fn one_shot(ctx: &Arc<Context>, f: impl FnOnce(vk::CommandBuffer)) -> GpuRes
     rec.submit_and_wait()
 }
 
-/// A full memory barrier between two stages, for the few places where precision buys nothing.
+/// A global memory barrier between two stages, for the places where per-resource barriers buy nothing.
 pub fn memory_barrier(
     ctx: &Context,
     cmd: vk::CommandBuffer,

@@ -142,7 +142,8 @@ pub struct Context {
     pub instance: ash::Instance,
     pub physical: vk::PhysicalDevice,
     pub device: ash::Device,
-    pub queue: vk::Queue,
+    /// vkQueueSubmit needs the queue externally synchronised.
+    pub queue: Mutex<vk::Queue>,
     pub queue_family: u32,
     pub caps: Capabilities,
     pub limits: DeviceLimits,
@@ -154,7 +155,6 @@ pub struct Context {
     messenger: Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     validation_log: Box<ValidationLog>,
     validation_enabled: bool,
-    pub(crate) command_pool: Mutex<vk::CommandPool>,
     pub(crate) layouts: super::pipeline::LayoutCache,
 }
 
@@ -340,7 +340,12 @@ fn probe_device(
     }
 }
 
-fn create_instance(entry: &ash::Entry, validation: bool) -> GpuResult<(ash::Instance, bool, bool)> {
+/// Returns the instance, whether debug utils are on, whether the validation layer is on, and the
+/// API version requested (which caps what any device may be used at).
+fn create_instance(
+    entry: &ash::Entry,
+    validation: bool,
+) -> GpuResult<(ash::Instance, bool, bool, u32)> {
     // SAFETY: plain query.
     let loader_version = unsafe { entry.try_enumerate_instance_version() }
         .ok()
@@ -395,7 +400,7 @@ fn create_instance(entry: &ash::Entry, validation: bool) -> GpuResult<(ash::Inst
             })
         }
     };
-    Ok((instance, debug_utils, use_layer))
+    Ok((instance, debug_utils, use_layer, api))
 }
 
 fn enumerate(
@@ -414,7 +419,7 @@ fn enumerate(
 /// Every device the loader sees, for `vkrt info`.
 pub fn list_devices() -> GpuResult<Vec<DeviceReport>> {
     let entry = load_entry()?;
-    let (instance, _, _) = match create_instance(&entry, false) {
+    let (instance, _, _, _) = match create_instance(&entry, false) {
         Err(GpuError::NoDriver) => return Ok(Vec::new()),
         other => other?,
     };
@@ -428,7 +433,7 @@ impl Context {
     pub fn new(options: &ContextOptions) -> GpuResult<Arc<Context>> {
         let entry = load_entry()?;
         let want = options.require.unwrap_or(RayTracingPath::RayQuery);
-        let (instance, debug_utils, validation_enabled) =
+        let (instance, debug_utils, validation_enabled, instance_api) =
             match create_instance(&entry, options.validation) {
                 Err(GpuError::NoDriver) => {
                     return Err(GpuError::NoSuitableDevice(describe_unsuitable(&[], want)))
@@ -514,7 +519,8 @@ impl Context {
         };
         let report = probe.report.clone();
         let caps = report.caps;
-        let device_api = probe.api;
+        // A device is used at most at the version the instance asked for.
+        let device_api = probe.api.min(instance_api);
 
         let created = create_device(&instance, physical, caps, device_api);
         let (device, queue_family) = match created {
@@ -564,12 +570,6 @@ impl Context {
                 });
             }
         };
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: valid device.
-        let command_pool =
-            unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
 
         let accel = khr::acceleration_structure::Device::new(&instance, &device);
         let rt_pipeline = caps
@@ -590,7 +590,7 @@ impl Context {
             instance,
             physical,
             device,
-            queue,
+            queue: Mutex::new(queue),
             queue_family,
             caps,
             limits,
@@ -602,11 +602,9 @@ impl Context {
             messenger,
             validation_log,
             validation_enabled,
-            command_pool: Mutex::new(command_pool),
             layouts: Default::default(),
         };
-        ctx.set_name(ctx.queue, "main queue");
-        ctx.set_name(command_pool, "main command pool");
+        ctx.set_name(queue, "main queue");
         Ok(Arc::new(ctx))
     }
 
@@ -745,9 +743,6 @@ impl Drop for Context {
         self.wait_idle();
         // SAFETY: every resource made from this context holds an Arc to it, so none is alive now.
         unsafe {
-            if let Ok(pool) = self.command_pool.lock() {
-                self.device.destroy_command_pool(*pool, None);
-            }
             self.layouts.destroy(&self.device);
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);

@@ -59,9 +59,17 @@ impl DescriptorSet {
         let pool = unsafe { ctx.device.create_descriptor_pool(&info, None) }
             .vk("vkCreateDescriptorPool")?;
         let layouts = [layout.set_layouts[set as usize]];
-        let alloc = vk::DescriptorSetAllocateInfo::default()
+        // A runtime-sized array (always the set's last binding: shader-reflect checks that) gets
+        // its full capacity; it is partially bound, so unused slots need no descriptor.
+        let variable = [super::pipeline::BINDLESS_MAX];
+        let mut variable_info = vk::DescriptorSetVariableDescriptorCountAllocateInfo::default()
+            .descriptor_counts(&variable);
+        let mut alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool)
             .set_layouts(&layouts);
+        if keys.iter().any(|k| k.count == 0) {
+            alloc = alloc.push_next(&mut variable_info);
+        }
         // SAFETY: the pool was sized for this layout.
         let raw = match unsafe { ctx.device.allocate_descriptor_sets(&alloc) } {
             Ok(s) => s[0],

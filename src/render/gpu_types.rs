@@ -75,8 +75,16 @@ pub struct PathTraceParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PathTraceStats {
-    pub rays: u32,
+    pub rays_lo: u32,
+    pub rays_hi: u32,
     pub invalid_samples: u32,
+}
+
+impl PathTraceStats {
+    /// A fast GPU passes 2^32 rays within one submission: the count is two words with a carry.
+    pub fn rays(&self) -> u64 {
+        ((self.rays_hi as u64) << 32) | self.rays_lo as u64
+    }
 }
 
 #[cfg(test)]
@@ -189,6 +197,6 @@ mod tests {
         assert_eq!(size_of::<GpuInstance>(), 16);
         assert_eq!(size_of::<GpuMaterial>(), 32);
         assert_eq!(size_of::<GpuLight>(), 64);
-        assert_eq!(size_of::<PathTraceStats>(), 8);
+        assert_eq!(size_of::<PathTraceStats>(), 12);
     }
 }

@@ -198,8 +198,9 @@ impl PathTracer {
             image,
             vk::ImageLayout::UNDEFINED,
             vk::ImageLayout::GENERAL,
-            vk::PipelineStageFlags::TOP_OF_PIPE,
-            vk::AccessFlags::empty(),
+            // After any earlier render or readback of this image (a reset mid-session).
+            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
             vk::PipelineStageFlags::TRANSFER,
             vk::AccessFlags::TRANSFER_WRITE,
         );
@@ -239,7 +240,7 @@ impl PathTracer {
             let s: Vec<PathTraceStats> = self.stats.read(0, 1)?;
             done += taken;
             self.samples_done += taken;
-            call.rays += s[0].rays as u64;
+            call.rays += s[0].rays();
             call.invalid_samples += s[0].invalid_samples as u64;
             call.gpu_time += elapsed;
             call.submissions += 1;
@@ -276,6 +277,15 @@ impl PathTracer {
         let sets: Vec<vk::DescriptorSet> = self.sets.iter().map(|s| s.raw).collect();
         // SAFETY: all bound objects live as long as self; barriers order every access below.
         unsafe {
+            // The previous submission's atomics on the counters finish before they are zeroed.
+            memory_barrier(
+                ctx,
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_WRITE,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            );
             device.cmd_fill_buffer(cmd, self.stats.raw, 0, vk::WHOLE_SIZE, 0);
             // Uploads, AS builds and the previous submission's writes are visible to this one.
             memory_barrier(
@@ -284,7 +294,10 @@ impl PathTracer {
                 vk::PipelineStageFlags::ALL_COMMANDS,
                 vk::AccessFlags::MEMORY_WRITE,
                 vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+                // Ray queries read the TLAS through the acceleration-structure access type.
+                vk::AccessFlags::SHADER_READ
+                    | vk::AccessFlags::SHADER_WRITE
+                    | vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR,
             );
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline.raw);
             device.cmd_bind_descriptor_sets(
