@@ -200,21 +200,21 @@ fn check_outputs(outputs: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, OutputForm
     Ok(checked)
 }
 
-fn check_size(width: u32, height: u32) -> anyhow::Result<()> {
+fn check_image(width: u32, height: u32, spp: u32) -> anyhow::Result<()> {
     const MAX: u32 = 16384;
     if width == 0 || height == 0 || width > MAX || height > MAX {
         return Err(usage(format!(
             "image size {width}x{height}: each side must be 1..={MAX}"
         )));
     }
+    if spp == 0 {
+        return Err(usage("--spp must be at least 1"));
+    }
     Ok(())
 }
 
 fn render(args: RenderArgs) -> anyhow::Result<()> {
-    check_size(args.width, args.height)?;
-    if args.spp == 0 {
-        return Err(usage("--spp must be at least 1"));
-    }
+    check_image(args.width, args.height, args.spp)?;
     if args.samples_per_dispatch == 0 {
         return Err(usage("--samples-per-dispatch must be at least 1"));
     }
@@ -361,10 +361,7 @@ fn info() -> anyhow::Result<()> {
 }
 
 fn bench(args: BenchArgs) -> anyhow::Result<()> {
-    check_size(args.width, args.height)?;
-    if args.spp == 0 {
-        return Err(usage("--spp must be at least 1"));
-    }
+    check_image(args.width, args.height, args.spp)?;
     let ctx = context(&args.device)?;
     let scene = builtin::cornell_box();
     let scene_gpu = Arc::new(SceneGpu::upload(&ctx, &scene)?);
