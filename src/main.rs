@@ -235,7 +235,7 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
     let scene = load_scene(args.scene.as_deref())?;
 
     let ctx = context(&args.device)?;
-    let scene_gpu = Arc::new(SceneGpu::upload(&ctx, &scene).context("uploading the scene")?);
+    let scene_gpu = upload(&ctx, &scene)?;
     let settings = PathTracerSettings {
         width: args.width,
         height: args.height,
@@ -261,7 +261,7 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
         let secs = start.elapsed().as_secs_f64().max(1e-9);
         bar.set_message(format!(
             "{:.2} Msamples/s",
-            done as f64 * pixels / secs / 1e6
+            mega_rate(done as f64 * pixels, secs)
         ));
         bar.set_position(done as u64);
     })?;
@@ -290,8 +290,8 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
         args.height,
         args.spp,
         secs,
-        pixels * args.spp as f64 / secs / 1e6,
-        stats.rays as f64 / secs / 1e6,
+        mega_rate(pixels * args.spp as f64, secs),
+        mega_rate(stats.rays as f64, secs),
         if stats.invalid_samples > 0 {
             format!(", {} NaN/Inf samples discarded", stats.invalid_samples)
         } else {
@@ -304,6 +304,17 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
             .join(", ")
     );
     Ok(())
+}
+
+fn upload(ctx: &Arc<Context>, scene: &Scene) -> anyhow::Result<Arc<SceneGpu>> {
+    let scene_gpu = SceneGpu::upload(ctx, scene)
+        .with_context(|| format!("uploading scene '{}'", scene.name))?;
+    Ok(Arc::new(scene_gpu))
+}
+
+/// Millions of `count` per second.
+fn mega_rate(count: f64, secs: f64) -> f64 {
+    count / secs.max(1e-9) / 1e6
 }
 
 fn check_validation(ctx: &Context) -> anyhow::Result<()> {
@@ -364,7 +375,7 @@ fn bench(args: BenchArgs) -> anyhow::Result<()> {
     check_image(args.width, args.height, args.spp)?;
     let ctx = context(&args.device)?;
     let scene = builtin::cornell_box();
-    let scene_gpu = Arc::new(SceneGpu::upload(&ctx, &scene)?);
+    let scene_gpu = upload(&ctx, &scene)?;
     let settings = PathTracerSettings {
         width: args.width,
         height: args.height,
@@ -386,8 +397,8 @@ fn bench(args: BenchArgs) -> anyhow::Result<()> {
         args.height,
         args.spp,
         secs,
-        pixels * args.spp as f64 / secs / 1e6,
-        stats.rays as f64 / secs / 1e6,
+        mega_rate(pixels * args.spp as f64, secs),
+        mega_rate(stats.rays as f64, secs),
         stats.rays as f64 / (pixels * args.spp as f64)
     );
     check_validation(&ctx)

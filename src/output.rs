@@ -190,18 +190,30 @@ pub fn write_exr(
     );
     let image = Image::from_layer(layer);
     write_atomically(path, |out| {
-        image.write().to_buffered(out).map_err(|e| match e {
-            exr::error::Error::Io(source) => OutputError::Io {
-                path: path.to_owned(),
-                action: "writing",
-                source,
-            },
-            e => OutputError::Encode {
-                path: path.to_owned(),
-                source: e.into(),
-            },
-        })
+        image
+            .write()
+            .to_buffered(out)
+            .map_err(|e| exr_error(path, "writing", e))
     })
+}
+
+/// An exr-crate error as ours: I/O failures keep their io::Error; the rest are format errors.
+fn exr_error(path: &Path, action: &'static str, e: exr::error::Error) -> OutputError {
+    match e {
+        exr::error::Error::Io(source) => OutputError::Io {
+            path: path.to_owned(),
+            action,
+            source,
+        },
+        e if action == "reading" => OutputError::Decode {
+            path: path.to_owned(),
+            source: e.into(),
+        },
+        e => OutputError::Encode {
+            path: path.to_owned(),
+            source: e.into(),
+        },
+    }
 }
 
 /// Reads an EXR's first RGBA layer as f32 (rows top to bottom) and its vkrt.* attributes as strings.
@@ -219,17 +231,7 @@ pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<f32>, HashMap<String, Stri
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .map_err(|e| match e {
-            exr::error::Error::Io(source) => OutputError::Io {
-                path: path.to_owned(),
-                action: "reading",
-                source,
-            },
-            e => OutputError::Decode {
-                path: path.to_owned(),
-                source: e.into(),
-            },
-        })?;
+        .map_err(|e| exr_error(path, "reading", e))?;
     let layer = &image.layer_data;
     let mut attributes = HashMap::new();
     // Custom attributes of a single-part file may be filed as image- or layer-level; take both.

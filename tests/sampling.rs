@@ -7,7 +7,7 @@ mod common;
 use ash::vk;
 use std::f64::consts::PI;
 use std::sync::Arc;
-use vkrt::gpu::commands::{memory_barrier, one_shot};
+use vkrt::gpu::commands::{memory_barrier, one_shot, Access};
 use vkrt::gpu::descriptors::DescriptorSet;
 use vkrt::gpu::memory::{Buffer, Location};
 use vkrt::gpu::pipeline::ComputePipeline;
@@ -57,14 +57,7 @@ fn draw(ctx: &Arc<Context>, routine: u32, seed: u32) -> Vec<[f32; 4]> {
             bytemuck::cast_slice(&params),
         );
         ctx.device.cmd_dispatch(cmd, N.div_ceil(64), 1, 1);
-        memory_barrier(
-            ctx,
-            cmd,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::HOST,
-            vk::AccessFlags::HOST_READ,
-        );
+        memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
     })
     .expect("dispatch");
     buffer.read(0, N as usize).expect("read")

@@ -1,6 +1,6 @@
 //! Bottom- and top-level acceleration structures: building, and compaction of BLASes.
 
-use super::commands::{memory_barrier, Recorder};
+use super::commands::{memory_barrier, Access, Recorder};
 use super::context::Context;
 use super::error::{GpuResult, VkContext};
 use super::memory::{upload_buffer, Buffer, Location};
@@ -202,24 +202,10 @@ pub fn build_blases(
         unsafe {
             ctx.device.cmd_reset_query_pool(cmd, query_pool, 0, count);
             // Geometry came from transfers in earlier submissions.
-            memory_barrier(
-                ctx,
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
-                vk::AccessFlags::SHADER_READ,
-            );
+            memory_barrier(ctx, cmd, Access::TRANSFER_WRITE, Access::AS_BUILD_INPUT);
             ctx.accel
                 .cmd_build_acceleration_structures(cmd, &infos, &range_refs);
-            memory_barrier(
-                ctx,
-                cmd,
-                vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
-                vk::AccessFlags::ACCELERATION_STRUCTURE_WRITE_KHR,
-                vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
-                vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR,
-            );
+            memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, Access::AS_BUILD_READ);
             let handles: Vec<_> = structures.iter().map(|s| s.raw).collect();
             ctx.accel.cmd_write_acceleration_structures_properties(
                 cmd,
@@ -246,14 +232,7 @@ pub fn build_blases(
         let mut compact = Vec::with_capacity(structures.len());
         let cmd = rec.begin()?;
         // A fence makes the builds' writes available to the host only; the copies need a barrier.
-        memory_barrier(
-            ctx,
-            cmd,
-            vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
-            vk::AccessFlags::ACCELERATION_STRUCTURE_WRITE_KHR,
-            vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
-            vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR,
-        );
+        memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, Access::AS_BUILD_READ);
         for (i, s) in structures.iter().enumerate() {
             let name = names.get(i).cloned().unwrap_or_else(|| format!("blas {i}"));
             let c = create_structure(
@@ -366,11 +345,8 @@ pub fn build_tlas(
         memory_barrier(
             ctx,
             cmd,
-            vk::PipelineStageFlags::TRANSFER
-                | vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
-            vk::AccessFlags::TRANSFER_WRITE | vk::AccessFlags::ACCELERATION_STRUCTURE_WRITE_KHR,
-            vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
-            vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR | vk::AccessFlags::SHADER_READ,
+            Access::TRANSFER_WRITE.and(Access::AS_BUILD_WRITE),
+            Access::AS_BUILD_READ.and(Access::AS_BUILD_INPUT),
         );
         ctx.accel.cmd_build_acceleration_structures(
             cmd,

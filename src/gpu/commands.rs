@@ -124,24 +124,82 @@ pub fn one_shot(ctx: &Arc<Context>, f: impl FnOnce(vk::CommandBuffer)) -> GpuRes
     rec.submit_and_wait()
 }
 
-/// A global memory barrier between two stages, for the places where per-resource barriers buy nothing.
-pub fn memory_barrier(
-    ctx: &Context,
-    cmd: vk::CommandBuffer,
-    src_stage: vk::PipelineStageFlags,
-    src_access: vk::AccessFlags,
-    dst_stage: vk::PipelineStageFlags,
-    dst_access: vk::AccessFlags,
-) {
+/// One side of a barrier: pipeline stages and the memory accesses made there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Access {
+    pub stage: vk::PipelineStageFlags,
+    pub access: vk::AccessFlags,
+}
+
+impl Access {
+    pub const fn new(stage: vk::PipelineStageFlags, access: vk::AccessFlags) -> Access {
+        Access { stage, access }
+    }
+
+    /// Both sides together (for example "after any compute write or transfer write").
+    pub const fn and(self, other: Access) -> Access {
+        Access {
+            stage: vk::PipelineStageFlags::from_raw(self.stage.as_raw() | other.stage.as_raw()),
+            access: vk::AccessFlags::from_raw(self.access.as_raw() | other.access.as_raw()),
+        }
+    }
+
+    /// Every write by any earlier command, including earlier submissions on the queue.
+    pub const ANY_WRITE: Access = Access::new(
+        vk::PipelineStageFlags::ALL_COMMANDS,
+        vk::AccessFlags::MEMORY_WRITE,
+    );
+    pub const HOST_READ: Access =
+        Access::new(vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
+    pub const TRANSFER_READ: Access = Access::new(
+        vk::PipelineStageFlags::TRANSFER,
+        vk::AccessFlags::TRANSFER_READ,
+    );
+    pub const TRANSFER_WRITE: Access = Access::new(
+        vk::PipelineStageFlags::TRANSFER,
+        vk::AccessFlags::TRANSFER_WRITE,
+    );
+    pub const COMPUTE_WRITE: Access = Access::new(
+        vk::PipelineStageFlags::COMPUTE_SHADER,
+        vk::AccessFlags::SHADER_WRITE,
+    );
+    pub const COMPUTE_READ_WRITE: Access = Access::new(
+        vk::PipelineStageFlags::COMPUTE_SHADER,
+        vk::AccessFlags::from_raw(
+            vk::AccessFlags::SHADER_READ.as_raw() | vk::AccessFlags::SHADER_WRITE.as_raw(),
+        ),
+    );
+    /// Ray queries read acceleration structures through their own access type.
+    pub const COMPUTE_RAY_QUERY: Access = Access::new(
+        vk::PipelineStageFlags::COMPUTE_SHADER,
+        vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR,
+    );
+    pub const AS_BUILD_WRITE: Access = Access::new(
+        vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+        vk::AccessFlags::ACCELERATION_STRUCTURE_WRITE_KHR,
+    );
+    pub const AS_BUILD_READ: Access = Access::new(
+        vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+        vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR,
+    );
+    /// A build reading its vertex, index or instance buffers.
+    pub const AS_BUILD_INPUT: Access = Access::new(
+        vk::PipelineStageFlags::ACCELERATION_STRUCTURE_BUILD_KHR,
+        vk::AccessFlags::SHADER_READ,
+    );
+}
+
+/// A global memory barrier: everything in `src` happens and is visible before anything in `dst`.
+pub fn memory_barrier(ctx: &Context, cmd: vk::CommandBuffer, src: Access, dst: Access) {
     let barrier = [vk::MemoryBarrier::default()
-        .src_access_mask(src_access)
-        .dst_access_mask(dst_access)];
+        .src_access_mask(src.access)
+        .dst_access_mask(dst.access)];
     // SAFETY: recording command buffer.
     unsafe {
         ctx.device.cmd_pipeline_barrier(
             cmd,
-            src_stage,
-            dst_stage,
+            src.stage,
+            dst.stage,
             vk::DependencyFlags::empty(),
             &barrier,
             &[],
@@ -150,24 +208,21 @@ pub fn memory_barrier(
     };
 }
 
-/// Transitions a whole colour image between layouts.
-#[allow(clippy::too_many_arguments)]
+/// A whole colour image's layout transition, ordered between `src` and `dst`.
 pub fn image_barrier(
     ctx: &Context,
     cmd: vk::CommandBuffer,
     image: vk::Image,
     old: vk::ImageLayout,
     new: vk::ImageLayout,
-    src_stage: vk::PipelineStageFlags,
-    src_access: vk::AccessFlags,
-    dst_stage: vk::PipelineStageFlags,
-    dst_access: vk::AccessFlags,
+    src: Access,
+    dst: Access,
 ) {
     let barrier = [vk::ImageMemoryBarrier::default()
         .old_layout(old)
         .new_layout(new)
-        .src_access_mask(src_access)
-        .dst_access_mask(dst_access)
+        .src_access_mask(src.access)
+        .dst_access_mask(dst.access)
         .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(image)
@@ -176,8 +231,8 @@ pub fn image_barrier(
     unsafe {
         ctx.device.cmd_pipeline_barrier(
             cmd,
-            src_stage,
-            dst_stage,
+            src.stage,
+            dst.stage,
             vk::DependencyFlags::empty(),
             &[],
             &[],

@@ -3,7 +3,7 @@
 
 use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats};
 use super::scene_gpu::SceneGpu;
-use crate::gpu::commands::{image_barrier, memory_barrier, Recorder};
+use crate::gpu::commands::{image_barrier, memory_barrier, Access, Recorder};
 use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::memory::{Buffer, Image, Location};
 use crate::gpu::pipeline::ComputePipeline;
@@ -192,17 +192,15 @@ impl PathTracer {
         let ctx = &self.ctx;
         let cmd = self.recorder.begin()?;
         let image = self.accumulation.raw;
+        // After any earlier render or readback of this image (a reset mid-session).
         image_barrier(
             ctx,
             cmd,
             image,
             vk::ImageLayout::UNDEFINED,
             vk::ImageLayout::GENERAL,
-            // After any earlier render or readback of this image (a reset mid-session).
-            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
+            Access::COMPUTE_WRITE.and(Access::TRANSFER_WRITE),
+            Access::TRANSFER_WRITE,
         );
         let clear = vk::ClearColorValue { float32: [0.0; 4] };
         // SAFETY: the image is in GENERAL layout with TRANSFER_DST usage.
@@ -278,26 +276,15 @@ impl PathTracer {
         // SAFETY: all bound objects live as long as self; barriers order every access below.
         unsafe {
             // The previous submission's atomics on the counters finish before they are zeroed.
-            memory_barrier(
-                ctx,
-                cmd,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_WRITE,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
-            );
+            memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::TRANSFER_WRITE);
             device.cmd_fill_buffer(cmd, self.stats.raw, 0, vk::WHOLE_SIZE, 0);
             // Uploads, AS builds and the previous submission's writes are visible to this one.
+            // Ray queries read the TLAS through the acceleration-structure access type.
             memory_barrier(
                 ctx,
                 cmd,
-                vk::PipelineStageFlags::ALL_COMMANDS,
-                vk::AccessFlags::MEMORY_WRITE,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                // Ray queries read the TLAS through the acceleration-structure access type.
-                vk::AccessFlags::SHADER_READ
-                    | vk::AccessFlags::SHADER_WRITE
-                    | vk::AccessFlags::ACCELERATION_STRUCTURE_READ_KHR,
+                Access::ANY_WRITE,
+                Access::COMPUTE_READ_WRITE.and(Access::COMPUTE_RAY_QUERY),
             );
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline.raw);
             device.cmd_bind_descriptor_sets(
@@ -326,14 +313,7 @@ impl PathTracer {
             unsafe {
                 if d > 0 {
                     // Each dispatch reads the running mean the previous one wrote.
-                    memory_barrier(
-                        ctx,
-                        cmd,
-                        vk::PipelineStageFlags::COMPUTE_SHADER,
-                        vk::AccessFlags::SHADER_WRITE,
-                        vk::PipelineStageFlags::COMPUTE_SHADER,
-                        vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-                    );
+                    memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::COMPUTE_READ_WRITE);
                 }
                 device.cmd_push_constants(
                     cmd,
@@ -346,14 +326,7 @@ impl PathTracer {
             }
             added += n;
         }
-        memory_barrier(
-            ctx,
-            cmd,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::HOST,
-            vk::AccessFlags::HOST_READ,
-        );
+        memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
         self.recorder.submit_and_wait()?;
         Ok(added)
     }
@@ -389,10 +362,8 @@ impl PathTracer {
             image,
             vk::ImageLayout::GENERAL,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_READ,
+            Access::COMPUTE_WRITE.and(Access::TRANSFER_WRITE),
+            Access::TRANSFER_READ,
         );
         let region = [vk::BufferImageCopy::default()
             .image_subresource(
@@ -424,19 +395,10 @@ impl PathTracer {
             image,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             vk::ImageLayout::GENERAL,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_READ,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+            Access::TRANSFER_READ,
+            Access::COMPUTE_READ_WRITE,
         );
-        memory_barrier(
-            ctx,
-            cmd,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::HOST,
-            vk::AccessFlags::HOST_READ,
-        );
+        memory_barrier(ctx, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);
         self.recorder.submit_and_wait()?;
         self.readback.read(0, (w * h * 4) as usize)
     }
