@@ -25,7 +25,7 @@ impl Drop for AccelerationStructure {
     }
 }
 
-/// One mesh's triangles, already on the GPU: positions are the first 3 floats of each vertex.
+/// One geometry's triangles, already on the GPU: positions are the first 3 floats of each vertex.
 #[derive(Clone, Copy, Debug)]
 pub struct TriangleGeometry {
     pub vertex_address: vk::DeviceAddress,
@@ -33,6 +33,9 @@ pub struct TriangleGeometry {
     pub vertex_count: u32,
     pub index_address: vk::DeviceAddress,
     pub triangle_count: u32,
+    /// False when some rays may pass through (alpha-masked): traversal then reports candidates to
+    /// the shader (ray-query candidate loop or any-hit shader) instead of committing at once.
+    pub opaque: bool,
 }
 
 /// A TLAS instance: `transform` is the top 3 rows of world-from-object, row-major.
@@ -110,13 +113,19 @@ fn triangles(g: &TriangleGeometry) -> vk::AccelerationStructureGeometryKHR<'stat
     vk::AccelerationStructureGeometryKHR::default()
         .geometry_type(vk::GeometryTypeKHR::TRIANGLES)
         .geometry(vk::AccelerationStructureGeometryDataKHR { triangles: tri })
-        .flags(vk::GeometryFlagsKHR::OPAQUE)
+        .flags(if g.opaque {
+            vk::GeometryFlagsKHR::OPAQUE
+        } else {
+            // Any-hit must run once per candidate: stochastic alpha must not be tested twice.
+            vk::GeometryFlagsKHR::NO_DUPLICATE_ANY_HIT_INVOCATION
+        })
 }
 
-/// Builds one BLAS per geometry in a single submission, then compacts them in a second one.
+/// Builds one BLAS per entry of `geometries` (each a list of geometries, whose order is the
+/// geometry index shaders see) in a single submission, then compacts them in a second one.
 pub fn build_blases(
     ctx: &Arc<Context>,
-    geometries: &[TriangleGeometry],
+    geometries: &[Vec<TriangleGeometry>],
     names: &[String],
 ) -> GpuResult<Vec<AccelerationStructure>> {
     if geometries.is_empty() {
@@ -124,8 +133,10 @@ pub fn build_blases(
     }
     let flags = vk::BuildAccelerationStructureFlagsKHR::PREFER_FAST_TRACE
         | vk::BuildAccelerationStructureFlagsKHR::ALLOW_COMPACTION;
-    let geoms: Vec<[vk::AccelerationStructureGeometryKHR; 1]> =
-        geometries.iter().map(|g| [triangles(g)]).collect();
+    let geoms: Vec<Vec<vk::AccelerationStructureGeometryKHR>> = geometries
+        .iter()
+        .map(|list| list.iter().map(triangles).collect())
+        .collect();
     let scratch_align = ctx.limits.min_scratch_alignment;
 
     let mut structures = Vec::with_capacity(geometries.len());
@@ -143,7 +154,7 @@ pub fn build_blases(
             ctx.accel.get_acceleration_structure_build_sizes(
                 vk::AccelerationStructureBuildTypeKHR::DEVICE,
                 &info,
-                &[g.triangle_count],
+                &g.iter().map(|g| g.triangle_count).collect::<Vec<_>>(),
                 &mut sizes,
             )
         };
@@ -189,11 +200,15 @@ pub fn build_blases(
                     })
             })
             .collect();
-        let ranges: Vec<[vk::AccelerationStructureBuildRangeInfoKHR; 1]> = geometries
+        let ranges: Vec<Vec<vk::AccelerationStructureBuildRangeInfoKHR>> = geometries
             .iter()
-            .map(|g| {
-                [vk::AccelerationStructureBuildRangeInfoKHR::default()
-                    .primitive_count(g.triangle_count)]
+            .map(|list| {
+                list.iter()
+                    .map(|g| {
+                        vk::AccelerationStructureBuildRangeInfoKHR::default()
+                            .primitive_count(g.triangle_count)
+                    })
+                    .collect()
             })
             .collect();
         let range_refs: Vec<&[vk::AccelerationStructureBuildRangeInfoKHR]> =

@@ -112,7 +112,10 @@ impl PathTracer {
         )?;
         let constants = CameraConstants {
             world_from_camera: camera.transform.to_cols_array(),
-            tan_half_fov_y: (camera.yfov * 0.5).tan(),
+            tan_half_fov_y: match camera.projection {
+                crate::scene::Projection::Perspective { yfov, .. } => (yfov * 0.5).tan(),
+                crate::scene::Projection::Orthographic { .. } => 1.0,
+            },
             aspect: w as f32 / h as f32,
             width: w,
             height: h,

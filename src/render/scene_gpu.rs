@@ -66,19 +66,24 @@ impl SceneGpu {
 
         let mut vertices = Vec::new();
         let mut indices = Vec::new();
-        let mut mesh_ranges = Vec::with_capacity(scene.meshes.len());
+        // Per mesh, per primitive: (first index, vertex offset).
+        let mut prim_ranges: Vec<Vec<(u32, u32)>> = Vec::with_capacity(scene.meshes.len());
         for mesh in &scene.meshes {
-            let vertex_offset = vertices.len() as u32;
-            let first_index = indices.len() as u32;
-            for (i, p) in mesh.positions.iter().enumerate() {
-                let n = mesh.normals.get(i).copied().unwrap_or(glam::Vec3::ZERO);
-                vertices.push(GpuVertex {
-                    position_u: [p.x, p.y, p.z, 0.0],
-                    normal_v: [n.x, n.y, n.z, 0.0],
-                });
+            let mut ranges = Vec::with_capacity(mesh.primitives.len());
+            for prim in &mesh.primitives {
+                let vertex_offset = vertices.len() as u32;
+                let first_index = indices.len() as u32;
+                for (i, p) in prim.positions.iter().enumerate() {
+                    let n = prim.normals.get(i).copied().unwrap_or(glam::Vec3::ZERO);
+                    vertices.push(GpuVertex {
+                        position_u: [p.x, p.y, p.z, 0.0],
+                        normal_v: [n.x, n.y, n.z, 0.0],
+                    });
+                }
+                indices.extend_from_slice(&prim.indices);
+                ranges.push((first_index, vertex_offset));
             }
-            indices.extend_from_slice(&mesh.indices);
-            mesh_ranges.push((first_index, vertex_offset));
+            prim_ranges.push(ranges);
         }
         let geometry_usage = vk::BufferUsageFlags::STORAGE_BUFFER
             | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
@@ -87,16 +92,23 @@ impl SceneGpu {
         let index_buffer = upload_buffer(ctx, &indices, geometry_usage, "scene indices")?;
 
         let stride = std::mem::size_of::<GpuVertex>() as u64;
-        let geometries: Vec<TriangleGeometry> = scene
+        let geometries: Vec<Vec<TriangleGeometry>> = scene
             .meshes
             .iter()
-            .zip(&mesh_ranges)
-            .map(|(mesh, &(first_index, vertex_offset))| TriangleGeometry {
-                vertex_address: vertex_buffer.address + vertex_offset as u64 * stride,
-                vertex_stride: stride,
-                vertex_count: mesh.positions.len() as u32,
-                index_address: index_buffer.address + first_index as u64 * 4,
-                triangle_count: mesh.triangle_count() as u32,
+            .zip(&prim_ranges)
+            .map(|(mesh, ranges)| {
+                mesh.primitives
+                    .iter()
+                    .zip(ranges)
+                    .map(|(prim, &(first_index, vertex_offset))| TriangleGeometry {
+                        vertex_address: vertex_buffer.address + vertex_offset as u64 * stride,
+                        vertex_stride: stride,
+                        vertex_count: prim.positions.len() as u32,
+                        index_address: index_buffer.address + first_index as u64 * 4,
+                        triangle_count: prim.triangle_count() as u32,
+                        opaque: !scene.materials[prim.material as usize].is_cutout(),
+                    })
+                    .collect()
             })
             .collect();
         let names: Vec<String> = scene
@@ -107,24 +119,21 @@ impl SceneGpu {
         let blases = accel::build_blases(ctx, &geometries, &names)?;
 
         let mut tlas_instances = Vec::with_capacity(scene.instances.len());
-        let mut instance_data = Vec::with_capacity(scene.instances.len());
-        for (i, inst) in scene.instances.iter().enumerate() {
+        let mut instance_data = Vec::new();
+        for inst in &scene.instances {
             let mesh = &scene.meshes[inst.mesh as usize];
-            if mesh.triangle_count() == 0 {
-                continue;
-            }
-            let (first_index, vertex_offset) = mesh_ranges[inst.mesh as usize];
             let custom_index = instance_data.len() as u32;
-            instance_data.push(GpuInstance {
-                first_index,
-                vertex_offset,
-                material: mesh.material,
-                light_offset: light_set
-                    .instance_offset
-                    .get(i)
-                    .copied()
-                    .unwrap_or(u32::MAX),
-            });
+            for (prim, &(first_index, vertex_offset)) in
+                mesh.primitives.iter().zip(&prim_ranges[inst.mesh as usize])
+            {
+                let row = instance_data.len();
+                instance_data.push(GpuInstance {
+                    first_index,
+                    vertex_offset,
+                    material: prim.material,
+                    light_offset: light_set.geometry_offset[row],
+                });
+            }
             tlas_instances.push(accel::Instance {
                 transform: transform_3x4(&inst.transform),
                 custom_index,
@@ -138,7 +147,7 @@ impl SceneGpu {
             .materials
             .iter()
             .map(|m| GpuMaterial {
-                base_color: [m.base_color.x, m.base_color.y, m.base_color.z, 1.0],
+                base_color: m.base_color.to_array(),
                 emission: [m.emission.x, m.emission.y, m.emission.z, 0.0],
             })
             .collect();

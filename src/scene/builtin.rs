@@ -3,7 +3,7 @@
 
 use glam::{Mat4, Vec3};
 
-use super::{Camera, Instance, Material, Mesh, Scene};
+use super::{Camera, Instance, Material, Mesh, Primitive, Scene};
 
 /// The names `by_name` accepts.
 pub const NAMES: &[&str] = &["cornell", "furnace", "lit_plane"];
@@ -21,16 +21,17 @@ pub fn by_name(name: &str) -> Option<Scene> {
 /// Collects quads into one mesh, orienting each by the direction its front face must point to, so
 /// the scene code states intent ("faces into the box") instead of hand-ordered corners.
 struct MeshBuilder {
-    mesh: Mesh,
+    name: String,
+    mesh: Primitive,
 }
 
 impl MeshBuilder {
     fn new(name: &str, material: u32) -> Self {
         Self {
-            mesh: Mesh {
-                name: name.into(),
+            name: name.into(),
+            mesh: Primitive {
                 material,
-                ..Mesh::default()
+                ..Primitive::default()
             },
         }
     }
@@ -78,7 +79,7 @@ impl MeshBuilder {
     }
 
     fn build(&mut self) -> Mesh {
-        std::mem::take(&mut self.mesh)
+        Mesh::single(&self.name, std::mem::take(&mut self.mesh))
     }
 }
 
@@ -172,22 +173,22 @@ pub fn cornell_box() -> Scene {
     let instances = identity_instances(&meshes);
     // The measured camera: 35 mm lens on a 25 mm film, 800 mm in front of the opening.
     let yfov = 2.0 * (12.5f32 / 35.0).atan();
-    Scene {
-        name: "cornell".into(),
+    Scene::new(
+        "cornell",
         meshes,
-        materials: vec![
+        vec![
             Material::diffuse("white", Vec3::splat(0.73)),
             Material::diffuse("red", Vec3::new(0.63, 0.065, 0.05)),
             Material::diffuse("green", Vec3::new(0.14, 0.45, 0.091)),
             Material::emitter("light", Vec3::splat(0.78), Vec3::new(17.0, 12.0, 4.0)),
         ],
         instances,
-        camera: Camera::look_at(
+        Camera::look_at(
             Vec3::new(0.0, 0.5 * HEIGHT, HALF + 800.0 / 555.0),
             Vec3::new(0.0, 0.5 * HEIGHT, 0.0),
             yfov,
         ),
-    }
+    )
 }
 
 /// A watertight icosphere (level 3: 1280 triangles) of radius 1 around the origin, every triangle
@@ -276,25 +277,27 @@ fn inward_icosphere(levels: u32) -> (Vec<Vec3>, Vec<u32>) {
 /// at path depth d), whatever the geometry's tessellation.
 pub fn furnace_sphere(emission: f32, albedo: f32) -> Scene {
     let (positions, indices) = inward_icosphere(3);
-    let mesh = Mesh {
-        name: "sphere".into(),
-        positions,
-        normals: vec![],
-        indices,
-        material: 0,
-    };
+    let mesh = Mesh::single(
+        "sphere",
+        Primitive {
+            positions,
+            indices,
+            material: 0,
+            ..Primitive::default()
+        },
+    );
     let meshes = vec![mesh];
-    Scene {
-        name: "furnace".into(),
-        instances: identity_instances(&meshes),
-        meshes,
-        materials: vec![Material::emitter(
+    Scene::new(
+        "furnace",
+        meshes.clone(),
+        vec![Material::emitter(
             "furnace",
             Vec3::splat(albedo),
             Vec3::splat(emission),
         )],
-        camera: Camera::look_at(Vec3::ZERO, -Vec3::Z, 90f32.to_radians()),
-    }
+        identity_instances(&meshes),
+        Camera::look_at(Vec3::ZERO, -Vec3::Z, 90f32.to_radians()),
+    )
 }
 
 /// A 20 m diffuse floor at y = 0 under a square light of side 2 `light_half_size`, centred at
@@ -316,20 +319,21 @@ pub fn lit_plane(
         .horizontal_square(light_half_size, height, !light_faces_down)
         .build();
     let meshes = vec![floor, light];
-    Scene {
-        name: "lit_plane".into(),
-        instances: identity_instances(&meshes),
+    let instances = identity_instances(&meshes);
+    Scene::new(
+        "lit_plane",
         meshes,
-        materials: vec![
+        vec![
             Material::diffuse("floor", Vec3::splat(albedo)),
             Material::emitter("light", Vec3::ZERO, Vec3::splat(radiance)),
         ],
-        camera: Camera::look_at(
+        instances,
+        Camera::look_at(
             Vec3::new(0.0, 0.5 * height, 0.0),
             Vec3::ZERO,
             0.5f32.to_radians(),
         ),
-    }
+    )
 }
 
 /// Irradiance directly below the centre of a uniformly emitting square (radiance L, half side s)
@@ -353,7 +357,7 @@ mod tests {
     use std::collections::HashMap;
 
     fn triangles(scene: &Scene, mesh: usize) -> Vec<[Vec3; 3]> {
-        let m = &scene.meshes[mesh];
+        let m = &scene.meshes[mesh].primitives[0];
         (0..m.triangle_count()).map(|t| m.triangle(t)).collect()
     }
 
@@ -422,14 +426,14 @@ mod tests {
                 .all(|p| (p.y - 0.999).abs() < 1e-6 && p.x.abs() <= 0.125 && p.z.abs() <= 0.125));
         }
         let lights = LightSet::collect(&s);
-        assert_eq!(lights.instance_offset, [u32::MAX, u32::MAX, u32::MAX, 0]);
+        assert_eq!(lights.geometry_offset, [u32::MAX, u32::MAX, u32::MAX, 0]);
         assert!((lights.triangles.iter().map(|t| t.area).sum::<f32>() - 0.0625).abs() < 1e-6);
     }
 
     #[test]
     fn cornell_blocks_stand_inside_the_box() {
         let s = cornell_box();
-        let white = &s.meshes[0];
+        let white = &s.meshes[0].primitives[0];
         for p in &white.positions {
             assert!(p.x.abs() <= 0.5 && p.z.abs() <= 0.5 && (0.0..=1.0).contains(&p.y));
         }
@@ -446,9 +450,9 @@ mod tests {
     #[test]
     fn cornell_camera_sees_the_whole_box() {
         let s = cornell_box();
-        assert!((s.camera.yfov.to_degrees() - 39.3).abs() < 0.05);
+        assert!((s.camera.yfov().to_degrees() - 39.3).abs() < 0.05);
         let view = s.camera.transform.inverse();
-        let tan = (0.5 * s.camera.yfov).tan();
+        let tan = (0.5 * s.camera.yfov()).tan();
         for x in [-0.5, 0.5] {
             for y in [0.0, 1.0] {
                 for z in [-0.5, 0.5] {
@@ -478,7 +482,7 @@ mod tests {
     #[test]
     fn furnace_sphere_is_closed_and_faces_inward() {
         let s = furnace_sphere(1.0, 0.5);
-        let m = &s.meshes[0];
+        let m = &s.meshes[0].primitives[0];
         assert_eq!(m.triangle_count(), 1280);
         for p in &m.positions {
             assert!((p.length() - 1.0).abs() < 1e-6);
@@ -518,7 +522,7 @@ mod tests {
             .transform
             .transform_point3(Vec3::ZERO)
             .abs_diff_eq(Vec3::ZERO, 1e-6));
-        assert!((s.camera.yfov - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+        assert!((s.camera.yfov() - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use std::f32::consts::PI;
 
 use glam::Vec3;
 
-use super::Scene;
+use super::{texture, PunctualKind, PunctualLight, Scene};
 
 /// Rec.709 / sRGB luminance of a linear colour.
 pub fn luminance(c: Vec3) -> f32 {
@@ -106,21 +106,23 @@ pub struct LightTriangle {
     pub p0: Vec3,
     pub p1: Vec3,
     pub p2: Vec3,
-    /// Emitted radiance, linear Rec.709.
+    /// Emitted radiance factor, linear Rec.709 (an emissive texture multiplies it on the GPU).
     pub emission: Vec3,
     /// World-space area in square metres.
     pub area: f32,
+    /// Row of the GPU geometry table (instance x primitive) and triangle within the primitive, so
+    /// the shader can find the triangle's texture coordinates.
+    pub geometry: u32,
+    pub primitive: u32,
+    /// The mean of the emissive texture over the triangle, estimated at seven points (1 without a
+    /// texture): it scales the power used for selection, so black texels cost no light samples.
+    pub texture_scale: f32,
 }
 
 impl LightTriangle {
     /// Emitted power of a one-sided Lambertian emitter, as a luminance: L * A * PI.
     pub fn power(&self) -> f32 {
-        let mut l = luminance(self.emission);
-        // Rec.709 weights are positive, so this only guards a colour whose luminance cancels out.
-        if l <= 0.0 && self.emission.max_element() > 0.0 {
-            l = self.emission.max_element();
-        }
-        l * self.area * PI
+        selection_luminance(self.emission) * self.texture_scale * self.area * PI
     }
 
     /// Unit geometric normal of the emitting side (zero for a degenerate triangle).
@@ -131,56 +133,138 @@ impl LightTriangle {
     }
 }
 
-/// Every emissive triangle of a scene and the table that picks among them.
+/// Luminance for light selection; Rec.709 weights are positive, so the fallback only guards a
+/// colour whose luminance cancels out.
+fn selection_luminance(c: Vec3) -> f32 {
+    let l = luminance(c);
+    if l <= 0.0 && c.max_element() > 0.0 {
+        c.max_element()
+    } else {
+        l.max(0.0)
+    }
+}
+
+/// What one entry of the GPU light table is. The numbers are the shader's (lib/lights.glsl).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightKind {
+    Triangle = 0,
+    Point = 1,
+    Spot = 2,
+    Directional = 3,
+    Environment = 4,
+}
+
+/// Every light of a scene, in the order of the GPU light table: emissive triangles, then punctual
+/// lights, then the environment. One alias table picks among all of them by power.
 #[derive(Clone, Debug, Default)]
 pub struct LightSet {
     pub triangles: Vec<LightTriangle>,
-    /// None when no triangle emits any power (no lights, or only degenerate ones).
+    pub punctual: Vec<PunctualLight>,
+    /// Index of the environment's entry, when the scene has one that emits.
+    pub environment: Option<u32>,
+    /// None when nothing emits any power.
     pub table: Option<AliasTable>,
-    /// Per instance: the light index of its first triangle, or u32::MAX if it does not emit. A hit on
-    /// an emissive triangle finds its light as instance_offset[instance] + primitive_id, which is
-    /// why every triangle of an emissive mesh is listed, zero-area ones included (with weight 0).
-    pub instance_offset: Vec<u32>,
-    /// Sum of the triangles' powers.
+    /// Per GPU geometry row (instances in order, each mesh's primitives in order): the light index
+    /// of the row's triangle 0, or u32::MAX if it does not emit. A hit on an emissive triangle
+    /// finds its light as geometry_offset[row] + primitive_id, which is why every triangle of an
+    /// emissive primitive is listed, zero-area ones included (with weight 0).
+    pub geometry_offset: Vec<u32>,
+    /// Sum of the entries' powers.
     pub total_power: f32,
+    /// Radius of the scene's bounding sphere: directional and environment light power is the flux
+    /// through a disc of this radius.
+    pub scene_radius: f32,
+    pub scene_centre: Vec3,
+}
+
+/// Flux through a disc of radius r from irradiance e: the power of a distant light for selection.
+fn distant_power(e: f32, r: f32) -> f32 {
+    PI * r * r * e
 }
 
 impl LightSet {
+    pub fn len(&self) -> usize {
+        self.triangles.len() + self.punctual.len() + usize::from(self.environment.is_some())
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     pub fn collect(scene: &Scene) -> LightSet {
+        let (lo, hi) = scene.bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+        let scene_centre = 0.5 * (lo + hi);
+        let scene_radius = (0.5 * (hi - lo).length()).max(1e-3);
+
         let mut triangles = Vec::new();
-        let mut instance_offset = Vec::with_capacity(scene.instances.len());
+        let mut geometry_offset = Vec::new();
         for inst in &scene.instances {
-            let mesh = &scene.meshes[inst.mesh as usize];
-            let material = &scene.materials[mesh.material as usize];
-            if !material.is_emissive() {
-                instance_offset.push(u32::MAX);
-                continue;
-            }
-            instance_offset.push(triangles.len() as u32);
             // A mirroring transform turns object-space CCW into world-space CW; the emitting side
             // is still the object's front side (glTF), so swap two vertices to keep the
             // world-space cross product pointing out of it.
             let mirrored = inst.transform.determinant() < 0.0;
-            for t in 0..mesh.triangle_count() {
-                let [a, b, c] = mesh.triangle(t).map(|p| inst.transform.transform_point3(p));
-                let (p1, p2) = if mirrored { (c, b) } else { (b, c) };
-                let area = 0.5 * (p1 - a).cross(p2 - a).length();
-                triangles.push(LightTriangle {
-                    p0: a,
-                    p1,
-                    p2,
-                    emission: material.emission,
-                    area,
-                });
+            for prim in &scene.meshes[inst.mesh as usize].primitives {
+                let geometry = geometry_offset.len() as u32;
+                let material = &scene.materials[prim.material as usize];
+                if !material.is_emissive() {
+                    geometry_offset.push(u32::MAX);
+                    continue;
+                }
+                geometry_offset.push(triangles.len() as u32);
+                for t in 0..prim.triangle_count() {
+                    let [a, b, c] = prim.triangle(t).map(|p| inst.transform.transform_point3(p));
+                    let (p1, p2) = if mirrored { (c, b) } else { (b, c) };
+                    let area = 0.5 * (p1 - a).cross(p2 - a).length();
+                    let texture_scale = match &material.emissive_texture {
+                        Some(r) => {
+                            texture::mean_over_triangle(scene, r, &prim.triangle_uv(t, r.tex_coord))
+                        }
+                        None => 1.0,
+                    };
+                    triangles.push(LightTriangle {
+                        p0: a,
+                        p1,
+                        p2,
+                        emission: material.emission,
+                        area,
+                        geometry,
+                        primitive: t as u32,
+                        texture_scale,
+                    });
+                }
             }
         }
-        let weights: Vec<f32> = triangles.iter().map(LightTriangle::power).collect();
+
+        let mut weights: Vec<f32> = triangles.iter().map(LightTriangle::power).collect();
+        for l in &scene.lights {
+            let i = selection_luminance(l.intensity);
+            weights.push(match l.kind {
+                PunctualKind::Point => 4.0 * PI * i,
+                // The cone's solid angle, counting the smooth falloff as half in (pbrt's estimate).
+                PunctualKind::Spot {
+                    inner_cone,
+                    outer_cone,
+                } => 2.0 * PI * (1.0 - 0.5 * (inner_cone.cos() + outer_cone.cos())) * i,
+                PunctualKind::Directional => distant_power(i, scene_radius),
+            });
+        }
+        let mut environment = None;
+        let env_mean = selection_luminance(scene.environment.mean_radiance());
+        if env_mean > 0.0 {
+            environment = Some(weights.len() as u32);
+            // Irradiance from a uniform sky is PI L on each side; pbrt counts the whole sphere.
+            weights.push(distant_power(4.0 * PI * env_mean, scene_radius));
+        }
         let total_power = weights.iter().map(|&w| f64::from(w)).sum::<f64>() as f32;
         LightSet {
             table: AliasTable::new(&weights),
             triangles,
-            instance_offset,
+            punctual: scene.lights.clone(),
+            environment,
+            geometry_offset,
             total_power,
+            scene_radius,
+            scene_centre,
         }
     }
 }
@@ -188,7 +272,7 @@ impl LightSet {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{Camera, Instance, Material, Mesh};
+    use crate::scene::{Camera, Instance, Material, Mesh, Primitive};
     use crate::stats::{chi_square_p, gamma_q, ln_gamma};
     use glam::Mat4;
 
@@ -332,23 +416,25 @@ mod tests {
         } else {
             vec![0, 3, 2, 0, 2, 1]
         };
-        Mesh {
-            name: name.into(),
-            positions,
-            normals: vec![],
-            indices,
-            material,
-        }
+        Mesh::single(
+            name,
+            Primitive {
+                positions,
+                indices,
+                material,
+                ..Primitive::default()
+            },
+        )
     }
 
     fn scene(meshes: Vec<Mesh>, materials: Vec<Material>, instances: Vec<Instance>) -> Scene {
-        Scene {
-            name: "test".into(),
+        Scene::new(
+            "test",
             meshes,
             materials,
             instances,
-            camera: Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, 0.7),
-        }
+            Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, 0.7),
+        )
     }
 
     #[test]
@@ -390,7 +476,7 @@ mod tests {
             ],
         );
         let lights = LightSet::collect(&s);
-        assert_eq!(lights.instance_offset, [u32::MAX, 0, u32::MAX, 2, 4]);
+        assert_eq!(lights.geometry_offset, [u32::MAX, 0, u32::MAX, 2, 4]);
         assert_eq!(lights.triangles.len(), 6);
 
         let p_small = luminance(small) * 0.02 * PI; // each triangle is half of a 0.2 x 0.2 quad
@@ -415,7 +501,7 @@ mod tests {
         }
         // The light index of the second triangle of the last instance.
         assert!(
-            (lights.triangles[(lights.instance_offset[4] + 1) as usize]
+            (lights.triangles[(lights.geometry_offset[4] + 1) as usize]
                 .p0
                 .x
                 + 1.1)
@@ -446,7 +532,7 @@ mod tests {
             ],
         );
         let lights = LightSet::collect(&s);
-        assert_eq!(lights.instance_offset, [0, 2, 4]);
+        assert_eq!(lights.geometry_offset, [0, 2, 4]);
         for (i, t) in lights.triangles.iter().enumerate() {
             let want = if i < 4 { -Vec3::Y } else { Vec3::Y };
             assert!(
@@ -465,7 +551,7 @@ mod tests {
     #[test]
     fn degenerate_triangles_are_listed_with_zero_weight() {
         let mut m = quad("light", 0.5, 0.5, true, 0);
-        m.indices.extend_from_slice(&[0, 0, 1]); // zero area, still primitive 2
+        m.primitives[0].indices.extend_from_slice(&[0, 0, 1]); // zero area, still primitive 2
         let s = scene(
             vec![m],
             vec![Material::emitter("light", Vec3::ZERO, Vec3::splat(4.0))],
@@ -489,7 +575,7 @@ mod tests {
             }],
         ));
         assert!(none.triangles.is_empty() && none.table.is_none());
-        assert_eq!(none.instance_offset, [u32::MAX]);
+        assert_eq!(none.geometry_offset, [u32::MAX]);
         assert_eq!(none.total_power, 0.0);
     }
 }

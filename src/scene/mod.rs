@@ -3,25 +3,39 @@
 //! colours and radiance in linear Rec.709.
 
 pub mod builtin;
+pub mod camera;
+pub mod environment;
 pub mod lights;
+pub mod material;
 pub mod morton;
+pub mod texture;
 
-use glam::{Mat4, Vec3};
+pub use camera::{Camera, NamedCamera, Projection};
+pub use environment::Environment;
+pub use material::{AlphaMode, Material, TextureRef, TextureTransform};
+pub use texture::{Filter, Image, Sampler, Texture, Wrap};
 
-/// One triangle mesh with a single material (a glTF primitive).
+use glam::{Mat4, Vec2, Vec3, Vec4};
+
+/// A triangle list with one material (a glTF primitive). Every per-vertex array is either empty or
+/// as long as `positions`.
 #[derive(Clone, Debug, Default)]
-pub struct Mesh {
-    pub name: String,
+pub struct Primitive {
     /// Object-space positions.
     pub positions: Vec<Vec3>,
     /// Per-vertex normals, or empty for flat shading from the geometric normal.
     pub normals: Vec<Vec3>,
+    /// Per-vertex tangents: xyz and the bitangent sign in w (glTF's TANGENT); empty if unused.
+    pub tangents: Vec<Vec4>,
+    /// Texture coordinate sets 0 and 1 (glTF TEXCOORD_0/1; origin top-left, v down).
+    pub uv0: Vec<Vec2>,
+    pub uv1: Vec<Vec2>,
     /// Three indices a triangle, counter-clockwise seen from the front face.
     pub indices: Vec<u32>,
     pub material: u32,
 }
 
-impl Mesh {
+impl Primitive {
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }
@@ -34,37 +48,33 @@ impl Mesh {
             self.positions[i[2] as usize],
         ]
     }
+
+    /// Texture coordinates of triangle `t`'s vertices in set `set` (zero when the set is absent).
+    pub fn triangle_uv(&self, t: usize, set: u32) -> [Vec2; 3] {
+        let uv = if set == 0 { &self.uv0 } else { &self.uv1 };
+        let i = &self.indices[3 * t..3 * t + 3];
+        [i[0], i[1], i[2]].map(|k| uv.get(k as usize).copied().unwrap_or(Vec2::ZERO))
+    }
 }
 
-/// A Lambertian material that may also emit. Emission is one-sided: only the front face emits.
-#[derive(Clone, Debug)]
-pub struct Material {
+/// A glTF mesh: one or more primitives, one bottom-level acceleration structure on the GPU, shared
+/// by every instance that places it.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
     pub name: String,
-    /// Diffuse albedo, linear.
-    pub base_color: Vec3,
-    /// Emitted radiance, linear (glTF emissiveFactor x emissive strength).
-    pub emission: Vec3,
+    pub primitives: Vec<Primitive>,
 }
 
-impl Material {
-    pub fn diffuse(name: &str, base_color: Vec3) -> Self {
-        Self {
+impl Mesh {
+    pub fn single(name: &str, primitive: Primitive) -> Mesh {
+        Mesh {
             name: name.into(),
-            base_color,
-            emission: Vec3::ZERO,
+            primitives: vec![primitive],
         }
     }
 
-    pub fn emitter(name: &str, base_color: Vec3, emission: Vec3) -> Self {
-        Self {
-            name: name.into(),
-            base_color,
-            emission,
-        }
-    }
-
-    pub fn is_emissive(&self) -> bool {
-        self.emission.max_element() > 0.0
+    pub fn triangle_count(&self) -> usize {
+        self.primitives.iter().map(Primitive::triangle_count).sum()
     }
 }
 
@@ -76,28 +86,30 @@ pub struct Instance {
     pub transform: Mat4,
 }
 
-/// A perspective camera; looks down its local -Z with +Y up.
-#[derive(Clone, Debug)]
-pub struct Camera {
-    /// World from camera.
-    pub transform: Mat4,
-    /// Vertical field of view in radians.
-    pub yfov: f32,
+/// A KHR_lights_punctual light placed in the world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PunctualLight {
+    pub name: String,
+    pub kind: PunctualKind,
+    /// Linear colour x intensity: candela (W/sr here) for point and spot, lux (W/m^2) for directional.
+    pub intensity: Vec3,
+    /// World-space position (unused by directional lights).
+    pub position: Vec3,
+    /// World-space unit direction the light shines along (the node's -Z; unused by point lights).
+    pub direction: Vec3,
+    /// Distance at which the light's influence reaches zero (glTF `range`); None = infinite.
+    pub range: Option<f32>,
 }
 
-impl Camera {
-    /// A camera at `eye` looking at `target`, +Y up.
-    pub fn look_at(eye: Vec3, target: Vec3, yfov: f32) -> Self {
-        let up = if (target - eye).normalize().abs().dot(Vec3::Y) > 0.999 {
-            Vec3::Z
-        } else {
-            Vec3::Y
-        };
-        Self {
-            transform: Mat4::look_at_rh(eye, target, up).inverse(),
-            yfov,
-        }
-    }
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PunctualKind {
+    Point,
+    /// Cone angles in radians from the axis; the falloff is glTF's smooth one between them.
+    Spot {
+        inner_cone: f32,
+        outer_cone: f32,
+    },
+    Directional,
 }
 
 #[derive(Clone, Debug)]
@@ -106,10 +118,41 @@ pub struct Scene {
     pub meshes: Vec<Mesh>,
     pub materials: Vec<Material>,
     pub instances: Vec<Instance>,
+    pub images: Vec<Image>,
+    pub samplers: Vec<Sampler>,
+    pub textures: Vec<Texture>,
+    pub lights: Vec<PunctualLight>,
+    /// Every camera the file places, in node order (glTF's first camera is cameras[0]).
+    pub cameras: Vec<NamedCamera>,
+    /// The camera that renders.
     pub camera: Camera,
+    pub environment: Environment,
 }
 
 impl Scene {
+    /// A scene of meshes and materials only, with `camera` and no environment.
+    pub fn new(
+        name: &str,
+        meshes: Vec<Mesh>,
+        materials: Vec<Material>,
+        instances: Vec<Instance>,
+        camera: Camera,
+    ) -> Scene {
+        Scene {
+            name: name.into(),
+            meshes,
+            materials,
+            instances,
+            images: Vec::new(),
+            samplers: Vec::new(),
+            textures: Vec::new(),
+            lights: Vec::new(),
+            cameras: Vec::new(),
+            camera,
+            environment: Environment::None,
+        }
+    }
+
     pub fn triangle_count(&self) -> usize {
         self.instances
             .iter()
@@ -117,53 +160,122 @@ impl Scene {
             .sum()
     }
 
-    /// Reorders every mesh's triangles along a Morton curve of their centroids. BVH builders that keep
-    /// the given order (lavapipe's) trace hundreds of times slower on badly ordered meshes.
+    /// World-space bounds of every placed triangle, or None for an empty scene.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for inst in &self.instances {
+            for prim in &self.meshes[inst.mesh as usize].primitives {
+                for &p in &prim.positions {
+                    let w = inst.transform.transform_point3(p);
+                    lo = lo.min(w);
+                    hi = hi.max(w);
+                }
+            }
+        }
+        (lo.x <= hi.x).then_some((lo, hi))
+    }
+
+    /// True when nothing in the scene emits light: no emissive material in use, no punctual light
+    /// and no environment.
+    pub fn has_no_light(&self) -> bool {
+        let emissive_used = self.instances.iter().any(|inst| {
+            self.meshes[inst.mesh as usize]
+                .primitives
+                .iter()
+                .any(|p| self.materials[p.material as usize].is_emissive())
+        });
+        !emissive_used && self.lights.is_empty() && matches!(self.environment, Environment::None)
+    }
+
+    /// Reorders every primitive's triangles along a Morton curve of their centroids. BVH builders
+    /// that keep the given order (lavapipe's) trace hundreds of times slower on badly ordered meshes.
     pub fn sort_triangles_morton(&mut self) {
         for mesh in &mut self.meshes {
-            morton::sort_triangles(&mesh.positions, &mut mesh.indices);
+            for prim in &mut mesh.primitives {
+                morton::sort_triangles(&prim.positions, &mut prim.indices);
+            }
         }
     }
 
-    /// Checks the indices the GPU will read; a broken scene must fail here, not in a shader.
+    /// Checks everything the GPU will index; a broken scene must fail here, not in a shader.
     pub fn validate(&self) -> Result<(), String> {
         for (m, mesh) in self.meshes.iter().enumerate() {
-            if mesh.indices.len() % 3 != 0 {
-                return Err(format!(
-                    "mesh {m} ('{}'): index count {} is not a multiple of 3",
-                    mesh.name,
-                    mesh.indices.len()
-                ));
+            if mesh.primitives.is_empty() {
+                return Err(format!("mesh {m} ('{}') has no primitives", mesh.name));
             }
-            if let Some(&bad) = mesh
-                .indices
-                .iter()
-                .find(|&&i| i as usize >= mesh.positions.len())
-            {
-                return Err(format!(
-                    "mesh {m} ('{}'): index {bad} out of range ({} vertices)",
-                    mesh.name,
-                    mesh.positions.len()
-                ));
-            }
-            if !mesh.normals.is_empty() && mesh.normals.len() != mesh.positions.len() {
-                return Err(format!(
-                    "mesh {m} ('{}'): {} normals for {} positions",
-                    mesh.name,
-                    mesh.normals.len(),
-                    mesh.positions.len()
-                ));
-            }
-            if mesh.material as usize >= self.materials.len() {
-                return Err(format!(
-                    "mesh {m} ('{}'): material {} out of range",
-                    mesh.name, mesh.material
-                ));
+            for (p, prim) in mesh.primitives.iter().enumerate() {
+                let what = || format!("mesh {m} ('{}') primitive {p}", mesh.name);
+                if prim.indices.is_empty() || prim.indices.len() % 3 != 0 {
+                    return Err(format!(
+                        "{}: index count {} is not a positive multiple of 3",
+                        what(),
+                        prim.indices.len()
+                    ));
+                }
+                if let Some(&bad) = prim
+                    .indices
+                    .iter()
+                    .find(|&&i| i as usize >= prim.positions.len())
+                {
+                    return Err(format!(
+                        "{}: index {bad} out of range ({} vertices)",
+                        what(),
+                        prim.positions.len()
+                    ));
+                }
+                if let Some(i) = prim.positions.iter().position(|p| !p.is_finite()) {
+                    return Err(format!("{}: position {i} is not finite", what()));
+                }
+                let n = prim.positions.len();
+                for (name, len) in [
+                    ("normals", prim.normals.len()),
+                    ("tangents", prim.tangents.len()),
+                    ("uv0", prim.uv0.len()),
+                    ("uv1", prim.uv1.len()),
+                ] {
+                    if len != 0 && len != n {
+                        return Err(format!("{}: {len} {name} for {n} positions", what()));
+                    }
+                }
+                if prim.material as usize >= self.materials.len() {
+                    return Err(format!(
+                        "{}: material {} out of range",
+                        what(),
+                        prim.material
+                    ));
+                }
             }
         }
         for (i, inst) in self.instances.iter().enumerate() {
             if inst.mesh as usize >= self.meshes.len() {
                 return Err(format!("instance {i}: mesh {} out of range", inst.mesh));
+            }
+        }
+        for (t, tex) in self.textures.iter().enumerate() {
+            if tex.image as usize >= self.images.len() {
+                return Err(format!("texture {t}: image {} out of range", tex.image));
+            }
+            if tex.sampler as usize >= self.samplers.len() {
+                return Err(format!("texture {t}: sampler {} out of range", tex.sampler));
+            }
+        }
+        for (m, mat) in self.materials.iter().enumerate() {
+            for r in mat.texture_refs() {
+                if r.texture as usize >= self.textures.len() {
+                    return Err(format!(
+                        "material {m} ('{}'): texture {} out of range",
+                        mat.name, r.texture
+                    ));
+                }
+            }
+        }
+        for (i, img) in self.images.iter().enumerate() {
+            if img.pixels.len() != img.width as usize * img.height as usize * 4 {
+                return Err(format!(
+                    "image {i} ('{}'): pixel data does not match its size",
+                    img.name
+                ));
             }
         }
         if self.triangle_count() == 0 {

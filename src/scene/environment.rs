@@ -1,0 +1,225 @@
+//! The environment: light from infinitely far away, which glTF itself cannot describe. Either a
+//! uniform radiance or an equirectangular map, importance-sampled by a 2-D distribution over its
+//! texels (an alias table over texels weighted by luminance x sin(theta), O(1) to sample).
+//!
+//! Mapping (shared with shaders_glsl/lib/environment.glsl): +Y is up; u = 0.5 + atan2(x, -z) / 2pi,
+//! v = acos(y) / pi, so the image centre looks down -Z (glTF's default view direction) and rows go
+//! from the zenith down. A rotation turns the map about +Y.
+
+use std::f32::consts::PI;
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::lights::{luminance, AliasTable};
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum Environment {
+    #[default]
+    None,
+    Uniform(Vec3),
+    Map(EnvironmentMap),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvironmentMap {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGB radiance, rows from the zenith down.
+    pub texels: Vec<Vec3>,
+    /// Radians about +Y by the right-hand rule: the map's content turns with it.
+    pub rotation: f32,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum EnvironmentError {
+    #[error("{path}: {message}")]
+    Load { path: String, message: String },
+}
+
+impl EnvironmentMap {
+    /// Reads an equirectangular `.exr` or `.hdr` (Radiance RGBE) file.
+    pub fn load(path: &Path) -> Result<EnvironmentMap, EnvironmentError> {
+        let fail = |message: String| EnvironmentError::Load {
+            path: path.display().to_string(),
+            message,
+        };
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .unwrap_or_default();
+        let (width, height, texels) = match ext.as_str() {
+            "exr" => {
+                let (w, h, rgba, _) =
+                    crate::output::read_exr(path).map_err(|e| fail(e.to_string()))?;
+                let texels = rgba
+                    .chunks_exact(4)
+                    .map(|c| Vec3::new(c[0], c[1], c[2]))
+                    .collect();
+                (w, h, texels)
+            }
+            "hdr" => {
+                let img = image::ImageReader::open(path)
+                    .map_err(|e| fail(e.to_string()))?
+                    .with_guessed_format()
+                    .map_err(|e| fail(e.to_string()))?
+                    .decode()
+                    .map_err(|e| fail(format!("cannot decode: {e}")))?
+                    .into_rgb32f();
+                let (w, h) = img.dimensions();
+                let texels = img.pixels().map(|p| Vec3::from(p.0)).collect();
+                (w, h, texels)
+            }
+            _ => return Err(fail("environment maps must be .exr or .hdr files".into())),
+        };
+        if width == 0 || height == 0 {
+            return Err(fail("the image is empty".into()));
+        }
+        let map = EnvironmentMap {
+            name: path.display().to_string(),
+            width,
+            height,
+            texels,
+            rotation: 0.0,
+        };
+        if let Some(i) = map
+            .texels
+            .iter()
+            .position(|t| !t.is_finite() || t.min_element() < 0.0)
+        {
+            return Err(fail(format!(
+                "texel ({}, {}) is negative or not finite",
+                i as u32 % width,
+                i as u32 / width
+            )));
+        }
+        Ok(map)
+    }
+
+    /// Sampling weights: luminance x sin(theta) of each texel's centre, so that the pdf in solid
+    /// angle follows radiance. Zero-luminance texels that still carry colour keep a tiny weight,
+    /// so no direction that emits is impossible to sample.
+    pub fn weights(&self) -> Vec<f32> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut out = Vec::with_capacity(w * h);
+        for y in 0..h {
+            let sin_theta = (PI * (y as f32 + 0.5) / h as f32).sin();
+            for x in 0..w {
+                let t = self.texels[y * w + x];
+                let l = luminance(t).max(if t.max_element() > 0.0 { 1e-6 } else { 0.0 });
+                out.push(l * sin_theta);
+            }
+        }
+        out
+    }
+
+    pub fn distribution(&self) -> Option<AliasTable> {
+        AliasTable::new(&self.weights())
+    }
+
+    /// Mean radiance over the sphere (solid-angle weighted), for light selection.
+    pub fn mean_radiance(&self) -> Vec3 {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut sum = Vec3::ZERO;
+        let mut weight = 0.0;
+        for y in 0..h {
+            let s = (PI * (y as f32 + 0.5) / h as f32).sin();
+            for x in 0..w {
+                sum += self.texels[y * w + x] * s;
+            }
+            weight += s * w as f32;
+        }
+        sum / weight.max(1e-12)
+    }
+}
+
+/// World direction to map coordinates in [0,1)^2, before rotation (see the module comment).
+pub fn direction_to_uv(d: Vec3, rotation: f32) -> (f32, f32) {
+    let phi = d.x.atan2(-d.z) + rotation;
+    let u = (0.5 + phi / (2.0 * PI)).rem_euclid(1.0);
+    let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+    (u, v)
+}
+
+pub fn uv_to_direction(u: f32, v: f32, rotation: f32) -> Vec3 {
+    let phi = (u - 0.5) * 2.0 * PI - rotation;
+    let theta = v * PI;
+    let (st, ct) = theta.sin_cos();
+    Vec3::new(st * phi.sin(), ct, -st * phi.cos())
+}
+
+impl Environment {
+    /// Radiance arriving from direction `d` (nearest texel, as the shader does).
+    pub fn radiance(&self, d: Vec3) -> Vec3 {
+        match self {
+            Environment::None => Vec3::ZERO,
+            Environment::Uniform(l) => *l,
+            Environment::Map(m) => {
+                let (u, v) = direction_to_uv(d, m.rotation);
+                let x = ((u * m.width as f32) as u32).min(m.width - 1);
+                let y = ((v * m.height as f32) as u32).min(m.height - 1);
+                m.texels[(y * m.width + x) as usize]
+            }
+        }
+    }
+
+    /// Mean radiance over all directions.
+    pub fn mean_radiance(&self) -> Vec3 {
+        match self {
+            Environment::None => Vec3::ZERO,
+            Environment::Uniform(l) => *l,
+            Environment::Map(m) => m.mean_radiance(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uv_mapping_round_trips_and_centre_looks_down_minus_z() {
+        let (u, v) = direction_to_uv(-Vec3::Z, 0.0);
+        assert!((u - 0.5).abs() < 1e-6 && (v - 0.5).abs() < 1e-6);
+        let (_, v) = direction_to_uv(Vec3::Y, 0.0);
+        assert!(v.abs() < 1e-6, "the top row is the zenith");
+        for rot in [0.0, 1.0, -2.5] {
+            for &(u, v) in &[(0.1, 0.2), (0.7, 0.9), (0.5, 0.5), (0.99, 0.01)] {
+                let d = uv_to_direction(u, v, rot);
+                assert!((d.length() - 1.0).abs() < 1e-5);
+                let (u2, v2) = direction_to_uv(d, rot);
+                assert!(
+                    (u - u2).abs() < 1e-4 && (v - v2).abs() < 1e-4,
+                    "({u},{v}) rot {rot}"
+                );
+            }
+        }
+        // Right-hand rule about +Y: the centre of the map, -Z, turns to -X.
+        let d = uv_to_direction(0.5, 0.5, PI / 2.0);
+        assert!((d + Vec3::X).length() < 1e-5, "{d}");
+    }
+
+    #[test]
+    fn weights_follow_luminance_times_sin_theta() {
+        let map = EnvironmentMap {
+            name: "t".into(),
+            width: 2,
+            height: 2,
+            texels: vec![
+                Vec3::ONE,
+                Vec3::ZERO,
+                Vec3::splat(2.0),
+                Vec3::new(0.0, 0.0, 1.0),
+            ],
+            rotation: 0.0,
+        };
+        let w = map.weights();
+        let s = (PI * 0.25).sin();
+        assert!((w[0] - s).abs() < 1e-6);
+        assert_eq!(w[1], 0.0);
+        assert!((w[2] - 2.0 * s).abs() < 1e-6);
+        assert!(w[3] > 0.0, "blue still carries light and must be sampled");
+    }
+}

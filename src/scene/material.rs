@@ -1,0 +1,166 @@
+//! glTF metallic-roughness materials with the extensions vkrt reads (KHR_materials_emissive_strength,
+//! KHR_materials_specular, KHR_texture_transform).
+
+use glam::{Vec2, Vec3, Vec4};
+
+/// KHR_texture_transform: uv' = T(offset) R(rotation) S(scale) uv.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureTransform {
+    pub offset: Vec2,
+    /// Radians, counter-clockwise in UV space as the extension defines it.
+    pub rotation: f32,
+    pub scale: Vec2,
+}
+
+impl Default for TextureTransform {
+    fn default() -> Self {
+        Self {
+            offset: Vec2::ZERO,
+            rotation: 0.0,
+            scale: Vec2::ONE,
+        }
+    }
+}
+
+impl TextureTransform {
+    /// The 2x3 matrix (columns) of the extension's reference code: translation x rotation x scale.
+    pub fn matrix(&self) -> [Vec2; 3] {
+        let (s, c) = self.rotation.sin_cos();
+        [
+            Vec2::new(c * self.scale.x, -s * self.scale.x),
+            Vec2::new(s * self.scale.y, c * self.scale.y),
+            self.offset,
+        ]
+    }
+
+    pub fn apply(&self, uv: Vec2) -> Vec2 {
+        let [a, b, t] = self.matrix();
+        a * uv.x + b * uv.y + t
+    }
+}
+
+/// A material slot's texture: which texture, which UV set, and how the UVs are transformed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    pub texture: u32,
+    pub tex_coord: u32,
+    pub transform: TextureTransform,
+}
+
+impl TextureRef {
+    pub fn new(texture: u32) -> TextureRef {
+        TextureRef {
+            texture,
+            tex_coord: 0,
+            transform: TextureTransform::default(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AlphaMode {
+    Opaque,
+    /// Texels with alpha below the cutoff are holes for every ray.
+    Mask {
+        cutoff: f32,
+    },
+    /// Treated as stochastic coverage: a ray passes a texel with probability 1 - alpha.
+    Blend,
+}
+
+/// The glTF 2.0 metallic-roughness material (spec Appendix B) with KHR_materials_specular.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Linear RGBA factor; multiplied by the (sRGB-decoded) texture.
+    pub base_color: Vec4,
+    pub base_color_texture: Option<TextureRef>,
+    pub metallic: f32,
+    pub roughness: f32,
+    /// Metalness in B, roughness in G.
+    pub metallic_roughness_texture: Option<TextureRef>,
+    pub normal_texture: Option<TextureRef>,
+    pub normal_scale: f32,
+    /// emissiveFactor x KHR_materials_emissive_strength, linear radiance.
+    pub emission: Vec3,
+    pub emissive_texture: Option<TextureRef>,
+    /// KHR_materials_specular: specularFactor (texture alpha) and specularColorFactor (texture rgb).
+    pub specular: f32,
+    pub specular_texture: Option<TextureRef>,
+    pub specular_color: Vec3,
+    pub specular_color_texture: Option<TextureRef>,
+    /// KHR_materials_ior; glTF's default 1.5 otherwise.
+    pub ior: f32,
+    pub alpha_mode: AlphaMode,
+    pub double_sided: bool,
+}
+
+impl Default for Material {
+    /// glTF's defaults: white, metallic 1, roughness 1, specular 1, IOR 1.5, opaque, one-sided.
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            base_color: Vec4::ONE,
+            base_color_texture: None,
+            metallic: 1.0,
+            roughness: 1.0,
+            metallic_roughness_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+            emission: Vec3::ZERO,
+            emissive_texture: None,
+            specular: 1.0,
+            specular_texture: None,
+            specular_color: Vec3::ONE,
+            specular_color_texture: None,
+            ior: 1.5,
+            alpha_mode: AlphaMode::Opaque,
+            double_sided: false,
+        }
+    }
+}
+
+impl Material {
+    /// A pure Lambertian reflector: no specular lobe at all (KHR_materials_specular factor 0).
+    pub fn diffuse(name: &str, base_color: Vec3) -> Self {
+        Self {
+            name: name.into(),
+            base_color: base_color.extend(1.0),
+            metallic: 0.0,
+            roughness: 1.0,
+            specular: 0.0,
+            double_sided: true,
+            ..Self::default()
+        }
+    }
+
+    /// A Lambertian reflector whose front face also emits `emission`.
+    pub fn emitter(name: &str, base_color: Vec3, emission: Vec3) -> Self {
+        Self {
+            emission,
+            ..Self::diffuse(name, base_color)
+        }
+    }
+
+    pub fn is_emissive(&self) -> bool {
+        self.emission.max_element() > 0.0
+    }
+
+    /// True when some rays may pass through the surface (the any-hit / candidate path is needed).
+    pub fn is_cutout(&self) -> bool {
+        !matches!(self.alpha_mode, AlphaMode::Opaque)
+    }
+
+    pub fn texture_refs(&self) -> impl Iterator<Item = &TextureRef> {
+        [
+            &self.base_color_texture,
+            &self.metallic_roughness_texture,
+            &self.normal_texture,
+            &self.emissive_texture,
+            &self.specular_texture,
+            &self.specular_color_texture,
+        ]
+        .into_iter()
+        .flatten()
+    }
+}
