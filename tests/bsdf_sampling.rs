@@ -1,0 +1,896 @@
+//! The glTF BSDF of shaders_glsl/lib/bsdf.glsl and ggx.glsl, tested through the GLSL itself
+//! (shaders_glsl/tests/bsdf_sampling.comp):
+//! - chi-square fits (the method of pbrt-v4's bsdfs_test and Mitsuba 3's chi2.py: 1e6 samples,
+//!   bins expected under 5 pooled, significance 0.01 with a Sidak correction over every fit in this
+//!   file) of both GGX visible-normal samplers against vndf_pdf, and of bsdf_sample() against the
+//!   combined pdf, both mirrored here in f64 and integrated over each bin;
+//! - per sample, that bsdf_sample's pdf and weight equal bsdf_pdf and bsdf_eval / bsdf_pdf (MIS);
+//! - a planted sampler bug (no G1) that the same chi-square must reject;
+//! - white furnaces: GGX with F = 1 against f64 quadrature, the full BSDF at most 1, specular 0 is
+//!   exactly Lambert; and (CPU) that ggx_albedo_bound() in ggx.glsl really bounds the albedo.
+//!
+//! Binning: directions map to (v, phi) with tan^2(theta) = alpha^2 (1/(1-v)^2 - 1), the inverse CDF
+//! of the GGX D(m) cos(theta_m) measure squeezed towards the horizon so its density stays bounded;
+//! bins are as fine as the lobe is narrow at every alpha. Full-BSDF samples wi are binned by their
+//! half vector h = normalize(wo + wi) in the same map, so the specular peak spreads over many bins.
+
+mod common;
+
+use ash::vk;
+use std::f64::consts::PI;
+use std::sync::Arc;
+use std::time::Instant;
+use vkrt::gpu::commands::{memory_barrier, one_shot, Access};
+use vkrt::gpu::descriptors::DescriptorSet;
+use vkrt::gpu::memory::{Buffer, Location};
+use vkrt::gpu::pipeline::ComputePipeline;
+use vkrt::gpu::Context;
+use vkrt::shaders::TESTS_BSDF_SAMPLING_COMP;
+use vkrt::stats::chi_square_p;
+
+const N: u32 = 1_000_000;
+
+// Mirrors of the shader's constants.
+const MODE_VNDF: u32 = 0;
+const MODE_BSDF: u32 = 1;
+const MODE_FURNACE: u32 = 2;
+const VNDF_HEITZ: u32 = 0;
+const VNDF_CAPS: u32 = 1;
+const VNDF_PLANTED_NO_G1: u32 = 2;
+const ALPHA_MIN: f64 = 1e-3;
+const FURNACE_ROUGHNESS: [f64; 6] = [0.0, 0.1, 0.25, 0.5, 0.75, 1.0];
+const FURNACE_DEGREES: [f64; 6] = [0.0, 30.0, 60.0, 75.0, 85.0, 89.0];
+const FURNACE_SAMPLES: usize = 64;
+/// Invocations per furnace cell; each averages FURNACE_SAMPLES samples.
+const FURNACE_PER_CELL: usize = 2048;
+
+const VNDF_ALPHAS: [f32; 4] = [0.05, 0.2, 0.5, 1.0];
+const VNDF_DEGREES: [f32; 4] = [0.0, 30.0, 60.0, 85.0];
+const BSDF_DEGREES: [f32; 3] = [0.0, 45.0, 80.0];
+
+/// Every chi-square fit expected to pass, for the Sidak correction: 2 variants x 4 alphas x
+/// 4 angles of VNDF, and each material at each angle of the full BSDF.
+const CASES: usize =
+    2 * VNDF_ALPHAS.len() * VNDF_DEGREES.len() + MATERIALS.len() * BSDF_DEGREES.len();
+
+fn significance() -> f64 {
+    1.0 - (1.0 - 0.01f64).powf(1.0 / CASES as f64)
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Material {
+    name: &'static str,
+    base: [f32; 3],
+    metallic: f32,
+    specular_color: [f32; 3],
+    specular: f32,
+    roughness: f32,
+    ior: f32,
+}
+
+const fn dielectric(name: &'static str, base: [f32; 3], roughness: f32) -> Material {
+    Material {
+        name,
+        base,
+        metallic: 0.0,
+        specular_color: [1.0; 3],
+        specular: 1.0,
+        roughness,
+        ior: 1.5,
+    }
+}
+
+const MATERIALS: [Material; 7] = [
+    dielectric("rough dielectric", [0.8, 0.5, 0.3], 0.6),
+    dielectric("smooth dielectric", [0.2, 0.4, 0.8], 0.15),
+    Material {
+        metallic: 1.0,
+        ..dielectric("rough metal", [0.95, 0.64, 0.54], 0.4)
+    },
+    Material {
+        metallic: 1.0,
+        ..dielectric("mirror metal (roughness 0)", [0.9, 0.9, 0.9], 0.0)
+    },
+    Material {
+        metallic: 0.5,
+        ..dielectric("metallic 0.5", [0.9, 0.9, 0.3], 0.3)
+    },
+    Material {
+        specular: 0.0,
+        ..dielectric("specular 0", [0.7, 0.6, 0.5], 0.5)
+    },
+    Material {
+        specular_color: [1.0, 0.2, 0.2],
+        specular: 0.8,
+        ior: 1.8,
+        ..dielectric("tinted specular", [0.1, 0.1, 0.1], 0.25)
+    },
+];
+
+// ---------------------------------------------------------------------------------------------
+// Dispatch
+
+#[derive(Clone, Copy)]
+struct Params {
+    wo: [f32; 3],
+    alpha: f32,
+    material: Material,
+    mode: u32,
+    variant: u32,
+    count: u32,
+    seed: u32,
+}
+
+impl Params {
+    fn words(&self) -> [u32; 20] {
+        let m = &self.material;
+        let f = [
+            self.wo[0],
+            self.wo[1],
+            self.wo[2],
+            self.alpha,
+            m.base[0],
+            m.base[1],
+            m.base[2],
+            m.metallic,
+            m.specular_color[0],
+            m.specular_color[1],
+            m.specular_color[2],
+            m.specular,
+            m.roughness,
+            m.ior,
+            0.0,
+            0.0,
+        ];
+        let mut w = [0u32; 20];
+        for (dst, src) in w.iter_mut().zip(f) {
+            *dst = src.to_bits();
+        }
+        w[16..].copy_from_slice(&[self.mode, self.variant, self.count, self.seed]);
+        w
+    }
+}
+
+/// One record per invocation: four vec4s (see the shader).
+type Record = [[f32; 4]; 4];
+
+struct Harness {
+    ctx: Arc<Context>,
+    pipeline: ComputePipeline,
+    buffer: Buffer,
+    set: DescriptorSet,
+    capacity: u32,
+}
+
+impl Harness {
+    fn new(ctx: &Arc<Context>, capacity: u32) -> Harness {
+        let shader = &TESTS_BSDF_SAMPLING_COMP;
+        let pipeline = ComputePipeline::new(
+            ctx,
+            shader.spirv,
+            &shader.layout,
+            "tests/bsdf_sampling.comp",
+        )
+        .expect("pipeline");
+        let buffer = Buffer::new(
+            ctx,
+            capacity as u64 * 64,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            Location::Readback,
+            "bsdf records",
+        )
+        .expect("buffer");
+        let set = DescriptorSet::new(ctx, &pipeline.layout, 2, "bsdf sampling set").expect("set");
+        set.write_buffer(0, &buffer).expect("write");
+        Harness {
+            ctx: ctx.clone(),
+            pipeline,
+            buffer,
+            set,
+            capacity,
+        }
+    }
+
+    fn run(&self, params: &Params) -> Vec<Record> {
+        assert!(params.count <= self.capacity);
+        let ctx = &self.ctx;
+        let words = params.words();
+        one_shot(ctx, |cmd| unsafe {
+            ctx.device
+                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline.raw);
+            ctx.device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                self.pipeline.layout.raw,
+                2,
+                &[self.set.raw],
+                &[],
+            );
+            ctx.device.cmd_push_constants(
+                cmd,
+                self.pipeline.layout.raw,
+                self.pipeline.layout.push_stages,
+                0,
+                bytemuck::cast_slice(&words),
+            );
+            ctx.device
+                .cmd_dispatch(cmd, params.count.div_ceil(64), 1, 1);
+            memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
+        })
+        .expect("dispatch");
+        let flat: Vec<[f32; 4]> = self
+            .buffer
+            .read(0, params.count as usize * 4)
+            .expect("read");
+        flat.chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect()
+    }
+}
+
+fn view(degrees: f32) -> [f32; 3] {
+    let t = degrees.to_radians();
+    [t.sin(), 0.0, t.cos()]
+}
+
+// ---------------------------------------------------------------------------------------------
+// The GGX model in f64, mirroring lib/ggx.glsl and lib/bsdf.glsl
+
+type V3 = [f64; 3];
+
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn normalize(a: V3) -> V3 {
+    let l = dot(a, a).sqrt();
+    [a[0] / l, a[1] / l, a[2] / l]
+}
+
+fn v64(a: [f32; 3]) -> V3 {
+    [a[0] as f64, a[1] as f64, a[2] as f64]
+}
+
+fn alpha_of(roughness: f32) -> f64 {
+    (roughness as f64 * roughness as f64).max(ALPHA_MIN)
+}
+
+fn lambda(v: V3, a: f64) -> f64 {
+    let x = a * a * (v[0] * v[0] + v[1] * v[1]) / (v[2] * v[2]);
+    x / (2.0 * (1.0 + (1.0 + x).sqrt()))
+}
+
+fn g1(v: V3, a: f64) -> f64 {
+    if v[2] <= 0.0 {
+        return 0.0;
+    }
+    1.0 / (1.0 + lambda(v, a))
+}
+
+fn g2(wo: V3, wi: V3, a: f64) -> f64 {
+    if wo[2] <= 0.0 || wi[2] <= 0.0 {
+        return 0.0;
+    }
+    1.0 / (1.0 + lambda(wo, a) + lambda(wi, a))
+}
+
+fn ggx_d(m: V3, a: f64) -> f64 {
+    if m[2] <= 0.0 {
+        return 0.0;
+    }
+    let k = (m[0] * m[0] + m[1] * m[1]) / (a * a) + m[2] * m[2];
+    1.0 / (PI * a * a * k * k)
+}
+
+fn vndf_pdf(wo: V3, m: V3, a: f64) -> f64 {
+    g1(wo, a) * dot(wo, m).max(0.0) * ggx_d(m, a) / wo[2]
+}
+
+/// The pdf of bsdf_sample() given its lobe probability: VNDF-reflected and cosine lobes.
+fn bsdf_pdf(wo: V3, wi: V3, a: f64, p_spec: f64) -> f64 {
+    if wo[2] <= 0.0 || wi[2] <= 0.0 {
+        return 0.0;
+    }
+    let h = normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]);
+    let spec = g1(wo, a) * ggx_d(h, a) / (4.0 * wo[2]);
+    p_spec * spec + (1.0 - p_spec) * wi[2] / PI
+}
+
+fn reflect(wo: V3, h: V3) -> V3 {
+    let c = dot(wo, h);
+    [
+        2.0 * c * h[0] - wo[0],
+        2.0 * c * h[1] - wo[1],
+        2.0 * c * h[2] - wo[2],
+    ]
+}
+
+// ---------------------------------------------------------------------------------------------
+// The lobe-matched map, binning and bin integrals
+
+const V_BINS: usize = 32;
+const PHI_BINS: usize = 32;
+
+/// (v, phi) in [0,1) x [0, 2 pi) <-> unit vectors with z > 0, tan^2(theta) = alpha^2 (1/w^2 - 1),
+/// w = 1 - v. With q = sqrt(w^2 + alpha^2 (1 - w^2)): cos = w / q, sin = alpha sqrt(1 - w^2) / q,
+/// and the solid angle per unit v and phi is alpha^2 / q^3 (bounded: alpha^2 at v = 0, 1/alpha
+/// at the horizon).
+struct LobeMap {
+    alpha: f64,
+}
+
+impl LobeMap {
+    fn dir(&self, v: f64, phi: f64) -> (V3, f64) {
+        let a = self.alpha;
+        let w = 1.0 - v;
+        let q = (w * w + a * a * (1.0 - w * w)).sqrt();
+        let (cos, sin) = (w / q, a * (1.0 - w * w).max(0.0).sqrt() / q);
+        ([sin * phi.cos(), sin * phi.sin(), cos], a * a / (q * q * q))
+    }
+
+    fn bin(&self, d: V3) -> usize {
+        let t = (d[0] * d[0] + d[1] * d[1]) / (d[2] * d[2] * self.alpha * self.alpha);
+        let v = 1.0 - 1.0 / (1.0 + t).sqrt();
+        let phi = d[1].atan2(d[0]).rem_euclid(2.0 * PI);
+        let i = ((v * V_BINS as f64) as usize).min(V_BINS - 1);
+        let j = ((phi / (2.0 * PI) * PHI_BINS as f64) as usize).min(PHI_BINS - 1);
+        i * PHI_BINS + j
+    }
+}
+
+/// Integral of f over a rectangle: 3x3 Gauss-Legendre on sub-cells, a sub-cell split in four (up
+/// to `depth` times) while `inside` differs among its corners and centre, because the pdfs jump to
+/// zero at the horizon and a fixed rule resolves a jump poorly.
+fn integrate(
+    f: &dyn Fn(f64, f64) -> f64,
+    inside: &dyn Fn(f64, f64) -> bool,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+    depth: u32,
+) -> f64 {
+    let (xm, ym) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    if depth > 0 {
+        let k = [(x0, y0), (x1, y0), (x0, y1), (x1, y1), (xm, ym)]
+            .iter()
+            .filter(|&&(x, y)| inside(x, y))
+            .count();
+        if k != 0 && k != 5 {
+            return [
+                (x0, xm, y0, ym),
+                (xm, x1, y0, ym),
+                (x0, xm, ym, y1),
+                (xm, x1, ym, y1),
+            ]
+            .iter()
+            .map(|&r| integrate(f, inside, r, depth - 1))
+            .sum();
+        }
+    }
+    const X: [f64; 3] = [-0.774_596_669_241_483_4, 0.0, 0.774_596_669_241_483_4];
+    const W: [f64; 3] = [5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0];
+    let (hx, hy) = (0.5 * (x1 - x0), 0.5 * (y1 - y0));
+    let mut s = 0.0;
+    for (xi, wx) in X.iter().zip(W) {
+        for (yi, wy) in X.iter().zip(W) {
+            s += wx * wy * f(xm + hx * xi, ym + hy * yi);
+        }
+    }
+    s * hx * hy
+}
+
+/// Integrals of a density over (v, phi) on every bin (4x4 sub-cells each).
+fn bin_integrals(f: &dyn Fn(f64, f64) -> f64, inside: &dyn Fn(f64, f64) -> bool) -> Vec<f64> {
+    let (dv, dp) = (1.0 / V_BINS as f64, 2.0 * PI / PHI_BINS as f64);
+    let mut out = vec![0.0; V_BINS * PHI_BINS];
+    for i in 0..V_BINS {
+        for j in 0..PHI_BINS {
+            let mut s = 0.0;
+            for a in 0..4 {
+                for b in 0..4 {
+                    let v0 = (i as f64 + a as f64 / 4.0) * dv;
+                    let p0 = (j as f64 + b as f64 / 4.0) * dp;
+                    s += integrate(f, inside, (v0, v0 + dv / 4.0, p0, p0 + dp / 4.0), 5);
+                }
+            }
+            out[i * PHI_BINS + j] = s;
+        }
+    }
+    out
+}
+
+fn relative_error(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-30)
+}
+
+// ---------------------------------------------------------------------------------------------
+// 1. Visible-normal sampling
+
+/// Draws m with one VNDF variant and returns the chi-square p-value of its (v, phi) histogram
+/// against vndf_pdf integrated over the bins; also checks every sample and its GLSL pdf.
+fn vndf_fit(h: &Harness, variant: u32, alpha: f32, degrees: f32, seed: u32) -> f64 {
+    let wo32 = view(degrees);
+    let records = h.run(&Params {
+        wo: wo32,
+        alpha,
+        material: MATERIALS[0],
+        mode: MODE_VNDF,
+        variant,
+        count: N,
+        seed,
+    });
+    let (wo, a) = (v64(wo32), alpha as f64);
+    let map = LobeMap { alpha: a };
+    let mut hist = vec![0u64; V_BINS * PHI_BINS];
+    let mut worst_pdf = 0.0f64;
+    for r in &records {
+        let m = v64([r[0][0], r[0][1], r[0][2]]);
+        assert!(
+            (dot(m, m).sqrt() - 1.0).abs() < 1e-5 && m[2] >= 0.0,
+            "variant {variant}: bad normal {m:?}"
+        );
+        if variant != VNDF_PLANTED_NO_G1 {
+            assert!(
+                dot(wo, m) > -1e-6,
+                "variant {variant}: invisible normal {m:?} for {wo:?}"
+            );
+            let want = vndf_pdf(wo, m, a);
+            if want > 1e-6 {
+                worst_pdf = worst_pdf.max(relative_error(r[1][0] as f64, want));
+            }
+        }
+        if m[2] > 0.0 {
+            hist[map.bin(m)] += 1;
+        }
+    }
+    assert!(
+        worst_pdf < 1e-3,
+        "GLSL vndf_pdf differs from the f64 mirror by {worst_pdf:.2e} (relative)"
+    );
+    let f = |v: f64, phi: f64| {
+        let (m, jac) = map.dir(v, phi);
+        vndf_pdf(wo, m, a) * jac
+    };
+    let inside = |v: f64, phi: f64| dot(wo, map.dir(v, phi).0) > 0.0;
+    let integrals = bin_integrals(&f, &inside);
+    let total: f64 = integrals.iter().sum();
+    assert!(
+        (total - 1.0).abs() < 1e-4,
+        "vndf_pdf integrates to {total} over the hemisphere (alpha {alpha}, {degrees} deg)"
+    );
+    let expected: Vec<f64> = integrals.iter().map(|p| p * N as f64).collect();
+    chi_square_p(&hist, &expected)
+}
+
+#[test]
+fn vndf_sampling_fits_the_visible_normal_pdf() {
+    let Some(gpu) = common::gpu("vndf_sampling_fits_the_visible_normal_pdf") else {
+        return;
+    };
+    let start = Instant::now();
+    let h = Harness::new(&gpu.ctx, N);
+    let mut failures = Vec::new();
+    let mut seed = 100;
+    for (variant, name) in [(VNDF_HEITZ, "Heitz 2018"), (VNDF_CAPS, "spherical caps")] {
+        for alpha in VNDF_ALPHAS {
+            for degrees in VNDF_DEGREES {
+                seed += 1;
+                let p = vndf_fit(&h, variant, alpha, degrees, seed);
+                println!("VNDF {name:14} alpha {alpha:4} view {degrees:2} deg: p = {p:.3e}");
+                if p <= significance() {
+                    failures.push(format!("{name} alpha {alpha} {degrees} deg: p = {p:.3e}"));
+                }
+            }
+        }
+    }
+    println!(
+        "significance {:.3e} (Sidak over {CASES}); {:.1} s",
+        significance(),
+        start.elapsed().as_secs_f64()
+    );
+    assert!(failures.is_empty(), "VNDF fits rejected: {failures:#?}");
+}
+
+#[test]
+fn vndf_chi_square_rejects_a_sampler_without_g1() {
+    let Some(gpu) = common::gpu("vndf_chi_square_rejects_a_sampler_without_g1") else {
+        return;
+    };
+    let h = Harness::new(&gpu.ctx, N);
+    // D(m) cos(theta_m) equals the visible-normal density only at normal incidence; away from it
+    // the missing G1(wo) max(0, wo.m) / wo.z must be plain to the same test.
+    for (alpha, degrees) in [(0.5, 60.0), (0.2, 30.0), (1.0, 85.0)] {
+        let p = vndf_fit(&h, VNDF_PLANTED_NO_G1, alpha, degrees, 7);
+        println!("planted no-G1 sampler, alpha {alpha}, {degrees} deg: p = {p:.3e}");
+        assert!(
+            p < 1e-12,
+            "the chi-square test accepts a VNDF sampler without G1 (alpha {alpha}, {degrees} deg): p = {p:.3e}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. The full BSDF: distribution and MIS consistency
+
+struct BsdfFit {
+    p: f64,
+    p_spec: f64,
+    rejected: f64,
+    worst_pdf: f64,
+    worst_weight: f64,
+    worst_mirror: f64,
+}
+
+fn bsdf_fit(h: &Harness, m: &Material, degrees: f32, variant: u32, seed: u32) -> BsdfFit {
+    let wo32 = view(degrees);
+    let records = h.run(&Params {
+        wo: wo32,
+        alpha: 0.0,
+        material: *m,
+        mode: MODE_BSDF,
+        variant,
+        count: N,
+        seed,
+    });
+    let (wo, a) = (v64(wo32), alpha_of(m.roughness));
+    let p_spec = records[0][3][3] as f64;
+    let map = LobeMap { alpha: a };
+    let mut hist = vec![0u64; V_BINS * PHI_BINS + 1];
+    let (mut worst_pdf, mut worst_weight, mut worst_mirror) = (0.0f64, 0.0f64, 0.0f64);
+    let lambert = m.specular == 0.0 && m.metallic == 0.0;
+    for r in &records {
+        assert_eq!(
+            r[3][3] as f64, p_spec,
+            "{}: p_spec varies between samples",
+            m.name
+        );
+        if r[0][3] == 0.0 {
+            hist[V_BINS * PHI_BINS] += 1;
+            continue;
+        }
+        let wi = v64([r[0][0], r[0][1], r[0][2]]);
+        let (weight, pdf) = ([r[1][0], r[1][1], r[1][2]], r[1][3] as f64);
+        let (eval, pdf_eval) = ([r[2][0], r[2][1], r[2][2]], r[2][3] as f64);
+        assert!(
+            (dot(wi, wi).sqrt() - 1.0).abs() < 1e-5 && wi[2] > 0.0 && pdf > 0.0,
+            "{}: bad sample wi {wi:?} pdf {pdf}",
+            m.name
+        );
+        // MIS: the sampler's pdf and weight are the separately evaluated ones.
+        worst_pdf = worst_pdf.max(relative_error(pdf, pdf_eval));
+        for c in 0..3 {
+            assert!(
+                weight[c].is_finite() && weight[c] >= 0.0,
+                "{}: weight {weight:?}",
+                m.name
+            );
+            let want = eval[c] as f64 / pdf_eval;
+            worst_weight = worst_weight.max((weight[c] as f64 - want).abs() / want.max(1e-3));
+        }
+        worst_mirror = worst_mirror.max(relative_error(pdf_eval, bsdf_pdf(wo, wi, a, p_spec)));
+        if lambert {
+            // specular 0 is exactly Lambert: the same float expression as base_color cos / pi.
+            assert_eq!(
+                [r[2][0], r[2][1], r[2][2]],
+                [r[3][0], r[3][1], r[3][2]],
+                "{}: eval is not exactly Lambert",
+                m.name
+            );
+            assert!(
+                relative_error(pdf, wi[2] / PI) < 1e-6,
+                "{}: pdf {pdf} is not cos/pi",
+                m.name
+            );
+            for c in 0..3 {
+                let want = m.base[c] as f64 * wi[2] / PI;
+                assert!(
+                    relative_error(eval[c] as f64, want) < 1e-6,
+                    "{}: eval {eval:?}",
+                    m.name
+                );
+            }
+        }
+        let hv = normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]);
+        hist[map.bin(hv)] += 1;
+    }
+    // Density of h = normalize(wo + wi) over (v, phi): pdf(wi) |d wi / d h| = pdf(wi) 4 (wo.h).
+    let f = |v: f64, phi: f64| {
+        let (hv, jac) = map.dir(v, phi);
+        let c = dot(wo, hv);
+        if c <= 0.0 {
+            return 0.0;
+        }
+        bsdf_pdf(wo, reflect(wo, hv), a, p_spec) * 4.0 * c * jac
+    };
+    let inside = |v: f64, phi: f64| {
+        let hv = map.dir(v, phi).0;
+        dot(wo, hv) > 0.0 && reflect(wo, hv)[2] > 0.0
+    };
+    let integrals = bin_integrals(&f, &inside);
+    let total: f64 = integrals.iter().sum();
+    let mut expected: Vec<f64> = integrals.iter().map(|p| p * N as f64).collect();
+    // The specular lobe's samples reflected below the surface are returned as failures. Never
+    // exactly zero: f32 rounding may reject a sample the exact sampler would not.
+    expected.push((N as f64 * (1.0 - total)).max(1e-3));
+    BsdfFit {
+        p: chi_square_p(&hist, &expected),
+        p_spec,
+        rejected: hist[V_BINS * PHI_BINS] as f64 / N as f64,
+        worst_pdf,
+        worst_weight,
+        worst_mirror,
+    }
+}
+
+#[test]
+fn bsdf_sampling_fits_bsdf_pdf_and_agrees_with_eval() {
+    let Some(gpu) = common::gpu("bsdf_sampling_fits_bsdf_pdf_and_agrees_with_eval") else {
+        return;
+    };
+    let start = Instant::now();
+    let h = Harness::new(&gpu.ctx, N);
+    let mut failures = Vec::new();
+    let mut k = 0u32;
+    for m in &MATERIALS {
+        for degrees in BSDF_DEGREES {
+            k += 1;
+            // Alternate the VNDF variant: the distribution must be the same.
+            let variant = if k % 2 == 0 { VNDF_HEITZ } else { VNDF_CAPS };
+            let fit = bsdf_fit(&h, m, degrees, variant, 1000 + k);
+            println!(
+                "BSDF {:27} view {degrees:2} deg (vndf {variant}): p = {:.3e}, p_spec {:.3}, rejected {:.4}, \
+                 pdf vs bsdf_pdf {:.1e}, weight vs eval/pdf {:.1e}, bsdf_pdf vs f64 {:.1e}",
+                m.name, fit.p, fit.p_spec, fit.rejected, fit.worst_pdf, fit.worst_weight, fit.worst_mirror
+            );
+            if fit.p <= significance() {
+                failures.push(format!("{} {degrees} deg: p = {:.3e}", m.name, fit.p));
+            }
+            assert!(
+                fit.worst_pdf < 1e-3 && fit.worst_weight < 1e-3,
+                "{} {degrees} deg: sampled pdf/weight disagree with bsdf_pdf/bsdf_eval ({:.2e}, {:.2e})",
+                m.name,
+                fit.worst_pdf,
+                fit.worst_weight
+            );
+            assert!(
+                fit.worst_mirror < 2e-3,
+                "{} {degrees} deg: GLSL bsdf_pdf differs from the f64 mirror by {:.2e}",
+                m.name,
+                fit.worst_mirror
+            );
+        }
+    }
+    println!(
+        "significance {:.3e} (Sidak over {CASES}); {:.1} s",
+        significance(),
+        start.elapsed().as_secs_f64()
+    );
+    assert!(failures.is_empty(), "BSDF fits rejected: {failures:#?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. White furnaces
+
+/// Directional albedo of the GGX lobe with F = 1 (and of its Schlick (1 - wo.h)^5 part), by f64
+/// quadrature over the half vector in the lobe-matched map: E = integral of w(h) D(h) G2 (wo.h) /
+/// wo.z over h (f cos over wi, with d wi = 4 (wo.h) d h). Independent of the samplers.
+fn ggx_albedo(cos_o: f64, alpha: f64) -> (f64, f64) {
+    let cos_o = cos_o.max(1e-6);
+    let wo = [(1.0 - cos_o * cos_o).max(0.0).sqrt(), 0.0, cos_o];
+    let map = LobeMap { alpha };
+    let term = |v: f64, phi: f64, schlick: bool| {
+        let (hv, jac) = map.dir(v, phi);
+        let c = dot(wo, hv);
+        if c <= 0.0 {
+            return 0.0;
+        }
+        let wi = reflect(wo, hv);
+        let w = if schlick { (1.0 - c).powi(5) } else { 1.0 };
+        w * ggx_d(hv, alpha) * g2(wo, wi, alpha) * c / cos_o * jac
+    };
+    let inside = |v: f64, phi: f64| {
+        let hv = map.dir(v, phi).0;
+        dot(wo, hv) > 0.0 && reflect(wo, hv)[2] > 0.0
+    };
+    // The integrand is symmetric in phi: integrate [0, pi] and double.
+    let mut e = (0.0, 0.0);
+    const C: usize = 12;
+    for i in 0..C {
+        for j in 0..C {
+            let r = (
+                i as f64 / C as f64,
+                (i + 1) as f64 / C as f64,
+                j as f64 * PI / C as f64,
+                (j + 1) as f64 * PI / C as f64,
+            );
+            e.0 += 2.0 * integrate(&|v, p| term(v, p, false), &inside, r, 4);
+            e.1 += 2.0 * integrate(&|v, p| term(v, p, true), &inside, r, 4);
+        }
+    }
+    e
+}
+
+/// Mean and standard error per furnace cell of channel `c`, from the per-invocation means.
+fn furnace_cells(records: &[Record], c: usize) -> Vec<(f64, f64)> {
+    let cells = FURNACE_ROUGHNESS.len() * FURNACE_DEGREES.len();
+    (0..cells)
+        .map(|cell| {
+            let xs: Vec<f64> = records
+                .iter()
+                .skip(cell)
+                .step_by(cells)
+                .map(|r| r[0][c] as f64)
+                .collect();
+            let n = xs.len() as f64;
+            let mean = xs.iter().sum::<f64>() / n;
+            let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+            (mean, (var / n).sqrt())
+        })
+        .collect()
+}
+
+fn furnace(h: &Harness, m: &Material, variant: u32, seed: u32) -> Vec<Record> {
+    let count = (FURNACE_PER_CELL * FURNACE_ROUGHNESS.len() * FURNACE_DEGREES.len()) as u32;
+    println!(
+        "furnace {}: {} samples per cell",
+        m.name,
+        FURNACE_PER_CELL * FURNACE_SAMPLES
+    );
+    h.run(&Params {
+        wo: [0.0, 0.0, 1.0],
+        alpha: 0.0,
+        material: *m,
+        mode: MODE_FURNACE,
+        variant,
+        count,
+        seed,
+    })
+}
+
+#[test]
+fn ggx_quadrature_matches_the_closed_form_at_alpha_one() {
+    // At alpha = 1, normal incidence: D = 1/pi, m cosine-distributed, wi.z = cos(2 theta_m) and
+    // G2/G1 = 2 cos(theta_i) / (1 + cos(theta_i)); the integral is 1 - ln 2 = 0.30685.
+    let (e, _) = ggx_albedo(1.0, 1.0);
+    let want = 1.0 - 2f64.ln();
+    // About 1.4e-6 off (the integrand has a kink at the horizon): far below the Monte Carlo
+    // tolerances and the 0.003 margin of ggx_albedo_bound().
+    println!("E(alpha 1, normal) = {e:.7}, closed form {want:.7}");
+    assert!(
+        (e - want).abs() < 1e-5,
+        "E(alpha 1, normal) = {e}, closed form {want}"
+    );
+}
+
+#[test]
+fn white_furnace_ggx_with_f_one_matches_quadrature() {
+    let Some(gpu) = common::gpu("white_furnace_ggx_with_f_one_matches_quadrature") else {
+        return;
+    };
+    // Metal with base 1: F0 = F90 = 1, so F = 1 and there is no diffuse lobe. The weight of a
+    // sample is G2/G1 (or 0 below the surface): its mean is the single-scattering albedo.
+    let metal = Material {
+        metallic: 1.0,
+        ..dielectric("white metal", [1.0; 3], 0.0)
+    };
+    let h = Harness::new(&gpu.ctx, (FURNACE_PER_CELL * 36) as u32);
+    for (variant, seed) in [(VNDF_HEITZ, 11), (VNDF_CAPS, 12)] {
+        let cells = furnace_cells(&furnace(&h, &metal, variant, seed), 0);
+        for (k, &(mean, se)) in cells.iter().enumerate() {
+            let (r, deg) = (
+                FURNACE_ROUGHNESS[k % FURNACE_ROUGHNESS.len()],
+                FURNACE_DEGREES[k / FURNACE_ROUGHNESS.len()],
+            );
+            let alpha = (r * r).max(ALPHA_MIN);
+            let (want, _) = ggx_albedo(deg.to_radians().cos(), alpha);
+            let tol = 4.0 * se + 2e-5;
+            println!(
+                "furnace F=1 vndf {variant}: roughness {r:4} view {deg:2} deg: E = {mean:.5} +- {se:.1e}, quadrature {want:.5}"
+            );
+            assert!(
+                mean <= 1.0 + tol,
+                "E = {mean} > 1 (roughness {r}, {deg} deg)"
+            );
+            assert!(
+                (mean - want).abs() <= tol,
+                "E = {mean} +- {se:.1e} but quadrature gives {want} (roughness {r}, {deg} deg)"
+            );
+        }
+    }
+}
+
+#[test]
+fn white_furnace_full_bsdf_reflects_at_most_one() {
+    let Some(gpu) = common::gpu("white_furnace_full_bsdf_reflects_at_most_one") else {
+        return;
+    };
+    let white = dielectric("white dielectric", [1.0; 3], 0.0);
+    let materials = [
+        white,
+        Material {
+            metallic: 0.5,
+            ..white
+        },
+        // F0 = 0, F90 = 1: all of the specular energy is the grazing Schlick term.
+        Material {
+            ior: 1.0,
+            name: "ior 1 (F0 0, F90 1)",
+            ..white
+        },
+        // F0 clamps to 1: no diffuse left.
+        Material {
+            ior: 3.0,
+            specular_color: [4.0, 1.0, 0.25],
+            name: "ior 3, specular colour (4, 1, 0.25)",
+            ..white
+        },
+        Material {
+            specular: 0.0,
+            name: "specular 0",
+            ..white
+        },
+    ];
+    let h = Harness::new(&gpu.ctx, (FURNACE_PER_CELL * 36) as u32);
+    for (i, m) in materials.iter().enumerate() {
+        let records = furnace(&h, m, i as u32 % 2, 20 + i as u32);
+        let mut lowest = f64::MAX;
+        for c in 0..3 {
+            for (k, &(mean, se)) in furnace_cells(&records, c).iter().enumerate() {
+                let (r, deg) = (
+                    FURNACE_ROUGHNESS[k % FURNACE_ROUGHNESS.len()],
+                    FURNACE_DEGREES[k / FURNACE_ROUGHNESS.len()],
+                );
+                if c == 0 {
+                    println!(
+                        "furnace {:36} roughness {r:4} view {deg:2} deg: E = {mean:.5} +- {se:.1e}",
+                        m.name
+                    );
+                }
+                assert!(
+                    mean <= 1.0 + 4.0 * se + 1e-5,
+                    "{} channel {c}: E = {mean} +- {se:.1e} > 1 (roughness {r}, {deg} deg)",
+                    m.name
+                );
+                lowest = lowest.min(mean);
+                if m.specular == 0.0 {
+                    // Lambert with albedo 1: every weight is 1 (up to rounding), nothing lost.
+                    assert!((mean - 1.0).abs() < 1e-5, "{}: E = {mean}", m.name);
+                }
+            }
+        }
+        println!("furnace {}: lowest E {lowest:.4}", m.name);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. The albedo bound behind the diffuse weight (CPU)
+
+/// The margin of ggx_albedo_bound() in ggx.glsl.
+const SCHLICK_ALBEDO_MARGIN: f64 = 0.003;
+
+#[test]
+fn schlick_albedo_bound_bounds_the_ggx_albedo() {
+    // ggx_albedo_bound() claims B(wo) <= (1 - wo.z)^5 + margin at every roughness, where B is the
+    // albedo of the (1 - wo.h)^5 part of a Schlick lobe; bsdf.glsl's energy bound rests on it.
+    let mut closest = (f64::MAX, 0.0, 0.0);
+    for i in 0..=48 {
+        for j in 0..=32 {
+            let (x, r) = (i as f64 / 48.0, j as f64 / 32.0);
+            let cos_o = x * x;
+            let (_, b) = ggx_albedo(cos_o, (r * r).max(ALPHA_MIN));
+            let slack = (1.0 - cos_o).powi(5) + SCHLICK_ALBEDO_MARGIN - b;
+            if slack < closest.0 {
+                closest = (slack, cos_o, r);
+            }
+        }
+    }
+    println!(
+        "closest approach of B to its bound: {:.5} at cos {:.3}, roughness {:.3}",
+        closest.0, closest.1, closest.2
+    );
+    assert!(
+        closest.0 > 0.0,
+        "B exceeds its bound by {:.5} at cos {:.3}, roughness {:.3}",
+        -closest.0,
+        closest.1,
+        closest.2
+    );
+}
