@@ -807,6 +807,7 @@ fn white_furnace_full_bsdf_reflects_at_most_one() {
         white,
         Material {
             metallic: 0.5,
+            name: "white, metallic 0.5",
             ..white
         },
         // F0 = 0, F90 = 1: all of the specular energy is the grazing Schlick term.
