@@ -217,7 +217,10 @@ fn exr_error(path: &Path, action: &'static str, e: exr::error::Error) -> OutputE
 }
 
 /// Reads an EXR's first RGBA layer as f32 (rows top to bottom) and its vkrt.* attributes as strings.
-pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<f32>, HashMap<String, String>), OutputError> {
+/// An EXR read back: width, height, RGBA pixels and the `vkrt.*` attributes.
+pub type ExrImage = (u32, u32, Vec<f32>, HashMap<String, String>);
+
+pub fn read_exr(path: &Path) -> Result<ExrImage, OutputError> {
     let image = exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()

@@ -2,12 +2,16 @@
 //   Hit  trace_closest(vec3 origin, vec3 direction, float t_max);
 //   bool trace_visible(vec3 origin, vec3 direction, float t_max);
 // before including this file (ray query in pathtrace/trace.comp, the pipeline in trace.rgen).
+// Both honour alpha coverage (material.glsl's alpha_covers) for every kind of ray.
 #ifndef VKRT_PATHTRACE_GLSL
 #define VKRT_PATHTRACE_GLSL
 
-#include "bsdf_lambert.glsl"
+#include "bsdf.glsl"
 #include "camera.glsl"
 #include "colour.glsl"
+#include "environment.glsl"
+#include "lights.glsl"
+#include "material.glsl"
 #include "pathtrace_params.glsl"
 #include "ray_offset.glsl"
 #include "rng.glsl"
@@ -18,73 +22,43 @@ const float T_MAX = 1.0e30;
 // Russian roulette starts after this many bounces.
 const uint RR_START_DEPTH = 3u;
 
-struct LightSample {
-    vec3 radiance;  // emitted towards the shading point; zero if the sample is useless
-    vec3 direction; // from the shading point
-    float distance;
-    float pdf;      // solid angle
-};
-
-uint pick_light(inout Rng rng) {
-    uint n = frame.light_count;
-    vec2 u = rng_next2(rng);
-    uint i = min(uint(u.x * float(n)), n - 1u);
-    return u.y < lights[i].p2_alias_prob.w ? i : floatBitsToUint(lights[i].emission_alias.w);
-}
-
-// Solid-angle pdf of reaching a point of light `index` from `distance` away at cosine `cos_light`.
-float light_pdf(uint index, float distance, float cos_light) {
-    LightTriangle l = lights[index];
-    return l.p1_pmf.w * distance * distance / (cos_light * l.p0_area.w);
-}
-
-// Next-event estimation: a triangle proportional to its power, a uniform point on it, and the
-// area pdf turned into solid angle (distance^2 / |cos at the light|). One-sided: the back emits nothing.
-LightSample sample_light(vec3 x, inout Rng rng) {
-    LightSample ls;
-    ls.radiance = vec3(0.0);
-    ls.pdf = 0.0;
-    uint index = pick_light(rng);
-    LightTriangle l = lights[index];
-    vec3 b = sample_triangle(rng_next2(rng));
-    vec3 y = b.x * l.p0_area.xyz + b.y * l.p1_pmf.xyz + b.z * l.p2_alias_prob.xyz;
-    vec3 n_light = normalize(cross(l.p1_pmf.xyz - l.p0_area.xyz, l.p2_alias_prob.xyz - l.p0_area.xyz));
-    vec3 d = y - x;
-    float dist2 = dot(d, d);
-    if (dist2 <= 0.0 || l.p0_area.w <= 0.0) {
-        return ls;
-    }
-    ls.distance = sqrt(dist2);
-    ls.direction = d / ls.distance;
-    float cos_light = -dot(ls.direction, n_light);
-    if (cos_light <= 0.0) {
-        return ls;
-    }
-    ls.pdf = l.p1_pmf.w * dist2 / (cos_light * l.p0_area.w);
-    ls.radiance = l.emission_alias.rgb;
-    return ls;
-}
-
 struct PathResult {
     vec3 radiance;
     uint rays;
 };
+
+// Local shading frame around n.
+vec3 to_local(vec3 v, vec3 n) {
+    vec3 t, b;
+    onb(n, t, b);
+    return vec3(dot(v, t), dot(v, b), dot(v, n));
+}
 
 PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
     PathResult result;
     result.radiance = vec3(0.0);
     result.rays = 0u;
     vec3 throughput = vec3(1.0);
-    float bsdf_pdf = 0.0; // solid-angle pdf of the direction that reached the current vertex
+    float bsdf_pdf_prev = 0.0; // solid-angle pdf of the direction that reached the current vertex
+    // Ray cone (texture level of detail): width at the origin and spread angle.
+    float cone_width = camera.pixel_width;
+    float cone_spread = camera.pixel_spread;
 
     for (uint depth = 0u;; ++depth) {
         Hit hit = trace_closest(origin, direction, T_MAX);
         result.rays += 1u;
         if (!hit.valid) {
+            // Escaped: the environment, weighted against next-event estimation finding it.
+            vec3 le = env_radiance(direction);
+            if (any(greaterThan(le, vec3(0.0)))) {
+                float weight = depth == 0u ? 1.0 : power_heuristic(bsdf_pdf_prev, env_light_pdf(direction));
+                result.radiance += throughput * le * weight;
+            }
             break;
         }
         Surface s = surface_from_hit(hit, direction);
-        MaterialData m = materials[s.material];
+        cone_width += cone_spread * hit.t;
+        ShadingPoint sp = shade(s, direction, cone_width);
 
         // Emission found by BSDF sampling, weighted against NEE's chance of finding the same point.
         if (s.front_face && s.light_index != NO_LIGHT) {
@@ -92,42 +66,56 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
             if (depth > 0u) {
                 // geometric_normal faces the ray, and on a front face that is the emitting side.
                 float cos_light = -dot(direction, s.geometric_normal);
-                weight = power_heuristic(bsdf_pdf, light_pdf(s.light_index, hit.t, cos_light));
+                weight = power_heuristic(bsdf_pdf_prev, triangle_light_pdf(s.light_index, hit.t, cos_light));
             }
-            result.radiance += throughput * m.emission.rgb * weight;
+            result.radiance += throughput * sp.emission * weight;
         }
         if (depth >= params.max_depth) {
             break;
         }
 
-        vec3 albedo = m.base_color.rgb;
-        vec3 n = s.shading_normal;
-        vec3 p = offset_ray(s.position, s.geometric_normal);
+        vec3 ng = s.geometric_normal;
+        vec3 n = sp.normal;
+        // A shading normal that hides the viewer (normal maps, interpolation) cannot be shaded
+        // consistently: fall back to the geometric normal there.
+        if (dot(-direction, n) <= 1e-6) {
+            n = ng;
+        }
+        vec3 wo = to_local(-direction, n);
+        vec3 p = offset_ray(s.position, ng);
 
         if (frame.light_count > 0u) {
             LightSample ls = sample_light(s.position, rng);
-            float cos_surface = dot(ls.direction, n);
-            if (ls.pdf > 0.0 && cos_surface > 0.0 && dot(ls.direction, s.geometric_normal) > 0.0) {
-                // Stop just short of the light so the light itself does not occlude.
-                float t_max = ls.distance * (1.0 - 1.0e-4);
-                result.rays += 1u;
-                if (trace_visible(p, ls.direction, t_max)) {
-                    float weight = power_heuristic(ls.pdf, lambert_pdf(cos_surface));
-                    result.radiance += throughput * lambert_eval(albedo) * ls.radiance * (cos_surface * weight / ls.pdf);
+            if (ls.pdf > 0.0 && dot(ls.direction, ng) > 0.0 && any(greaterThan(ls.radiance, vec3(0.0)))) {
+                vec3 wi = to_local(ls.direction, n);
+                vec3 f = bsdf_eval(sp.bsdf, wo, wi);
+                if (any(greaterThan(f, vec3(0.0)))) {
+                    // Stop just short of an area light so the light itself does not occlude.
+                    float t_max = ls.distance >= DISTANT ? T_MAX : ls.distance * (1.0 - 1.0e-4);
+                    result.rays += 1u;
+                    if (trace_visible(p, ls.direction, t_max)) {
+                        float weight = ls.delta ? 1.0 : power_heuristic(ls.pdf, bsdf_pdf(sp.bsdf, wo, wi));
+                        result.radiance += throughput * f * ls.radiance * (weight / ls.pdf);
+                    }
                 }
             }
         }
 
-        // Cosine sampling: f * cos / pdf = albedo.
-        vec3 local = sample_cosine_hemisphere(rng_next2(rng));
-        direction = to_world(local, n);
-        float cos_out = dot(direction, s.geometric_normal);
-        if (local.z <= 0.0 || cos_out <= 0.0) {
+        BsdfSample bs;
+        vec3 u = vec3(rng_next2(rng), rng_next(rng));
+        if (!bsdf_sample(sp.bsdf, wo, u, params.vndf_variant, bs)) {
+            break;
+        }
+        direction = to_world(bs.wi, n);
+        if (dot(direction, ng) <= 0.0) {
             break; // below the geometric surface: a shading-normal artefact, not light transport
         }
-        bsdf_pdf = lambert_pdf(local.z);
-        throughput *= albedo;
+        bsdf_pdf_prev = bs.pdf;
+        throughput *= bs.weight;
         origin = p;
+        // Past a bounce the cone spreads like the lobe (about 1 / sqrt(pdf) radians): a rough
+        // bounce sees textures blurred, a mirror keeps the camera's footprint.
+        cone_spread = max(cone_spread, min(inversesqrt(max(bs.pdf, 1e-8)), 1.0));
 
         if (depth + 1u >= RR_START_DEPTH) {
             float survive = min(max_component(throughput), 0.95);

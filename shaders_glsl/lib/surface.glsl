@@ -7,8 +7,9 @@
 struct Hit {
     bool valid;
     float t;
-    uint instance;  // instance custom index: row of Instances
-    uint primitive; // triangle index within the mesh
+    uint instance;  // instance custom index: the row of the instance's first primitive
+    uint geometry;  // geometry index within the BLAS: which primitive
+    uint primitive; // triangle index within the primitive
     vec2 bary;      // barycentrics of vertices 1 and 2
     mat4x3 object_to_world;
     mat4x3 world_to_object;
@@ -17,19 +18,43 @@ struct Hit {
 struct Surface {
     vec3 position;
     vec3 geometric_normal; // facing the incoming ray
-    vec3 shading_normal;   // facing the incoming ray, same side as geometric_normal
+    vec3 shading_normal;   // interpolated vertex normal, facing the incoming ray's side
+    vec4 tangent;          // world-space tangent (xyz) and bitangent sign (w); zero if none
     bool front_face;       // the ray hit the counter-clockwise side
+    uint row;              // GeometryData row
     uint material;
     uint light_index;      // NO_LIGHT unless the triangle is an emitter
     float area;            // world-space triangle area
+    vec2 uv0;
+    vec2 uv1;
+    // Ray-cone texture LOD without the texture's own size: 0.5 log2(uv area / world area).
+    float uv_density;
 };
 
+// Barycentric interpolation of the triangle's UV sets and the world-space tangent from
+// dp/duv, for primitives without vertex tangents.
+vec4 uv_tangent(vec3 p0, vec3 p1, vec3 p2, vec2 t0, vec2 t1, vec2 t2, vec3 n) {
+    vec3 e1 = p1 - p0;
+    vec3 e2 = p2 - p0;
+    vec2 d1 = t1 - t0;
+    vec2 d2 = t2 - t0;
+    float det = d1.x * d2.y - d1.y * d2.x;
+    if (abs(det) < 1e-20) {
+        return vec4(0.0);
+    }
+    vec3 t = (e1 * d2.y - e2 * d1.y) / det;
+    vec3 b = (e2 * d1.x - e1 * d2.x) / det;
+    float sign = dot(cross(n, t), b) < 0.0 ? -1.0 : 1.0;
+    return vec4(t, sign);
+}
+
 Surface surface_from_hit(Hit hit, vec3 ray_dir) {
-    InstanceData inst = instances[hit.instance];
-    uint base = inst.first_index + 3u * hit.primitive;
-    uint i0 = indices[base + 0u] + inst.vertex_offset;
-    uint i1 = indices[base + 1u] + inst.vertex_offset;
-    uint i2 = indices[base + 2u] + inst.vertex_offset;
+    uint row = hit.instance + hit.geometry;
+    GeometryData geo = geometries[row];
+    uint base = geo.first_index + 3u * hit.primitive;
+    uint i0 = indices[base + 0u] + geo.vertex_offset;
+    uint i1 = indices[base + 1u] + geo.vertex_offset;
+    uint i2 = indices[base + 2u] + geo.vertex_offset;
     Vertex v0 = vertices[i0];
     Vertex v1 = vertices[i1];
     Vertex v2 = vertices[i2];
@@ -39,6 +64,7 @@ Surface surface_from_hit(Hit hit, vec3 ray_dir) {
     vec3 w = vec3(1.0 - hit.bary.x - hit.bary.y, hit.bary.x, hit.bary.y);
 
     Surface s;
+    s.row = row;
     s.position = w.x * p0 + w.y * p1 + w.z * p2;
     vec3 c = cross(p1 - p0, p2 - p0);
     s.area = 0.5 * length(c);
@@ -47,23 +73,43 @@ Surface surface_from_hit(Hit hit, vec3 ray_dir) {
     if (determinant(mat3(hit.object_to_world)) < 0.0) {
         ng = -ng;
     }
-    s.front_face = dot(ng, ray_dir) < 0.0;
-    if (!s.front_face) {
-        ng = -ng;
-    }
+    vec2 t0 = vec2(v0.position_u.w, v0.normal_v.w);
+    vec2 t1 = vec2(v1.position_u.w, v1.normal_v.w);
+    vec2 t2 = vec2(v2.position_u.w, v2.normal_v.w);
+    s.uv0 = w.x * t0 + w.y * t1 + w.z * t2;
+    s.uv1 = w.x * v0.uv1.xy + w.y * v1.uv1.xy + w.z * v2.uv1.xy;
+    float uv_area = 0.5 * abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
+    s.uv_density = 0.5 * log2(max(uv_area, 1e-30) / max(s.area, 1e-30));
+
+    // Front-face frame first (tangent space is defined there), flipped to the ray's side after.
     vec3 n_obj = w.x * v0.normal_v.xyz + w.y * v1.normal_v.xyz + w.z * v2.normal_v.xyz;
     vec3 ns = ng;
     if (dot(n_obj, n_obj) > 0.0) {
         // Normals transform with the inverse transpose of object-to-world.
         ns = normalize(n_obj * mat3(hit.world_to_object));
-        if (dot(ns, ng) < 0.0) {
-            ns = -ns;
-        }
+    }
+    vec4 t_obj = w.x * v0.tangent + w.y * v1.tangent + w.z * v2.tangent;
+    if (dot(t_obj.xyz, t_obj.xyz) > 0.0) {
+        // Tangents lie in the surface: they transform with the matrix itself.
+        s.tangent = vec4(mat3(hit.object_to_world) * t_obj.xyz, v0.tangent.w < 0.0 ? -1.0 : 1.0);
+    } else {
+        s.tangent = uv_tangent(p0, p1, p2, t0, t1, t2, ns);
+    }
+    if (determinant(mat3(hit.object_to_world)) < 0.0) {
+        s.tangent.w = -s.tangent.w;
+    }
+
+    s.front_face = dot(ng, ray_dir) < 0.0;
+    if (!s.front_face) {
+        ng = -ng;
+    }
+    if (dot(ns, ng) < 0.0) {
+        ns = -ns;
     }
     s.geometric_normal = ng;
     s.shading_normal = ns;
-    s.material = inst.material;
-    s.light_index = inst.light_offset == NO_LIGHT ? NO_LIGHT : inst.light_offset + hit.primitive;
+    s.material = geo.material;
+    s.light_index = geo.light_offset == NO_LIGHT ? NO_LIGHT : geo.light_offset + hit.primitive;
     return s;
 }
 

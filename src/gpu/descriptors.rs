@@ -148,6 +148,58 @@ impl DescriptorSet {
         Ok(())
     }
 
+    /// Writes combined image samplers (images in SHADER_READ_ONLY_OPTIMAL) into array elements
+    /// `first..first + images.len()` of `binding`.
+    pub fn write_sampled_images(
+        &self,
+        binding: u32,
+        first: u32,
+        images: &[(vk::ImageView, vk::Sampler)],
+    ) -> GpuResult<()> {
+        self.expect(binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)?;
+        if images.is_empty() {
+            return Ok(());
+        }
+        let capacity = self
+            .keys
+            .iter()
+            .find(|k| k.binding == binding)
+            .map(|k| {
+                if k.count == 0 {
+                    super::pipeline::BINDLESS_MAX
+                } else {
+                    k.count
+                }
+            })
+            .unwrap_or(0);
+        if first as usize + images.len() > capacity as usize {
+            return Err(GpuError::Invalid(format!(
+                "{}: {} images at element {first} overflow set {} binding {binding} ({capacity} elements)",
+                self.name,
+                images.len(),
+                self.set
+            )));
+        }
+        let info: Vec<vk::DescriptorImageInfo> = images
+            .iter()
+            .map(|&(view, sampler)| {
+                vk::DescriptorImageInfo::default()
+                    .image_view(view)
+                    .sampler(sampler)
+                    .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+            })
+            .collect();
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.raw)
+            .dst_binding(binding)
+            .dst_array_element(first)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&info);
+        // SAFETY: checked against the layout and its capacity.
+        unsafe { self.ctx.device.update_descriptor_sets(&[write], &[]) };
+        Ok(())
+    }
+
     pub fn write_acceleration_structure(
         &self,
         binding: u32,

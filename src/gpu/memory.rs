@@ -192,7 +192,7 @@ impl Drop for Buffer {
     }
 }
 
-/// A 2D image with one mip level and a view.
+/// A 2D image with a view of all its mip levels.
 pub struct Image {
     ctx: Arc<Context>,
     pub raw: vk::Image,
@@ -200,6 +200,7 @@ pub struct Image {
     allocation: vk_mem::Allocation,
     pub format: vk::Format,
     pub extent: vk::Extent2D,
+    pub mip_levels: u32,
 }
 
 // SAFETY: handles only; vk-mem allocations may be used from any thread.
@@ -211,6 +212,18 @@ impl Image {
         ctx: &Arc<Context>,
         width: u32,
         height: u32,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+        name: &str,
+    ) -> GpuResult<Image> {
+        Self::with_mips(ctx, width, height, 1, format, usage, name)
+    }
+
+    pub fn with_mips(
+        ctx: &Arc<Context>,
+        width: u32,
+        height: u32,
+        mip_levels: u32,
         format: vk::Format,
         usage: vk::ImageUsageFlags,
         name: &str,
@@ -228,7 +241,7 @@ impl Image {
                 height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(mip_levels.max(1))
             .array_layers(1)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -246,7 +259,7 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(format)
-            .subresource_range(color_range());
+            .subresource_range(color_range().level_count(mip_levels.max(1)));
         // SAFETY: the image is valid.
         let view = match unsafe { ctx.device.create_image_view(&view_info, None) } {
             Ok(v) => v,
@@ -268,6 +281,7 @@ impl Image {
             allocation,
             format,
             extent: vk::Extent2D { width, height },
+            mip_levels: mip_levels.max(1),
         })
     }
 }
@@ -291,6 +305,85 @@ impl Drop for Image {
                 .destroy_image(self.raw, &mut self.allocation);
         }
     }
+}
+
+/// Fills a sampled image's mip levels (tightly packed, level 0 first, each `bytes_per_texel` x
+/// width x height) from one staging buffer and leaves it in SHADER_READ_ONLY_OPTIMAL for
+/// `dst_stages`.
+pub fn upload_image(
+    ctx: &Arc<Context>,
+    image: &Image,
+    levels: &[&[u8]],
+    dst_stages: vk::PipelineStageFlags2,
+) -> GpuResult<()> {
+    let total: usize = levels.iter().map(|l| l.len()).sum();
+    let mut staging = Buffer::new(
+        ctx,
+        total.max(4) as u64,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        Location::Upload,
+        "texture staging",
+    )?;
+    let mut regions = Vec::with_capacity(levels.len());
+    let mut offset = 0u64;
+    for (level, data) in levels.iter().enumerate() {
+        staging.write(offset, data)?;
+        let w = (image.extent.width >> level).max(1);
+        let h = (image.extent.height >> level).max(1);
+        regions.push(
+            vk::BufferImageCopy::default()
+                .buffer_offset(offset)
+                .image_subresource(
+                    vk::ImageSubresourceLayers::default()
+                        .aspect_mask(vk::ImageAspectFlags::COLOR)
+                        .mip_level(level as u32)
+                        .layer_count(1),
+                )
+                .image_extent(vk::Extent3D {
+                    width: w,
+                    height: h,
+                    depth: 1,
+                }),
+        );
+        offset += data.len() as u64;
+    }
+    let range = color_range().level_count(image.mip_levels);
+    super::commands::one_shot(ctx, |cmd| {
+        let to_dst = [vk::ImageMemoryBarrier2::default()
+            .dst_stage_mask(vk::PipelineStageFlags2::COPY)
+            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .old_layout(vk::ImageLayout::UNDEFINED)
+            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .image(image.raw)
+            .subresource_range(range)];
+        let to_read = [vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(dst_stages)
+            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
+            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+            .image(image.raw)
+            .subresource_range(range)];
+        // SAFETY: the staging buffer holds every region; barriers cover all levels.
+        unsafe {
+            ctx.device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_dst),
+            );
+            ctx.device.cmd_copy_buffer_to_image(
+                cmd,
+                staging.raw,
+                image.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &regions,
+            );
+            ctx.device.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_read),
+            );
+        }
+    })
 }
 
 /// A device-local buffer filled with `data` through a staging copy.

@@ -7,6 +7,7 @@ pub mod descriptors;
 pub mod error;
 pub mod memory;
 pub mod pipeline;
+pub mod sampler;
 mod validation;
 
 pub use context::{Capabilities, Context, ContextOptions, DeviceReport, RayTracingPath};

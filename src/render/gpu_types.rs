@@ -3,22 +3,45 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// `Vertex` in shaders_glsl/lib/scene.glsl. Positions come first: BLAS builds read them at stride 32.
+/// `Vertex` in shaders_glsl/lib/scene.glsl. Positions come first: BLAS builds read them at stride 64.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuVertex {
     pub position_u: [f32; 4],
     pub normal_v: [f32; 4],
+    pub tangent: [f32; 4],
+    pub uv1: [f32; 4],
 }
 
-/// `InstanceData` in scene.glsl.
+/// `GeometryData` in scene.glsl: one row per (instance, primitive).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuInstance {
+pub struct GpuGeometry {
     pub first_index: u32,
     pub vertex_offset: u32,
     pub material: u32,
     pub light_offset: u32,
+}
+
+/// `TextureSlot` in scene.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTextureSlot {
+    /// Columns of the 2x2 part of KHR_texture_transform's matrix.
+    pub transform: [f32; 4],
+    /// xy: translation; z: bindless index (u32 bits, NO_TEXTURE = none); w: UV set (u32 bits).
+    pub offset_index: [f32; 4],
+}
+
+pub const NO_TEXTURE: u32 = u32::MAX;
+
+impl GpuTextureSlot {
+    pub fn none() -> Self {
+        Self {
+            transform: [1.0, 0.0, 0.0, 1.0],
+            offset_index: [0.0, 0.0, f32::from_bits(NO_TEXTURE), f32::from_bits(0)],
+        }
+    }
 }
 
 /// `MaterialData` in scene.glsl.
@@ -26,10 +49,20 @@ pub struct GpuInstance {
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuMaterial {
     pub base_color: [f32; 4],
-    pub emission: [f32; 4],
+    pub emission_normal_scale: [f32; 4],
+    pub metallic_roughness_specular_ior: [f32; 4],
+    pub specular_color_alpha_cutoff: [f32; 4],
+    /// x: alpha mode (0 opaque, 1 mask, 2 blend); y: double-sided.
+    pub flags: [u32; 4],
+    pub base_color_tex: GpuTextureSlot,
+    pub metallic_roughness_tex: GpuTextureSlot,
+    pub normal_tex: GpuTextureSlot,
+    pub emissive_tex: GpuTextureSlot,
+    pub specular_tex: GpuTextureSlot,
+    pub specular_color_tex: GpuTextureSlot,
 }
 
-/// `LightTriangle` in scene.glsl.
+/// `LightData` in scene.glsl: an emissive triangle, a punctual light or the environment.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuLight {
@@ -37,6 +70,18 @@ pub struct GpuLight {
     pub p1_pmf: [f32; 4],
     pub p2_alias_prob: [f32; 4],
     pub emission_alias: [f32; 4],
+    /// x: LightKind; y: geometry row; z: primitive; w: range (f32 bits, 0 = infinite).
+    pub info: [u32; 4],
+}
+
+/// `EnvTexel` in scene.glsl: the environment map's alias table, one entry per texel.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuEnvTexel {
+    pub prob: f32,
+    pub alias: u32,
+    pub pmf: f32,
+    pub pad: f32,
 }
 
 /// `FrameConstants` (set 0, binding 0).
@@ -44,7 +89,15 @@ pub struct GpuLight {
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct FrameConstants {
     pub light_count: u32,
-    pub instance_count: u32,
+    pub geometry_count: u32,
+    /// 0: none, 1: uniform, 2: equirectangular map.
+    pub env_kind: u32,
+    /// Index of the environment in the light table, or u32::MAX.
+    pub env_light: u32,
+    /// rgb: uniform radiance (or the map's scale); w: rotation about +Y in radians.
+    pub env_radiance_rotation: [f32; 4],
+    pub env_width: u32,
+    pub env_height: u32,
     pub frame_pad0: u32,
     pub frame_pad1: u32,
 }
@@ -54,10 +107,18 @@ pub struct FrameConstants {
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct CameraConstants {
     pub world_from_camera: [f32; 16],
+    /// Perspective: tan(yfov / 2); orthographic: ymag (half the view height in metres).
     pub tan_half_fov_y: f32,
     pub aspect: f32,
     pub width: u32,
     pub height: u32,
+    /// 0: perspective, 1: orthographic.
+    pub projection: u32,
+    /// Ray-cone spread: the angle one pixel subtends (perspective) or 0 (orthographic).
+    pub pixel_spread: f32,
+    /// Ray-cone width at the camera: 0 (perspective) or one pixel's size (orthographic).
+    pub pixel_width: f32,
+    pub camera_pad: u32,
 }
 
 /// `PathTraceParams` push constants.
@@ -69,6 +130,8 @@ pub struct PathTraceParams {
     pub seed: u32,
     pub max_depth: u32,
     pub clamp_radiance: f32,
+    /// VNDF_HEITZ (0) or VNDF_CAPS (1).
+    pub vndf_variant: u32,
 }
 
 /// `PathTraceStats` (set 2, binding 0).
@@ -135,7 +198,15 @@ mod tests {
             size_of::<FrameConstants>(),
             &[
                 ("light_count", offset_of!(FrameConstants, light_count)),
-                ("instance_count", offset_of!(FrameConstants, instance_count)),
+                ("geometry_count", offset_of!(FrameConstants, geometry_count)),
+                ("env_kind", offset_of!(FrameConstants, env_kind)),
+                ("env_light", offset_of!(FrameConstants, env_light)),
+                (
+                    "env_radiance_rotation",
+                    offset_of!(FrameConstants, env_radiance_rotation),
+                ),
+                ("env_width", offset_of!(FrameConstants, env_width)),
+                ("env_height", offset_of!(FrameConstants, env_height)),
                 ("frame_pad0", offset_of!(FrameConstants, frame_pad0)),
                 ("frame_pad1", offset_of!(FrameConstants, frame_pad1)),
             ],
@@ -159,6 +230,10 @@ mod tests {
                 ("aspect", offset_of!(CameraConstants, aspect)),
                 ("width", offset_of!(CameraConstants, width)),
                 ("height", offset_of!(CameraConstants, height)),
+                ("projection", offset_of!(CameraConstants, projection)),
+                ("pixel_spread", offset_of!(CameraConstants, pixel_spread)),
+                ("pixel_width", offset_of!(CameraConstants, pixel_width)),
+                ("camera_pad", offset_of!(CameraConstants, camera_pad)),
             ],
         );
     }
@@ -186,6 +261,7 @@ mod tests {
                     "clamp_radiance",
                     offset_of!(PathTraceParams, clamp_radiance),
                 ),
+                ("vndf_variant", offset_of!(PathTraceParams, vndf_variant)),
             ],
         );
     }
@@ -193,10 +269,12 @@ mod tests {
     #[test]
     fn storage_structs_have_std430_sizes() {
         // vec4-only structs: std430 size is the sum of members, no padding.
-        assert_eq!(size_of::<GpuVertex>(), 32);
-        assert_eq!(size_of::<GpuInstance>(), 16);
-        assert_eq!(size_of::<GpuMaterial>(), 32);
-        assert_eq!(size_of::<GpuLight>(), 64);
+        assert_eq!(size_of::<GpuVertex>(), 64);
+        assert_eq!(size_of::<GpuGeometry>(), 16);
+        assert_eq!(size_of::<GpuTextureSlot>(), 32);
+        assert_eq!(size_of::<GpuMaterial>(), 80 + 6 * 32);
+        assert_eq!(size_of::<GpuLight>(), 80);
+        assert_eq!(size_of::<GpuEnvTexel>(), 16);
         assert_eq!(size_of::<PathTraceStats>(), 12);
     }
 }

@@ -3,6 +3,7 @@
 pub mod gpu_types;
 pub mod pathtracer;
 pub mod scene_gpu;
+pub mod textures;
 
-pub use pathtracer::{PathTracer, PathTracerSettings, RenderStats};
+pub use pathtracer::{PathTracer, PathTracerSettings, RenderStats, Vndf};
 pub use scene_gpu::SceneGpu;

@@ -8,7 +8,7 @@ use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::memory::{Buffer, Image, Location};
 use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
-use crate::scene::Camera;
+use crate::scene::{Camera, Projection};
 use crate::shaders;
 use ash::vk;
 use std::sync::Arc;
@@ -28,6 +28,51 @@ pub struct PathTracerSettings {
     pub samples_per_dispatch: u32,
     /// Wall time a submission should take; GPUs kill submissions that run for seconds.
     pub target_submission: Duration,
+    /// Which GGX visible-normal sampler draws specular bounces (both give the same estimator).
+    pub vndf: Vndf,
+}
+
+/// GGX visible-normal sampling: Heitz 2018 or Dupuy & Benyoub 2023 (spherical caps).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Vndf {
+    Heitz,
+    #[default]
+    SphericalCaps,
+}
+
+impl Vndf {
+    /// The shader's VNDF_HEITZ / VNDF_CAPS.
+    pub fn shader_value(self) -> u32 {
+        match self {
+            Vndf::Heitz => 0,
+            Vndf::SphericalCaps => 1,
+        }
+    }
+}
+
+/// Camera constants for an image of `width` x `height`; the image's aspect wins over glTF's
+/// aspectRatio. Ray-cone terms: a perspective pixel subtends 2 tan(yfov/2) / height radians; an
+/// orthographic one is 2 ymag / height metres wide and does not spread.
+pub fn camera_constants(camera: &Camera, width: u32, height: u32) -> CameraConstants {
+    let aspect = width as f32 / height as f32;
+    let (projection, half, spread, pixel_width) = match camera.projection {
+        Projection::Perspective { yfov, .. } => {
+            let t = (yfov * 0.5).tan();
+            (0, t, 2.0 * t / height as f32, 0.0)
+        }
+        Projection::Orthographic { ymag } => (1, ymag, 0.0, 2.0 * ymag / height as f32),
+    };
+    CameraConstants {
+        world_from_camera: camera.transform.to_cols_array(),
+        tan_half_fov_y: half,
+        aspect,
+        width,
+        height,
+        projection,
+        pixel_spread: spread,
+        pixel_width,
+        camera_pad: 0,
+    }
 }
 
 impl Default for PathTracerSettings {
@@ -40,6 +85,7 @@ impl Default for PathTracerSettings {
             clamp: None,
             samples_per_dispatch: 1,
             target_submission: Duration::from_millis(100),
+            vndf: Vndf::default(),
         }
     }
 }
@@ -110,16 +156,7 @@ impl PathTracer {
                 | vk::ImageUsageFlags::TRANSFER_DST,
             "accumulation",
         )?;
-        let constants = CameraConstants {
-            world_from_camera: camera.transform.to_cols_array(),
-            tan_half_fov_y: match camera.projection {
-                crate::scene::Projection::Perspective { yfov, .. } => (yfov * 0.5).tan(),
-                crate::scene::Projection::Orthographic { .. } => 1.0,
-            },
-            aspect: w as f32 / h as f32,
-            width: w,
-            height: h,
-        };
+        let constants = camera_constants(camera, w, h);
         let mut camera_buffer = Buffer::new(
             ctx,
             std::mem::size_of::<CameraConstants>() as u64,
@@ -149,9 +186,16 @@ impl PathTracer {
         frame.write_acceleration_structure(1, &scene.tlas)?;
         frame.write_buffer(2, &scene.vertices)?;
         frame.write_buffer(3, &scene.indices)?;
-        frame.write_buffer(4, &scene.instances)?;
+        frame.write_buffer(4, &scene.geometries)?;
         frame.write_buffer(5, &scene.materials)?;
         frame.write_buffer(6, &scene.lights)?;
+        frame.write_sampled_images(
+            7,
+            0,
+            &[(scene.environment_map.view, scene.environment_sampler.raw)],
+        )?;
+        frame.write_buffer(8, &scene.environment_distribution)?;
+        frame.write_sampled_images(9, 0, &scene.textures.descriptors)?;
         let view = DescriptorSet::new(ctx, layout, 1, "path-trace view set")?;
         view.write_buffer(0, &camera_buffer)?;
         view.write_storage_image(1, &accumulation)?;
@@ -311,6 +355,7 @@ impl PathTracer {
                 seed: self.settings.seed,
                 max_depth: self.settings.max_depth,
                 clamp_radiance: self.settings.clamp.unwrap_or(0.0),
+                vndf_variant: self.settings.vndf.shader_value(),
             };
             // SAFETY: as above.
             unsafe {

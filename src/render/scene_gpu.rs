@@ -1,22 +1,32 @@
-//! Uploads a `Scene`: geometry, instance and material tables, emissive triangles with their alias
-//! table, one BLAS per mesh and the TLAS.
+//! Uploads a `Scene`: geometry, the per-(instance, primitive) geometry table, materials with their
+//! bindless textures, every light with its alias table, the environment, one BLAS per mesh and the
+//! TLAS.
 
-use super::gpu_types::{FrameConstants, GpuInstance, GpuLight, GpuMaterial, GpuVertex};
+use super::gpu_types::{
+    FrameConstants, GpuEnvTexel, GpuGeometry, GpuLight, GpuMaterial, GpuTextureSlot, GpuVertex,
+    NO_TEXTURE,
+};
+use super::textures::TextureSet;
 use crate::gpu::accel::{self, AccelerationStructure, TriangleGeometry};
-use crate::gpu::memory::{upload_buffer, Buffer, Location};
+use crate::gpu::memory::{upload_buffer, upload_image, Buffer, Image, Location};
+use crate::gpu::sampler::{Sampler, SamplerDesc};
 use crate::gpu::{Context, GpuError, GpuResult};
-use crate::scene::lights::LightSet;
-use crate::scene::Scene;
+use crate::scene::lights::{LightKind, LightSet};
+use crate::scene::{AlphaMode, Environment, Material, PunctualKind, Scene, TextureRef};
 use ash::vk;
 use std::sync::Arc;
 
 pub struct SceneGpu {
     pub vertices: Buffer,
     pub indices: Buffer,
-    pub instances: Buffer,
+    pub geometries: Buffer,
     pub materials: Buffer,
     pub lights: Buffer,
     pub frame: Buffer,
+    pub environment_map: Image,
+    pub environment_sampler: Sampler,
+    pub environment_distribution: Buffer,
+    pub textures: TextureSet,
     pub tlas: AccelerationStructure,
     _blases: Vec<AccelerationStructure>,
     pub triangle_count: usize,
@@ -32,26 +42,152 @@ fn transform_3x4(m: &glam::Mat4) -> [f32; 12] {
     out
 }
 
-fn light_table(set: &LightSet) -> Vec<GpuLight> {
+fn light_table(set: &LightSet, scene: &Scene) -> Vec<GpuLight> {
     let Some(table) = &set.table else {
         // Storage buffers may not be empty; the shader reads none of it when light_count is 0.
         return vec![GpuLight::default()];
     };
-    set.triangles
-        .iter()
-        .enumerate()
-        .map(|(i, t)| GpuLight {
+    let alias = |i: usize| f32::from_bits(table.alias[i]);
+    let mut rows = Vec::with_capacity(set.len());
+    for (i, t) in set.triangles.iter().enumerate() {
+        rows.push(GpuLight {
             p0_area: [t.p0.x, t.p0.y, t.p0.z, t.area],
             p1_pmf: [t.p1.x, t.p1.y, t.p1.z, table.pmf[i]],
             p2_alias_prob: [t.p2.x, t.p2.y, t.p2.z, table.prob[i]],
-            emission_alias: [
-                t.emission.x,
-                t.emission.y,
-                t.emission.z,
-                f32::from_bits(table.alias[i]),
+            emission_alias: [t.emission.x, t.emission.y, t.emission.z, alias(i)],
+            info: [
+                LightKind::Triangle as u32,
+                t.geometry,
+                t.primitive,
+                u32::from(t.mirrored),
             ],
-        })
-        .collect()
+        });
+    }
+    for (k, l) in set.punctual.iter().enumerate() {
+        let i = set.triangles.len() + k;
+        let (kind, spot) = match l.kind {
+            PunctualKind::Point => (LightKind::Point, [0.0; 3]),
+            PunctualKind::Spot {
+                inner_cone,
+                outer_cone,
+            } => {
+                // glTF's reference: scale = 1 / max(0.001, cos inner - cos outer), offset = -cos outer x scale.
+                let (ci, co) = (inner_cone.cos(), outer_cone.cos());
+                let scale = 1.0 / (ci - co).max(0.001);
+                (LightKind::Spot, [co, scale, -co * scale])
+            }
+            PunctualKind::Directional => (LightKind::Directional, [0.0; 3]),
+        };
+        let d = l.direction.normalize_or_zero();
+        rows.push(GpuLight {
+            p0_area: [l.position.x, l.position.y, l.position.z, 0.0],
+            p1_pmf: [d.x, d.y, d.z, table.pmf[i]],
+            p2_alias_prob: [spot[0], spot[1], spot[2], table.prob[i]],
+            emission_alias: [l.intensity.x, l.intensity.y, l.intensity.z, alias(i)],
+            info: [kind as u32, 0, 0, l.range.unwrap_or(0.0).to_bits()],
+        });
+    }
+    if let Some(e) = set.environment {
+        let i = e as usize;
+        let l = scene.environment.mean_radiance();
+        rows.push(GpuLight {
+            p1_pmf: [0.0, 0.0, 0.0, table.pmf[i]],
+            p2_alias_prob: [0.0, 0.0, 0.0, table.prob[i]],
+            emission_alias: [l.x, l.y, l.z, alias(i)],
+            info: [LightKind::Environment as u32, 0, 0, 0],
+            ..GpuLight::default()
+        });
+    }
+    rows
+}
+
+fn texture_slot(r: &Option<TextureRef>, textures: &TextureSet, srgb: bool) -> GpuTextureSlot {
+    let Some(r) = r else {
+        return GpuTextureSlot::none();
+    };
+    let Some(index) = textures.slot(r.texture, srgb) else {
+        return GpuTextureSlot::none();
+    };
+    let [a, b, t] = r.transform.matrix();
+    GpuTextureSlot {
+        transform: [a.x, a.y, b.x, b.y],
+        offset_index: [
+            t.x,
+            t.y,
+            f32::from_bits(index),
+            f32::from_bits(r.tex_coord.min(1)),
+        ],
+    }
+}
+
+fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
+    let (alpha_mode, cutoff) = match m.alpha_mode {
+        AlphaMode::Opaque => (0, 0.0),
+        AlphaMode::Mask { cutoff } => (1, cutoff),
+        AlphaMode::Blend => (2, 0.0),
+    };
+    GpuMaterial {
+        base_color: m.base_color.to_array(),
+        emission_normal_scale: [m.emission.x, m.emission.y, m.emission.z, m.normal_scale],
+        metallic_roughness_specular_ior: [m.metallic, m.roughness, m.specular, m.ior],
+        specular_color_alpha_cutoff: [
+            m.specular_color.x,
+            m.specular_color.y,
+            m.specular_color.z,
+            cutoff,
+        ],
+        flags: [alpha_mode, u32::from(m.double_sided), 0, 0],
+        base_color_tex: texture_slot(&m.base_color_texture, textures, true),
+        metallic_roughness_tex: texture_slot(&m.metallic_roughness_texture, textures, false),
+        normal_tex: texture_slot(&m.normal_texture, textures, false),
+        emissive_tex: texture_slot(&m.emissive_texture, textures, true),
+        specular_tex: texture_slot(&m.specular_texture, textures, false),
+        specular_color_tex: texture_slot(&m.specular_color_texture, textures, true),
+    }
+}
+
+/// The environment map as an RGBA32F image and its per-texel alias table; a 1x1 stand-in when the
+/// scene has none (the bindings must hold something).
+fn upload_environment(ctx: &Arc<Context>, scene: &Scene) -> GpuResult<(Image, Buffer, u32, u32)> {
+    let (w, h, texels, table) = match &scene.environment {
+        Environment::Map(m) => {
+            let rgba: Vec<f32> = m.texels.iter().flat_map(|t| [t.x, t.y, t.z, 1.0]).collect();
+            let table: Vec<GpuEnvTexel> = match m.distribution() {
+                Some(t) => (0..t.len())
+                    .map(|i| GpuEnvTexel {
+                        prob: t.prob[i],
+                        alias: t.alias[i],
+                        pmf: t.pmf[i],
+                        pad: 0.0,
+                    })
+                    .collect(),
+                None => vec![GpuEnvTexel::default()],
+            };
+            (m.width, m.height, rgba, table)
+        }
+        _ => (1, 1, vec![0.0; 4], vec![GpuEnvTexel::default()]),
+    };
+    let image = Image::new_2d(
+        ctx,
+        w,
+        h,
+        vk::Format::R32G32B32A32_SFLOAT,
+        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        "environment map",
+    )?;
+    upload_image(
+        ctx,
+        &image,
+        &[bytemuck::cast_slice(&texels)],
+        vk::PipelineStageFlags2::ALL_COMMANDS,
+    )?;
+    let buffer = upload_buffer(
+        ctx,
+        &table,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        "environment distribution",
+    )?;
+    Ok((image, buffer, w, h))
 }
 
 impl SceneGpu {
@@ -74,10 +210,15 @@ impl SceneGpu {
                 let vertex_offset = vertices.len() as u32;
                 let first_index = indices.len() as u32;
                 for (i, p) in prim.positions.iter().enumerate() {
-                    let n = prim.normals.get(i).copied().unwrap_or(glam::Vec3::ZERO);
+                    let n = prim.normals.get(i).copied().unwrap_or_default();
+                    let t = prim.tangents.get(i).copied().unwrap_or_default();
+                    let uv = prim.uv0.get(i).copied().unwrap_or_default();
+                    let uv1 = prim.uv1.get(i).copied().unwrap_or_default();
                     vertices.push(GpuVertex {
-                        position_u: [p.x, p.y, p.z, 0.0],
-                        normal_v: [n.x, n.y, n.z, 0.0],
+                        position_u: [p.x, p.y, p.z, uv.x],
+                        normal_v: [n.x, n.y, n.z, uv.y],
+                        tangent: t.to_array(),
+                        uv1: [uv1.x, uv1.y, 0.0, 0.0],
                     });
                 }
                 indices.extend_from_slice(&prim.indices);
@@ -119,15 +260,21 @@ impl SceneGpu {
         let blases = accel::build_blases(ctx, &geometries, &names)?;
 
         let mut tlas_instances = Vec::with_capacity(scene.instances.len());
-        let mut instance_data = Vec::new();
+        let mut geometry_rows = Vec::new();
         for inst in &scene.instances {
             let mesh = &scene.meshes[inst.mesh as usize];
-            let custom_index = instance_data.len() as u32;
+            let custom_index = geometry_rows.len() as u32;
+            if custom_index >= 1 << 24 {
+                return Err(GpuError::Invalid(format!(
+                    "scene '{}': more than 2^24 primitive instances",
+                    scene.name
+                )));
+            }
             for (prim, &(first_index, vertex_offset)) in
                 mesh.primitives.iter().zip(&prim_ranges[inst.mesh as usize])
             {
-                let row = instance_data.len();
-                instance_data.push(GpuInstance {
+                let row = geometry_rows.len();
+                geometry_rows.push(GpuGeometry {
                     first_index,
                     vertex_offset,
                     material: prim.material,
@@ -143,23 +290,40 @@ impl SceneGpu {
         }
         let tlas = accel::build_tlas(ctx, &tlas_instances, "scene tlas")?;
 
+        let textures = TextureSet::upload(ctx, &scene)?;
         let materials: Vec<GpuMaterial> = scene
             .materials
             .iter()
-            .map(|m| GpuMaterial {
-                base_color: m.base_color.to_array(),
-                emission: [m.emission.x, m.emission.y, m.emission.z, 0.0],
-            })
+            .map(|m| gpu_material(m, &textures))
             .collect();
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let instances = upload_buffer(ctx, &instance_data, storage, "scene instances")?;
+        let geometry_buffer = upload_buffer(ctx, &geometry_rows, storage, "scene geometries")?;
         let materials = upload_buffer(ctx, &materials, storage, "scene materials")?;
-        let light_rows = light_table(&light_set);
+        let light_rows = light_table(&light_set, &scene);
         let lights = upload_buffer(ctx, &light_rows, storage, "scene lights")?;
         let light_count = if light_set.table.is_some() {
-            light_set.triangles.len()
+            light_set.len()
         } else {
             0
+        };
+        let (environment_map, environment_distribution, env_width, env_height) =
+            upload_environment(ctx, &scene)?;
+        let environment_sampler = Sampler::new(
+            ctx,
+            &SamplerDesc {
+                mag_filter: vk::Filter::NEAREST,
+                min_filter: vk::Filter::NEAREST,
+                mipmap_mode: vk::SamplerMipmapMode::NEAREST,
+                use_mips: false,
+                address_u: vk::SamplerAddressMode::REPEAT,
+                address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            },
+            "environment sampler",
+        )?;
+        let (env_kind, env_radiance, env_rotation) = match &scene.environment {
+            Environment::None => (0, glam::Vec3::ZERO, 0.0),
+            Environment::Uniform(l) => (1, *l, 0.0),
+            Environment::Map(m) => (2, glam::Vec3::ONE, m.rotation),
         };
 
         let mut frame = Buffer::new(
@@ -173,24 +337,52 @@ impl SceneGpu {
             0,
             &[FrameConstants {
                 light_count: light_count as u32,
-                instance_count: instance_data.len() as u32,
+                geometry_count: geometry_rows.len() as u32,
+                env_kind,
+                env_light: if light_count > 0 {
+                    light_set.environment.unwrap_or(u32::MAX)
+                } else {
+                    u32::MAX
+                },
+                env_radiance_rotation: [
+                    env_radiance.x,
+                    env_radiance.y,
+                    env_radiance.z,
+                    env_rotation,
+                ],
+                env_width,
+                env_height,
                 ..Default::default()
             }],
         )?;
         log::info!(
-            "scene '{}': {} triangles, {} instances, {} emissive triangles",
+            "scene '{}': {} triangles, {} instances, {} materials, {} textures ({} MiB with mips), {} emissive triangles, {} punctual lights{}",
             scene.name,
             scene.triangle_count(),
-            instance_data.len(),
-            light_count
+            scene.instances.len(),
+            scene.materials.len(),
+            textures.descriptors.len(),
+            textures.bytes / (1024 * 1024),
+            light_set.triangles.len(),
+            light_set.punctual.len(),
+            match &scene.environment {
+                Environment::None => String::new(),
+                Environment::Uniform(l) => format!(", uniform environment {l}"),
+                Environment::Map(m) => format!(", environment map {}x{}", m.width, m.height),
+            }
         );
+        let _ = NO_TEXTURE;
         Ok(SceneGpu {
             vertices: vertex_buffer,
             indices: index_buffer,
-            instances,
+            geometries: geometry_buffer,
             materials,
             lights,
             frame,
+            environment_map,
+            environment_sampler,
+            environment_distribution,
+            textures,
             tlas,
             _blases: blases,
             triangle_count: scene.triangle_count(),

@@ -272,6 +272,22 @@ fn inward_icosphere(levels: u32) -> (Vec<Vec3>, Vec<u32>) {
     (positions, tris.into_iter().flatten().collect())
 }
 
+/// A unit icosphere around the origin (level 3: 1280 triangles) facing outward, as a primitive
+/// with per-vertex normals (the sphere's own) and `material`.
+pub fn sphere(levels: u32, material: u32) -> Primitive {
+    let (positions, mut indices) = inward_icosphere(levels);
+    for t in indices.chunks_exact_mut(3) {
+        t.swap(1, 2);
+    }
+    Primitive {
+        normals: positions.clone(),
+        positions,
+        indices,
+        material,
+        ..Primitive::default()
+    }
+}
+
 /// The furnace test: from inside a closed sphere whose surface emits `emission` and reflects with
 /// `albedo`, every pixel converges to emission / (1 - albedo) (emission (1 - albedo^(d+1)) / (1 - albedo)
 /// at path depth d), whatever the geometry's tessellation.
@@ -340,10 +356,15 @@ pub fn lit_plane(
 /// parallel to the receiver at distance h.
 ///
 /// The square is four a x a corner rectangles (a = s). The form factor from a point under the corner
-/// of an a x b rectangle to it is F = 1/(2 PI) [A/sqrt(1+A^2) atan(B/sqrt(1+A^2))
-/// + B/sqrt(1+B^2) atan(A/sqrt(1+B^2))] with A = a/h, B = b/h; with A = B = X that is
-/// X/sqrt(1+X^2) atan(X/sqrt(1+X^2)) / PI. Irradiance is PI L times the summed form factors:
-/// E = 4 L X/sqrt(1+X^2) atan(X/sqrt(1+X^2)), which tends to L (2s)^2 / h^2 for a small light.
+/// of an a x b rectangle to it is
+///
+/// ```text
+/// F = 1/(2 PI) [A/sqrt(1+A^2) atan(B/sqrt(1+A^2)) + B/sqrt(1+B^2) atan(A/sqrt(1+B^2))]
+/// ```
+///
+/// with A = a/h, B = b/h; with A = B = X that is X/sqrt(1+X^2) atan(X/sqrt(1+X^2)) / PI.
+/// Irradiance is PI L times the summed form factors, E = 4 L X/sqrt(1+X^2) atan(X/sqrt(1+X^2)),
+/// which tends to L (2s)^2 / h^2 for a small light.
 pub fn square_light_irradiance(half_size: f32, height: f32, radiance: f32) -> f32 {
     let x = f64::from(half_size) / f64::from(height);
     let k = x / (1.0 + x * x).sqrt();

@@ -117,6 +117,8 @@ pub struct LightTriangle {
     /// The mean of the emissive texture over the triangle, estimated at seven points (1 without a
     /// texture): it scales the power used for selection, so black texels cost no light samples.
     pub texture_scale: f32,
+    /// p1 and p2 were swapped (a mirroring instance transform) to keep the emitting side.
+    pub mirrored: bool,
 }
 
 impl LightTriangle {
@@ -230,6 +232,7 @@ impl LightSet {
                         geometry,
                         primitive: t as u32,
                         texture_scale,
+                        mirrored,
                     });
                 }
             }

@@ -1,0 +1,160 @@
+// glTF metallic-roughness materials at a surface point: factors times textures, normal mapping,
+// and alpha coverage (the same function serves closest hits and candidate/any-hit tests).
+#ifndef VKRT_MATERIAL_GLSL
+#define VKRT_MATERIAL_GLSL
+
+#include "bsdf.glsl"
+#include "surface.glsl"
+
+bool has_texture(TextureSlot slot) {
+    return floatBitsToUint(slot.offset_index.z) != NO_TEXTURE;
+}
+
+vec2 slot_uv(TextureSlot slot, vec2 uv0, vec2 uv1) {
+    vec2 uv = floatBitsToUint(slot.offset_index.w) == 0u ? uv0 : uv1;
+    return slot.transform.xy * uv.x + slot.transform.zw * uv.y + slot.offset_index.xy;
+}
+
+// `uv_lod` is the ray-cone level of detail without the texture's size (log2 of the footprint in
+// UV units); each texture adds log2 of its own resolution. The transform's scale changes the
+// footprint too.
+vec4 sample_slot(TextureSlot slot, vec2 uv0, vec2 uv1, float uv_lod) {
+    uint index = floatBitsToUint(slot.offset_index.z);
+    vec2 size = vec2(textureSize(textures[nonuniformEXT(index)], 0));
+    float scale = sqrt(abs(slot.transform.x * slot.transform.w - slot.transform.y * slot.transform.z));
+    float lod = uv_lod + log2(max(sqrt(size.x * size.y) * scale, 1e-8));
+    return textureLod(textures[nonuniformEXT(index)], slot_uv(slot, uv0, uv1), lod);
+}
+
+// Coverage of a point of a primitive, for alpha MASK and BLEND (BLEND as stochastic coverage
+// against `threshold`, a uniform number the caller draws; MASK uses the material's cutoff).
+bool alpha_covers(uint row, uint primitive, vec2 bary, float threshold) {
+    GeometryData geo = geometries[row];
+    MaterialData m = materials[geo.material];
+    if (m.flags.x == ALPHA_OPAQUE) {
+        return true;
+    }
+    float alpha = m.base_color.a;
+    if (has_texture(m.base_color_tex)) {
+        uint base = geo.first_index + 3u * primitive;
+        Vertex v0 = vertices[indices[base + 0u] + geo.vertex_offset];
+        Vertex v1 = vertices[indices[base + 1u] + geo.vertex_offset];
+        Vertex v2 = vertices[indices[base + 2u] + geo.vertex_offset];
+        vec3 w = vec3(1.0 - bary.x - bary.y, bary.x, bary.y);
+        vec2 uv0 = w.x * vec2(v0.position_u.w, v0.normal_v.w) + w.y * vec2(v1.position_u.w, v1.normal_v.w) +
+                   w.z * vec2(v2.position_u.w, v2.normal_v.w);
+        vec2 uv1 = w.x * v0.uv1.xy + w.y * v1.uv1.xy + w.z * v2.uv1.xy;
+        // Level 0: coverage decided by the finest texels, identically for every kind of ray.
+        uint index = floatBitsToUint(m.base_color_tex.offset_index.z);
+        alpha *= textureLod(textures[nonuniformEXT(index)], slot_uv(m.base_color_tex, uv0, uv1), 0.0).a;
+    }
+    if (m.flags.x == ALPHA_MASK) {
+        return alpha >= m.specular_color_alpha_cutoff.w;
+    }
+    return alpha > threshold;
+}
+
+// A hash of a candidate hit for stochastic (BLEND) coverage: fixed for a given ray and point, so
+// that any-hit and ray-query traversal agree, independent between rays.
+float coverage_hash(vec3 origin, vec3 direction, uint primitive) {
+    uvec3 o = floatBitsToUint(origin);
+    uvec3 d = floatBitsToUint(direction);
+    uint h = o.x * 0x8da6b343u ^ o.y * 0xd8163841u ^ o.z * 0xcb1ab31fu;
+    h ^= d.x * 0x165667b1u ^ d.y * 0x27d4eb2fu ^ d.z * 0x9e3779b1u ^ primitive * 0x85ebca6bu;
+    h ^= h >> 16;
+    h *= 0x7feb352du;
+    h ^= h >> 15;
+    h *= 0x846ca68bu;
+    h ^= h >> 16;
+    return float(h >> 8) * (1.0 / 16777216.0);
+}
+
+struct ShadingPoint {
+    BsdfMaterial bsdf;
+    vec3 emission;  // radiance leaving the front face
+    vec3 normal;    // shading normal after normal mapping, on the incoming ray's side
+};
+
+// `cone_width`: the ray cone's width at the hit; the level of detail follows it (ray cones,
+// Akenine-Moller et al., Ray Tracing Gems ch. 20).
+ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
+    MaterialData m = materials[s.material];
+    float cos_hit = max(abs(dot(ray_dir, s.geometric_normal)), 1e-4);
+    float uv_lod = s.uv_density + log2(max(cone_width, 1e-12) / cos_hit);
+
+    ShadingPoint sp;
+    vec4 base = m.base_color;
+    if (has_texture(m.base_color_tex)) {
+        base *= sample_slot(m.base_color_tex, s.uv0, s.uv1, uv_lod);
+    }
+    float metallic = m.metallic_roughness_specular_ior.x;
+    float roughness = m.metallic_roughness_specular_ior.y;
+    if (has_texture(m.metallic_roughness_tex)) {
+        vec4 mr = sample_slot(m.metallic_roughness_tex, s.uv0, s.uv1, uv_lod);
+        roughness *= mr.g;
+        metallic *= mr.b;
+    }
+    float specular = m.metallic_roughness_specular_ior.z;
+    if (has_texture(m.specular_tex)) {
+        specular *= sample_slot(m.specular_tex, s.uv0, s.uv1, uv_lod).a;
+    }
+    vec3 specular_color = m.specular_color_alpha_cutoff.rgb;
+    if (has_texture(m.specular_color_tex)) {
+        specular_color *= sample_slot(m.specular_color_tex, s.uv0, s.uv1, uv_lod).rgb;
+    }
+    sp.emission = m.emission_normal_scale.rgb;
+    if (has_texture(m.emissive_tex) && any(greaterThan(sp.emission, vec3(0.0)))) {
+        // Level 0, as next-event estimation sees it, so both strategies estimate one integrand.
+        uint index = floatBitsToUint(m.emissive_tex.offset_index.z);
+        sp.emission *= textureLod(textures[nonuniformEXT(index)], slot_uv(m.emissive_tex, s.uv0, s.uv1), 0.0).rgb;
+    }
+
+    vec3 n = s.shading_normal;
+    if (has_texture(m.normal_tex) && dot(s.tangent.xyz, s.tangent.xyz) > 0.0) {
+        // Tangent space belongs to the front face: perturb there, then turn to the ray's side.
+        vec3 nf = s.front_face ? n : -n;
+        vec3 t = normalize(s.tangent.xyz - nf * dot(nf, s.tangent.xyz));
+        vec3 b = cross(nf, t) * s.tangent.w;
+        vec3 tn = sample_slot(m.normal_tex, s.uv0, s.uv1, uv_lod).xyz * 2.0 - 1.0;
+        tn.xy *= m.emission_normal_scale.w;
+        vec3 mapped = t * tn.x + b * tn.y + nf * tn.z;
+        if (dot(mapped, mapped) > 1e-12) {
+            mapped = normalize(mapped);
+            n = s.front_face ? mapped : -mapped;
+        }
+    }
+    sp.normal = n;
+    sp.bsdf.base_color = base.rgb;
+    sp.bsdf.metallic = clamp(metallic, 0.0, 1.0);
+    sp.bsdf.roughness = clamp(roughness, 0.0, 1.0);
+    sp.bsdf.specular = clamp(specular, 0.0, 1.0);
+    sp.bsdf.specular_color = specular_color;
+    sp.bsdf.ior = m.metallic_roughness_specular_ior.w;
+    return sp;
+}
+
+// Emission of a triangle light at barycentrics b of (p0, p1, p2) as the light table stores them;
+// info.w = 1 marks a mirrored instance, whose p1 and p2 were swapped to keep the emitting side.
+vec3 light_emission(LightData l, vec3 b) {
+    if (l.info.w != 0u) {
+        b = b.xzy;
+    }
+    uint row = l.info.y;
+    GeometryData geo = geometries[row];
+    MaterialData m = materials[geo.material];
+    vec3 e = l.emission_alias.rgb;
+    if (has_texture(m.emissive_tex)) {
+        uint base = geo.first_index + 3u * l.info.z;
+        Vertex v0 = vertices[indices[base + 0u] + geo.vertex_offset];
+        Vertex v1 = vertices[indices[base + 1u] + geo.vertex_offset];
+        Vertex v2 = vertices[indices[base + 2u] + geo.vertex_offset];
+        vec2 uv0 = b.x * vec2(v0.position_u.w, v0.normal_v.w) + b.y * vec2(v1.position_u.w, v1.normal_v.w) +
+                   b.z * vec2(v2.position_u.w, v2.normal_v.w);
+        vec2 uv1 = b.x * v0.uv1.xy + b.y * v1.uv1.xy + b.z * v2.uv1.xy;
+        uint index = floatBitsToUint(m.emissive_tex.offset_index.z);
+        e *= textureLod(textures[nonuniformEXT(index)], slot_uv(m.emissive_tex, uv0, uv1), 0.0).rgb;
+    }
+    return e;
+}
+
+#endif
