@@ -1,0 +1,241 @@
+//! Materials (spec Appendix B with KHR_materials_emissive_strength, KHR_materials_specular,
+//! KHR_materials_ior and KHR_texture_transform on every slot), samplers and textures.
+
+use glam::{Vec2, Vec3, Vec4};
+use gltf::json;
+use gltf::json::validation::Checked;
+use gltf::json::Value;
+
+use super::error::{object_name, Fault, GltfErrorKind, Result};
+use crate::scene::{
+    AlphaMode, Filter, Material, Sampler, Texture, TextureRef, TextureTransform, Wrap,
+};
+
+/// The extension's members, read from JSON where the gltf crate does not parse it (the normal
+/// texture's `extensions`).
+fn transform_from_value(v: &Value) -> (TextureTransform, Option<u32>) {
+    let pair = |key: &str, default: Vec2| -> Vec2 {
+        match v.get(key).and_then(Value::as_array).map(Vec::as_slice) {
+            Some([x, y]) => Vec2::new(
+                x.as_f64().unwrap_or(default.x as f64) as f32,
+                y.as_f64().unwrap_or(default.y as f64) as f32,
+            ),
+            _ => default,
+        }
+    };
+    let transform = TextureTransform {
+        offset: pair("offset", Vec2::ZERO),
+        rotation: v.get("rotation").and_then(Value::as_f64).unwrap_or(0.0) as f32,
+        scale: pair("scale", Vec2::ONE),
+    };
+    let tex_coord = v
+        .get("texCoord")
+        .and_then(Value::as_u64)
+        .and_then(|t| u32::try_from(t).ok());
+    (transform, tex_coord)
+}
+
+struct Slots<'a> {
+    root: &'a json::Root,
+    object: String,
+}
+
+impl Slots<'_> {
+    fn texture_index(&self, slot: &str, index: usize) -> Result<u32> {
+        if index < self.root.textures.len() {
+            Ok(index as u32)
+        } else {
+            Err(Fault::new(
+                GltfErrorKind::Invalid,
+                self.object.clone(),
+                format!("{slot}: texture {index} does not exist"),
+            ))
+        }
+    }
+
+    fn make(
+        &self,
+        slot: &str,
+        index: usize,
+        tex_coord: u32,
+        transform: Option<(TextureTransform, Option<u32>)>,
+    ) -> Result<TextureRef> {
+        let texture = self.texture_index(slot, index)?;
+        let (transform, override_tc) = transform.unwrap_or_default();
+        let mut tex_coord = override_tc.unwrap_or(tex_coord);
+        if tex_coord > 1 {
+            log::warn!(
+                "{}: {slot} reads TEXCOORD_{tex_coord}; only TEXCOORD_0 and TEXCOORD_1 are imported, TEXCOORD_0 is used",
+                self.object
+            );
+            tex_coord = 0;
+        }
+        Ok(TextureRef {
+            texture,
+            tex_coord,
+            transform,
+        })
+    }
+
+    fn info(&self, slot: &str, info: &Option<json::texture::Info>) -> Result<Option<TextureRef>> {
+        let Some(info) = info else { return Ok(None) };
+        let transform = info
+            .extensions
+            .as_ref()
+            .and_then(|e| e.texture_transform.as_ref())
+            .map(|t| {
+                (
+                    TextureTransform {
+                        offset: Vec2::from(t.offset.0),
+                        rotation: t.rotation.0,
+                        scale: Vec2::from(t.scale.0),
+                    },
+                    t.tex_coord,
+                )
+            });
+        self.make(slot, info.index.value(), info.tex_coord, transform)
+            .map(Some)
+    }
+}
+
+pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
+    let mut out = Vec::with_capacity(root.materials.len());
+    for (i, m) in root.materials.iter().enumerate() {
+        let object = object_name("material", i, m.name.as_deref());
+        let slots = Slots {
+            root,
+            object: object.clone(),
+        };
+        let pbr = &m.pbr_metallic_roughness;
+        let ext = m.extensions.as_ref();
+        let strength = ext
+            .and_then(|e| e.emissive_strength.as_ref())
+            .map_or(1.0, |s| s.emissive_strength.0);
+        let specular = ext.and_then(|e| e.specular.as_ref());
+        let normal_texture = match &m.normal_texture {
+            Some(n) => {
+                let transform = n
+                    .extensions
+                    .as_ref()
+                    .and_then(|e| e.others.get("KHR_texture_transform"))
+                    .map(transform_from_value);
+                Some(slots.make("normalTexture", n.index.value(), n.tex_coord, transform)?)
+            }
+            None => None,
+        };
+        if m.occlusion_texture.is_some() {
+            log::debug!("{object}: occlusion texture ignored (a path tracer computes occlusion)");
+        }
+        let alpha_mode = match m.alpha_mode {
+            Checked::Valid(json::material::AlphaMode::Opaque) => AlphaMode::Opaque,
+            Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask {
+                cutoff: m.alpha_cutoff.map_or(0.5, |c| c.0),
+            },
+            Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
+            Checked::Invalid => {
+                return Err(Fault::new(
+                    GltfErrorKind::Parse,
+                    object,
+                    "invalid alphaMode",
+                ))
+            }
+        };
+        out.push(Material {
+            name: m.name.clone().unwrap_or_else(|| format!("material {i}")),
+            base_color: Vec4::from(pbr.base_color_factor.0),
+            base_color_texture: slots.info("baseColorTexture", &pbr.base_color_texture)?,
+            metallic: pbr.metallic_factor.0,
+            roughness: pbr.roughness_factor.0,
+            metallic_roughness_texture: slots
+                .info("metallicRoughnessTexture", &pbr.metallic_roughness_texture)?,
+            normal_scale: m.normal_texture.as_ref().map_or(1.0, |n| n.scale),
+            normal_texture,
+            emission: Vec3::from(m.emissive_factor.0) * strength,
+            emissive_texture: slots.info("emissiveTexture", &m.emissive_texture)?,
+            specular: specular.map_or(1.0, |s| s.specular_factor.0),
+            specular_texture: match specular {
+                Some(s) => slots.info("specularTexture", &s.specular_texture)?,
+                None => None,
+            },
+            specular_color: specular.map_or(Vec3::ONE, |s| Vec3::from(s.specular_color_factor.0)),
+            specular_color_texture: match specular {
+                Some(s) => slots.info("specularColorTexture", &s.specular_color_texture)?,
+                None => None,
+            },
+            ior: ext.and_then(|e| e.ior.as_ref()).map_or(1.5, |i| i.ior.0),
+            alpha_mode,
+            double_sided: m.double_sided,
+        });
+    }
+    Ok(out)
+}
+
+fn wrap(w: &Checked<json::texture::WrappingMode>) -> Wrap {
+    match w {
+        Checked::Valid(json::texture::WrappingMode::ClampToEdge) => Wrap::ClampToEdge,
+        Checked::Valid(json::texture::WrappingMode::MirroredRepeat) => Wrap::MirroredRepeat,
+        _ => Wrap::Repeat,
+    }
+}
+
+pub(crate) fn sampler(s: &json::texture::Sampler) -> Sampler {
+    use json::texture::{MagFilter as Mag, MinFilter as Min};
+    let mag_filter = match s.mag_filter {
+        Some(Checked::Valid(Mag::Nearest)) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    let (min_filter, mipmap_filter) = match s.min_filter {
+        Some(Checked::Valid(Min::Nearest)) => (Filter::Nearest, None),
+        Some(Checked::Valid(Min::Linear)) => (Filter::Linear, None),
+        Some(Checked::Valid(Min::NearestMipmapNearest)) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(Checked::Valid(Min::LinearMipmapNearest)) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(Checked::Valid(Min::NearestMipmapLinear)) => (Filter::Nearest, Some(Filter::Linear)),
+        _ => (Filter::Linear, Some(Filter::Linear)),
+    };
+    Sampler {
+        mag_filter,
+        min_filter,
+        mipmap_filter,
+        wrap_s: wrap(&s.wrap_s),
+        wrap_t: wrap(&s.wrap_t),
+    }
+}
+
+/// Samplers (glTF's, then `Sampler::gltf_default()` once if some texture has none) and textures,
+/// index for index with the file's.
+pub(crate) fn load_textures(root: &json::Root) -> Result<(Vec<Sampler>, Vec<Texture>)> {
+    let mut samplers: Vec<Sampler> = root.samplers.iter().map(sampler).collect();
+    let mut default_sampler = None;
+    let mut textures = Vec::with_capacity(root.textures.len());
+    for (i, t) in root.textures.iter().enumerate() {
+        let object = object_name("texture", i, t.name.as_deref());
+        let image = t.source.value();
+        if image >= root.images.len() {
+            return Err(Fault::new(
+                GltfErrorKind::Invalid,
+                object,
+                format!("image {image} does not exist"),
+            ));
+        }
+        let sampler = match t.sampler {
+            Some(s) if s.value() < samplers.len() => s.value() as u32,
+            Some(s) => {
+                return Err(Fault::new(
+                    GltfErrorKind::Invalid,
+                    object,
+                    format!("sampler {} does not exist", s.value()),
+                ))
+            }
+            None => *default_sampler.get_or_insert_with(|| {
+                samplers.push(Sampler::gltf_default());
+                samplers.len() as u32 - 1
+            }),
+        };
+        textures.push(Texture {
+            name: t.name.clone().unwrap_or_else(|| format!("texture {i}")),
+            image: image as u32,
+            sampler,
+        });
+    }
+    Ok((samplers, textures))
+}

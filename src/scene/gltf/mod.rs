@@ -1,0 +1,255 @@
+//! glTF 2.0 import (`.gltf` with external or data-URI resources, and `.glb`) into a [`Scene`].
+//!
+//! Supported: the default scene's node hierarchy (matrix or T x R x S), meshes shared by every
+//! node that places them, triangle lists, strips and fans, indexed or not, with POSITION, NORMAL,
+//! TANGENT, TEXCOORD_0/1 through any accessor layout (byteStride, normalized and quantized
+//! components, sparse); metallic-roughness materials with KHR_materials_emissive_strength,
+//! KHR_materials_specular, KHR_materials_ior and KHR_texture_transform; PNG and JPEG images;
+//! samplers; perspective and orthographic cameras; KHR_lights_punctual. Missing normals give flat
+//! shading; missing tangents under a normal texture are generated with MikkTSpace.
+//!
+//! Not supported: animation, skinning and morph targets (the static base pose is imported),
+//! vertex colours, occlusion textures (a path tracer computes occlusion), texture sets beyond
+//! TEXCOORD_1, compressed geometry or textures (Draco, meshopt, KTX2/Basis, WebP), and other
+//! material extensions.
+
+mod accessors;
+mod buffers;
+mod error;
+mod images;
+mod materials;
+mod meshes;
+mod nodes;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use gltf::json;
+use gltf::json::validation::Validate;
+
+use error::{Fault, Result};
+pub use error::{GltfError, GltfErrorKind};
+
+use super::{Camera, Environment, Instance, Scene};
+
+/// Extensions this importer implements: a file that requires any other is refused.
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_specular",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_texture_transform",
+    "KHR_mesh_quantization",
+];
+
+/// Which of the file's cameras renders (`--camera NAME|INDEX`); indices and names are those of
+/// `Scene::cameras`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CameraChoice {
+    Index(usize),
+    Name(String),
+}
+
+#[derive(Clone, Debug)]
+pub struct LoadOptions {
+    pub camera: Option<CameraChoice>,
+    /// Image width / height, for framing a scene that has no camera.
+    pub aspect: f32,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            camera: None,
+            aspect: 1.0,
+        }
+    }
+}
+
+/// Loads a `.gltf` or `.glb` file (told apart by content, not by name).
+pub fn load(path: &Path, options: &LoadOptions) -> std::result::Result<Scene, GltfError> {
+    let file = path.display().to_string();
+    load_inner(path, options).map_err(|f| f.in_file(&file))
+}
+
+fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>)> {
+    let parse_fail = |m: String| Fault::new(GltfErrorKind::Parse, "", m);
+    if bytes.starts_with(b"glTF") {
+        let glb = gltf::binary::Glb::from_slice(bytes)
+            .map_err(|e| parse_fail(format!("not a valid GLB file: {e}")))?;
+        let root = json::deserialize::from_slice(&glb.json)
+            .map_err(|e| parse_fail(format!("invalid JSON in the GLB JSON chunk: {e}")))?;
+        Ok((root, glb.bin.map(|b| b.into_owned())))
+    } else {
+        let root = json::deserialize::from_slice(bytes)
+            .map_err(|e| parse_fail(format!("invalid JSON: {e}")))?;
+        Ok((root, None))
+    }
+}
+
+fn check_extensions(root: &json::Root) -> Result<()> {
+    for ext in &root.extensions_required {
+        if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+            return Err(Fault::new(
+                GltfErrorKind::Extension,
+                "extensionsRequired",
+                format!(
+                    "extension {ext} is required but not supported (vkrt supports {})",
+                    SUPPORTED_EXTENSIONS.join(", ")
+                ),
+            ));
+        }
+    }
+    for ext in &root.extensions_used {
+        if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+            log::warn!("extension {ext} is used by the file but not supported; it is ignored");
+        }
+    }
+    Ok(())
+}
+
+/// The schema's checks (dangling indices, invalid enums, strides), less two that are ours: the
+/// required extensions (checked above against our list, not the gltf crate's) and POSITION's
+/// min/max, which we never read.
+fn validate_schema(root: &json::Root) -> Result<()> {
+    let mut first: Option<(String, String)> = None;
+    root.validate(root, json::Path::new, &mut |path, error| {
+        if first.is_some() {
+            return;
+        }
+        let path = path().to_string();
+        if path.starts_with("extensionsRequired")
+            || path.ends_with("[\"POSITION\"].min")
+            || path.ends_with("[\"POSITION\"].max")
+        {
+            return;
+        }
+        first = Some((path, error.to_string()));
+    });
+    match first {
+        Some((path, error)) => Err(Fault::new(
+            GltfErrorKind::Parse,
+            path,
+            format!("{error} (the file breaks the glTF schema)"),
+        )),
+        None => Ok(()),
+    }
+}
+
+fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| Fault::new(GltfErrorKind::Io, "", format!("cannot read: {e}")))?;
+    let (root, blob) = parse(&bytes)?;
+    drop(bytes);
+    check_extensions(&root)?;
+    validate_schema(&root)?;
+    let base = path.parent().unwrap_or(Path::new(""));
+
+    let buffers = buffers::load_buffers(&root, base, blob)?;
+    let images = images::load_images(&root, &buffers, base)?;
+    let (samplers, textures) = materials::load_textures(&root)?;
+    let mut materials = materials::load_materials(&root)?;
+
+    let placed = nodes::walk(&root)?;
+    // Only the meshes that the scene places, in the file's order, each once.
+    let mut mesh_map: BTreeMap<usize, Option<u32>> =
+        placed.instances.iter().map(|&(m, _)| (m, None)).collect();
+    let mut meshes = Vec::new();
+    let mut ctx = meshes::MeshContext {
+        root: &root,
+        buffers: &buffers,
+        materials: &mut materials,
+        default_material: None,
+    };
+    for (&m, slot) in mesh_map.iter_mut() {
+        let mesh = meshes::load_mesh(&mut ctx, m)?;
+        if mesh.primitives.is_empty() {
+            log::warn!(
+                "mesh {m} ('{}') has no triangles; its nodes are not placed",
+                mesh.name
+            );
+        } else {
+            *slot = Some(meshes.len() as u32);
+            meshes.push(mesh);
+        }
+    }
+    let instances: Vec<Instance> = placed
+        .instances
+        .iter()
+        .filter_map(|&(m, transform)| {
+            mesh_map
+                .get(&m)
+                .copied()
+                .flatten()
+                .map(|mesh| Instance { mesh, transform })
+        })
+        .collect();
+
+    let mut scene = Scene {
+        name: path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        meshes,
+        materials,
+        instances,
+        images,
+        samplers,
+        textures,
+        lights: placed.lights,
+        cameras: placed.cameras,
+        camera: Camera::look_at(glam::Vec3::Z, glam::Vec3::ZERO, 45f32.to_radians()),
+        environment: Environment::None,
+    };
+    scene.camera = choose_camera(&scene, options)?;
+    scene
+        .validate()
+        .map_err(|e| Fault::new(GltfErrorKind::Invalid, "scene", e))?;
+    Ok(scene)
+}
+
+fn choose_camera(scene: &Scene, options: &LoadOptions) -> Result<Camera> {
+    let listing = || {
+        if scene.cameras.is_empty() {
+            "the file has no cameras".to_string()
+        } else {
+            let names: Vec<String> = scene
+                .cameras
+                .iter()
+                .enumerate()
+                .map(|(i, c)| format!("{i} '{}'", c.name))
+                .collect();
+            format!("the file's cameras are {}", names.join(", "))
+        }
+    };
+    let found = match &options.camera {
+        Some(CameraChoice::Index(i)) => Some(scene.cameras.get(*i).ok_or_else(|| {
+            Fault::new(
+                GltfErrorKind::Camera,
+                format!("camera {i}"),
+                format!("does not exist; {}", listing()),
+            )
+        })?),
+        Some(CameraChoice::Name(n)) => {
+            Some(scene.cameras.iter().find(|c| &c.name == n).ok_or_else(|| {
+                Fault::new(
+                    GltfErrorKind::Camera,
+                    format!("camera '{n}'"),
+                    format!("does not exist; {}", listing()),
+                )
+            })?)
+        }
+        None => scene.cameras.first(),
+    };
+    if let Some(c) = found {
+        return Ok(c.camera.clone());
+    }
+    let (lo, hi) = scene
+        .bounds()
+        .unwrap_or((glam::Vec3::splat(-1.0), glam::Vec3::ONE));
+    log::info!(
+        "{}: the scene has no camera; framed its bounds {lo} .. {hi}",
+        scene.name
+    );
+    Ok(Camera::frame_bounds(lo, hi, options.aspect))
+}
