@@ -1,0 +1,1317 @@
+//! glTF import (CPU only): the real sample models, hierarchies, cameras and lights, accessor
+//! layouts, materials, every malformed-file error with its exact message, and a round trip of
+//! the built-in Cornell box through `gltf_writer::export_scene`.
+
+#[path = "common/gltf_writer.rs"]
+mod gltf_writer;
+
+use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Quat, Vec2, Vec3, Vec4};
+use gltf_writer::*;
+use serde_json::json;
+use vkrt::scene::gltf::{load, CameraChoice, GltfErrorKind, LoadOptions};
+use vkrt::scene::{AlphaMode, Camera, Filter, Projection, PunctualKind, Sampler, Scene, Wrap};
+
+const HELMET: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/assets/DamagedHelmet/DamagedHelmet.gltf"
+);
+const HELMET_GLB: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/assets/DamagedHelmet/DamagedHelmet.glb"
+);
+const SUZANNE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/assets/Suzanne/Suzanne.gltf"
+);
+
+/// A fresh, empty folder for one test's files.
+fn tmp(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("gltf_import")
+        .join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn load_ok(path: &Path) -> Scene {
+    load(path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn load_err(path: &Path) -> String {
+    match load(path, &LoadOptions::default()) {
+        Ok(_) => panic!("{} loaded, an error was expected", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn close(a: Vec3, b: Vec3, eps: f32) -> bool {
+    (a - b).abs().max_element() <= eps
+}
+
+fn mat_close(a: &Mat4, b: &Mat4, eps: f32) -> bool {
+    a.to_cols_array()
+        .iter()
+        .zip(b.to_cols_array())
+        .all(|(x, y)| (x - y).abs() <= eps)
+}
+
+const TRI: [Vec3; 3] = [
+    Vec3::new(0.0, 0.0, 0.0),
+    Vec3::new(1.0, 0.0, 0.0),
+    Vec3::new(0.0, 1.0, 0.0),
+];
+
+/// One triangle mesh placed by one node.
+fn one_triangle() -> GltfWriter {
+    let mut w = GltfWriter::new();
+    let m = w.simple_mesh(&TRI, None, None);
+    let n = w.node(json!({ "mesh": m }));
+    w.scene(&[n]);
+    w
+}
+
+// ---------------------------------------------------------------------------------------------
+// The real models
+
+#[test]
+fn damaged_helmet_gltf() {
+    let t = std::time::Instant::now();
+    let s = load_ok(Path::new(HELMET));
+    println!("DamagedHelmet.gltf loaded in {:?}", t.elapsed());
+    assert_eq!(s.name, "DamagedHelmet");
+    assert_eq!(s.meshes.len(), 1);
+    assert_eq!(s.meshes[0].primitives.len(), 1);
+    assert_eq!(s.instances.len(), 1);
+    assert_eq!(s.triangle_count(), 15_452);
+    let p = &s.meshes[0].primitives[0];
+    // 14,556 vertices in the file; MikkTSpace may split a few where corners disagree.
+    assert!(p.positions.len() >= 14_556, "{}", p.positions.len());
+    println!("vertices after tangent generation: {}", p.positions.len());
+    assert!(p.positions.len() < 14_556 + 200, "{}", p.positions.len());
+    assert_eq!(p.normals.len(), p.positions.len());
+    assert_eq!(p.uv0.len(), p.positions.len());
+    assert_eq!(p.tangents.len(), p.positions.len(), "tangents generated");
+    assert!(p.tangents.iter().all(|t| t.is_finite() && t.w.abs() == 1.0));
+    assert!(p.uv1.is_empty());
+    assert_eq!(s.materials.len(), 1, "no default material needed");
+    assert_eq!(
+        (s.textures.len(), s.images.len(), s.samplers.len()),
+        (5, 5, 1)
+    );
+    for img in &s.images {
+        assert_eq!((img.width, img.height), (2048, 2048), "{}", img.name);
+        assert_eq!(img.pixels.len(), 2048 * 2048 * 4);
+    }
+    let m = &s.materials[0];
+    assert_eq!(m.name, "Material_MR");
+    assert_eq!(m.emission, Vec3::ONE);
+    assert_eq!(m.emissive_texture.map(|r| r.texture), Some(2));
+    assert_eq!(m.normal_texture.map(|r| r.texture), Some(4));
+    assert_eq!(m.base_color_texture.map(|r| r.texture), Some(0));
+    assert_eq!(m.metallic_roughness_texture.map(|r| r.texture), Some(1));
+    assert_eq!(
+        (m.metallic, m.roughness, m.base_color),
+        (1.0, 1.0, Vec4::ONE)
+    );
+    // The node turns the helmet +90 degrees about X.
+    let r = Mat4::from_quat(Quat::from_rotation_x(FRAC_PI_2));
+    assert!(mat_close(&s.instances[0].transform, &r, 1e-6));
+    // No camera in the file: framed.
+    assert!(s.cameras.is_empty());
+    let (lo, hi) = s.bounds().unwrap();
+    assert_eq!(s.camera, Camera::frame_bounds(lo, hi, 1.0));
+}
+
+#[test]
+fn damaged_helmet_glb_equals_gltf() {
+    let a = load_ok(Path::new(HELMET));
+    let b = load_ok(Path::new(HELMET_GLB));
+    assert_eq!(b.triangle_count(), 15_452);
+    let (pa, pb) = (&a.meshes[0].primitives[0], &b.meshes[0].primitives[0]);
+    assert_eq!(pa.positions, pb.positions);
+    assert_eq!(pa.indices, pb.indices);
+    assert_eq!(pa.tangents, pb.tangents);
+    assert_eq!(a.materials, b.materials);
+    assert_eq!(a.textures.len(), b.textures.len());
+    for (x, y) in a.images.iter().zip(&b.images) {
+        assert_eq!((x.width, x.height), (y.width, y.height));
+        assert!(x.pixels == y.pixels, "image {} differs", x.name);
+    }
+}
+
+#[test]
+fn suzanne() {
+    let s = load_ok(Path::new(SUZANNE));
+    assert_eq!(s.meshes.len(), 1);
+    assert_eq!(s.triangle_count(), 3_936);
+    let p = &s.meshes[0].primitives[0];
+    assert_eq!(p.positions.len(), 11_808);
+    assert_eq!(p.tangents.len(), 11_808, "the file's tangents");
+    assert_eq!((p.normals.len(), p.uv0.len()), (11_808, 11_808));
+    assert_eq!(
+        (s.textures.len(), s.images.len(), s.materials.len()),
+        (2, 2, 1)
+    );
+    let m = &s.materials[0];
+    assert_eq!(m.name, "Suzanne");
+    assert!(m.normal_texture.is_none() && m.emissive_texture.is_none());
+    assert_eq!(m.base_color_texture.map(|r| r.texture), Some(0));
+    assert_eq!(m.metallic_roughness_texture.map(|r| r.texture), Some(1));
+}
+
+/// Suzanne ships tangents; drop them, give it a normal texture, and generate them. Their xyz
+/// must follow Suzanne's (dP/du). Their sign must follow the spec's normal-map convention (+Y is
+/// up in the image, i.e. towards -v, with bitangent = cross(N, T) * w, as the Khronos sample
+/// viewer and Blender's exporter have it), checked against each triangle's own UV orientation.
+/// Suzanne's exporter (VKTS) wrote the other handedness (bitangent towards +v): its w is +1
+/// where its UV layout is mirrored, so our w is everywhere the opposite of the file's.
+#[test]
+fn generated_tangents_follow_uv_orientation_on_suzanne() {
+    let authored = load_ok(Path::new(SUZANNE));
+    let dir = tmp("suzanne_tangents");
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(SUZANNE).unwrap()).unwrap();
+    let assets = Path::new(SUZANNE).parent().unwrap();
+    doc["buffers"][0]["uri"] = json!(assets.join("Suzanne.bin").to_str().unwrap());
+    for img in doc["images"].as_array_mut().unwrap() {
+        let uri = img["uri"].as_str().unwrap().to_string();
+        img["uri"] = json!(assets.join(uri).to_str().unwrap());
+    }
+    doc["meshes"][0]["primitives"][0]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("TANGENT");
+    doc["materials"][0]["normalTexture"] = json!({ "index": 0 });
+    let path = dir.join("suzanne_no_tangents.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let generated = load_ok(&path);
+    let (a, g) = (
+        &authored.meshes[0].primitives[0],
+        &generated.meshes[0].primitives[0],
+    );
+    assert_eq!(a.indices.len(), g.indices.len());
+    let (mut same_direction, mut opposite_sign, mut oriented, mut faces) = (0, 0, 0, 0);
+    for (k, (&ia, &ig)) in a.indices.iter().zip(&g.indices).enumerate() {
+        let (ta, tg) = (a.tangents[ia as usize], g.tangents[ig as usize]);
+        same_direction += usize::from(ta.truncate().dot(tg.truncate()) > 0.95);
+        opposite_sign += usize::from(ta.w == -tg.w);
+        if k % 3 == 0 {
+            // This triangle's dP/du and dP/dv, and the handedness the spec asks for.
+            let t = k / 3;
+            let [p0, p1, p2] = g.triangle(t);
+            let [u0, u1, u2] = g.triangle_uv(t, 0);
+            let (e1, e2, d1, d2) = (p1 - p0, p2 - p0, u1 - u0, u2 - u0);
+            let det = d1.x * d2.y - d2.x * d1.y;
+            if det.abs() < 1e-12 {
+                continue;
+            }
+            let dpdu = (e1 * d2.y - e2 * d1.y) / det;
+            let dpdv = (e2 * d1.x - e1 * d2.x) / det;
+            let n = e1.cross(e2);
+            let h = if n.cross(dpdu).dot(-dpdv) > 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
+            faces += 1;
+            oriented += usize::from((0..3).all(|c| g.tangents[g.indices[k + c] as usize].w == h));
+        }
+    }
+    let corners = a.indices.len();
+    println!(
+        "tangent xyz agree at {same_direction} of {corners} corners (Suzanne's are per face); \
+         {oriented} of {faces} triangles have the spec's handedness"
+    );
+    assert!(
+        same_direction as f64 > 0.75 * corners as f64,
+        "{same_direction}"
+    );
+    assert_eq!(opposite_sign, corners);
+    assert_eq!(oriented, faces);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hierarchy, instancing, scenes
+
+#[test]
+fn child_world_is_parent_times_child() {
+    let dir = tmp("hierarchy");
+    let mut w = GltfWriter::new();
+    let m = w.simple_mesh(&TRI, None, None);
+    let child =
+        w.node(json!({ "mesh": m, "scale": [2.0, 1.0, 1.0], "translation": [0.0, 1.0, 0.0] }));
+    let q = Quat::from_rotation_z(FRAC_PI_2);
+    let parent = w.node(json!({
+        "children": [child],
+        "translation": [1.0, 2.0, 3.0],
+        "rotation": q.to_array(),
+    }));
+    w.scene(&[parent]);
+    let path = dir.join("h.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    assert_eq!(s.instances.len(), 1);
+    let parent_m = Mat4::from_translation(Vec3::new(1.0, 2.0, 3.0)) * Mat4::from_quat(q);
+    let child_m = Mat4::from_translation(Vec3::Y) * Mat4::from_scale(Vec3::new(2.0, 1.0, 1.0));
+    let t = s.instances[0].transform;
+    assert!(mat_close(&t, &(parent_m * child_m), 1e-6), "{t}");
+    // Vertex (1,0,0): scaled to (2,0,0), moved to (2,1,0), turned to (-1,2,0), moved to (0,4,3).
+    let v = t.transform_point3(TRI[1]);
+    assert!(close(v, Vec3::new(0.0, 4.0, 3.0), 1e-5), "{v}");
+    // The other order would put it at (2,4,3).
+    let wrong = (child_m * parent_m).transform_point3(TRI[1]);
+    assert!(close(wrong, Vec3::new(2.0, 4.0, 3.0), 1e-5));
+}
+
+#[test]
+fn matrix_and_trs_nodes_agree() {
+    let dir = tmp("matrix_trs");
+    let mut w = GltfWriter::new();
+    let m = w.simple_mesh(&TRI, None, None);
+    let s45 = FRAC_PI_4.sin();
+    let trs = w.node(json!({
+        "mesh": m,
+        "translation": [1.0, 2.0, 3.0],
+        "rotation": [0.0, s45, 0.0, s45],
+        "scale": [2.0, 3.0, 4.0],
+    }));
+    // The same by hand, column-major: 90 degrees about Y takes x to -z and z to x.
+    let mat = w.node(json!({
+        "mesh": m,
+        "matrix": [0.0, 0.0, -2.0, 0.0, 0.0, 3.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 1.0],
+    }));
+    w.scene(&[trs, mat]);
+    let path = dir.join("m.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    assert_eq!(s.instances.len(), 2);
+    assert!(mat_close(
+        &s.instances[0].transform,
+        &s.instances[1].transform,
+        1e-6
+    ));
+    let v = s.instances[1]
+        .transform
+        .transform_point3(Vec3::new(1.0, 1.0, 1.0));
+    assert!(close(v, Vec3::new(5.0, 5.0, 1.0), 1e-6), "{v}");
+}
+
+#[test]
+fn two_nodes_one_mesh_is_one_mesh_two_instances() {
+    let dir = tmp("instancing");
+    let mut w = GltfWriter::new();
+    let m = w.simple_mesh(&TRI, Some(&[0, 1, 2]), None);
+    let _unused = w.simple_mesh(&TRI, None, None);
+    let a = w.node(json!({ "mesh": m }));
+    let b = w.node(json!({ "mesh": m, "translation": [5.0, 0.0, 0.0] }));
+    let _outside = w.node(json!({ "mesh": 1 }));
+    w.scene(&[a, b]);
+    let path = dir.join("i.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    assert_eq!(s.meshes.len(), 1, "only the placed mesh, once");
+    assert_eq!(s.instances.len(), 2);
+    assert!(s.instances.iter().all(|i| i.mesh == 0));
+    assert_eq!(s.triangle_count(), 2);
+    assert_eq!(
+        s.instances[1].transform.w_axis.truncate(),
+        Vec3::new(5.0, 0.0, 0.0)
+    );
+}
+
+#[test]
+fn default_scene_choice() {
+    let dir = tmp("scenes");
+    let mut w = GltfWriter::new();
+    let m = w.simple_mesh(&TRI, None, None);
+    let a = w.node(json!({ "mesh": m }));
+    let b = w.node(json!({ "mesh": m, "translation": [0.0, 0.0, 7.0] }));
+    w.add("scenes", json!({ "nodes": [a] }));
+    w.add("scenes", json!({ "nodes": [b] }));
+    w.root["scene"] = json!(1);
+    let path = dir.join("s.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    assert_eq!(s.instances.len(), 1);
+    assert_eq!(
+        s.instances[0].transform.w_axis.z, 7.0,
+        "the `scene` property wins"
+    );
+
+    w.root.as_object_mut().unwrap().remove("scene");
+    w.write_embedded(&path);
+    assert_eq!(
+        load_ok(&path).instances[0].transform.w_axis.z,
+        0.0,
+        "else scene 0"
+    );
+
+    w.root.as_object_mut().unwrap().remove("scenes");
+    w.write_embedded(&path);
+    assert_eq!(load_ok(&path).instances.len(), 2, "else every root node");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Cameras and lights
+
+fn camera_file(dir: &Path) -> PathBuf {
+    let mut w = one_triangle();
+    let persp = w.add(
+        "cameras",
+        json!({ "name": "front", "type": "perspective",
+                "perspective": { "yfov": 0.8, "aspectRatio": 1.5, "znear": 0.1 } }),
+    );
+    let ortho = w.add(
+        "cameras",
+        json!({ "type": "orthographic",
+                "orthographic": { "xmag": 3.0, "ymag": 2.0, "znear": 0.1, "zfar": 100.0 } }),
+    );
+    let q = Quat::from_rotation_y(0.5);
+    // Scaled camera node: the scale must go, rotation and translation stay.
+    let a = w.node(json!({ "camera": persp, "translation": [0.0, 1.0, 5.0],
+                           "rotation": q.to_array(), "scale": [3.0, 3.0, 3.0] }));
+    let inner = w.node(json!({ "camera": ortho, "translation": [0.0, 0.0, 2.0] }));
+    let b = w.node(json!({ "name": "rig", "children": [inner], "translation": [10.0, 0.0, 0.0] }));
+    let roots = w.root["scenes"][0]["nodes"].as_array().unwrap().clone();
+    let mut roots: Vec<usize> = roots.iter().map(|v| v.as_u64().unwrap() as usize).collect();
+    roots.extend([a, b]);
+    w.root["scenes"][0]["nodes"] = json!(roots);
+    let path = dir.join("cameras.gltf");
+    w.write_embedded(&path);
+    path
+}
+
+#[test]
+fn cameras_perspective_orthographic_and_choice() {
+    let dir = tmp("cameras");
+    let path = camera_file(&dir);
+    let s = load_ok(&path);
+    assert_eq!(s.cameras.len(), 2);
+    assert_eq!(s.cameras[0].name, "front");
+    assert_eq!(s.cameras[1].name, "camera 1", "no camera or node name");
+    let expected =
+        Mat4::from_rotation_translation(Quat::from_rotation_y(0.5), Vec3::new(0.0, 1.0, 5.0));
+    assert!(mat_close(&s.cameras[0].camera.transform, &expected, 1e-5));
+    assert_eq!(
+        s.cameras[0].camera.projection,
+        Projection::Perspective {
+            yfov: 0.8,
+            aspect_ratio: Some(1.5)
+        }
+    );
+    assert_eq!(
+        s.cameras[1].camera.projection,
+        Projection::Orthographic { ymag: 2.0 }
+    );
+    assert_eq!(s.cameras[1].camera.position(), Vec3::new(10.0, 0.0, 2.0));
+    assert_eq!(s.camera, s.cameras[0].camera, "the first camera by default");
+
+    let with = |camera| {
+        load(
+            &path,
+            &LoadOptions {
+                camera: Some(camera),
+                aspect: 1.0,
+            },
+        )
+    };
+    assert_eq!(
+        with(CameraChoice::Index(1)).unwrap().camera,
+        s.cameras[1].camera
+    );
+    assert_eq!(
+        with(CameraChoice::Name("front".into())).unwrap().camera,
+        s.cameras[0].camera
+    );
+    assert_eq!(
+        with(CameraChoice::Name("camera 1".into())).unwrap().camera,
+        s.cameras[1].camera
+    );
+    let e = with(CameraChoice::Name("top".into())).unwrap_err();
+    assert_eq!(e.kind, GltfErrorKind::Camera);
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}: camera 'top': does not exist; the file's cameras are 0 'front', 1 'camera 1'",
+            path.display()
+        )
+    );
+    assert_eq!(
+        with(CameraChoice::Index(2)).unwrap_err().to_string(),
+        format!(
+            "{}: camera 2: does not exist; the file's cameras are 0 'front', 1 'camera 1'",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn no_camera_frames_the_bounds() {
+    let dir = tmp("framing");
+    let w = one_triangle();
+    let path = dir.join("f.gltf");
+    w.write_embedded(&path);
+    let s = load(
+        &path,
+        &LoadOptions {
+            camera: None,
+            aspect: 2.0,
+        },
+    )
+    .unwrap();
+    assert!(s.cameras.is_empty());
+    assert_eq!(
+        s.camera,
+        Camera::frame_bounds(Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0), 2.0)
+    );
+    let e = load(
+        &path,
+        &LoadOptions {
+            camera: Some(CameraChoice::Index(0)),
+            aspect: 2.0,
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}: camera 0: does not exist; the file has no cameras",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn punctual_lights_in_world_space() {
+    let dir = tmp("lights");
+    let mut w = one_triangle();
+    w.use_extension("KHR_lights_punctual", false);
+    w.root["extensions"] = json!({ "KHR_lights_punctual": { "lights": [
+        { "type": "point", "color": [1.0, 0.5, 0.25], "intensity": 4.0, "name": "bulb" },
+        { "type": "spot", "intensity": 2.0, "range": 9.0, "spot": { "innerConeAngle": 0.1, "outerConeAngle": 0.6 } },
+        { "type": "directional", "intensity": 3.0 },
+    ] } });
+    let point = w.node(json!({ "translation": [1.0, 2.0, 3.0], "extensions": { "KHR_lights_punctual": { "light": 0 } } }));
+    // The spot hangs under a parent turned -90 degrees about X: its -Z points down.
+    let spot = w.node(json!({ "name": "lamp", "translation": [0.0, 0.0, 2.0], "extensions": { "KHR_lights_punctual": { "light": 1 } } }));
+    let q = Quat::from_rotation_x(-FRAC_PI_2);
+    let parent =
+        w.node(json!({ "children": [spot], "rotation": q.to_array(), "scale": [5.0, 5.0, 5.0] }));
+    let sun = w.node(json!({ "rotation": Quat::from_rotation_y(FRAC_PI_2).to_array(), "extensions": { "KHR_lights_punctual": { "light": 2 } } }));
+    let mut roots = vec![0usize];
+    roots.extend([point, parent, sun]);
+    w.root["scenes"][0]["nodes"] = json!(roots);
+    let path = dir.join("l.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    assert_eq!(s.lights.len(), 3);
+    let l = &s.lights[0];
+    assert_eq!((l.name.as_str(), l.kind), ("bulb", PunctualKind::Point));
+    assert_eq!(l.intensity, Vec3::new(4.0, 2.0, 1.0));
+    assert_eq!(l.position, Vec3::new(1.0, 2.0, 3.0));
+    assert_eq!(l.range, None);
+    let l = &s.lights[1];
+    assert_eq!(l.name, "lamp");
+    assert_eq!(
+        l.kind,
+        PunctualKind::Spot {
+            inner_cone: 0.1,
+            outer_cone: 0.6
+        }
+    );
+    assert_eq!(l.range, Some(9.0));
+    assert_eq!(l.intensity, Vec3::splat(2.0));
+    assert!(
+        close(l.position, Vec3::new(0.0, 10.0, 0.0), 1e-5),
+        "{}",
+        l.position
+    );
+    assert!(close(l.direction, -Vec3::Y, 1e-6), "{}", l.direction);
+    let l = &s.lights[2];
+    assert_eq!(l.kind, PunctualKind::Directional);
+    assert!(close(l.direction, -Vec3::X, 1e-6), "{}", l.direction);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Accessors
+
+#[test]
+fn quantized_and_normalized_attributes() {
+    let dir = tmp("quantized");
+    let mut w = GltfWriter::new();
+    w.use_extension("KHR_mesh_quantization", true);
+    // i16 normalized positions, padded to 8-byte strides as the spec's alignment asks.
+    let pos: [i16; 12] = [0, 0, 0, 0, 32767, 0, -32767, 0, 0, 16384, 0, 0];
+    let v = w.view(bytemuck::cast_slice(&pos), Some(8));
+    let p = w.accessor(Some(v), 0, SHORT, "VEC3", 3, true);
+    w.root["accessors"][p]["min"] = json!([0.0, 0.0, -1.0]);
+    w.root["accessors"][p]["max"] = json!([1.0, 0.5, 0.0]);
+    let uv: [u16; 6] = [0, 65535, 65535, 0, 32768, 13107];
+    let t = w.data(&uv, UNSIGNED_SHORT, "VEC2", 3, true);
+    let nrm: [i8; 12] = [127, 0, 0, 0, 0, -128, 0, 0, 0, 0, 127, 0];
+    let nv = w.view(bytemuck::cast_slice(&nrm), Some(4));
+    let n = w.accessor(Some(nv), 0, BYTE, "VEC3", 3, true);
+    let m = w.mesh(vec![
+        json!({ "attributes": { "POSITION": p, "TEXCOORD_0": t, "NORMAL": n } }),
+    ]);
+    // u8 positions, not normalized.
+    let pos8: [u8; 12] = [1, 2, 3, 0, 4, 5, 6, 0, 7, 8, 9, 0];
+    let v8 = w.view(&pos8, Some(4));
+    let p8 = w.accessor(Some(v8), 0, UNSIGNED_BYTE, "VEC3", 3, false);
+    w.root["accessors"][p8]["min"] = json!([1.0, 2.0, 3.0]);
+    w.root["accessors"][p8]["max"] = json!([7.0, 8.0, 9.0]);
+    let m8 = w.mesh(vec![json!({ "attributes": { "POSITION": p8 } })]);
+    let a = w.node(json!({ "mesh": m }));
+    let b = w.node(json!({ "mesh": m8 }));
+    w.scene(&[a, b]);
+    let path = dir.join("q.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    let prim = &s.meshes[0].primitives[0];
+    assert_eq!(
+        prim.positions,
+        [
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, -1.0),
+            Vec3::new(0.0, 16384.0 / 32767.0, 0.0)
+        ]
+    );
+    assert_eq!(
+        prim.uv0,
+        [
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(32768.0 / 65535.0, 0.2)
+        ]
+    );
+    assert_eq!(prim.normals, [Vec3::X, -Vec3::Y, Vec3::Z]);
+    assert_eq!(
+        s.meshes[1].primitives[0].positions,
+        [
+            Vec3::new(1.0, 2.0, 3.0),
+            Vec3::new(4.0, 5.0, 6.0),
+            Vec3::new(7.0, 8.0, 9.0)
+        ]
+    );
+}
+
+#[test]
+fn index_types_and_non_indexed_primitives_agree() {
+    let dir = tmp("indices");
+    let quad = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+    let idx = [0u32, 1, 2, 0, 2, 3];
+    let mut w = GltfWriter::new();
+    let p = w.positions(&quad);
+    let i8 = w.indices_u8(&idx.map(|i| i as u8));
+    let i16 = w.indices_u16(&idx.map(|i| i as u16));
+    let i32 = w.indices_u32(&idx);
+    let unrolled: Vec<Vec3> = idx.iter().map(|&i| quad[i as usize]).collect();
+    let pu = w.positions(&unrolled);
+    let prims = vec![
+        json!({ "attributes": { "POSITION": p }, "indices": i8 }),
+        json!({ "attributes": { "POSITION": p }, "indices": i16 }),
+        json!({ "attributes": { "POSITION": p }, "indices": i32 }),
+        json!({ "attributes": { "POSITION": pu } }),
+        json!({ "attributes": { "POSITION": p }, "mode": TRIANGLE_FAN }),
+        json!({ "attributes": { "POSITION": p }, "indices": w.indices_u8(&[1, 2, 0, 3]), "mode": TRIANGLE_STRIP }),
+        json!({ "attributes": { "POSITION": p }, "mode": LINES }),
+    ];
+    let m = w.mesh(prims);
+    let n = w.node(json!({ "mesh": m }));
+    w.scene(&[n]);
+    let path = dir.join("i.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    let prims = &s.meshes[0].primitives;
+    assert_eq!(prims.len(), 6, "the LINES primitive is skipped");
+    let triangles = |k: usize| -> Vec<[Vec3; 3]> {
+        (0..prims[k].triangle_count())
+            .map(|t| prims[k].triangle(t))
+            .collect()
+    };
+    for k in 1..4 {
+        assert_eq!(triangles(k), triangles(0), "primitive {k}");
+    }
+    assert_eq!(prims[3].indices, [0, 1, 2, 3, 4, 5]);
+    // Fan 0-1-2-3: (1,2,0), (2,3,0): the quad, same orientation.
+    assert_eq!(prims[4].indices, [1, 2, 0, 2, 3, 0]);
+    // Strip 1-2-0-3: (1,2,0), (2,3,0) after the odd triangle's swap.
+    assert_eq!(prims[5].indices, [1, 2, 0, 2, 3, 0]);
+    for (k, prim) in prims.iter().enumerate().skip(4) {
+        for t in 0..2 {
+            let [a, b, c] = prim.triangle(t);
+            assert!(
+                (b - a).cross(c - a).z > 0.0,
+                "primitive {k} triangle {t} faces +Z"
+            );
+        }
+    }
+}
+
+#[test]
+fn sparse_and_interleaved_accessors() {
+    let dir = tmp("sparse");
+    let mut w = GltfWriter::new();
+    // Interleaved position + normal, stride 24.
+    let data: [f32; 18] = [
+        0.0, 0.0, 0.0, 0.0, 0.0, 1.0, //
+        1.0, 0.0, 0.0, 0.0, 0.0, 1.0, //
+        0.0, 1.0, 0.0, 0.0, 0.0, 1.0,
+    ];
+    let v = w.view(bytemuck::cast_slice(&data), Some(24));
+    let p = w.accessor(Some(v), 0, FLOAT, "VEC3", 3, false);
+    let n = w.accessor(Some(v), 12, FLOAT, "VEC3", 3, false);
+    w.root["accessors"][p]["min"] = json!([0.0, 0.0, 0.0]);
+    w.root["accessors"][p]["max"] = json!([1.0, 1.0, 0.0]);
+    // Sparse over zeros (no buffer view): vertices 1 and 2 replaced.
+    let si = w.view(bytemuck::cast_slice(&[1u16, 2u16]), None);
+    let sv = w.view(
+        bytemuck::cast_slice(&[2.0f32, 0.0, 0.0, 0.0, 3.0, 0.0]),
+        None,
+    );
+    let sp = w.accessor(None, 0, FLOAT, "VEC3", 3, false);
+    w.root["accessors"][sp]["sparse"] = json!({
+        "count": 2,
+        "indices": { "bufferView": si, "componentType": UNSIGNED_SHORT },
+        "values": { "bufferView": sv },
+    });
+    w.root["accessors"][sp]["min"] = json!([0.0, 0.0, 0.0]);
+    w.root["accessors"][sp]["max"] = json!([2.0, 3.0, 0.0]);
+    // Sparse over the interleaved positions: vertex 0 moved.
+    let si2 = w.view(&[0u8], None);
+    let sv2 = w.view(bytemuck::cast_slice(&[-1.0f32, -1.0, 0.0]), None);
+    let sp2 = w.accessor(Some(v), 0, FLOAT, "VEC3", 3, false);
+    w.root["accessors"][sp2]["sparse"] = json!({
+        "count": 1,
+        "indices": { "bufferView": si2, "componentType": UNSIGNED_BYTE },
+        "values": { "bufferView": sv2 },
+    });
+    w.root["accessors"][sp2]["min"] = json!([-1.0, -1.0, 0.0]);
+    w.root["accessors"][sp2]["max"] = json!([1.0, 1.0, 0.0]);
+    let m = w.mesh(vec![
+        json!({ "attributes": { "POSITION": p, "NORMAL": n } }),
+        json!({ "attributes": { "POSITION": sp } }),
+        json!({ "attributes": { "POSITION": sp2 } }),
+    ]);
+    let node = w.node(json!({ "mesh": m }));
+    w.scene(&[node]);
+    let path = dir.join("s.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    let prims = &s.meshes[0].primitives;
+    assert_eq!(prims[0].positions, TRI);
+    assert_eq!(prims[0].normals, [Vec3::Z; 3]);
+    assert_eq!(
+        prims[1].positions,
+        [
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 3.0, 0.0)
+        ]
+    );
+    assert_eq!(
+        prims[2].positions,
+        [Vec3::new(-1.0, -1.0, 0.0), TRI[1], TRI[2]]
+    );
+}
+
+#[test]
+fn external_bin_with_a_percent_encoded_name_and_a_glb() {
+    let dir = tmp("external");
+    let w = one_triangle();
+    let path = dir.join("t.gltf");
+    w.write_with_bin(&path, "my data.bin", "my%20data.bin");
+    assert_eq!(load_ok(&path).meshes[0].primitives[0].positions, TRI);
+    let glb = dir.join("t.glb");
+    w.write_glb(&glb);
+    let s = load_ok(&glb);
+    assert_eq!(s.name, "t");
+    assert_eq!(s.meshes[0].primitives[0].positions, TRI);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Materials, textures, images
+
+fn png(w: u32, h: u32, rgba: [u8; 4]) -> Vec<u8> {
+    let img = image::RgbaImage::from_pixel(w, h, image::Rgba(rgba));
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+    out.into_inner()
+}
+
+#[test]
+fn materials_textures_and_samplers() {
+    use base64::Engine as _;
+    let dir = tmp("materials");
+    let mut w = GltfWriter::new();
+    for e in [
+        "KHR_materials_specular",
+        "KHR_materials_emissive_strength",
+        "KHR_materials_ior",
+        "KHR_texture_transform",
+    ] {
+        w.use_extension(e, false);
+    }
+    let data_uri = format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(png(2, 1, [10, 20, 30, 40]))
+    );
+    w.add("images", json!({ "uri": data_uri, "name": "embedded" }));
+    std::fs::write(dir.join("red pixel.png"), png(1, 1, [255, 0, 0, 255])).unwrap();
+    w.add("images", json!({ "uri": "red%20pixel.png" }));
+    w.add(
+        "samplers",
+        json!({ "magFilter": 9728, "minFilter": 9985, "wrapS": 33071, "wrapT": 33648 }),
+    );
+    w.add("samplers", json!({ "magFilter": 9729, "minFilter": 9728 }));
+    w.add("textures", json!({ "source": 0, "sampler": 0 }));
+    w.add("textures", json!({ "source": 1 }));
+    w.add("textures", json!({ "source": 1 }));
+    w.add("textures", json!({ "source": 0, "sampler": 1 }));
+    let transform =
+        json!({ "offset": [0.5, 0.25], "rotation": 0.3, "scale": [2.0, 3.0], "texCoord": 1 });
+    w.add("materials", json!({
+        "name": "full",
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [0.5, 0.6, 0.7, 0.8],
+            "baseColorTexture": { "index": 0, "extensions": { "KHR_texture_transform": transform } },
+            "metallicFactor": 0.25, "roughnessFactor": 0.75,
+            "metallicRoughnessTexture": { "index": 1, "texCoord": 1 },
+        },
+        "normalTexture": { "index": 2, "scale": 0.5, "extensions": { "KHR_texture_transform": { "rotation": 1.0 } } },
+        "occlusionTexture": { "index": 2 },
+        "emissiveFactor": [1.0, 0.5, 0.0],
+        "emissiveTexture": { "index": 3 },
+        "alphaMode": "MASK",
+        "doubleSided": true,
+        "extensions": {
+            "KHR_materials_emissive_strength": { "emissiveStrength": 4.0 },
+            "KHR_materials_specular": {
+                "specularFactor": 0.3, "specularTexture": { "index": 1 },
+                "specularColorFactor": [0.9, 0.8, 0.7], "specularColorTexture": { "index": 0 },
+            },
+            "KHR_materials_ior": { "ior": 1.33 },
+        },
+    }));
+    w.add("materials", json!({ "alphaMode": "BLEND" }));
+    w.add(
+        "materials",
+        json!({ "alphaMode": "MASK", "alphaCutoff": 0.25 }),
+    );
+    let p = w.positions(&TRI);
+    let uv = w.vec2(&[Vec2::ZERO, Vec2::X, Vec2::Y]);
+    let nrm = w.vec3(&[Vec3::Z; 3]);
+    let attrs = json!({ "POSITION": p, "NORMAL": nrm, "TEXCOORD_0": uv, "TEXCOORD_1": uv });
+    let m = w.mesh(vec![
+        json!({ "attributes": attrs, "material": 0 }),
+        json!({ "attributes": attrs, "material": 1 }),
+        json!({ "attributes": attrs, "material": 2 }),
+        json!({ "attributes": attrs }),
+        json!({ "attributes": { "POSITION": p } }),
+    ]);
+    let n = w.node(json!({ "mesh": m }));
+    w.scene(&[n]);
+    let path = dir.join("m.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+
+    assert_eq!(s.images.len(), 2);
+    assert_eq!((s.images[0].width, s.images[0].height), (2, 1));
+    assert_eq!(s.images[0].pixels, [10, 20, 30, 40, 10, 20, 30, 40]);
+    assert_eq!(s.images[0].name, "embedded");
+    assert_eq!(s.images[1].pixels, [255, 0, 0, 255]);
+    assert_eq!(
+        s.samplers.len(),
+        3,
+        "two of the file's and one default for both sampler-less textures"
+    );
+    assert_eq!(
+        s.samplers[0],
+        Sampler {
+            mag_filter: Filter::Nearest,
+            min_filter: Filter::Linear,
+            mipmap_filter: Some(Filter::Nearest),
+            wrap_s: Wrap::ClampToEdge,
+            wrap_t: Wrap::MirroredRepeat
+        }
+    );
+    assert_eq!(
+        s.samplers[1],
+        Sampler {
+            mag_filter: Filter::Linear,
+            min_filter: Filter::Nearest,
+            mipmap_filter: None,
+            wrap_s: Wrap::Repeat,
+            wrap_t: Wrap::Repeat
+        }
+    );
+    assert_eq!(s.samplers[2], Sampler::gltf_default());
+    assert_eq!(
+        s.textures
+            .iter()
+            .map(|t| (t.image, t.sampler))
+            .collect::<Vec<_>>(),
+        [(0, 0), (1, 2), (1, 2), (0, 1)]
+    );
+
+    assert_eq!(
+        s.materials.len(),
+        4,
+        "three of the file's and the default once"
+    );
+    let m = &s.materials[0];
+    assert_eq!(m.name, "full");
+    assert_eq!(m.base_color, Vec4::new(0.5, 0.6, 0.7, 0.8));
+    let bc = m.base_color_texture.unwrap();
+    assert_eq!(
+        (bc.texture, bc.tex_coord),
+        (0, 1),
+        "KHR_texture_transform's texCoord overrides"
+    );
+    assert_eq!(
+        (
+            bc.transform.offset,
+            bc.transform.rotation,
+            bc.transform.scale
+        ),
+        (Vec2::new(0.5, 0.25), 0.3, Vec2::new(2.0, 3.0))
+    );
+    assert_eq!((m.metallic, m.roughness), (0.25, 0.75));
+    let mr = m.metallic_roughness_texture.unwrap();
+    assert_eq!(
+        (mr.texture, mr.tex_coord, mr.transform.rotation),
+        (1, 1, 0.0)
+    );
+    let nt = m.normal_texture.unwrap();
+    assert_eq!(
+        (nt.texture, nt.transform.rotation, m.normal_scale),
+        (2, 1.0, 0.5)
+    );
+    assert_eq!(m.emission, Vec3::new(4.0, 2.0, 0.0));
+    assert_eq!(m.emissive_texture.unwrap().texture, 3);
+    assert_eq!(
+        (m.specular, m.specular_color),
+        (0.3, Vec3::new(0.9, 0.8, 0.7))
+    );
+    assert_eq!(m.specular_texture.unwrap().texture, 1);
+    assert_eq!(m.specular_color_texture.unwrap().texture, 0);
+    assert_eq!(m.ior, 1.33);
+    assert_eq!(m.alpha_mode, AlphaMode::Mask { cutoff: 0.5 });
+    assert!(m.double_sided);
+    assert_eq!(s.materials[1].alpha_mode, AlphaMode::Blend);
+    assert_eq!(s.materials[2].alpha_mode, AlphaMode::Mask { cutoff: 0.25 });
+    let d = &s.materials[3];
+    assert_eq!(
+        *d,
+        vkrt::scene::Material {
+            name: d.name.clone(),
+            ..Default::default()
+        }
+    );
+
+    let prims = &s.meshes[0].primitives;
+    assert_eq!(
+        prims.iter().map(|p| p.material).collect::<Vec<_>>(),
+        [0, 1, 2, 3, 3]
+    );
+    // Normals and UVs given, no tangents, a normal texture: generated.
+    assert_eq!(prims[0].tangents.len(), 3);
+    assert!(prims[1].tangents.is_empty());
+    // No normals, no normal texture: flat shading from the geometric normal.
+    assert!(prims[4].normals.is_empty() && prims[4].tangents.is_empty());
+}
+
+#[test]
+fn missing_normals_under_a_normal_texture_are_flat_and_get_tangents() {
+    let dir = tmp("flat_tangents");
+    let mut w = GltfWriter::new();
+    std::fs::write(dir.join("n.png"), png(1, 1, [128, 128, 255, 255])).unwrap();
+    w.add("images", json!({ "uri": "n.png" }));
+    w.add("textures", json!({ "source": 0 }));
+    w.add("materials", json!({ "normalTexture": { "index": 0 } }));
+    let quad = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+    let p = w.positions(&quad);
+    let uv = w.vec2(&[
+        Vec2::new(0.0, 1.0),
+        Vec2::new(1.0, 1.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::ZERO,
+    ]);
+    let i = w.indices_u16(&[0, 1, 2, 0, 2, 3]);
+    let m = w.mesh(vec![
+        json!({ "attributes": { "POSITION": p, "TEXCOORD_0": uv }, "indices": i, "material": 0 }),
+    ]);
+    let n = w.node(json!({ "mesh": m }));
+    w.scene(&[n]);
+    let path = dir.join("f.gltf");
+    w.write_embedded(&path);
+    let s = load_ok(&path);
+    let p = &s.meshes[0].primitives[0];
+    assert_eq!(p.positions.len(), 6, "unwelded: one vertex per corner");
+    assert_eq!(p.normals, [Vec3::Z; 6]);
+    assert_eq!(p.tangents.len(), 6);
+    for t in &p.tangents {
+        assert!(close(t.truncate(), Vec3::X, 1e-5) && t.w == 1.0, "{t}");
+    }
+    assert_eq!(s.triangle_count(), 2);
+}
+
+#[test]
+fn glb_with_an_image_in_a_buffer_view() {
+    let dir = tmp("glb_image");
+    let mut w = one_triangle();
+    let v = w.view(&png(3, 2, [1, 2, 3, 255]), None);
+    w.add(
+        "images",
+        json!({ "bufferView": v, "mimeType": "image/png" }),
+    );
+    w.add("textures", json!({ "source": 0 }));
+    let path = dir.join("g.glb");
+    w.write_glb(&path);
+    let s = load_ok(&path);
+    assert_eq!((s.images[0].width, s.images[0].height), (3, 2));
+    assert_eq!(&s.images[0].pixels[..4], &[1, 2, 3, 255]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Malformed files: exact messages, no panics
+
+#[test]
+fn missing_buffer_file() {
+    let dir = tmp("missing_buffer");
+    let path = dir.join("t.gltf");
+    one_triangle().write_with_bin(&path, "gone.bin", "gone.bin");
+    std::fs::remove_file(dir.join("gone.bin")).unwrap();
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: buffer 0: cannot read 'gone.bin' ({}): No such file or directory (os error 2)",
+            path.display(),
+            dir.join("gone.bin").display()
+        )
+    );
+}
+
+#[test]
+fn truncated_buffer() {
+    let dir = tmp("truncated_buffer");
+    let path = dir.join("t.gltf");
+    one_triangle().write_with_bin(&path, "t.bin", "t.bin");
+    std::fs::write(dir.join("t.bin"), [0u8; 20]).unwrap();
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: buffer 0: truncated: 't.bin' holds 20 bytes, byteLength is 36",
+            path.display()
+        )
+    );
+    // The same in a GLB whose binary chunk is shorter than the buffer says.
+    let w = one_triangle();
+    let mut doc = w.with_buffer(None);
+    doc["buffers"][0]["byteLength"] = json!(400);
+    let path = dir.join("t.glb");
+    std::fs::write(&path, glb(&doc, &w.bin)).unwrap();
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: buffer 0: truncated: the GLB binary chunk holds 36 bytes, byteLength is 400",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn accessor_past_the_end_of_its_view_and_view_past_its_buffer() {
+    let dir = tmp("accessor_range");
+    let path = dir.join("t.gltf");
+    let mut w = one_triangle();
+    w.root["accessors"][0]["count"] = json!(4);
+    w.write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: mesh 0 primitive 0: accessor 0 (POSITION) reads past the end of buffer view 0: it needs bytes 0..48, the view has 36",
+            path.display()
+        )
+    );
+    let mut w = one_triangle();
+    w.root["accessors"][0]["byteOffset"] = json!(4);
+    w.write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: mesh 0 primitive 0: accessor 0 (POSITION) reads past the end of buffer view 0: it needs bytes 4..40, the view has 36",
+            path.display()
+        )
+    );
+    let mut w = one_triangle();
+    w.root["bufferViews"][0]["byteLength"] = json!(100);
+    w.write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: mesh 0 primitive 0: accessor 0 (POSITION) reads past the end of buffer 0: buffer view 0 spans bytes 0..100, the buffer has 36",
+            path.display()
+        )
+    );
+}
+
+fn textured_triangle(image: serde_json::Value) -> GltfWriter {
+    let mut w = one_triangle();
+    w.add("images", image);
+    w.add("textures", json!({ "source": 0 }));
+    w.add(
+        "materials",
+        json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }),
+    );
+    w.root["meshes"][0]["primitives"][0]["material"] = json!(0);
+    w
+}
+
+#[test]
+fn image_file_missing() {
+    let dir = tmp("image_missing");
+    let path = dir.join("t.gltf");
+    textured_triangle(json!({ "uri": "albedo.png", "name": "albedo" })).write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: image 0 ('albedo'): cannot read 'albedo.png' ({}): No such file or directory (os error 2)",
+            path.display(),
+            dir.join("albedo.png").display()
+        )
+    );
+}
+
+#[test]
+fn image_bytes_that_are_not_an_image() {
+    let dir = tmp("image_garbage");
+    let path = dir.join("t.gltf");
+    std::fs::write(dir.join("albedo.png"), b"this is not a PNG").unwrap();
+    textured_triangle(json!({ "uri": "albedo.png" })).write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: image 0: 'albedo.png': cannot decode: The image format could not be determined",
+            path.display()
+        )
+    );
+    // A PNG signature with nothing after it: the PNG decoder's own complaint.
+    std::fs::write(dir.join("albedo.png"), b"\x89PNG\r\n\x1a\n").unwrap();
+    let e = load_err(&path);
+    assert!(
+        e.starts_with(&format!(
+            "{}: image 0: 'albedo.png': cannot decode: ",
+            path.display()
+        )),
+        "{e}"
+    );
+}
+
+#[test]
+fn index_out_of_range() {
+    let dir = tmp("index_range");
+    let path = dir.join("t.gltf");
+    let mut w = GltfWriter::new();
+    let m = w.simple_mesh(&TRI, Some(&[0, 1, 2, 2, 1, 3]), None);
+    let n = w.node(json!({ "mesh": m }));
+    w.scene(&[n]);
+    w.write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: mesh 0 primitive 0: index 3 out of range (3 vertices)",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn nan_position() {
+    let dir = tmp("nan_position");
+    let path = dir.join("t.gltf");
+    let mut w = GltfWriter::new();
+    let m = w.simple_mesh(&[TRI[0], Vec3::new(f32::NAN, 0.0, 0.0), TRI[2]], None, None);
+    w.root["meshes"][m]["name"] = json!("bad");
+    let n = w.node(json!({ "mesh": m }));
+    w.scene(&[n]);
+    w.write_embedded(&path);
+    let e = load(&path, &LoadOptions::default()).unwrap_err();
+    assert_eq!(e.kind, GltfErrorKind::Position);
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}: mesh 0 ('bad') primitive 0: position 1 is not finite: [NaN, 0, 0]",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn unsupported_required_extension_fails_unknown_used_one_warns() {
+    let dir = tmp("extensions");
+    let path = dir.join("t.gltf");
+    let mut w = one_triangle();
+    w.use_extension("EXT_unknown_thing", false);
+    w.write_embedded(&path);
+    load_ok(&path);
+    w.use_extension("KHR_draco_mesh_compression", true);
+    w.write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_texture_transform, KHR_mesh_quantization)",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn invalid_json_and_schema_errors() {
+    let dir = tmp("invalid_json");
+    let path = dir.join("t.gltf");
+    std::fs::write(&path, b"{ \"asset\": { \"version\": \"2.0\" }, ").unwrap();
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: invalid JSON: EOF while parsing a value at line 1 column 33",
+            path.display()
+        )
+    );
+    let mut w = one_triangle();
+    w.root["nodes"][0]["mesh"] = json!(5);
+    w.write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: nodes[0].mesh: Index out of bounds (the file breaks the glTF schema)",
+            path.display()
+        )
+    );
+    let missing = dir.join("nothing.gltf");
+    assert_eq!(
+        load_err(&missing),
+        format!(
+            "{}: cannot read: No such file or directory (os error 2)",
+            missing.display()
+        )
+    );
+}
+
+#[test]
+fn node_cycles_and_empty_scenes_are_errors() {
+    let dir = tmp("cycles");
+    let path = dir.join("t.gltf");
+    let mut w = one_triangle();
+    let b = w.node(json!({ "children": [0] }));
+    w.root["nodes"][0]["children"] = json!([b]);
+    w.write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!(
+            "{}: node 0: is reached twice from the scene's roots (nodes must form a tree with no cycles)",
+            path.display()
+        )
+    );
+    // Only lines: nothing to render.
+    let mut w = one_triangle();
+    w.root["meshes"][0]["primitives"][0]["mode"] = json!(LINES);
+    w.write_embedded(&path);
+    assert_eq!(
+        load_err(&path),
+        format!("{}: scene: the scene has no triangles", path.display())
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Round trip of the built-in Cornell box
+
+#[test]
+fn cornell_box_round_trips_through_gltf() {
+    let dir = tmp("cornell");
+    let original = vkrt::scene::builtin::cornell_box();
+    let path = dir.join("cornell.gltf");
+    export_scene(&original).write_embedded(&path);
+    let s = load_ok(&path);
+    assert_eq!(s.name, "cornell");
+    assert_eq!(s.meshes.len(), original.meshes.len());
+    assert_eq!(s.instances.len(), original.instances.len());
+    for (i, (a, b)) in original.instances.iter().zip(&s.instances).enumerate() {
+        assert_eq!(a.mesh, b.mesh, "instance {i}");
+        assert_eq!(a.transform, b.transform, "instance {i}");
+    }
+    for (a, b) in original.meshes.iter().zip(&s.meshes) {
+        assert_eq!(a.name, b.name);
+        assert_eq!(a.primitives.len(), b.primitives.len());
+        for (pa, pb) in a.primitives.iter().zip(&b.primitives) {
+            assert_eq!(pa.triangle_count(), pb.triangle_count());
+            for t in 0..pa.triangle_count() {
+                assert_eq!(
+                    pa.triangle(t),
+                    pb.triangle(t),
+                    "mesh {} triangle {t}",
+                    a.name
+                );
+            }
+            assert_eq!(pa.material, pb.material);
+            assert_eq!(pa.normals, pb.normals);
+        }
+    }
+    assert_eq!(s.materials.len(), original.materials.len());
+    let near = |x: f32, y: f32| (x - y).abs() <= 1e-6 * x.abs().max(1.0);
+    for (a, b) in original.materials.iter().zip(&s.materials) {
+        assert_eq!(a.name, b.name);
+        for (x, y) in a.base_color.to_array().iter().zip(b.base_color.to_array()) {
+            assert!(
+                near(*x, y),
+                "{}: base colour {} vs {}",
+                a.name,
+                a.base_color,
+                b.base_color
+            );
+        }
+        for (x, y) in a.emission.to_array().iter().zip(b.emission.to_array()) {
+            assert!(
+                near(*x, y),
+                "{}: emission {} vs {}",
+                a.name,
+                a.emission,
+                b.emission
+            );
+        }
+        for (x, y) in a
+            .specular_color
+            .to_array()
+            .iter()
+            .zip(b.specular_color.to_array())
+        {
+            assert!(near(*x, y));
+        }
+        for (x, y) in [
+            (a.metallic, b.metallic),
+            (a.roughness, b.roughness),
+            (a.specular, b.specular),
+            (a.ior, b.ior),
+            (a.normal_scale, b.normal_scale),
+        ] {
+            assert!(near(x, y), "{}: {x} vs {y}", a.name);
+        }
+        assert_eq!(
+            (a.alpha_mode, a.double_sided),
+            (b.alpha_mode, b.double_sided)
+        );
+        assert!(b.texture_refs().next().is_none());
+    }
+    assert_eq!(s.cameras.len(), 1);
+    assert!(
+        mat_close(&s.camera.transform, &original.camera.transform, 1e-6),
+        "{} vs {}",
+        s.camera.transform,
+        original.camera.transform
+    );
+    assert!((s.camera.yfov() - original.camera.yfov()).abs() <= 1e-7);
+}
