@@ -164,9 +164,10 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     for (&m, slot) in mesh_map.iter_mut() {
         let mesh = meshes::load_mesh(&mut ctx, m)?;
         if mesh.primitives.is_empty() {
+            let name = root.meshes.get(m).and_then(|x| x.name.as_deref());
             log::warn!(
-                "mesh {m} ('{}') has no triangles; its nodes are not placed",
-                mesh.name
+                "{}: no triangles; its nodes are not placed",
+                error::object_name("mesh", m, name)
             );
         } else {
             *slot = Some(meshes.len() as u32);
