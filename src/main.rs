@@ -2,14 +2,16 @@
 
 use anyhow::Context as _;
 use clap::{Args, Parser, Subcommand};
+use glam::Vec3;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 use vkrt::gpu::{Context, ContextOptions, GpuError, RayTracingPath};
 use vkrt::output::{self, ImageMeta, OutputFormat};
-use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu};
-use vkrt::scene::{builtin, Scene};
+use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu, Vndf};
+use vkrt::scene::environment::EnvironmentMap;
+use vkrt::scene::{builtin, gltf, Environment, Scene};
 
 /// Exit codes scripts can rely on.
 const EXIT_USAGE: u8 = 2;
@@ -47,9 +49,43 @@ struct DeviceArgs {
 }
 
 #[derive(Args)]
-struct RenderArgs {
-    /// A built-in scene name (cornell, furnace, lit_plane); the Cornell box when omitted.
+struct SceneArgs {
+    /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name (cornell, furnace, lit_plane);
+    /// the Cornell box when omitted.
     scene: Option<String>,
+    /// The glTF camera to render through, by name or index; the file's first camera by default
+    /// (with none, the scene is framed automatically).
+    #[arg(long, value_name = "NAME|INDEX")]
+    camera: Option<String>,
+    /// Environment light: uniform radiance `R,G,B` (or one number) or an equirectangular
+    /// `.exr`/`.hdr` map. A scene with no light at all gets a uniform environment of 1.
+    #[arg(long, value_name = "R,G,B|FILE")]
+    env: Option<String>,
+    /// Rotate the environment map about +Y (right-hand rule), in degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    env_rotate: f32,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum VndfArg {
+    /// Heitz 2018, "Sampling the GGX Distribution of Visible Normals".
+    Heitz,
+    /// Dupuy and Benyoub 2023, "Sampling Visible GGX Normals with Spherical Caps".
+    Caps,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// GGX visible-normal sampler (both draw the same distribution).
+    #[arg(long, value_enum, default_value = "caps")]
+    vndf: VndfArg,
     /// Samples per pixel.
     #[arg(long, default_value_t = 256)]
     spp: u32,
@@ -137,23 +173,83 @@ fn context(args: &DeviceArgs) -> anyhow::Result<Arc<Context>> {
     Ok(Context::new(&options)?)
 }
 
-fn load_scene(name: Option<&str>) -> anyhow::Result<Scene> {
-    let Some(name) = name else {
-        return Ok(builtin::cornell_box());
-    };
-    if let Some(scene) = builtin::by_name(name) {
-        return Ok(scene);
+/// `--env R,G,B` (or a single number) as a uniform radiance, anything else as a map file.
+fn parse_env(value: &str, rotate_deg: f32) -> anyhow::Result<Environment> {
+    let numbers: Result<Vec<f32>, _> = value.split(',').map(|v| v.trim().parse::<f32>()).collect();
+    if let Ok(n) = numbers {
+        let rgb = match n[..] {
+            [v] => Vec3::splat(v),
+            [r, g, b] => Vec3::new(r, g, b),
+            _ => {
+                return Err(usage(format!(
+                    "--env {value}: give R,G,B or a single number"
+                )))
+            }
+        };
+        if !rgb.is_finite() || rgb.min_element() < 0.0 {
+            return Err(usage(format!(
+                "--env {value}: radiance must be finite and not negative"
+            )));
+        }
+        return Ok(Environment::Uniform(rgb));
     }
-    if Path::new(name).exists() {
+    let path = Path::new(value);
+    if !path.exists() {
         return Err(usage(format!(
-            "{name}: loading scene files is not supported yet; built-in scenes: {}",
-            builtin::NAMES.join(", ")
+            "--env {value}: no such file (and not R,G,B)"
         )));
     }
-    Err(usage(format!(
-        "{name}: no such file or built-in scene (built-in: {})",
-        builtin::NAMES.join(", ")
-    )))
+    let mut map = EnvironmentMap::load(path)?;
+    map.rotation = rotate_deg.to_radians();
+    Ok(Environment::Map(map))
+}
+
+fn load_scene(args: &SceneArgs, aspect: f32) -> anyhow::Result<Scene> {
+    if !args.env_rotate.is_finite() {
+        return Err(usage("--env-rotate must be a finite number of degrees"));
+    }
+    let mut from_file = false;
+    let mut scene = match args.scene.as_deref() {
+        None => builtin::cornell_box(),
+        Some(name) => match builtin::by_name(name) {
+            Some(scene) => scene,
+            None if Path::new(name).exists() => {
+                let camera = args.camera.as_ref().map(|c| match c.parse::<usize>() {
+                    Ok(i) => gltf::CameraChoice::Index(i),
+                    Err(_) => gltf::CameraChoice::Name(c.clone()),
+                });
+                from_file = true;
+                gltf::load(Path::new(name), &gltf::LoadOptions { camera, aspect })?
+            }
+            None => {
+                return Err(usage(format!(
+                    "{name}: no such file or built-in scene (built-in: {})",
+                    builtin::NAMES.join(", ")
+                )))
+            }
+        },
+    };
+    if args.camera.is_some() && !from_file {
+        return Err(usage(
+            "--camera chooses among a glTF file's cameras; built-in scenes have one",
+        ));
+    }
+    if let Some(env) = &args.env {
+        scene.environment = parse_env(env, args.env_rotate)?;
+    } else if args.env_rotate != 0.0 {
+        return Err(usage("--env-rotate needs --env FILE"));
+    }
+    // glTF describes no sky, and an emissive decal (a helmet's visor) is not meant to light a
+    // model: like every glTF viewer, give a file without punctual lights an environment.
+    if scene.has_no_light() || (from_file && scene.lights.is_empty() && args.env.is_none()) {
+        log::warn!(
+            "scene '{}' has no {}: lighting it with a uniform environment of radiance 1 (--env 0 for none)",
+            scene.name,
+            if scene.has_no_light() { "light at all" } else { "punctual light and no environment" }
+        );
+        scene.environment = Environment::Uniform(Vec3::ONE);
+    }
+    Ok(scene)
 }
 
 /// Checks every output before any rendering, so a typo costs nothing and no half-written file is left.
@@ -232,7 +328,7 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
         args.outputs.clone()
     };
     let outputs = check_outputs(&outputs)?;
-    let scene = load_scene(args.scene.as_deref())?;
+    let scene = load_scene(&args.scene, args.width as f32 / args.height as f32)?;
 
     let ctx = context(&args.device)?;
     let scene_gpu = upload(&ctx, &scene)?;
@@ -243,6 +339,10 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
         seed: args.seed,
         clamp: args.clamp,
         samples_per_dispatch: args.samples_per_dispatch,
+        vndf: match args.vndf {
+            VndfArg::Heitz => Vndf::Heitz,
+            VndfArg::Caps => Vndf::SphericalCaps,
+        },
         ..Default::default()
     };
     let mut tracer = PathTracer::new(&ctx, scene_gpu, &scene.camera, settings)?;
