@@ -59,7 +59,7 @@ struct SceneArgs {
     camera: Option<String>,
     /// Environment light: uniform radiance `R,G,B` (or one number) or an equirectangular
     /// `.exr`/`.hdr` map. A scene with no light at all gets a uniform environment of 1.
-    #[arg(long, value_name = "R,G,B|FILE")]
+    #[arg(long, value_name = "R,G,B|FILE", allow_hyphen_values = true)]
     env: Option<String>,
     /// Rotate the environment map about +Y (right-hand rule), in degrees.
     #[arg(

@@ -133,3 +133,101 @@ fn info_lists_devices() {
         );
     }
 }
+
+fn suzanne() -> String {
+    concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/assets/Suzanne/Suzanne.gltf"
+    )
+    .to_string()
+}
+
+#[test]
+fn scene_options_are_checked_before_rendering() {
+    let dir = temp_dir("scene-options");
+    let ok = dir.join("x.png");
+    let ok = ok.to_str().unwrap();
+    assert_usage_error(&["render", "--camera", "0", "-o", ok], "--camera");
+    assert_usage_error(&["render", "--env", "1,2", "-o", ok], "--env 1,2");
+    assert_usage_error(&["render", "--env", "-1", "-o", ok], "not negative");
+    assert_usage_error(&["render", "--env", "nosuch.exr", "-o", ok], "nosuch.exr");
+    assert_usage_error(&["render", "--env-rotate", "30", "-o", ok], "--env-rotate");
+    assert!(!Path::new(ok).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn broken_scene_files_exit_1_naming_the_file() {
+    let dir = temp_dir("broken");
+    let bad = dir.join("broken.gltf");
+    std::fs::write(&bad, b"{ not json").unwrap();
+    let png = dir.join("x.png");
+    let out = vkrt(&["render", bad.to_str().unwrap(), "-o", png.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("broken.gltf"), "{}", stderr(&out));
+    // A camera the file does not have.
+    let out = vkrt(&[
+        "render",
+        &suzanne(),
+        "--camera",
+        "nope",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("nope"), "{}", stderr(&out));
+    assert!(!png.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn gltf_files_render_with_a_default_or_given_environment() {
+    let Some(_gpu) = common::gpu("gltf_files_render_with_a_default_or_given_environment") else {
+        return;
+    };
+    let dir = temp_dir("gltf");
+    let exr = dir.join("s.exr");
+    let small = ["--width", "24", "--height", "24", "--spp", "2"];
+    let mut args = vec!["render", "-o", exr.to_str().unwrap()];
+    let model = suzanne();
+    args.insert(1, &model);
+    args.extend(small);
+    let out = vkrt(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("uniform environment of radiance 1"),
+        "no log line about the default environment: {}",
+        stderr(&out)
+    );
+    let (_, _, rgba, _) = vkrt::output::read_exr(&exr).expect("exr");
+    // The corner is background: the default environment's radiance 1.
+    assert!((rgba[0] - 1.0).abs() < 1e-6, "corner {:?}", &rgba[..4]);
+
+    // An environment map from a file, rotated: the corner shows the map, not the default.
+    let env = dir.join("sky.exr");
+    let sky: Vec<f32> = (0..8 * 4).flat_map(|_| [0.25f32, 0.5, 0.75, 1.0]).collect();
+    let meta = vkrt::output::ImageMeta {
+        spp: 1,
+        seed: 0,
+        scene: "sky".into(),
+        max_depth: 0,
+    };
+    vkrt::output::write_exr(&env, 8, 4, &sky, &meta).expect("write sky");
+    let mut args = vec!["render", &model, "-o", exr.to_str().unwrap()];
+    args.extend(small);
+    args.extend(["--env", env.to_str().unwrap(), "--env-rotate", "45"]);
+    let out = vkrt(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        !stderr(&out).contains("uniform environment"),
+        "{}",
+        stderr(&out)
+    );
+    let (_, _, rgba, _) = vkrt::output::read_exr(&exr).expect("exr");
+    assert!(
+        (rgba[0] - 0.25).abs() < 1e-6 && (rgba[2] - 0.75).abs() < 1e-6,
+        "corner {:?}",
+        &rgba[..4]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
