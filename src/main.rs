@@ -58,7 +58,9 @@ struct SceneArgs {
     #[arg(long, value_name = "NAME|INDEX")]
     camera: Option<String>,
     /// Environment light: uniform radiance `R,G,B` (or one number) or an equirectangular
-    /// `.exr`/`.hdr` map. A scene with no light at all gets a uniform environment of 1.
+    /// `.exr`/`.hdr` map. Without it, a glTF file with no punctual light (and any scene with no
+    /// light at all) gets a uniform environment of 1: an emissive decal is not a light rig.
+    /// `--env 0` for none.
     #[arg(long, value_name = "R,G,B|FILE", allow_hyphen_values = true)]
     env: Option<String>,
     /// Rotate the environment map about +Y (right-hand rule), in degrees.

@@ -468,3 +468,128 @@ fn normals_transform_by_the_inverse_transpose() {
         "stretched floor lit along its normal",
     );
 }
+
+#[test]
+fn cut_out_emitters_emit_only_where_covered() {
+    let Some(gpu) = gpu("cut_out_emitters_emit_only_where_covered") else {
+        return;
+    };
+    // The lit plane's light, alpha-masked on one half: next-event estimation must skip the hole
+    // as BSDF rays (which pass through it) do, or the two strategies disagree.
+    let (half, height, radiance) = (0.3f32, 1.0f32, 6.0f32);
+    let mut scene = builtin::lit_plane(half, height, radiance, ALBEDO, true);
+    let tex = add_texture(&mut scene, 2, 1, vec![255, 255, 255, 0, 255, 255, 255, 255]);
+    let light_mesh = &mut scene.meshes[1].primitives[0];
+    light_mesh.uv0 = light_mesh
+        .positions
+        .iter()
+        .map(|p| Vec2::new(if p.x < 0.0 { 0.0 } else { 1.0 }, 0.0))
+        .collect();
+    scene.materials[1].base_color_texture = Some(tex);
+    scene.materials[1].alpha_mode = AlphaMode::Mask { cutoff: 0.5 };
+    let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 8), 64);
+    let e = builtin::square_light_irradiance(half, height, radiance) as f64;
+    assert_converges_to(&rgba, [lambert(0.5 * e); 3], Z, "half-masked emitter");
+}
+
+#[test]
+fn stacked_blended_instances_multiply_their_transmittance() {
+    let Some(gpu) = gpu("stacked_blended_instances_multiply_their_transmittance") else {
+        return;
+    };
+    // Two instances of one alpha-0.5 BLEND occluder between the light and the floor: each must
+    // draw its own coverage, so a quarter of the light gets through, not a half.
+    let (half, height, radiance) = (0.2f32, 1.0f32, 10.0f32);
+    let mut scene = builtin::lit_plane(half, height, radiance, ALBEDO, true);
+    let mut m = Material {
+        alpha_mode: AlphaMode::Blend,
+        ..Material::diffuse("occluder", Vec3::splat(0.5))
+    };
+    m.base_color.w = 0.5;
+    add_mesh(
+        &mut scene,
+        Mesh::single("occluder", square(2.0, 0.0, false, 0)),
+        m,
+    );
+    let mesh = scene.meshes.len() as u32 - 1;
+    scene.instances.pop();
+    for y in [0.7f32, 0.8] {
+        scene.instances.push(Instance {
+            mesh,
+            transform: Mat4::from_translation(Vec3::new(0.0, y, 0.0)),
+        });
+    }
+    let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 12), 64);
+    let e = builtin::square_light_irradiance(half, height, radiance) as f64;
+    assert_converges_to(
+        &rgba,
+        [lambert(0.25 * e); 3],
+        Z,
+        "two stacked 50% occluders",
+    );
+}
+
+#[test]
+fn normal_maps_tilt_the_shading_normal_the_gltf_way() {
+    let Some(gpu) = gpu("normal_maps_tilt_the_shading_normal_the_gltf_way") else {
+        return;
+    };
+    // A floor whose 1x1 normal map tilts the normal 30 degrees, towards +X (the tangent, +U) or
+    // towards -Z (glTF's +Y is up in the image, and V grows along +Z here), under a directional
+    // light from the tilted side: cos(light, mapped normal) ~ 1 where the unmapped floor gives
+    // cos 30. With vertex tangents and with the tangents the shader derives from UVs.
+    let tilt = 30f32.to_radians();
+    let encode = |v: f32| ((v * 0.5 + 0.5) * 255.0).round() as u8;
+    let decode = |b: u8| b as f32 / 255.0 * 2.0 - 1.0;
+    for (towards_x, with_tangents, scale) in [
+        (true, true, 1.0f32),
+        (false, true, 1.0),
+        (true, false, 1.0),
+        (false, false, 1.0),
+        (true, true, 0.5),
+    ] {
+        let n_ts = if towards_x {
+            Vec3::new(tilt.sin(), 0.0, tilt.cos())
+        } else {
+            Vec3::new(0.0, tilt.sin(), tilt.cos())
+        };
+        let texel = [encode(n_ts.x), encode(n_ts.y), encode(n_ts.z), 255];
+        let mut scene = floor_scene(0.5);
+        let tex = add_texture(&mut scene, 1, 1, texel.to_vec());
+        scene.materials[0].normal_texture = Some(tex);
+        scene.materials[0].normal_scale = scale;
+        let floor = &mut scene.meshes[0].primitives[0];
+        floor.normals = vec![Vec3::Y; 4];
+        if with_tangents {
+            floor.tangents = vec![glam::Vec4::new(1.0, 0.0, 0.0, 1.0); 4];
+        }
+        // The shader's mapped normal: T x + B y + N z with B = cross(N, T) w = -Z.
+        let d = Vec3::new(
+            decode(texel[0]) * scale,
+            decode(texel[1]) * scale,
+            decode(texel[2]),
+        );
+        let mapped = (Vec3::X * d.x - Vec3::Z * d.y + Vec3::Y * d.z).normalize();
+        let from = if towards_x {
+            Vec3::new(tilt.sin(), tilt.cos(), 0.0)
+        } else {
+            Vec3::new(0.0, tilt.cos(), -tilt.sin())
+        };
+        scene.lights = vec![PunctualLight {
+            kind: PunctualKind::Directional,
+            direction: -from,
+            ..point(Vec3::ZERO, 2.0)
+        }];
+        let rgba = render(&gpu.ctx, &scene, settings(16, 16, 1, 3), 4);
+        let want = lambert(2.0 * f64::from(mapped.dot(from)));
+        assert_converges_to(
+            &rgba,
+            [want; 3],
+            Z,
+            &format!(
+                "normal map towards {} (tangents {with_tangents}, scale {scale})",
+                if towards_x { "+X" } else { "-Z" }
+            ),
+        );
+    }
+}

@@ -4,6 +4,7 @@
 #ifndef VKRT_ENVIRONMENT_GLSL
 #define VKRT_ENVIRONMENT_GLSL
 
+#include "rng.glsl"
 #include "sampling.glsl"
 #include "scene.glsl"
 
@@ -54,11 +55,12 @@ float env_pdf(vec3 d) {
     return 0.0;
 }
 
-// A direction towards the environment and its solid-angle pdf; u: four uniforms.
-vec3 env_sample(vec4 u, out float pdf) {
+// A direction towards the environment and its solid-angle pdf; `bits`: 32 random bits for the
+// texel column, u: three uniforms.
+vec3 env_sample(uint bits, vec4 u, out float pdf) {
     if (frame.env_kind == ENV_MAP) {
         uint n = frame.env_width * frame.env_height;
-        uint i = min(uint(u.x * float(n)), n - 1u);
+        uint i = rng_index(bits, n);
         EnvTexel e = env_texels[i];
         if (u.y >= e.prob) {
             i = e.alias;

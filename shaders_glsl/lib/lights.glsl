@@ -19,10 +19,8 @@ struct LightSample {
 const float DISTANT = 1.0e30;
 
 uint pick_light(inout Rng rng) {
-    uint n = frame.light_count;
-    vec2 u = rng_next2(rng);
-    uint i = min(uint(u.x * float(n)), n - 1u);
-    return u.y < lights[i].p2_alias_prob.w ? i : floatBitsToUint(lights[i].emission_alias.w);
+    uint i = rng_index(rng_next_uint(rng), frame.light_count);
+    return rng_next(rng) < lights[i].p2_alias_prob.w ? i : floatBitsToUint(lights[i].emission_alias.w);
 }
 
 // Solid-angle pdf of next-event estimation reaching a point of triangle light `index` from
@@ -80,6 +78,12 @@ LightSample sample_light(vec3 x, inout Rng rng) {
         if (cos_light <= 0.0) {
             return ls;
         }
+        // A cut-out emitter emits only where it is covered, as BSDF rays (which pass its holes)
+        // see it; the stochastic test has the right expectation for BLEND.
+        vec3 bo = l.info.w != 0u ? b.xzy : b;
+        if (!alpha_covers(l.info.y, l.info.z, bo.yz, u.z)) {
+            return ls;
+        }
         ls.pdf = pmf * dist2 / (cos_light * l.p0_area.w);
         ls.radiance = light_emission(l, b);
     } else if (kind == LIGHT_POINT || kind == LIGHT_SPOT) {
@@ -107,7 +111,7 @@ LightSample sample_light(vec3 x, inout Rng rng) {
         ls.delta = true;
     } else {
         float pdf;
-        ls.direction = env_sample(u, pdf);
+        ls.direction = env_sample(rng_next_uint(rng), u, pdf);
         if (pdf <= 0.0) {
             return ls;
         }

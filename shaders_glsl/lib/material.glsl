@@ -4,6 +4,7 @@
 #define VKRT_MATERIAL_GLSL
 
 #include "bsdf.glsl"
+#include "rng.glsl"
 #include "surface.glsl"
 
 bool has_texture(TextureSlot slot) {
@@ -16,13 +17,14 @@ vec2 slot_uv(TextureSlot slot, vec2 uv0, vec2 uv1) {
 }
 
 // `uv_lod` is the ray-cone level of detail without the texture's size (log2 of the footprint in
-// UV units); each texture adds log2 of its own resolution. The transform's scale changes the
+// UV units, for UV sets 0 and 1); each texture adds log2 of its own resolution. The transform's scale changes the
 // footprint too.
-vec4 sample_slot(TextureSlot slot, vec2 uv0, vec2 uv1, float uv_lod) {
+vec4 sample_slot(TextureSlot slot, vec2 uv0, vec2 uv1, vec2 uv_lod) {
     uint index = floatBitsToUint(slot.offset_index.z);
     vec2 size = vec2(textureSize(textures[nonuniformEXT(index)], 0));
     float scale = sqrt(abs(slot.transform.x * slot.transform.w - slot.transform.y * slot.transform.z));
-    float lod = uv_lod + log2(max(sqrt(size.x * size.y) * scale, 1e-8));
+    float set_lod = floatBitsToUint(slot.offset_index.w) == 0u ? uv_lod.x : uv_lod.y;
+    float lod = set_lod + log2(max(sqrt(size.x * size.y) * scale, 1e-8));
     return textureLod(textures[nonuniformEXT(index)], slot_uv(slot, uv0, uv1), lod);
 }
 
@@ -56,11 +58,14 @@ bool alpha_covers(uint row, uint primitive, vec2 bary, float threshold) {
 
 // A hash of a candidate hit for stochastic (BLEND) coverage: fixed for a given ray and point, so
 // that any-hit and ray-query traversal agree, independent between rays.
-float coverage_hash(vec3 origin, vec3 direction, uint primitive) {
+float coverage_hash(vec3 origin, vec3 direction, uint row, uint primitive) {
     uvec3 o = floatBitsToUint(origin);
     uvec3 d = floatBitsToUint(direction);
     uint h = o.x * 0x8da6b343u ^ o.y * 0xd8163841u ^ o.z * 0xcb1ab31fu;
-    h ^= d.x * 0x165667b1u ^ d.y * 0x27d4eb2fu ^ d.z * 0x9e3779b1u ^ primitive * 0x85ebca6bu;
+    h ^= d.x * 0x165667b1u ^ d.y * 0x27d4eb2fu ^ d.z * 0x9e3779b1u;
+    // Every surface along the ray needs its own threshold, or stacked layers (instances of one
+    // mesh) would pass together: transmittance 1 - max(alpha) instead of the product.
+    h = pcg_hash(h ^ pcg_hash(row ^ pcg_hash(primitive)));
     h ^= h >> 16;
     h *= 0x7feb352du;
     h ^= h >> 15;
@@ -80,7 +85,7 @@ struct ShadingPoint {
 ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     MaterialData m = materials[s.material];
     float cos_hit = max(abs(dot(ray_dir, s.geometric_normal)), 1e-4);
-    float uv_lod = s.uv_density + log2(max(cone_width, 1e-12) / cos_hit);
+    vec2 uv_lod = s.uv_density + log2(max(cone_width, 1e-12) / cos_hit);
 
     ShadingPoint sp;
     vec4 base = m.base_color;

@@ -66,7 +66,9 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
             if (depth > 0u) {
                 // geometric_normal faces the ray, and on a front face that is the emitting side.
                 float cos_light = -dot(direction, s.geometric_normal);
-                weight = power_heuristic(bsdf_pdf_prev, triangle_light_pdf(s.light_index, hit.t, cos_light));
+                // With no light table (every emitter weighs 0) NEE never samples it: weight 1.
+                float pdf_light = frame.light_count > 0u ? triangle_light_pdf(s.light_index, hit.t, cos_light) : 0.0;
+                weight = power_heuristic(bsdf_pdf_prev, pdf_light);
             }
             result.radiance += throughput * sp.emission * weight;
         }

@@ -31,6 +31,14 @@ float rng_next(inout Rng rng) {
     return float(rng_next_uint(rng) >> 8u) * (1.0 / 16777216.0);
 }
 
+// A uniform index in [0, n) from all 32 random bits (floor(bits x n / 2^32)): a 24-bit float
+// times n would reach only 2^24 of n > 2^24 entries.
+uint rng_index(uint bits, uint n) {
+    uint hi, lo;
+    umulExtended(bits, n, hi, lo);
+    return hi;
+}
+
 vec2 rng_next2(inout Rng rng) {
     float a = rng_next(rng);
     float b = rng_next(rng);

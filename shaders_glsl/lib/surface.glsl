@@ -27,12 +27,13 @@ struct Surface {
     float area;            // world-space triangle area
     vec2 uv0;
     vec2 uv1;
-    // Ray-cone texture LOD without the texture's own size: 0.5 log2(uv area / world area).
-    float uv_density;
+    // Ray-cone texture LOD without the texture's own size: 0.5 log2(uv area / world area), for
+    // UV sets 0 and 1.
+    vec2 uv_density;
 };
 
-// Barycentric interpolation of the triangle's UV sets and the world-space tangent from
-// dp/duv, for primitives without vertex tangents.
+// The world-space tangent from dp/duv, for primitives without vertex tangents. glTF normal maps
+// put +Y up in the image, which is -dp/dv (v grows downwards): w makes cross(n, t) w point there.
 vec4 uv_tangent(vec3 p0, vec3 p1, vec3 p2, vec2 t0, vec2 t1, vec2 t2, vec3 n) {
     vec3 e1 = p1 - p0;
     vec3 e2 = p2 - p0;
@@ -44,7 +45,7 @@ vec4 uv_tangent(vec3 p0, vec3 p1, vec3 p2, vec2 t0, vec2 t1, vec2 t2, vec3 n) {
     }
     vec3 t = (e1 * d2.y - e2 * d1.y) / det;
     vec3 b = (e2 * d1.x - e1 * d2.x) / det;
-    float sign = dot(cross(n, t), b) < 0.0 ? -1.0 : 1.0;
+    float sign = dot(cross(n, t), -b) < 0.0 ? -1.0 : 1.0;
     return vec4(t, sign);
 }
 
@@ -78,8 +79,10 @@ Surface surface_from_hit(Hit hit, vec3 ray_dir) {
     vec2 t2 = vec2(v2.position_u.w, v2.normal_v.w);
     s.uv0 = w.x * t0 + w.y * t1 + w.z * t2;
     s.uv1 = w.x * v0.uv1.xy + w.y * v1.uv1.xy + w.z * v2.uv1.xy;
-    float uv_area = 0.5 * abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
-    s.uv_density = 0.5 * log2(max(uv_area, 1e-30) / max(s.area, 1e-30));
+    vec2 u0 = v0.uv1.xy, u1 = v1.uv1.xy, u2 = v2.uv1.xy;
+    float uv_area0 = 0.5 * abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
+    float uv_area1 = 0.5 * abs((u1.x - u0.x) * (u2.y - u0.y) - (u2.x - u0.x) * (u1.y - u0.y));
+    s.uv_density = 0.5 * log2(max(vec2(uv_area0, uv_area1), vec2(1e-30)) / max(s.area, 1e-30));
 
     // Front-face frame first (tangent space is defined there), flipped to the ray's side after.
     vec3 n_obj = w.x * v0.normal_v.xyz + w.y * v1.normal_v.xyz + w.z * v2.normal_v.xyz;
@@ -92,11 +95,13 @@ Surface surface_from_hit(Hit hit, vec3 ray_dir) {
     if (dot(t_obj.xyz, t_obj.xyz) > 0.0) {
         // Tangents lie in the surface: they transform with the matrix itself.
         s.tangent = vec4(mat3(hit.object_to_world) * t_obj.xyz, v0.tangent.w < 0.0 ? -1.0 : 1.0);
+        // A mirroring transform turns the object-space bitangent cross(n, t) w around.
+        if (determinant(mat3(hit.object_to_world)) < 0.0) {
+            s.tangent.w = -s.tangent.w;
+        }
     } else {
+        // Built from world-space positions: already right, mirrored or not.
         s.tangent = uv_tangent(p0, p1, p2, t0, t1, t2, ns);
-    }
-    if (determinant(mat3(hit.object_to_world)) < 0.0) {
-        s.tangent.w = -s.tangent.w;
     }
 
     s.front_face = dot(ng, ray_dir) < 0.0;

@@ -18,7 +18,7 @@ void resolve_candidates(rayQueryEXT rq, vec3 origin, vec3 direction) {
                        uint(rayQueryGetIntersectionGeometryIndexEXT(rq, false));
             uint primitive = uint(rayQueryGetIntersectionPrimitiveIndexEXT(rq, false));
             vec2 bary = rayQueryGetIntersectionBarycentricsEXT(rq, false);
-            if (alpha_covers(row, primitive, bary, coverage_hash(origin, direction, primitive))) {
+            if (alpha_covers(row, primitive, bary, coverage_hash(origin, direction, row, primitive))) {
                 rayQueryConfirmIntersectionEXT(rq);
             }
         }

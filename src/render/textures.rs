@@ -11,6 +11,19 @@ use ash::vk;
 use std::collections::HashMap;
 use std::sync::Arc;
 
+/// Source texels of output texel `i` along an axis of `n` texels halved to `half`: two, or three
+/// for the last texel of an odd size, so no row or column of the source is dropped.
+fn taps(i: usize, n: usize, half: usize) -> Vec<usize> {
+    if n == 1 {
+        return vec![0];
+    }
+    let mut t = vec![2 * i, 2 * i + 1];
+    if n % 2 == 1 && i + 1 == half {
+        t.push(2 * i + 2);
+    }
+    t
+}
+
 /// Mip levels of an RGBA8 image, level 0 first, each half the size of the previous (rounded down,
 /// at least 1), by a 2x2 box filter. Colour channels of sRGB images are averaged as linear light
 /// (averaging encoded values darkens every minified texture); alpha is always linear.
@@ -38,11 +51,10 @@ pub fn mip_chain(width: u32, height: u32, pixels: &[u8], srgb: bool) -> Vec<Vec<
         for y in 0..nh {
             for x in 0..nw {
                 let mut acc = [0.0f32; 4];
-                // An odd size folds its last row/column into the last texel's footprint.
-                let xs = [2 * x, (2 * x + 1).min(w - 1)];
-                let ys = [2 * y, (2 * y + 1).min(h - 1)];
-                for sy in ys {
-                    for sx in xs {
+                let xs = taps(x, w, nw);
+                let ys = taps(y, h, nh);
+                for &sy in &ys {
+                    for &sx in &xs {
                         let i = 4 * (sy * w + sx);
                         for c in 0..3 {
                             acc[c] += decode[src[i + c] as usize];
@@ -50,11 +62,12 @@ pub fn mip_chain(width: u32, height: u32, pixels: &[u8], srgb: bool) -> Vec<Vec<
                         acc[3] += src[i + 3] as f32 / 255.0;
                     }
                 }
+                let scale = 1.0 / (xs.len() * ys.len()) as f32;
                 let o = 4 * (y * nw + x);
                 for c in 0..3 {
-                    dst[o + c] = encode(acc[c] * 0.25);
+                    dst[o + c] = encode(acc[c] * scale);
                 }
-                dst[o + 3] = ((acc[3] * 0.25).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+                dst[o + 3] = ((acc[3] * scale).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
             }
         }
         levels.push(dst);
@@ -200,6 +213,14 @@ mod tests {
         let levels = mip_chain(w, h, &px, false);
         let sizes: Vec<usize> = levels.iter().map(Vec::len).collect();
         assert_eq!(sizes, vec![5 * 3 * 4, 2 * 4, 4]);
+    }
+
+    #[test]
+    fn odd_sizes_keep_their_last_column() {
+        // 3x1: a white last column must reach level 1 (a third of it), not vanish.
+        let px = [0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255, 255];
+        let levels = mip_chain(3, 1, &px, false);
+        assert_eq!(levels[1][0], 85);
     }
 
     #[test]

@@ -88,15 +88,21 @@ impl AliasTable {
     }
 
     /// Exactly the shader's arithmetic, so CPU statistics test what the GPU will do.
-    pub fn sample(&self, u1: f32, u2: f32) -> u32 {
-        let n = self.prob.len();
-        let i = ((u1 * n as f32) as usize).min(n - 1);
+    /// `bits`: 32 random bits for the column (floor(bits x n / 2^32), as `rng_index` in GLSL, so
+    /// tables of more than 2^24 entries are sampled whole); `u2` uniform in [0, 1).
+    pub fn sample(&self, bits: u32, u2: f32) -> u32 {
+        let i = alias_column(bits, self.prob.len());
         if u2 < self.prob[i] {
             i as u32
         } else {
             self.alias[i]
         }
     }
+}
+
+/// floor(bits x n / 2^32): a uniform column of n from 32 random bits, the GLSL `rng_index`.
+pub fn alias_column(bits: u32, n: usize) -> usize {
+    ((u64::from(bits) * n as u64) >> 32) as usize
 }
 
 /// An emitting triangle in world space. Its front (emitting) face is the side that
@@ -289,6 +295,14 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (self.0 >> 40) as f32 / (1u64 << 24) as f32
         }
+
+        fn next_bits(&mut self) -> u32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 32) as u32
+        }
     }
 
     #[test]
@@ -372,7 +386,7 @@ mod tests {
         let mut counts = vec![0u64; weights.len()];
         let mut rng = Lcg(0x9e37_79b9_7f4a_7c15);
         for _ in 0..samples {
-            counts[table.sample(rng.next(), rng.next()) as usize] += 1;
+            counts[table.sample(rng.next_bits(), rng.next()) as usize] += 1;
         }
         for (i, &w) in weights.iter().enumerate() {
             if w == 0.0 {
@@ -399,10 +413,18 @@ mod tests {
     #[test]
     fn sample_edges() {
         let t = AliasTable::new(&[0.0, 1.0]).unwrap();
-        // u1 = 1 would index past the end without the clamp.
-        assert_eq!(t.sample(1.0, 0.0), 1);
-        assert_eq!(t.sample(0.0, 0.0), 1);
-        assert_eq!(t.sample(0.0, 0.999_999_9), 1);
+        // The largest bits still land on the last column.
+        assert_eq!(t.sample(u32::MAX, 0.0), 1);
+        assert_eq!(t.sample(0, 0.0), 1);
+        assert_eq!(t.sample(0, 0.999_999_9), 1);
+        // Every column of a table larger than 2^24 is reachable (a 24-bit float would skip odd
+        // ones at 2^25 entries).
+        let n = (1usize << 25) + 3;
+        for column in [1usize, 7, n - 1] {
+            let bits = (((column as u64) << 32).div_ceil(n as u64)) as u32;
+            assert_eq!(alias_column(bits, n), column);
+        }
+        assert_eq!(alias_column(u32::MAX, n), n - 1);
     }
 
     /// A quad in the y = 0 plane, corners +-hx and +-hz, facing -Y if `down` else +Y.

@@ -10,7 +10,7 @@ use super::error::{Fault, GltfErrorKind, Result};
 
 /// Accessors without a buffer view are zeros (plus sparse values): their count is not bounded by
 /// any data, so it is bounded here instead of allocating whatever the file asks for.
-const MAX_UNBACKED_ELEMENTS: u64 = 1 << 26;
+const MAX_UNBACKED_ELEMENTS: u64 = 1 << 24;
 
 /// One accessor's elements, tightly packed, sparse values already substituted.
 struct Packed {
