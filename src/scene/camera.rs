@@ -47,7 +47,7 @@ impl Camera {
     }
 
     /// A perspective camera that sees the whole box `lo..hi` at the given image aspect, looking
-    /// from the front, a little above and to the right: the view most modelling tools open with.
+    /// from the front (+Z, glTF's "forward" for models), a little above and to the right.
     pub fn frame_bounds(lo: Vec3, hi: Vec3, aspect: f32) -> Self {
         let yfov = 45f32.to_radians();
         let centre = 0.5 * (lo + hi);
@@ -56,7 +56,7 @@ impl Camera {
         let half = (0.5 * yfov).tan();
         let half_min = half.min(half * aspect.max(1e-3)).atan();
         let distance = radius / half_min.sin();
-        let dir = Vec3::new(0.35, 0.3, 1.0).normalize();
+        let dir = Vec3::new(0.25, 0.15, 1.0).normalize();
         Self::look_at(centre + dir * distance, centre, yfov)
     }
 
