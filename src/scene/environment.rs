@@ -222,4 +222,65 @@ mod tests {
         assert!((w[2] - 2.0 * s).abs() < 1e-6);
         assert!(w[3] > 0.0, "blue still carries light and must be sampled");
     }
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("vkrt-env-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        dir.join(name)
+    }
+
+    #[test]
+    fn maps_load_from_exr_and_hdr() {
+        let (w, h) = (4u32, 2u32);
+        let texels: Vec<Vec3> = (0..w * h).map(|i| Vec3::new(i as f32, 0.5, 2.0)).collect();
+        let exr = temp("sky.exr");
+        let rgba: Vec<f32> = texels.iter().flat_map(|t| [t.x, t.y, t.z, 1.0]).collect();
+        let meta = crate::output::ImageMeta {
+            spp: 1,
+            seed: 0,
+            scene: "sky".into(),
+            max_depth: 0,
+        };
+        crate::output::write_exr(&exr, w, h, &rgba, &meta).expect("write exr");
+        let map = EnvironmentMap::load(&exr).expect("load exr");
+        assert_eq!((map.width, map.height), (w, h));
+        assert_eq!(map.texels, texels);
+
+        let hdr = temp("sky.hdr");
+        let pixels: Vec<image::Rgb<f32>> =
+            texels.iter().map(|t| image::Rgb(t.to_array())).collect();
+        let file = std::fs::File::create(&hdr).expect("create hdr");
+        image::codecs::hdr::HdrEncoder::new(std::io::BufWriter::new(file))
+            .encode(&pixels, w as usize, h as usize)
+            .expect("write hdr");
+        let map = EnvironmentMap::load(&hdr).expect("load hdr");
+        assert_eq!((map.width, map.height), (w, h));
+        for (a, b) in map.texels.iter().zip(&texels) {
+            // RGBE keeps 8 bits of mantissa per channel against the largest one.
+            assert!(
+                (*a - *b).abs().max_element() <= b.max_element() / 128.0,
+                "{a} vs {b}"
+            );
+        }
+    }
+
+    #[test]
+    fn bad_maps_are_errors_naming_the_file() {
+        let junk = temp("junk.hdr");
+        std::fs::write(&junk, b"not an image").expect("write");
+        let e = EnvironmentMap::load(&junk)
+            .expect_err("junk must fail")
+            .to_string();
+        assert!(e.contains("junk.hdr") && e.contains("cannot decode"), "{e}");
+        let png = temp("sky.png");
+        std::fs::write(&png, b"").expect("write");
+        let e = EnvironmentMap::load(&png)
+            .expect_err("png must fail")
+            .to_string();
+        assert!(e.contains("sky.png") && e.contains(".exr or .hdr"), "{e}");
+        let e = EnvironmentMap::load(&temp("missing.exr"))
+            .expect_err("missing")
+            .to_string();
+        assert!(e.contains("missing.exr"), "{e}");
+    }
 }
