@@ -5,6 +5,7 @@
 //! `render`; `scene` never imports `gpu`.
 
 pub mod gpu;
+pub mod graph;
 pub mod output;
 pub mod render;
 pub mod scene;
