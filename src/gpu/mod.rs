@@ -1,6 +1,7 @@
 //! Vulkan over ash. Knows nothing of scenes or techniques.
 
 pub mod accel;
+pub mod alloc;
 pub mod commands;
 pub mod context;
 pub mod descriptors;
