@@ -859,3 +859,27 @@ fn pooled_transients_give_a_frame_boundary_dependency() {
     assert_eq!(plan.transient_exit(), Sync::new(S::COMPUTE_SHADER, A::NONE));
     assert_eq!(plan.transient_entry(), COMPUTE_WRITE);
 }
+
+#[test]
+fn an_unchanged_graph_takes_all_its_transients_from_the_pool_next_frame() {
+    let (g, _) = chain();
+    let mut pool: TransientPool<PhysicalKey, usize> = TransientPool::default();
+    let mut created = 0;
+    for frame in 0..3u64 {
+        let plan = compile(&g);
+        let handles: Vec<usize> = plan
+            .physical
+            .iter()
+            .map(|p| {
+                pool.take(&PhysicalKey::of(p)).unwrap_or_else(|| {
+                    created += 1;
+                    created
+                })
+            })
+            .collect();
+        for (p, h) in plan.physical.iter().zip(handles) {
+            pool.give(PhysicalKey::of(p), h, frame);
+        }
+    }
+    assert_eq!(created, 2);
+}

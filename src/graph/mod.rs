@@ -9,6 +9,7 @@ mod builder;
 mod dot;
 mod error;
 mod plan;
+mod pool;
 mod resource;
 mod schedule;
 mod transient;
@@ -20,6 +21,7 @@ pub use barriers::{BarrierBatch, BufferBarrier, ImageBarrier};
 pub use builder::{imported_image, Graph, PassBuilder, PassDecl, Use};
 pub use error::GraphError;
 pub use plan::{Plan, PlannedPass, PlannedResource};
+pub use pool::{MemoryKey, PhysicalKey, TransientPool};
 pub use resource::{
     aspect_of, AccelId, BufferDesc, BufferId, FinalState, History, HistoryState, ImageDesc,
     ImageId, ImportedBuffer, ImportedImage, PassId, ResourceDecl, ResourceId, ResourceKind,

@@ -353,7 +353,7 @@ pub fn usage_of(schedule: &Schedule, resource: ResourceId, ty: ResourceType) -> 
 }
 
 /// Usage flags and the views to create, derived from declared uses.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Usage {
     pub image: vk::ImageUsageFlags,
     pub buffer: vk::BufferUsageFlags,
