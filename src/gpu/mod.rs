@@ -8,6 +8,7 @@ pub mod descriptors;
 pub mod error;
 pub mod memory;
 pub mod pipeline;
+pub mod rt_pipeline;
 pub mod sampler;
 mod validation;
 
