@@ -103,3 +103,108 @@ pub fn chi_square_p(observed: &[u64], expected: &[f64]) -> f64 {
     }
     gamma_q(dof as f64 / 2.0, chi2 / 2.0)
 }
+
+/// Regularised incomplete beta I_x(a, b), by its continued fraction (Numerical Recipes' betacf,
+/// modified Lentz), using the symmetry I_x(a, b) = 1 - I_{1-x}(b, a) where that converges faster.
+pub fn beta_i(a: f64, b: f64, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln();
+    if x > (a + 1.0) / (a + b + 2.0) {
+        return 1.0 - beta_i(b, a, 1.0 - x);
+    }
+    let tiny = 1e-300;
+    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
+    let mut c = 1.0;
+    let mut d = 1.0 - qab * x / qap;
+    if d.abs() < tiny {
+        d = tiny;
+    }
+    d = 1.0 / d;
+    let mut h = d;
+    for m in 1..10_000 {
+        let m = m as f64;
+        let m2 = 2.0 * m;
+        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
+        d = 1.0 + aa * d;
+        d = if d.abs() < tiny { tiny } else { d };
+        c = 1.0 + aa / c;
+        c = if c.abs() < tiny { tiny } else { c };
+        d = 1.0 / d;
+        h *= d * c;
+        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
+        d = 1.0 + aa * d;
+        d = if d.abs() < tiny { tiny } else { d };
+        c = 1.0 + aa / c;
+        c = if c.abs() < tiny { tiny } else { c };
+        d = 1.0 / d;
+        let delta = d * c;
+        h *= delta;
+        if (delta - 1.0).abs() < 1e-15 {
+            break;
+        }
+    }
+    ln_front.exp() * h / a
+}
+
+/// Two-sided p-value of Student's t with `dof` degrees of freedom: P(|T| >= |t|).
+pub fn student_t_two_sided_p(t: f64, dof: f64) -> f64 {
+    if !t.is_finite() {
+        return 0.0;
+    }
+    beta_i(0.5 * dof, 0.5, dof / (dof + t * t))
+}
+
+/// Welch's two-sample t-test of equal means from sample means, unbiased variances and sizes.
+/// Returns the two-sided p-value (1 when both samples are constant and equal, 0 when they are
+/// constant and differ).
+pub fn welch_p(mean_a: f64, var_a: f64, n_a: f64, mean_b: f64, var_b: f64, n_b: f64) -> f64 {
+    let (sa, sb) = (var_a / n_a, var_b / n_b);
+    let se2 = sa + sb;
+    if se2 <= 0.0 {
+        return if mean_a == mean_b { 1.0 } else { 0.0 };
+    }
+    let t = (mean_a - mean_b) / se2.sqrt();
+    // Welch-Satterthwaite degrees of freedom.
+    let dof = se2 * se2 / (sa * sa / (n_a - 1.0) + sb * sb / (n_b - 1.0));
+    student_t_two_sided_p(t, dof)
+}
+
+/// The per-test significance that keeps the family-wise false-positive rate at `alpha` over
+/// `tests` independent tests (Sidak).
+pub fn sidak(alpha: f64, tests: usize) -> f64 {
+    1.0 - (1.0 - alpha).powf(1.0 / tests.max(1) as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn incomplete_beta_and_student_t_match_tables() {
+        // I_x(1, 1) = x; I_x(a, 1) = x^a.
+        assert!((beta_i(1.0, 1.0, 0.3) - 0.3).abs() < 1e-12);
+        assert!((beta_i(2.5, 1.0, 0.4) - 0.4f64.powf(2.5)).abs() < 1e-12);
+        // Student t critical values: t(0.975, 10) = 2.228139, t(0.995, 3) = 5.840909,
+        // t(0.9995, 30) = 3.645959 (two-sided p = 0.05, 0.01, 0.001).
+        assert!((student_t_two_sided_p(2.228_139, 10.0) - 0.05).abs() < 1e-6);
+        assert!((student_t_two_sided_p(5.840_909, 3.0) - 0.01).abs() < 1e-6);
+        assert!((student_t_two_sided_p(3.645_959, 30.0) - 0.001).abs() < 1e-6);
+        assert!((student_t_two_sided_p(0.0, 7.0) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn welch_test_and_sidak() {
+        // Equal means: p = 1; a difference of many standard errors: p tiny.
+        assert!((welch_p(1.0, 0.5, 10.0, 1.0, 0.7, 12.0) - 1.0).abs() < 1e-12);
+        assert!(welch_p(0.0, 1.0, 50.0, 2.0, 1.0, 50.0) < 1e-12);
+        assert_eq!(welch_p(3.0, 0.0, 4.0, 3.0, 0.0, 4.0), 1.0);
+        assert_eq!(welch_p(3.0, 0.0, 4.0, 3.5, 0.0, 4.0), 0.0);
+        let a = sidak(0.01, 1000);
+        assert!((1.0 - (1.0 - a).powi(1000) - 0.01).abs() < 1e-12);
+    }
+}
