@@ -34,6 +34,9 @@ vec3 sample_triangle(vec2 u) {
 
 // Veach's power heuristic with beta = 2, for one sample of each strategy.
 float power_heuristic(float pdf_a, float pdf_b) {
+#ifdef VKRT_PLANTED_NO_MIS
+    return 1.0; // the planted bug of shaders_glsl/tests/trace_no_mis.rgen
+#endif
     float a = pdf_a * pdf_a;
     float b = pdf_b * pdf_b;
     return a + b > 0.0 ? a / (a + b) : 0.0;

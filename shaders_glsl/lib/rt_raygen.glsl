@@ -1,0 +1,81 @@
+// The raygen side of the ray-tracing-pipeline backend: trace_closest / trace_visible through
+// traceRayEXT, then the shared integrator and the per-pixel loop. Included by
+// pathtrace/trace.rgen (and by test variants that define VKRT_PLANTED_* first).
+#ifndef VKRT_RT_RAYGEN_GLSL
+#define VKRT_RT_RAYGEN_GLSL
+
+#include "rt_payload.glsl"
+#include "surface.glsl"
+
+layout(location = PAYLOAD_HIT) rayPayloadEXT HitPayload hit_payload;
+layout(location = PAYLOAD_SHADOW) rayPayloadEXT uint shadow_payload;
+
+Hit trace_closest(vec3 origin, vec3 direction, float t_max) {
+    traceRayEXT(tlas, gl_RayFlagsNoneEXT, 0xFF, 0, 1, MISS_PRIMARY, origin, 0.0, direction, t_max, PAYLOAD_HIT);
+    Hit hit;
+    hit.valid = hit_payload.valid != 0u;
+    hit.t = hit_payload.t;
+    hit.instance = hit_payload.instance;
+    hit.geometry = hit_payload.geometry;
+    hit.primitive = hit_payload.primitive;
+    hit.bary = hit_payload.bary;
+    hit.object_to_world = hit_payload.object_to_world;
+    hit.world_to_object = hit_payload.world_to_object;
+    return hit;
+}
+
+bool trace_visible(vec3 origin, vec3 direction, float t_max) {
+    shadow_payload = 0u;
+    traceRayEXT(tlas, gl_RayFlagsTerminateOnFirstHitEXT | gl_RayFlagsSkipClosestHitShaderEXT, 0xFF, 0, 1,
+                MISS_SHADOW, origin, 0.0, direction, t_max, PAYLOAD_SHADOW);
+    return shadow_payload != 0u;
+}
+
+#include "pathtrace.glsl"
+
+void main() {
+    uvec2 pixel = gl_LaunchIDEXT.xy;
+    if (pixel.x >= camera.width || pixel.y >= camera.height) {
+        return;
+    }
+    uint pixel_index = pixel.y * camera.width + pixel.x;
+    vec3 sum = vec3(0.0);
+    uint accepted = 0u;
+    uint invalid = 0u;
+    uint rays = 0u;
+    for (uint i = 0u; i < params.samples_per_dispatch; ++i) {
+        Rng rng = rng_init(pixel_index, params.sample_index + i, params.seed);
+        vec3 origin, direction;
+        camera_ray(vec2(pixel), rng_next2(rng), origin, direction);
+        PathResult path = trace_path(origin, direction, rng);
+        rays += path.rays;
+        vec3 c = path.radiance;
+        if (any(isnan(c)) || any(isinf(c))) {
+            invalid += 1u;
+            continue;
+        }
+        if (params.clamp_radiance > 0.0) {
+            float m = max_component(c);
+            if (m > params.clamp_radiance) {
+                c *= params.clamp_radiance / m;
+            }
+        }
+        sum += c;
+        accepted += 1u;
+    }
+    uint before = atomicAdd(stats.rays_lo, rays);
+    if (before + rays < before) {
+        atomicAdd(stats.rays_hi, 1u);
+    }
+    if (invalid > 0u) {
+        atomicAdd(stats.invalid_samples, invalid);
+    }
+    if (accepted > 0u) {
+        vec4 acc = imageLoad(accumulation, ivec2(pixel));
+        float n = acc.w + float(accepted);
+        vec3 mean = acc.rgb + (sum - float(accepted) * acc.rgb) / n;
+        imageStore(accumulation, ivec2(pixel), vec4(mean, n));
+    }
+}
+
+#endif
