@@ -9,3 +9,10 @@ pub struct Shader {
 }
 
 include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+
+/// Host mirrors of the shaders' uniform and push-constant blocks, generated from reflection with
+/// the GLSL names: `blocks::FrameConstants` is `FrameConstants` in shaders_glsl/lib/scene.glsl.
+/// Each struct carries const assertions of its size and field offsets.
+pub mod blocks {
+    include!(concat!(env!("OUT_DIR"), "/shader_blocks.rs"));
+}

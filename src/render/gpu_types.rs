@@ -1,5 +1,7 @@
-//! Rust mirrors of the structs shaders read. Uniform and push-constant blocks are checked against
-//! the reflected SPIR-V layout in the tests below, so a shader edit cannot silently shift a field.
+//! Rust mirrors of the structs shaders read. Uniform and push-constant blocks are generated from
+//! reflection (`crate::shaders::blocks`); the storage-buffer element structs are written by hand
+//! and checked member by member against the reflected storage blocks in the tests below, so a
+//! shader edit cannot silently shift a field.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -84,55 +86,10 @@ pub struct GpuEnvTexel {
     pub pad: f32,
 }
 
-/// `FrameConstants` (set 0, binding 0).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct FrameConstants {
-    pub light_count: u32,
-    pub geometry_count: u32,
-    /// 0: none, 1: uniform, 2: equirectangular map.
-    pub env_kind: u32,
-    /// Index of the environment in the light table, or u32::MAX.
-    pub env_light: u32,
-    /// rgb: uniform radiance (or the map's scale); w: rotation about +Y in radians.
-    pub env_radiance_rotation: [f32; 4],
-    pub env_width: u32,
-    pub env_height: u32,
-    pub frame_pad0: u32,
-    pub frame_pad1: u32,
-}
-
-/// `CameraConstants` (set 1, binding 0).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct CameraConstants {
-    pub world_from_camera: [f32; 16],
-    /// Perspective: tan(yfov / 2); orthographic: ymag (half the view height in metres).
-    pub tan_half_fov_y: f32,
-    pub aspect: f32,
-    pub width: u32,
-    pub height: u32,
-    /// 0: perspective, 1: orthographic.
-    pub projection: u32,
-    /// Ray-cone spread: the angle one pixel subtends (perspective) or 0 (orthographic).
-    pub pixel_spread: f32,
-    /// Ray-cone width at the camera: 0 (perspective) or one pixel's size (orthographic).
-    pub pixel_width: f32,
-    pub camera_pad: u32,
-}
-
-/// `PathTraceParams` push constants.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct PathTraceParams {
-    pub sample_index: u32,
-    pub samples_per_dispatch: u32,
-    pub seed: u32,
-    pub max_depth: u32,
-    pub clamp_radiance: f32,
-    /// VNDF_HEITZ (0) or VNDF_CAPS (1).
-    pub vndf_variant: u32,
-}
+// Uniform and push-constant blocks are generated from the reflected SPIR-V by build.rs, with
+// const assertions of every offset: FrameConstants (set 0, binding 0), CameraConstants (set 1,
+// binding 0) and the PathTraceParams push constants.
+pub use crate::shaders::blocks::{CameraConstants, FrameConstants, PathTraceParams};
 
 /// `PathTraceStats` (set 2, binding 0).
 #[repr(C)]
@@ -154,127 +111,181 @@ impl PathTraceStats {
 mod tests {
     use super::*;
     use crate::shaders::PATHTRACE_TRACE_COMP;
-    use shader_reflect::Block;
+    use shader_reflect::{Block, Member};
     use std::mem::{offset_of, size_of};
 
-    fn assert_block(block: &Block, rust_size: usize, offsets: &[(&str, usize)]) {
-        assert!(
-            block.size as usize <= rust_size
-                && rust_size <= (block.size as usize).next_multiple_of(16),
-            "{}: reflected size {} vs Rust {rust_size}",
-            block.name,
-            block.size
-        );
-        assert_eq!(
-            block.members.len(),
-            offsets.len(),
-            "{}: member count",
-            block.name
-        );
-        for (name, offset) in offsets {
-            let m = block
-                .members
-                .iter()
-                .find(|m| m.name == *name)
-                .unwrap_or_else(|| panic!("{}: no member {name}", block.name));
-            assert_eq!(m.offset as usize, *offset, "{}.{name}", block.name);
-        }
+    fn block(set: u32, binding: u32) -> &'static Block {
+        PATHTRACE_TRACE_COMP
+            .layout
+            .block(set, binding)
+            .unwrap_or_else(|| panic!("no block at set {set} binding {binding}"))
     }
 
-    fn uniform(set: u32, binding: u32) -> &'static Block {
-        &PATHTRACE_TRACE_COMP
-            .layout
-            .uniform_blocks
+    /// The members of the element struct of a storage block's runtime array (`Vertex vertices[]`).
+    fn element(set: u32, binding: u32) -> (&'static Member, &'static [Member]) {
+        let b = block(set, binding);
+        let [array] = &*b.members else {
+            panic!("{}: expected one runtime-array member", b.name)
+        };
+        (array, &array.members)
+    }
+
+    /// Every reflected member exists in Rust at the same offset, and the Rust struct is exactly
+    /// as big as the shader's element (its array stride), so no member can move unnoticed.
+    fn assert_struct(members: &[Member], stride: usize, rust_size: usize, rust: &[(&str, usize)]) {
+        assert_eq!(rust_size, stride, "size vs array stride");
+        let reflected: Vec<(&str, usize)> = members
             .iter()
-            .find(|b| b.set == set && b.binding == binding)
-            .unwrap_or_else(|| panic!("no uniform block at set {set} binding {binding}"))
-            .block
+            .map(|m| (&*m.name, m.offset as usize))
+            .collect();
+        assert_eq!(reflected, rust);
     }
 
     #[test]
-    fn frame_constants_match_the_shader() {
-        assert_block(
-            uniform(0, 0),
-            size_of::<FrameConstants>(),
+    fn generated_blocks_match_the_reflected_sizes() {
+        assert_eq!(size_of::<FrameConstants>(), block(0, 0).size as usize);
+        assert_eq!(size_of::<CameraConstants>(), block(1, 0).size as usize);
+        let push = PATHTRACE_TRACE_COMP.layout.push_constants.as_ref().unwrap();
+        assert_eq!(size_of::<PathTraceParams>(), push.size as usize);
+        assert_eq!(offset_of!(CameraConstants, tan_half_fov_y), 64);
+    }
+
+    #[test]
+    fn vertex_matches_the_shader() {
+        let (array, members) = element(0, 2);
+        assert_struct(
+            members,
+            array.array_stride as usize,
+            size_of::<GpuVertex>(),
             &[
-                ("light_count", offset_of!(FrameConstants, light_count)),
-                ("geometry_count", offset_of!(FrameConstants, geometry_count)),
-                ("env_kind", offset_of!(FrameConstants, env_kind)),
-                ("env_light", offset_of!(FrameConstants, env_light)),
-                (
-                    "env_radiance_rotation",
-                    offset_of!(FrameConstants, env_radiance_rotation),
-                ),
-                ("env_width", offset_of!(FrameConstants, env_width)),
-                ("env_height", offset_of!(FrameConstants, env_height)),
-                ("frame_pad0", offset_of!(FrameConstants, frame_pad0)),
-                ("frame_pad1", offset_of!(FrameConstants, frame_pad1)),
+                ("position_u", offset_of!(GpuVertex, position_u)),
+                ("normal_v", offset_of!(GpuVertex, normal_v)),
+                ("tangent", offset_of!(GpuVertex, tangent)),
+                ("uv1", offset_of!(GpuVertex, uv1)),
             ],
         );
     }
 
     #[test]
-    fn camera_constants_match_the_shader() {
-        assert_block(
-            uniform(1, 0),
-            size_of::<CameraConstants>(),
+    fn geometry_matches_the_shader() {
+        let (array, members) = element(0, 4);
+        assert_struct(
+            members,
+            array.array_stride as usize,
+            size_of::<GpuGeometry>(),
             &[
-                (
-                    "world_from_camera",
-                    offset_of!(CameraConstants, world_from_camera),
-                ),
-                (
-                    "tan_half_fov_y",
-                    offset_of!(CameraConstants, tan_half_fov_y),
-                ),
-                ("aspect", offset_of!(CameraConstants, aspect)),
-                ("width", offset_of!(CameraConstants, width)),
-                ("height", offset_of!(CameraConstants, height)),
-                ("projection", offset_of!(CameraConstants, projection)),
-                ("pixel_spread", offset_of!(CameraConstants, pixel_spread)),
-                ("pixel_width", offset_of!(CameraConstants, pixel_width)),
-                ("camera_pad", offset_of!(CameraConstants, camera_pad)),
+                ("first_index", offset_of!(GpuGeometry, first_index)),
+                ("vertex_offset", offset_of!(GpuGeometry, vertex_offset)),
+                ("material", offset_of!(GpuGeometry, material)),
+                ("light_offset", offset_of!(GpuGeometry, light_offset)),
             ],
         );
     }
 
     #[test]
-    fn push_constants_match_the_shader() {
-        let push = PATHTRACE_TRACE_COMP
-            .layout
-            .push_constants
-            .as_ref()
-            .expect("push constants");
-        assert_eq!(push.size as usize, size_of::<PathTraceParams>());
-        assert_block(
-            &push.block,
-            size_of::<PathTraceParams>(),
+    fn material_matches_the_shader() {
+        let (array, members) = element(0, 5);
+        assert_struct(
+            members,
+            array.array_stride as usize,
+            size_of::<GpuMaterial>(),
             &[
-                ("sample_index", offset_of!(PathTraceParams, sample_index)),
+                ("base_color", offset_of!(GpuMaterial, base_color)),
                 (
-                    "samples_per_dispatch",
-                    offset_of!(PathTraceParams, samples_per_dispatch),
+                    "emission_normal_scale",
+                    offset_of!(GpuMaterial, emission_normal_scale),
                 ),
-                ("seed", offset_of!(PathTraceParams, seed)),
-                ("max_depth", offset_of!(PathTraceParams, max_depth)),
                 (
-                    "clamp_radiance",
-                    offset_of!(PathTraceParams, clamp_radiance),
+                    "metallic_roughness_specular_ior",
+                    offset_of!(GpuMaterial, metallic_roughness_specular_ior),
                 ),
-                ("vndf_variant", offset_of!(PathTraceParams, vndf_variant)),
+                (
+                    "specular_color_alpha_cutoff",
+                    offset_of!(GpuMaterial, specular_color_alpha_cutoff),
+                ),
+                ("flags", offset_of!(GpuMaterial, flags)),
+                ("base_color_tex", offset_of!(GpuMaterial, base_color_tex)),
+                (
+                    "metallic_roughness_tex",
+                    offset_of!(GpuMaterial, metallic_roughness_tex),
+                ),
+                ("normal_tex", offset_of!(GpuMaterial, normal_tex)),
+                ("emissive_tex", offset_of!(GpuMaterial, emissive_tex)),
+                ("specular_tex", offset_of!(GpuMaterial, specular_tex)),
+                (
+                    "specular_color_tex",
+                    offset_of!(GpuMaterial, specular_color_tex),
+                ),
+            ],
+        );
+        let slot = &members[5];
+        assert_eq!(slot.ty, "struct TextureSlot");
+        let slot_members: Vec<_> = slot.members.iter().map(|m| (&*m.name, m.offset)).collect();
+        assert_eq!(
+            slot_members,
+            [
+                ("transform", offset_of!(GpuTextureSlot, transform) as u32),
+                (
+                    "offset_index",
+                    offset_of!(GpuTextureSlot, offset_index) as u32
+                ),
+            ]
+        );
+        assert_eq!(slot.size as usize, size_of::<GpuTextureSlot>());
+    }
+
+    #[test]
+    fn light_matches_the_shader() {
+        let (array, members) = element(0, 6);
+        assert_struct(
+            members,
+            array.array_stride as usize,
+            size_of::<GpuLight>(),
+            &[
+                ("p0_area", offset_of!(GpuLight, p0_area)),
+                ("p1_pmf", offset_of!(GpuLight, p1_pmf)),
+                ("p2_alias_prob", offset_of!(GpuLight, p2_alias_prob)),
+                ("emission_alias", offset_of!(GpuLight, emission_alias)),
+                ("info", offset_of!(GpuLight, info)),
             ],
         );
     }
 
     #[test]
-    fn storage_structs_have_std430_sizes() {
-        // vec4-only structs: std430 size is the sum of members, no padding.
-        assert_eq!(size_of::<GpuVertex>(), 64);
-        assert_eq!(size_of::<GpuGeometry>(), 16);
-        assert_eq!(size_of::<GpuTextureSlot>(), 32);
-        assert_eq!(size_of::<GpuMaterial>(), 80 + 6 * 32);
-        assert_eq!(size_of::<GpuLight>(), 80);
-        assert_eq!(size_of::<GpuEnvTexel>(), 16);
-        assert_eq!(size_of::<PathTraceStats>(), 12);
+    fn env_texel_matches_the_shader() {
+        let (array, members) = element(0, 8);
+        assert_struct(
+            members,
+            array.array_stride as usize,
+            size_of::<GpuEnvTexel>(),
+            &[
+                ("prob", offset_of!(GpuEnvTexel, prob)),
+                ("alias", offset_of!(GpuEnvTexel, alias)),
+                ("pmf", offset_of!(GpuEnvTexel, pmf)),
+                ("pad", offset_of!(GpuEnvTexel, pad)),
+            ],
+        );
+    }
+
+    #[test]
+    fn path_trace_stats_match_the_shader() {
+        let b = block(2, 0);
+        let reflected: Vec<_> = b
+            .members
+            .iter()
+            .map(|m| (&*m.name, m.offset as usize))
+            .collect();
+        assert_eq!(
+            reflected,
+            [
+                ("rays_lo", offset_of!(PathTraceStats, rays_lo)),
+                ("rays_hi", offset_of!(PathTraceStats, rays_hi)),
+                (
+                    "invalid_samples",
+                    offset_of!(PathTraceStats, invalid_samples)
+                ),
+            ]
+        );
+        assert_eq!(b.size as usize, size_of::<PathTraceStats>());
     }
 }

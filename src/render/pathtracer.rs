@@ -63,7 +63,7 @@ pub fn camera_constants(camera: &Camera, width: u32, height: u32) -> CameraConst
         Projection::Orthographic { ymag } => (1, ymag, 0.0, 2.0 * ymag / height as f32),
     };
     CameraConstants {
-        world_from_camera: camera.transform.to_cols_array(),
+        world_from_camera: camera.transform.to_cols_array_2d(),
         tan_half_fov_y: half,
         aspect,
         width,

@@ -4,7 +4,9 @@
 
 use std::fmt::Write;
 
-use crate::{stage, Binding, Block, BoundBlock, Layout, Member, PushConstants};
+use crate::{
+    stage, Binding, Block, BoundBlock, Layout, Member, PushConstants, SpecConstant, SpecValue,
+};
 
 const COW: &str = "::std::borrow::Cow::Borrowed";
 
@@ -21,13 +23,41 @@ pub fn to_rust(layout: &Layout) -> String {
         Some(pc) => push_constants(&mut out, pc),
         None => out.line("push_constants: ::core::option::Option::None,"),
     }
-    out.open(&format!("uniform_blocks: {COW}(&["));
-    for ub in layout.uniform_blocks.iter() {
-        bound_block(&mut out, ub);
+    out.open(&format!("push_constant_ranges: {COW}(&["));
+    for r in layout.push_constant_ranges.iter() {
+        out.line(&format!(
+            "::shader_reflect::PushRange {{ stages: {}, offset: {}, size: {} }},",
+            stages(r.stages),
+            r.offset,
+            r.size
+        ));
+    }
+    out.close("]),");
+    out.open(&format!("blocks: {COW}(&["));
+    for bb in layout.blocks.iter() {
+        bound_block(&mut out, bb);
+    }
+    out.close("]),");
+    out.open(&format!("spec_constants: {COW}(&["));
+    for s in layout.spec_constants.iter() {
+        spec_constant(&mut out, s);
     }
     out.close("]),");
     let [x, y, z] = layout.workgroup_size;
     out.line(&format!("workgroup_size: [{x}, {y}, {z}],"));
+    let ids = layout.workgroup_spec_ids.map(|id| match id {
+        Some(id) => format!("::core::option::Option::Some({id})"),
+        None => "::core::option::Option::None".to_owned(),
+    });
+    out.line(&format!("workgroup_spec_ids: [{}],", ids.join(", ")));
+    out.open(&format!("declared: {COW}(&["));
+    for d in layout.declared.iter() {
+        out.line(&format!(
+            "::shader_reflect::Declared {{ set: {}, binding: {}, name: {COW}({:?}), file: {COW}({:?}) }},",
+            d.set, d.binding, d.name, d.file
+        ));
+    }
+    out.close("]),");
     out.close("}");
     out.text
 }
@@ -44,6 +74,11 @@ fn binding(out: &mut Out, b: &Binding) {
     ));
     out.line(&format!("count: {},", b.count));
     out.line(&format!("stages: {},", stages(b.stages)));
+    out.line(&format!(
+        "access: ::shader_reflect::Access::{:?},",
+        b.access
+    ));
+    out.line(&format!("format: {COW}({:?}),", b.format));
     out.close("},");
 }
 
@@ -55,11 +90,16 @@ fn push_constants(out: &mut Out, pc: &PushConstants) {
     out.close("}),");
 }
 
-fn bound_block(out: &mut Out, ub: &BoundBlock) {
+fn bound_block(out: &mut Out, bb: &BoundBlock) {
     out.open("::shader_reflect::BoundBlock {");
-    out.line(&format!("set: {},", ub.set));
-    out.line(&format!("binding: {},", ub.binding));
-    block(out, "block: ", &ub.block);
+    out.line(&format!("set: {},", bb.set));
+    out.line(&format!("binding: {},", bb.binding));
+    out.line(&format!("variable: {COW}({:?}),", bb.variable));
+    out.line(&format!(
+        "kind: ::shader_reflect::DescriptorKind::{:?},",
+        bb.kind
+    ));
+    block(out, "block: ", &bb.block);
     out.close("},");
 }
 
@@ -67,18 +107,52 @@ fn block(out: &mut Out, field: &str, b: &Block) {
     out.open(&format!("{field}::shader_reflect::Block {{"));
     out.line(&format!("name: {COW}({:?}),", b.name));
     out.line(&format!("size: {},", b.size));
-    out.open(&format!("members: {COW}(&["));
-    for m in b.members.iter() {
-        member(out, m);
-    }
-    out.close("]),");
+    out.line(&format!(
+        "packing: ::shader_reflect::Packing::{:?},",
+        b.packing
+    ));
+    members(out, &b.members);
     out.close("},");
 }
 
+fn members(out: &mut Out, members: &[Member]) {
+    if members.is_empty() {
+        out.line(&format!("members: {COW}(&[]),"));
+        return;
+    }
+    out.open(&format!("members: {COW}(&["));
+    for m in members {
+        member(out, m);
+    }
+    out.close("]),");
+}
+
 fn member(out: &mut Out, m: &Member) {
+    let head = format!(
+        "::shader_reflect::Member {{ name: {COW}({:?}), offset: {}, size: {}, ty: {COW}({:?}), \
+         array_stride: {}, matrix_stride: {}, row_major: {},",
+        m.name, m.offset, m.size, m.ty, m.array_stride, m.matrix_stride, m.row_major
+    );
+    if m.members.is_empty() {
+        out.line(&format!("{head} members: {COW}(&[]) }},"));
+    } else {
+        out.open(&head);
+        members(out, &m.members);
+        out.close("},");
+    }
+}
+
+fn spec_constant(out: &mut Out, s: &SpecConstant) {
+    let default = match s.default {
+        SpecValue::Bool(b) => format!("Bool({b})"),
+        SpecValue::Int(i) => format!("Int({i})"),
+        SpecValue::Uint(u) => format!("Uint({u})"),
+        // `{:?}` keeps a decimal point (1.0, not 1) and round-trips every f64.
+        SpecValue::Float(f) => format!("Float({f:?})"),
+    };
     out.line(&format!(
-        "::shader_reflect::Member {{ name: {COW}({:?}), offset: {}, size: {}, ty: {COW}({:?}) }},",
-        m.name, m.offset, m.size, m.ty
+        "::shader_reflect::SpecConstant {{ id: {}, name: {COW}({:?}), ty: {COW}({:?}), default: ::shader_reflect::SpecValue::{default} }},",
+        s.id, s.name, s.ty
     ));
 }
 
@@ -130,70 +204,7 @@ impl Out {
 
 #[cfg(test)]
 mod tests {
-    use std::borrow::Cow;
-
     use super::*;
-    use crate::DescriptorKind;
-
-    #[test]
-    fn known_layout_gives_expected_text() {
-        let layout = Layout {
-            stages: stage::RAYGEN | stage::MISS,
-            bindings: Cow::Owned(vec![Binding {
-                set: 0,
-                binding: 0,
-                name: Cow::Owned("tl\"as".to_owned()),
-                kind: DescriptorKind::AccelerationStructure,
-                count: 1,
-                stages: stage::RAYGEN,
-            }]),
-            push_constants: Some(PushConstants {
-                stages: stage::RAYGEN | stage::MISS,
-                size: 4,
-                block: Block {
-                    name: Cow::Borrowed("Push"),
-                    size: 4,
-                    members: Cow::Owned(vec![Member {
-                        name: Cow::Borrowed("frame"),
-                        offset: 0,
-                        size: 4,
-                        ty: Cow::Borrowed("uint"),
-                    }]),
-                },
-            }),
-            uniform_blocks: Cow::Borrowed(&[]),
-            workgroup_size: [0, 0, 0],
-        };
-        let expected = r#"::shader_reflect::Layout {
-    stages: ::shader_reflect::stage::RAYGEN | ::shader_reflect::stage::MISS,
-    bindings: ::std::borrow::Cow::Borrowed(&[
-        ::shader_reflect::Binding {
-            set: 0,
-            binding: 0,
-            name: ::std::borrow::Cow::Borrowed("tl\"as"),
-            kind: ::shader_reflect::DescriptorKind::AccelerationStructure,
-            count: 1,
-            stages: ::shader_reflect::stage::RAYGEN,
-        },
-    ]),
-    push_constants: ::core::option::Option::Some(::shader_reflect::PushConstants {
-        stages: ::shader_reflect::stage::RAYGEN | ::shader_reflect::stage::MISS,
-        size: 4,
-        block: ::shader_reflect::Block {
-            name: ::std::borrow::Cow::Borrowed("Push"),
-            size: 4,
-            members: ::std::borrow::Cow::Borrowed(&[
-                ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("frame"), offset: 0, size: 4, ty: ::std::borrow::Cow::Borrowed("uint") },
-            ]),
-        },
-    }),
-    uniform_blocks: ::std::borrow::Cow::Borrowed(&[
-    ]),
-    workgroup_size: [0, 0, 0],
-}
-"#;
-        assert_eq!(to_rust(&layout), expected);
-    }
 
     #[test]
     fn stage_bits_are_named() {

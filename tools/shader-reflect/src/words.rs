@@ -10,19 +10,27 @@ const MAGIC: u32 = 0x0723_0203;
 const HEADER_WORDS: usize = 5;
 
 mod op {
+    pub const NAME: u32 = 5;
+    pub const TYPE_BOOL: u32 = 20;
+    pub const TYPE_INT: u32 = 21;
+    pub const TYPE_FLOAT: u32 = 22;
     pub const ENTRY_POINT: u32 = 15;
     pub const EXECUTION_MODE: u32 = 16;
     pub const CONSTANT: u32 = 43;
     pub const CONSTANT_COMPOSITE: u32 = 44;
+    pub const SPEC_CONSTANT_TRUE: u32 = 48;
+    pub const SPEC_CONSTANT_FALSE: u32 = 49;
     pub const SPEC_CONSTANT: u32 = 50;
     pub const SPEC_CONSTANT_COMPOSITE: u32 = 51;
     pub const FUNCTION: u32 = 54;
     pub const VARIABLE: u32 = 59;
     pub const DECORATE: u32 = 71;
+    pub const ACCESS_CHAIN: u32 = 65;
     pub const EXECUTION_MODE_ID: u32 = 331;
 }
 
 mod decoration {
+    pub const SPEC_ID: u32 = 1;
     pub const BUILT_IN: u32 = 11;
     pub const BINDING: u32 = 33;
     pub const DESCRIPTOR_SET: u32 = 34;
@@ -41,6 +49,27 @@ pub(crate) mod exec_mode {
 }
 
 const BUILT_IN_WORKGROUP_SIZE: u32 = 25;
+
+/// The SPIR-V versions this tool reads: 1.0 to 1.6, the ones spirq and Vulkan 1.3 know.
+const MIN_VERSION: u32 = 0x0001_0000;
+const MAX_VERSION: u32 = 0x0001_0600;
+
+/// A scalar type, as far as specialization constants need one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ScalarDecl {
+    Bool,
+    Int { width: u32, signed: bool },
+    Float { width: u32 },
+}
+
+/// An `OpSpecConstant*` of a scalar type.
+pub(crate) struct SpecDecl {
+    pub ty: u32,
+    /// The default's literal words (low word first); empty for booleans.
+    pub words: Vec<u32>,
+    /// For `OpSpecConstantTrue`/`False`.
+    pub bool_default: Option<bool>,
+}
 
 pub(crate) struct EntryPointDecl {
     pub func: u32,
@@ -65,6 +94,13 @@ pub(crate) struct Scan {
     /// Low word of every scalar `OpConstant`/`OpSpecConstant` (a spec constant's is its default).
     pub scalars: HashMap<u32, u32>,
     pub composites: HashMap<u32, Vec<u32>>,
+    /// `OpName` of any id.
+    pub names: HashMap<u32, String>,
+    pub scalar_types: HashMap<u32, ScalarDecl>,
+    /// Scalar specialization constants by result id.
+    pub spec_constants: HashMap<u32, SpecDecl>,
+    /// `SpecId` decoration by result id.
+    pub spec_ids: HashMap<u32, u32>,
     /// Word index of the first function body.
     pub functions_start: usize,
 }
@@ -82,10 +118,25 @@ impl Scan {
             )));
         }
         if spirv[0] != MAGIC {
-            return Err(malformed(format!("magic number is {:#010x}", spirv[0])));
+            return Err(malformed(format!(
+                "magic number is {:#010x}, not {MAGIC:#010x}",
+                spirv[0]
+            )));
+        }
+        let version = spirv[1];
+        if !(MIN_VERSION..=MAX_VERSION).contains(&version) || version & 0xff00_00ff != 0 {
+            return Err(ReflectError::UnsupportedVersion {
+                file: file.to_owned(),
+                major: (version >> 16) & 0xff,
+                minor: (version >> 8) & 0xff,
+                raw: version,
+            });
         }
         let mut scan = Scan::default();
         let mut at = HEADER_WORDS;
+        let mut in_functions = false;
+        // Every access chain's result -> base, to refuse cycles (see below).
+        let mut chains: HashMap<u32, u32> = HashMap::new();
         while at < spirv.len() {
             let opcode = spirv[at] & 0xffff;
             let count = (spirv[at] >> 16) as usize;
@@ -94,14 +145,46 @@ impl Scan {
                     "instruction at word {at} has a bad length"
                 )));
             }
-            // Every declaration this scan wants precedes the first function body.
-            if opcode == op::FUNCTION {
-                break;
+            // spirq unwraps the opcode of every instruction it meets.
+            if spirq::spirv::Op::from_u32(opcode).is_none() {
+                return Err(malformed(format!(
+                    "instruction at word {at} has unknown opcode {opcode}"
+                )));
             }
-            scan.record(opcode, &spirv[at + 1..at + count]);
+            // Every declaration this scan wants precedes the first function body.
+            if opcode == op::FUNCTION && !in_functions {
+                in_functions = true;
+                scan.functions_start = at;
+            }
+            let operands = &spirv[at + 1..at + count];
+            if in_functions {
+                if let (op::ACCESS_CHAIN, [_ty, result, base, ..]) = (opcode, operands) {
+                    chains.insert(*result, *base);
+                }
+            } else {
+                scan.record(opcode, operands);
+            }
             at += count;
         }
-        scan.functions_start = at;
+        if !in_functions {
+            scan.functions_start = at;
+        }
+        // An access chain is defined after its base, so a chain that leads back to itself is
+        // invalid SPIR-V; spirq follows chains without a bound and would never return.
+        for &start in chains.keys() {
+            let mut id = start;
+            for _ in 0..=chains.len() {
+                match chains.get(&id) {
+                    Some(&base) if base == start => {
+                        return Err(malformed(format!(
+                            "access chain %{start} is derived from itself"
+                        )))
+                    }
+                    Some(&base) => id = base,
+                    None => break,
+                }
+            }
+        }
         Ok(scan)
     }
 
@@ -128,12 +211,51 @@ impl Scan {
                     decoration::DESCRIPTOR_SET => &mut self.descriptor_set,
                     decoration::BINDING => &mut self.binding,
                     decoration::BUILT_IN => &mut self.built_in,
+                    decoration::SPEC_ID => &mut self.spec_ids,
                     _ => return,
                 };
                 map.insert(*id, *value);
             }
-            (op::CONSTANT | op::SPEC_CONSTANT, [_ty, id, value, ..]) => {
+            (op::NAME, [id, text @ ..]) => {
+                self.names.insert(*id, literal_string(text));
+            }
+            (op::TYPE_BOOL, [id]) => {
+                self.scalar_types.insert(*id, ScalarDecl::Bool);
+            }
+            (op::TYPE_INT, [id, width, signed, ..]) => {
+                let signed = *signed != 0;
+                let width = *width;
+                self.scalar_types
+                    .insert(*id, ScalarDecl::Int { width, signed });
+            }
+            (op::TYPE_FLOAT, [id, width, ..]) => {
+                let width = *width;
+                self.scalar_types.insert(*id, ScalarDecl::Float { width });
+            }
+            (op::CONSTANT, [_ty, id, value, ..]) => {
                 self.scalars.insert(*id, *value);
+            }
+            (op::SPEC_CONSTANT, [ty, id, words @ ..]) => {
+                self.scalars
+                    .insert(*id, words.first().copied().unwrap_or(0));
+                self.spec_constants.insert(
+                    *id,
+                    SpecDecl {
+                        ty: *ty,
+                        words: words.to_vec(),
+                        bool_default: None,
+                    },
+                );
+            }
+            (op::SPEC_CONSTANT_TRUE | op::SPEC_CONSTANT_FALSE, [ty, id]) => {
+                self.spec_constants.insert(
+                    *id,
+                    SpecDecl {
+                        ty: *ty,
+                        words: Vec::new(),
+                        bool_default: Some(opcode == op::SPEC_CONSTANT_TRUE),
+                    },
+                );
             }
             (op::CONSTANT_COMPOSITE | op::SPEC_CONSTANT_COMPOSITE, [_ty, id, parts @ ..]) => {
                 self.composites.insert(*id, parts.to_vec());
@@ -163,4 +285,42 @@ impl Scan {
             })
             .map(|(id, _)| *id)
     }
+}
+
+/// A SPIR-V literal string: UTF-8 bytes, little-endian within each word, NUL-terminated.
+fn literal_string(words: &[u32]) -> String {
+    let bytes: Vec<u8> = words
+        .iter()
+        .flat_map(|w| w.to_le_bytes())
+        .take_while(|&b| b != 0)
+        .collect();
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// SPIR-V words from a file's bytes. A module written on a big-endian machine has its magic
+/// number byte-swapped; it is read by swapping every word back.
+pub fn words_from_bytes(bytes: &[u8], file: &str) -> Result<Vec<u32>, ReflectError> {
+    let malformed = |reason: String| ReflectError::Malformed {
+        file: file.to_owned(),
+        reason,
+    };
+    if bytes.is_empty() {
+        return Err(malformed("the file is empty".to_owned()));
+    }
+    if bytes.len() % 4 != 0 {
+        return Err(malformed(format!(
+            "{} bytes is not a whole number of 32-bit words",
+            bytes.len()
+        )));
+    }
+    let mut words: Vec<u32> = bytes
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    if words.first() == Some(&MAGIC.swap_bytes()) {
+        for w in &mut words {
+            *w = w.swap_bytes();
+        }
+    }
+    Ok(words)
 }

@@ -3,7 +3,7 @@
 mod common;
 
 use common::{compile, compile_at};
-use shader_reflect::{reflect_module, stage, DescriptorKind, Layout, ReflectError};
+use shader_reflect::{reflect_module, stage, Access, DescriptorKind, Layout, ReflectError};
 use shaderc::SpirvVersion;
 
 fn reflect(name: &str) -> Layout {
@@ -38,8 +38,9 @@ fn compute_bindings() {
 #[test]
 fn std140_uniform_block_offsets() {
     let layout = reflect("trace.comp");
-    let [ub] = &*layout.uniform_blocks else {
-        panic!("expected one uniform block: {:?}", layout.uniform_blocks)
+    let uniforms: Vec<_> = layout.uniform_blocks().collect();
+    let [ub] = uniforms.as_slice() else {
+        panic!("expected one uniform block: {uniforms:?}")
     };
     assert_eq!((ub.set, ub.binding, &*ub.block.name), (0, 1, "Camera"));
     let members: Vec<_> = ub
@@ -66,7 +67,7 @@ fn std140_arrays_structs_and_mat3() {
     let layout = reflect("textured.frag");
     assert_eq!(layout.stages, stage::FRAGMENT);
     assert_eq!(layout.workgroup_size, [0, 0, 0]);
-    let ub = &layout.uniform_blocks[0];
+    let ub = layout.uniform_blocks().next().expect("a uniform block");
     let members: Vec<_> = ub
         .block
         .members
@@ -184,6 +185,178 @@ fn runtime_array_has_count_zero() {
         None,
         "the TLAS is declared but unused"
     );
+}
+
+// ---- std140 / std430 checks on patched SPIR-V (glslang never writes a bad layout) ----
+
+const OP_NAME: u32 = 5;
+const OP_DECORATE: u32 = 71;
+const OP_MEMBER_DECORATE: u32 = 72;
+const DECORATION_ARRAY_STRIDE: u32 = 6;
+const DECORATION_MATRIX_STRIDE: u32 = 7;
+const DECORATION_OFFSET: u32 = 35;
+
+/// The id `OpName` gives `name` and that has explicit member offsets (glslang also names the
+/// undecorated copy of a block's struct that function-local variables use).
+fn id_named(words: &[u32], name: &str) -> u32 {
+    let mut encoded: Vec<u32> = name
+        .as_bytes()
+        .chunks(4)
+        .map(|c| {
+            let mut b = [0u8; 4];
+            b[..c.len()].copy_from_slice(c);
+            u32::from_le_bytes(b)
+        })
+        .collect();
+    if name.len() % 4 == 0 {
+        encoded.push(0);
+    }
+    let named: Vec<u32> = instructions(words)
+        .filter(|&(op, at)| {
+            op == OP_NAME && words.get(at + 2..at + 2 + encoded.len()) == Some(&encoded[..])
+        })
+        .map(|(_, at)| words[at + 1])
+        .collect();
+    named
+        .into_iter()
+        .find(|&id| {
+            instructions(words).any(|(op, at)| {
+                op == OP_MEMBER_DECORATE
+                    && words[at + 1] == id
+                    && words[at + 3] == DECORATION_OFFSET
+            })
+        })
+        .unwrap_or_else(|| panic!("no OpName {name} with member offsets"))
+}
+
+/// Sets member `member`'s `decoration` of struct `id` to `value`.
+fn patch_member(words: &mut [u32], id: u32, member: u32, decoration: u32, value: u32) {
+    let (_, at) = instructions(words)
+        .find(|&(op, at)| {
+            op == OP_MEMBER_DECORATE
+                && words[at + 1] == id
+                && words[at + 2] == member
+                && words[at + 3] == decoration
+        })
+        .expect("OpMemberDecorate");
+    words[at + 4] = value;
+}
+
+fn layout_error(words: &[u32]) -> String {
+    reflect_module(words, "patched.comp")
+        .expect_err("the patched layout breaks its rules")
+        .to_string()
+}
+
+#[test]
+fn std140_offset_not_aligned() {
+    let mut words = compile("trace.comp");
+    let camera = id_named(&words, "Camera");
+    patch_member(&mut words, camera, 2, DECORATION_OFFSET, 20);
+    assert_eq!(
+        layout_error(&words),
+        "patched.comp: set 0, binding 1 (`camera`): member `view_inverse` of block `Camera` is at \
+         offset 20, not a multiple of its alignment 16 (std140 rules)"
+    );
+}
+
+#[test]
+fn std140_member_inside_the_previous_one() {
+    let mut words = compile("trace.comp");
+    let camera = id_named(&words, "Camera");
+    patch_member(&mut words, camera, 1, DECORATION_OFFSET, 8);
+    assert_eq!(
+        layout_error(&words),
+        "patched.comp: set 0, binding 1 (`camera`): member `exposure` of block `Camera` is at \
+         offset 8, inside `origin`, which ends at 12 (std140 rules)"
+    );
+}
+
+#[test]
+fn std140_matrix_stride() {
+    let mut words = compile("trace.comp");
+    let camera = id_named(&words, "Camera");
+    patch_member(&mut words, camera, 2, DECORATION_MATRIX_STRIDE, 12);
+    assert_eq!(
+        layout_error(&words),
+        "patched.comp: set 0, binding 1 (`camera`): member `view_inverse` of block `Camera` has \
+         matrix stride 12; the rules give 16 (std140 rules)"
+    );
+}
+
+#[test]
+fn std140_array_stride() {
+    // textured.frag's `Light lights[4]`: std140 strides it by 16, the struct's rounded size.
+    let mut words = compile("textured.frag");
+    let (_, at) = instructions(&words)
+        .find(|&(op, at)| {
+            op == OP_DECORATE && words[at + 2] == DECORATION_ARRAY_STRIDE && words[at + 3] == 16
+        })
+        .expect("OpDecorate ArrayStride 16");
+    words[at + 3] = 20;
+    assert_eq!(
+        reflect_module(&words, "patched.frag")
+            .unwrap_err()
+            .to_string(),
+        "patched.frag: set 0, binding 1 (`lighting`): member `lights` of block `Lights` has \
+         array stride 20; the rules give 16 (std140 rules)"
+    );
+}
+
+#[test]
+fn std430_nested_member_not_aligned() {
+    // hit.rchit's `Vertex vertices[]`, member `normal` (vec3, std430 alignment 16) moved to 20.
+    let mut words = compile("hit.rchit");
+    let vertex = id_named(&words, "Vertex");
+    patch_member(&mut words, vertex, 2, DECORATION_OFFSET, 20);
+    assert_eq!(
+        reflect_module(&words, "patched.rchit")
+            .unwrap_err()
+            .to_string(),
+        "patched.rchit: set 2, binding 0 (`Vertices`): member `vertices.normal` of block \
+         `Vertices` is at offset 20, not a multiple of its alignment 16 (std430 rules)"
+    );
+}
+
+#[test]
+fn std430_push_constant_not_aligned() {
+    let mut words = compile("trace.comp");
+    let push = id_named(&words, "Push");
+    patch_member(&mut words, push, 1, DECORATION_OFFSET, 6);
+    assert_eq!(
+        layout_error(&words),
+        "patched.comp: push constants: member `t_max` of block `Push` is at offset 6, not a \
+         multiple of its alignment 4 (std430 rules)"
+    );
+}
+
+// ---- what else reflection reports ----
+
+#[test]
+fn storage_access_and_formats() {
+    let layout = reflect("trace.comp");
+    let out = layout.binding(1, 0).unwrap();
+    assert_eq!((out.access, &*out.format), (Access::WriteOnly, "rgba32f"));
+    let counters = layout.binding(0, 2).unwrap();
+    assert_eq!(
+        (counters.access, &*counters.format),
+        (Access::ReadWrite, "")
+    );
+    let camera = layout.binding(0, 1).unwrap();
+    assert_eq!(camera.access, Access::None);
+}
+
+#[test]
+fn workgroup_size_spec_ids() {
+    let layout = reflect("spec_size.comp");
+    assert_eq!(layout.workgroup_spec_ids, [Some(0), Some(1), None]);
+    let ids: Vec<_> = layout
+        .spec_constants
+        .iter()
+        .map(|s| (s.id, &*s.ty))
+        .collect();
+    assert_eq!(ids, [(0, "uint"), (1, "uint")]);
+    assert_eq!(reflect("trace.comp").workgroup_spec_ids, [None; 3]);
 }
 
 #[test]

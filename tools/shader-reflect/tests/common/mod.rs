@@ -19,7 +19,11 @@ pub fn compile(name: &str) -> Vec<u32> {
 }
 
 pub fn compile_at(name: &str, spirv: SpirvVersion) -> Vec<u32> {
-    let path = fixture_path(name);
+    compile_path(&fixture_path(name), name, spirv)
+}
+
+pub fn compile_path(path: &std::path::Path, name: &str, spirv: SpirvVersion) -> Vec<u32> {
+    let path = path.to_path_buf();
     let source = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     let kind = match path.extension().and_then(|e| e.to_str()) {
@@ -38,8 +42,20 @@ pub fn compile_at(name: &str, spirv: SpirvVersion) -> Vec<u32> {
     let mut options = CompileOptions::new().expect("shaderc options");
     options.set_target_env(TargetEnv::Vulkan, EnvVersion::Vulkan1_2 as u32);
     options.set_target_spirv(spirv);
+    options.set_generate_debug_info();
     let artifact = compiler
         .compile_into_spirv(&source, kind, name, "main", Some(&options))
         .unwrap_or_else(|e| panic!("compiling {name}: {e}"));
     artifact.as_binary().to_vec()
+}
+
+/// shaders_glsl/tests/reflect/, the convention-following fixtures build.rs also compiles.
+pub fn reflect_fixture_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shaders_glsl/tests/reflect")
+        .join(name)
+}
+
+pub fn compile_reflect_fixture(name: &str) -> Vec<u32> {
+    compile_path(&reflect_fixture_path(name), name, SpirvVersion::V1_5)
 }

@@ -8,6 +8,8 @@
             kind: ::shader_reflect::DescriptorKind::AccelerationStructure,
             count: 1,
             stages: ::shader_reflect::stage::COMPUTE,
+            access: ::shader_reflect::Access::None,
+            format: ::std::borrow::Cow::Borrowed(""),
         },
         ::shader_reflect::Binding {
             set: 0,
@@ -16,6 +18,8 @@
             kind: ::shader_reflect::DescriptorKind::UniformBuffer,
             count: 1,
             stages: ::shader_reflect::stage::COMPUTE,
+            access: ::shader_reflect::Access::None,
+            format: ::std::borrow::Cow::Borrowed(""),
         },
         ::shader_reflect::Binding {
             set: 0,
@@ -24,6 +28,8 @@
             kind: ::shader_reflect::DescriptorKind::StorageBuffer,
             count: 1,
             stages: ::shader_reflect::stage::COMPUTE,
+            access: ::shader_reflect::Access::ReadWrite,
+            format: ::std::borrow::Cow::Borrowed(""),
         },
         ::shader_reflect::Binding {
             set: 1,
@@ -32,6 +38,8 @@
             kind: ::shader_reflect::DescriptorKind::StorageImage,
             count: 1,
             stages: ::shader_reflect::stage::COMPUTE,
+            access: ::shader_reflect::Access::WriteOnly,
+            format: ::std::borrow::Cow::Borrowed("rgba32f"),
         },
     ]),
     push_constants: ::core::option::Option::Some(::shader_reflect::PushConstants {
@@ -40,28 +48,60 @@
         block: ::shader_reflect::Block {
             name: ::std::borrow::Cow::Borrowed("Push"),
             size: 8,
+            packing: ::shader_reflect::Packing::Std430,
             members: ::std::borrow::Cow::Borrowed(&[
-                ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("sample_index"), offset: 0, size: 4, ty: ::std::borrow::Cow::Borrowed("uint") },
-                ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("t_max"), offset: 4, size: 4, ty: ::std::borrow::Cow::Borrowed("float") },
+                ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("sample_index"), offset: 0, size: 4, ty: ::std::borrow::Cow::Borrowed("uint"), array_stride: 0, matrix_stride: 0, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
+                ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("t_max"), offset: 4, size: 4, ty: ::std::borrow::Cow::Borrowed("float"), array_stride: 0, matrix_stride: 0, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
             ]),
         },
     }),
-    uniform_blocks: ::std::borrow::Cow::Borrowed(&[
+    push_constant_ranges: ::std::borrow::Cow::Borrowed(&[
+        ::shader_reflect::PushRange { stages: ::shader_reflect::stage::COMPUTE, offset: 0, size: 8 },
+    ]),
+    blocks: ::std::borrow::Cow::Borrowed(&[
         ::shader_reflect::BoundBlock {
             set: 0,
             binding: 1,
+            variable: ::std::borrow::Cow::Borrowed("camera"),
+            kind: ::shader_reflect::DescriptorKind::UniformBuffer,
             block: ::shader_reflect::Block {
                 name: ::std::borrow::Cow::Borrowed("Camera"),
                 size: 92,
+                packing: ::shader_reflect::Packing::Std140,
                 members: ::std::borrow::Cow::Borrowed(&[
-                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("origin"), offset: 0, size: 12, ty: ::std::borrow::Cow::Borrowed("vec3") },
-                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("exposure"), offset: 12, size: 4, ty: ::std::borrow::Cow::Borrowed("float") },
-                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("view_inverse"), offset: 16, size: 64, ty: ::std::borrow::Cow::Borrowed("mat4") },
-                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("jitter"), offset: 80, size: 8, ty: ::std::borrow::Cow::Borrowed("vec2") },
-                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("frame"), offset: 88, size: 4, ty: ::std::borrow::Cow::Borrowed("uint") },
+                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("origin"), offset: 0, size: 12, ty: ::std::borrow::Cow::Borrowed("vec3"), array_stride: 0, matrix_stride: 0, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
+                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("exposure"), offset: 12, size: 4, ty: ::std::borrow::Cow::Borrowed("float"), array_stride: 0, matrix_stride: 0, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
+                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("view_inverse"), offset: 16, size: 64, ty: ::std::borrow::Cow::Borrowed("mat4"), array_stride: 0, matrix_stride: 16, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
+                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("jitter"), offset: 80, size: 8, ty: ::std::borrow::Cow::Borrowed("vec2"), array_stride: 0, matrix_stride: 0, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
+                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("frame"), offset: 88, size: 4, ty: ::std::borrow::Cow::Borrowed("uint"), array_stride: 0, matrix_stride: 0, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
+                ]),
+            },
+        },
+        ::shader_reflect::BoundBlock {
+            set: 0,
+            binding: 2,
+            variable: ::std::borrow::Cow::Borrowed("counters"),
+            kind: ::shader_reflect::DescriptorKind::StorageBuffer,
+            block: ::shader_reflect::Block {
+                name: ::std::borrow::Cow::Borrowed("Counters"),
+                size: 8,
+                packing: ::shader_reflect::Packing::Std430,
+                members: ::std::borrow::Cow::Borrowed(&[
+                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("hits"), offset: 0, size: 4, ty: ::std::borrow::Cow::Borrowed("uint"), array_stride: 0, matrix_stride: 0, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
+                    ::shader_reflect::Member { name: ::std::borrow::Cow::Borrowed("misses"), offset: 4, size: 4, ty: ::std::borrow::Cow::Borrowed("uint"), array_stride: 0, matrix_stride: 0, row_major: false, members: ::std::borrow::Cow::Borrowed(&[]) },
                 ]),
             },
         },
     ]),
+    spec_constants: ::std::borrow::Cow::Borrowed(&[
+    ]),
     workgroup_size: [8, 8, 1],
+    workgroup_spec_ids: [::core::option::Option::None, ::core::option::Option::None, ::core::option::Option::None],
+    declared: ::std::borrow::Cow::Borrowed(&[
+        ::shader_reflect::Declared { set: 0, binding: 0, name: ::std::borrow::Cow::Borrowed("tlas"), file: ::std::borrow::Cow::Borrowed("trace.comp") },
+        ::shader_reflect::Declared { set: 0, binding: 1, name: ::std::borrow::Cow::Borrowed("camera"), file: ::std::borrow::Cow::Borrowed("trace.comp") },
+        ::shader_reflect::Declared { set: 0, binding: 2, name: ::std::borrow::Cow::Borrowed("counters"), file: ::std::borrow::Cow::Borrowed("trace.comp") },
+        ::shader_reflect::Declared { set: 1, binding: 0, name: ::std::borrow::Cow::Borrowed("out_image"), file: ::std::borrow::Cow::Borrowed("trace.comp") },
+        ::shader_reflect::Declared { set: 2, binding: 0, name: ::std::borrow::Cow::Borrowed("never_used"), file: ::std::borrow::Cow::Borrowed("trace.comp") },
+    ]),
 }

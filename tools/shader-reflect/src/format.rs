@@ -1,0 +1,51 @@
+//! SPIR-V image formats -> GLSL format qualifiers, the names shader authors write.
+
+use spirq::spirv::ImageFormat;
+
+pub(crate) fn glsl_name(format: ImageFormat) -> &'static str {
+    use ImageFormat::*;
+    match format {
+        Unknown => "unknown",
+        Rgba32f => "rgba32f",
+        Rgba16f => "rgba16f",
+        R32f => "r32f",
+        Rgba8 => "rgba8",
+        Rgba8Snorm => "rgba8_snorm",
+        Rg32f => "rg32f",
+        Rg16f => "rg16f",
+        R11fG11fB10f => "r11f_g11f_b10f",
+        R16f => "r16f",
+        Rgba16 => "rgba16",
+        Rgb10A2 => "rgb10_a2",
+        Rg16 => "rg16",
+        Rg8 => "rg8",
+        R16 => "r16",
+        R8 => "r8",
+        Rgba16Snorm => "rgba16_snorm",
+        Rg16Snorm => "rg16_snorm",
+        Rg8Snorm => "rg8_snorm",
+        R16Snorm => "r16_snorm",
+        R8Snorm => "r8_snorm",
+        Rgba32i => "rgba32i",
+        Rgba16i => "rgba16i",
+        Rgba8i => "rgba8i",
+        R32i => "r32i",
+        Rg32i => "rg32i",
+        Rg16i => "rg16i",
+        Rg8i => "rg8i",
+        R16i => "r16i",
+        R8i => "r8i",
+        Rgba32ui => "rgba32ui",
+        Rgba16ui => "rgba16ui",
+        Rgba8ui => "rgba8ui",
+        R32ui => "r32ui",
+        Rgb10a2ui => "rgb10_a2ui",
+        Rg32ui => "rg32ui",
+        Rg16ui => "rg16ui",
+        Rg8ui => "rg8ui",
+        R16ui => "r16ui",
+        R8ui => "r8ui",
+        R64ui => "r64ui",
+        R64i => "r64i",
+    }
+}
