@@ -135,6 +135,8 @@ pub struct DeviceLimits {
     pub shader_group_base_alignment: u32,
     pub shader_group_handle_alignment: u32,
     pub max_ray_recursion_depth: u32,
+    /// Offsets of dynamic uniform-buffer bindings are multiples of this (a power of two).
+    pub min_uniform_buffer_offset_alignment: u64,
 }
 
 pub struct Context {
@@ -552,6 +554,10 @@ impl Context {
             shader_group_base_alignment: rt_props.shader_group_base_alignment,
             shader_group_handle_alignment: rt_props.shader_group_handle_alignment,
             max_ray_recursion_depth: rt_props.max_ray_recursion_depth,
+            min_uniform_buffer_offset_alignment: base_limits
+                .min_uniform_buffer_offset_alignment
+                .max(1)
+                .next_power_of_two(),
         };
 
         let mut alloc_info = vk_mem::AllocatorCreateInfo::new(&instance, &device, physical);
@@ -633,6 +639,26 @@ impl Context {
             .object_name(&name);
         // SAFETY: the handle belongs to this device; naming failures are harmless.
         let _ = unsafe { debug.set_debug_utils_object_name(&info) };
+    }
+
+    /// Opens a debug-utils label region in `cmd` (a pass, so a capture reads like the graph).
+    pub fn begin_label(&self, cmd: vk::CommandBuffer, name: &str) {
+        let Some(debug) = &self.debug_device else {
+            return;
+        };
+        // Never skipped for a bad name: end_label must always have a region to close.
+        let name = CString::new(name.replace('\0', " ")).unwrap_or_default();
+        let label = vk::DebugUtilsLabelEXT::default().label_name(&name);
+        // SAFETY: `cmd` is recording; the label is copied by the call.
+        unsafe { debug.cmd_begin_debug_utils_label(cmd, &label) };
+    }
+
+    /// Closes the region `begin_label` opened (a no-op when debug utils are off, as it is).
+    pub fn end_label(&self, cmd: vk::CommandBuffer) {
+        if let Some(debug) = &self.debug_device {
+            // SAFETY: pairs with a begin_label on the same recording command buffer.
+            unsafe { debug.cmd_end_debug_utils_label(cmd) };
+        }
     }
 
     pub fn wait_idle(&self) {

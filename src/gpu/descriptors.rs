@@ -227,3 +227,13 @@ impl Drop for DescriptorSet {
         unsafe { self.ctx.device.destroy_descriptor_pool(self.pool, None) };
     }
 }
+
+// Descriptors written by binding name (bind), the per-frame ring (dynamic) and the static
+// groups with a bindless array (groups).
+pub mod bind;
+pub mod dynamic;
+pub mod groups;
+
+pub use bind::{write_named, Descriptor};
+pub use dynamic::DynamicDescriptors;
+pub use groups::{BoundSet, StaticDescriptors};

@@ -6,9 +6,11 @@ pub mod commands;
 pub mod context;
 pub mod descriptors;
 pub mod error;
+pub mod frames;
 pub mod memory;
 pub mod pipeline;
 pub mod sampler;
+pub mod uniforms;
 mod validation;
 
 pub use context::{Capabilities, Context, ContextOptions, DeviceReport, RayTracingPath};

@@ -212,6 +212,8 @@ impl PipelineLayout {
 pub struct ComputePipeline {
     ctx: Arc<Context>,
     pub raw: vk::Pipeline,
+    /// The shader's path, for messages.
+    pub name: String,
     pub layout: PipelineLayout,
     pub workgroup_size: [u32; 3],
 }
@@ -252,6 +254,7 @@ impl ComputePipeline {
         Ok(ComputePipeline {
             ctx: ctx.clone(),
             raw,
+            name: name.into(),
             layout: pipeline_layout,
             workgroup_size: layout.workgroup_size,
         })

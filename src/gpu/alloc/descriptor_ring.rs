@@ -17,12 +17,13 @@ pub enum RingSlotError {
 }
 
 /// Where a set was allocated: pool `pool` of slot `slot`. `new_pool` asks the wrapper to
-/// create that pool first.
+/// create that pool first, with room for `capacity` descriptors.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RingSlot {
     pub slot: usize,
     pub pool: usize,
     pub new_pool: bool,
+    pub capacity: u32,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -30,6 +31,9 @@ struct Slot {
     user: Option<u64>,
     /// Descriptors used in each pool this frame.
     used: Vec<u32>,
+    /// What each pool holds: the ring's pool size, or more for a set bigger than that (a
+    /// Vulkan pool cannot grow, so a later big set must not land in a small pool).
+    capacity: Vec<u32>,
     current: usize,
 }
 
@@ -77,22 +81,23 @@ impl DescriptorRing {
 
     /// A set of `count` descriptors for the current frame.
     pub fn allocate(&mut self, count: u32) -> RingSlot {
-        let pool_size = self.pool_size.max(count);
         let slot = self.active;
         let s = &mut self.slots[slot];
-        while s.current < s.used.len() && s.used[s.current] + count > self.pool_size.max(count) {
+        while s.current < s.used.len() && s.used[s.current] + count > s.capacity[s.current] {
             s.current += 1;
         }
         let new_pool = s.current == s.used.len();
         if new_pool {
             s.used.push(0);
+            s.capacity.push(self.pool_size.max(count));
         }
         s.used[s.current] += count;
-        debug_assert!(s.used[s.current] <= pool_size);
+        debug_assert!(s.used[s.current] <= s.capacity[s.current]);
         RingSlot {
             slot,
             pool: s.current,
             new_pool,
+            capacity: s.capacity[s.current],
         }
     }
 
@@ -123,5 +128,19 @@ mod tests {
         let a = r.allocate(10);
         assert_eq!((a.pool, a.new_pool), (0, false));
         assert_eq!(r.pools(0), 2);
+    }
+
+    #[test]
+    fn a_big_set_never_lands_in_a_small_pool() {
+        let mut r = DescriptorRing::new(1, 10);
+        r.begin_frame(0, None).unwrap();
+        r.allocate(1);
+        r.begin_frame(1, Some(0)).unwrap();
+        // The existing pool is empty again but holds only 10.
+        let big = r.allocate(25);
+        assert_eq!((big.pool, big.new_pool, big.capacity), (1, true, 25));
+        r.begin_frame(2, Some(1)).unwrap();
+        let again = r.allocate(25);
+        assert_eq!((again.pool, again.new_pool), (1, false));
     }
 }
