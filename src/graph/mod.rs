@@ -1,25 +1,31 @@
 //! Render graph: passes declare what they read and write; `Graph::compile` turns that into a
 //! `Plan` (culled passes, dependency levels, barrier batches between levels, transient
 //! lifetimes, physical resources and memory aliasing) without touching Vulkan, so all of it is
-//! tested on the CPU. An executor creates what the plan names and records it.
+//! tested on the CPU. The executor (executor.rs, memory.rs) creates what the plan names on the
+//! device (memory groups with aliased transients, views from the declared uses) and records it.
 
 mod access;
 mod barriers;
 mod builder;
 mod dot;
 mod error;
+mod executor;
+mod memory;
 mod plan;
 mod pool;
 mod resource;
 mod schedule;
 mod transient;
 
+pub use crate::gpu::descriptors::BoundSet;
 pub use access::{
     shared_read_layout, write_accesses, Access, PassKind, ResourceType, Sync, ViewKind,
 };
 pub use barriers::{BarrierBatch, BufferBarrier, ImageBarrier};
 pub use builder::{imported_image, Graph, PassBuilder, PassDecl, Use};
 pub use error::GraphError;
+pub use executor::{Bind, Executor, FrameReport, Handle, Imports, PassContext};
+pub use memory::{query_requirement, GroupKey};
 pub use plan::{Plan, PlannedPass, PlannedResource};
 pub use pool::{MemoryKey, PhysicalKey, TransientPool};
 pub use resource::{
