@@ -109,6 +109,10 @@ struct RenderArgs {
     /// Samples per pixel in each dispatch.
     #[arg(long, default_value_t = 1)]
     samples_per_dispatch: u32,
+    /// Write the last frame's compiled render graph (passes by level, resources with
+    /// lifetimes, barriers) as Graphviz DOT.
+    #[arg(long, value_name = "FILE.dot")]
+    dump_graph: Option<PathBuf>,
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -330,6 +334,9 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
         args.outputs.clone()
     };
     let outputs = check_outputs(&outputs)?;
+    if let Some(dot) = &args.dump_graph {
+        check_dump_path(dot)?;
+    }
     let scene = load_scene(&args.scene, args.width as f32 / args.height as f32)?;
 
     let ctx = context(&args.device)?;
@@ -370,6 +377,7 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let elapsed = start.elapsed();
     let rgba = tracer.read_image()?;
+    let tonemapped = tracer.read_tonemapped()?;
 
     let meta = ImageMeta {
         spp: args.spp,
@@ -380,8 +388,14 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
     for (path, format) in &outputs {
         match format {
             OutputFormat::Exr => output::write_exr(path, args.width, args.height, &rgba, &meta)?,
-            OutputFormat::Png => output::write_png(path, args.width, args.height, &rgba)?,
+            OutputFormat::Png => {
+                output::write_png_rgba8(path, args.width, args.height, &tonemapped)?
+            }
         }
+    }
+    if let Some(path) = &args.dump_graph {
+        let dot = tracer.graph_dot().context("no frame was rendered")?;
+        std::fs::write(path, dot).with_context(|| format!("writing {}", path.display()))?;
     }
     check_validation(&ctx)?;
     let secs = elapsed.as_secs_f64();
@@ -405,7 +419,50 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    println!(
+        "vkrt: {} submissions; last frame: {}",
+        stats.submissions,
+        frame_summary(&tracer.last_frame_report())
+    );
     Ok(())
+}
+
+/// A `--dump-graph` path must be writable before the render starts.
+fn check_dump_path(path: &Path) -> anyhow::Result<()> {
+    if path.is_dir() {
+        return Err(usage(format!(
+            "--dump-graph {}: is a directory",
+            path.display()
+        )));
+    }
+    if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            usage(format!(
+                "--dump-graph {}: cannot create directory {}: {e}",
+                path.display(),
+                dir.display()
+            ))
+        })?;
+    }
+    Ok(())
+}
+
+/// One executed frame in words: passes, levels, barriers, transient memory.
+fn frame_summary(r: &vkrt::graph::FrameReport) -> String {
+    let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+    format!(
+        "{} passes in {} levels, {} barrier calls ({} image + {} memory barriers), {} descriptor sets; \
+         transient memory {:.2} MiB with aliasing, {:.2} MiB without ({:.2} MiB with neither reuse nor aliasing)",
+        r.passes,
+        r.levels,
+        r.barrier_calls,
+        r.image_barriers,
+        r.memory_barriers,
+        r.descriptor_sets,
+        mib(r.memory.allocated),
+        mib(r.memory.physical),
+        mib(r.memory.unshared),
+    )
 }
 
 fn upload(ctx: &Arc<Context>, scene: &Scene) -> anyhow::Result<Arc<SceneGpu>> {
@@ -502,6 +559,12 @@ fn bench(args: BenchArgs) -> anyhow::Result<()> {
         mega_rate(pixels * args.spp as f64, secs),
         mega_rate(stats.rays as f64, secs),
         stats.rays as f64 / (pixels * args.spp as f64)
+    );
+    println!(
+        "per frame ({} submissions, {:.1} spp each): {}",
+        stats.submissions,
+        args.spp as f64 / stats.submissions.max(1) as f64,
+        frame_summary(&tracer.last_frame_report())
     );
     check_validation(&ctx)
 }

@@ -23,7 +23,7 @@ type BoxError = Box<dyn std::error::Error + Send + Sync>;
 pub enum OutputError {
     #[error("{}: unknown image extension (accepted: .exr, .png)", .path.display())]
     UnknownExtension { path: PathBuf },
-    #[error("{}: {len} floats are not a {width}x{height} RGBA image", .path.display())]
+    #[error("{}: {len} values are not a {width}x{height} RGBA image", .path.display())]
     BadSize {
         path: PathBuf,
         width: u32,
@@ -301,12 +301,35 @@ fn encode_pixel(px: &[f32]) -> [u8; 4] {
 
 /// Writes a tonemapped (Khronos PBR Neutral) sRGB 8-bit RGBA PNG from linear RGBA, rows top to bottom.
 pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(), OutputError> {
-    use image::ImageEncoder;
     check_size(path, width, height, rgba)?;
     let bytes: Vec<u8> = rgba.chunks_exact(4).flat_map(encode_pixel).collect();
+    write_png_rgba8(path, width, height, &bytes)
+}
+
+/// The 8-bit sRGB RGBA values of `write_png`, as the tonemap pass makes them on the GPU.
+pub fn tonemap_to_rgba8(rgba: &[f32]) -> Vec<u8> {
+    rgba.chunks_exact(4).flat_map(encode_pixel).collect()
+}
+
+/// Writes 8-bit RGBA that is already tonemapped and encoded (the GPU tonemap pass's output).
+pub fn write_png_rgba8(
+    path: &Path,
+    width: u32,
+    height: u32,
+    bytes: &[u8],
+) -> Result<(), OutputError> {
+    use image::ImageEncoder;
+    if width == 0 || height == 0 || bytes.len() != width as usize * height as usize * 4 {
+        return Err(OutputError::BadSize {
+            path: path.to_owned(),
+            width,
+            height,
+            len: bytes.len(),
+        });
+    }
     write_atomically(path, |out| {
         image::codecs::png::PngEncoder::new(out)
-            .write_image(&bytes, width, height, image::ExtendedColorType::Rgba8)
+            .write_image(bytes, width, height, image::ExtendedColorType::Rgba8)
             .map_err(|e| match e {
                 image::ImageError::IoError(source) => OutputError::Io {
                     path: path.to_owned(),

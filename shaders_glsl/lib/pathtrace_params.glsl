@@ -19,7 +19,4 @@ layout(set = SET_PASS, binding = 0, std430) buffer PathTraceStats {
     uint invalid_samples; // NaN or Inf samples, never accumulated
 } stats;
 
-// Running mean: rgb = mean radiance, a = number of samples accepted so far.
-layout(set = SET_VIEW, binding = 1, rgba32f) uniform image2D accumulation;
-
 #endif

@@ -1,6 +1,7 @@
 #version 460
 // Progressive path tracing with ray queries: each invocation traces `samples_per_dispatch` paths
-// through its pixel and folds them into the running mean.
+// through its pixel and writes their sum and count; post/accumulate.comp folds them into the
+// running mean (a separate render-graph pass, so the sample image is a transient).
 #extension GL_EXT_ray_query : require
 #extension GL_GOOGLE_include_directive : require
 
@@ -8,6 +9,9 @@ layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
 #include "material.glsl"
 #include "surface.glsl"
+
+// This dispatch's samples: rgb = sum of accepted radiance, a = number accepted.
+layout(set = SET_VIEW, binding = 1, rgba32f) uniform writeonly image2D samples;
 
 // Alpha-masked geometry is built non-opaque: every candidate it yields is tested here, with the
 // same coverage function as the pipeline backend's any-hit shader.
@@ -89,10 +93,5 @@ void main() {
     if (invalid > 0u) {
         atomicAdd(stats.invalid_samples, invalid);
     }
-    if (accepted > 0u) {
-        vec4 acc = imageLoad(accumulation, ivec2(pixel));
-        float n = acc.w + float(accepted);
-        vec3 mean = acc.rgb + (sum - float(accepted) * acc.rgb) / n;
-        imageStore(accumulation, ivec2(pixel), vec4(mean, n));
-    }
+    imageStore(samples, ivec2(pixel), vec4(sum, float(accepted)));
 }

@@ -134,6 +134,17 @@ pub struct PathTraceParams {
     pub vndf_variant: u32,
 }
 
+/// `PostParams` (set 1, binding 0 of post/accumulate.comp and post/tonemap.comp).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct PostParams {
+    pub width: u32,
+    pub height: u32,
+    /// Linear scale before tonemapping (1 = none).
+    pub exposure: f32,
+    pub post_pad: u32,
+}
+
 /// `PathTraceStats` (set 2, binding 0).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -264,6 +275,30 @@ mod tests {
                 ("vndf_variant", offset_of!(PathTraceParams, vndf_variant)),
             ],
         );
+    }
+
+    #[test]
+    fn post_params_match_both_post_shaders() {
+        use crate::shaders::{POST_ACCUMULATE_COMP, POST_TONEMAP_COMP};
+        for shader in [&POST_ACCUMULATE_COMP, &POST_TONEMAP_COMP] {
+            let block = &shader
+                .layout
+                .uniform_blocks
+                .iter()
+                .find(|b| b.set == 1 && b.binding == 0)
+                .expect("PostParams at set 1 binding 0")
+                .block;
+            assert_block(
+                block,
+                size_of::<PostParams>(),
+                &[
+                    ("width", offset_of!(PostParams, width)),
+                    ("height", offset_of!(PostParams, height)),
+                    ("exposure", offset_of!(PostParams, exposure)),
+                    ("post_pad", offset_of!(PostParams, post_pad)),
+                ],
+            );
+        }
     }
 
     #[test]

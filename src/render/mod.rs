@@ -1,6 +1,7 @@
 //! Techniques on top of gpu/: scene upload and the path tracer.
 
 pub mod gpu_types;
+pub mod pathtrace_graph;
 pub mod pathtracer;
 pub mod scene_gpu;
 pub mod textures;

@@ -1,16 +1,25 @@
-//! The progressive path tracer (ray query): one sample per pixel per dispatch folded into a running
-//! mean, with dispatches batched into submissions sized by measured time.
+//! The progressive path tracer (ray query) on the render graph: each submission is one frame
+//! of graph passes (pathtrace_graph.rs) that traces a batch of dispatches, folds each into the
+//! running mean, tonemaps and reads back. Frames are sized by measured time and kept in flight
+//! two at a time: per-frame command pools, descriptor ring slots, uniform ring memory and
+//! readback buffers are recycled when the frame's fence signals, never by waiting for the
+//! device to go idle.
 
-use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats};
+use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
+use super::pathtrace_graph::{self, FrameInputs, Job, Recording};
 use super::scene_gpu::SceneGpu;
-use crate::gpu::commands::{image_barrier, memory_barrier, Access, Recorder};
-use crate::gpu::descriptors::DescriptorSet;
+use crate::gpu::alloc::Versioned;
+use crate::gpu::descriptors::{Descriptor, DynamicDescriptors, StaticDescriptors};
+use crate::gpu::frames::{Frames, DEFAULT_FRAMES_IN_FLIGHT};
 use crate::gpu::memory::{Buffer, Image, Location};
 use crate::gpu::pipeline::ComputePipeline;
+use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms, UniformBinding};
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
+use crate::graph::{Executor, FrameReport, Imports, Plan, ResourceState, Sync};
 use crate::scene::{Camera, Projection};
 use crate::shaders;
 use ash::vk;
+use std::collections::VecDeque;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -30,6 +39,8 @@ pub struct PathTracerSettings {
     pub target_submission: Duration,
     /// Which GGX visible-normal sampler draws specular bounces (both give the same estimator).
     pub vndf: Vndf,
+    /// Submissions the GPU may have queued while the CPU records the next.
+    pub frames_in_flight: usize,
 }
 
 /// GGX visible-normal sampling: Heitz 2018 or Dupuy & Benyoub 2023 (spherical caps).
@@ -86,6 +97,7 @@ impl Default for PathTracerSettings {
             samples_per_dispatch: 1,
             target_submission: Duration::from_millis(100),
             vndf: Vndf::default(),
+            frames_in_flight: DEFAULT_FRAMES_IN_FLIGHT,
         }
     }
 }
@@ -105,17 +117,50 @@ impl RenderStats {
     }
 }
 
-pub struct PathTracer {
-    ctx: Arc<Context>,
-    _scene: Arc<SceneGpu>,
-    pipeline: ComputePipeline,
-    sets: [DescriptorSet; 3],
-    accumulation: Image,
-    _camera: Buffer,
+/// The buffers one frame slot reads back after its fence.
+struct SlotBuffers {
     stats: Buffer,
-    readback: Buffer,
-    recorder: Recorder,
+    linear: Buffer,
+    png: Buffer,
+}
+
+/// A submitted frame not yet seen complete.
+struct InFlight {
+    frame: u64,
+    slot: usize,
+    samples: u32,
+    submitted: Instant,
+}
+
+pub struct PathTracer {
+    scene: Arc<SceneGpu>,
+    trace: ComputePipeline,
+    accumulate: ComputePipeline,
+    tonemap: ComputePipeline,
+    scene_set: StaticDescriptors,
+    frames: Frames,
+    executor: Executor,
+    descriptors: DynamicDescriptors,
+    uniforms: DynamicUniforms,
+    statics: StaticUniforms,
+    camera: StaticUniform,
+    post: Versioned<PostParams>,
+    accumulation: Image,
+    slots: Vec<SlotBuffers>,
+    in_flight: VecDeque<InFlight>,
+    /// Where imported resources were left by the last frame recorded.
+    accumulation_state: ResourceState,
+    scene_state: ResourceState,
+    tlas_state: ResourceState,
+    /// The next frame clears the accumulation first.
+    clear_pending: bool,
+    /// The slot of the last frame submitted: its readback holds the latest image.
+    last_slot: usize,
+    last_completion: Option<Instant>,
+    last_plan: Option<Plan>,
+    last_report: FrameReport,
     settings: PathTracerSettings,
+    /// Samples per pixel submitted since the last reset (the next sample index).
     samples_done: u32,
     batch: u32,
     totals: RenderStats,
@@ -136,83 +181,137 @@ impl PathTracer {
             )));
         }
         let (w, h) = (settings.width, settings.height);
-        if w == 0 || h == 0 || settings.samples_per_dispatch == 0 {
+        if w == 0 || h == 0 || settings.samples_per_dispatch == 0 || settings.frames_in_flight == 0
+        {
             return Err(GpuError::Invalid(format!(
-                "render size {w}x{h} with {} samples per dispatch",
-                settings.samples_per_dispatch
+                "render size {w}x{h} with {} samples per dispatch and {} frames in flight",
+                settings.samples_per_dispatch, settings.frames_in_flight
             )));
         }
-        let shader = &shaders::PATHTRACE_TRACE_COMP;
-        let pipeline =
-            ComputePipeline::new(ctx, shader.spirv, &shader.layout, "pathtrace/trace.comp")?;
+        let pipeline = |shader: &shaders::Shader| {
+            ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path)
+        };
+        let trace = pipeline(&shaders::PATHTRACE_TRACE_COMP)?;
+        let accumulate = pipeline(&shaders::POST_ACCUMULATE_COMP)?;
+        let tonemap = pipeline(&shaders::POST_TONEMAP_COMP)?;
 
+        // Set 0: the scene, a static group written once; its bindless textures are one group,
+        // which must start at element 0 (materials index the array directly).
+        let mut scene_set = StaticDescriptors::new(ctx, &trace.layout, 0, "scene set")?;
+        let buffer = |b: &Buffer| Descriptor::StorageBuffer(b.descriptor());
+        scene_set.write(&[
+            (
+                "frame",
+                Descriptor::Uniform(UniformBinding {
+                    buffer: scene.frame.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }),
+            ),
+            ("tlas", Descriptor::Accel(scene.tlas.raw)),
+            ("Vertices", buffer(&scene.vertices)),
+            ("Indices", buffer(&scene.indices)),
+            ("Geometries", buffer(&scene.geometries)),
+            ("Materials", buffer(&scene.materials)),
+            ("Lights", buffer(&scene.lights)),
+            (
+                "environment_map",
+                Descriptor::Sampled(
+                    scene.environment_map.view,
+                    scene.environment_sampler.raw,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                ),
+            ),
+            ("EnvDistribution", buffer(&scene.environment_distribution)),
+        ])?;
+        if !scene.textures.descriptors.is_empty() {
+            let group = scene_set.push_group(&scene.textures.descriptors, None)?;
+            if scene_set.range(group).map(|r| r.start) != Some(0) {
+                return Err(GpuError::Invalid(
+                    "the scene's textures must be the first bindless group".into(),
+                ));
+            }
+        }
+
+        let frames = Frames::new(ctx, settings.frames_in_flight, "path tracer")?;
+        let mut statics = StaticUniforms::new(ctx, 64 * 1024);
+        let camera_uniform =
+            statics.allocate(&camera_constants(camera, w, h), "camera constants")?;
         let accumulation = Image::new_2d(
             ctx,
             w,
             h,
-            vk::Format::R32G32B32A32_SFLOAT,
+            pathtrace_graph::ACCUMULATION_FORMAT,
             vk::ImageUsageFlags::STORAGE
                 | vk::ImageUsageFlags::TRANSFER_SRC
                 | vk::ImageUsageFlags::TRANSFER_DST,
             "accumulation",
         )?;
-        let constants = camera_constants(camera, w, h);
-        let mut camera_buffer = Buffer::new(
-            ctx,
-            std::mem::size_of::<CameraConstants>() as u64,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-            Location::Upload,
-            "camera constants",
-        )?;
-        camera_buffer.write(0, &[constants])?;
-        let stats = Buffer::new(
-            ctx,
-            std::mem::size_of::<PathTraceStats>() as u64,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
-            Location::Readback,
-            "path-trace stats",
-        )?;
-        let readback = Buffer::new(
-            ctx,
-            w as u64 * h as u64 * 16,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            Location::Readback,
-            "accumulation readback",
-        )?;
-
-        let layout = &pipeline.layout;
-        let frame = DescriptorSet::new(ctx, layout, 0, "path-trace frame set")?;
-        frame.write_buffer(0, &scene.frame)?;
-        frame.write_acceleration_structure(1, &scene.tlas)?;
-        frame.write_buffer(2, &scene.vertices)?;
-        frame.write_buffer(3, &scene.indices)?;
-        frame.write_buffer(4, &scene.geometries)?;
-        frame.write_buffer(5, &scene.materials)?;
-        frame.write_buffer(6, &scene.lights)?;
-        frame.write_sampled_images(
-            7,
-            0,
-            &[(scene.environment_map.view, scene.environment_sampler.raw)],
-        )?;
-        frame.write_buffer(8, &scene.environment_distribution)?;
-        frame.write_sampled_images(9, 0, &scene.textures.descriptors)?;
-        let view = DescriptorSet::new(ctx, layout, 1, "path-trace view set")?;
-        view.write_buffer(0, &camera_buffer)?;
-        view.write_storage_image(1, &accumulation)?;
-        let pass = DescriptorSet::new(ctx, layout, 2, "path-trace pass set")?;
-        pass.write_buffer(0, &stats)?;
-
-        let recorder = Recorder::new(ctx, "path-trace commands")?;
+        let pixels = w as u64 * h as u64;
+        let mut slots = Vec::with_capacity(settings.frames_in_flight);
+        for i in 0..settings.frames_in_flight {
+            let readback = |size, usage, name: &str| {
+                Buffer::new(
+                    ctx,
+                    size,
+                    usage,
+                    Location::Readback,
+                    &format!("{name} (frame slot {i})"),
+                )
+            };
+            let transfer = vk::BufferUsageFlags::TRANSFER_DST;
+            slots.push(SlotBuffers {
+                stats: readback(
+                    std::mem::size_of::<PathTraceStats>() as u64,
+                    vk::BufferUsageFlags::STORAGE_BUFFER | transfer,
+                    "path-trace counters",
+                )?,
+                linear: readback(pixels * 16, transfer, "linear readback")?,
+                png: readback(pixels * 4, transfer, "png readback")?,
+            });
+        }
+        // Uploads and acceleration-structure builds finished before this (each waited for its
+        // fence); the first frame still orders itself after any device write, as a frame
+        // reading data made elsewhere must.
+        let uploaded = ResourceState::written(
+            vk::ImageLayout::UNDEFINED,
+            Sync::new(
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                vk::AccessFlags2::MEMORY_WRITE,
+            ),
+        );
         let mut pt = PathTracer {
-            ctx: ctx.clone(),
-            _scene: scene,
-            pipeline,
-            sets: [frame, view, pass],
+            scene,
+            descriptors: DynamicDescriptors::new(ctx, settings.frames_in_flight, 256),
+            uniforms: DynamicUniforms::new(ctx, 4096),
+            executor: Executor::new(ctx),
+            trace,
+            accumulate,
+            tonemap,
+            scene_set,
+            frames,
+            statics,
+            camera: camera_uniform,
+            post: Versioned::new(
+                0,
+                PostParams {
+                    width: w,
+                    height: h,
+                    exposure: 1.0,
+                    post_pad: 0,
+                },
+            ),
             accumulation,
-            _camera: camera_buffer,
-            stats,
-            readback,
-            recorder,
+            slots,
+            in_flight: VecDeque::new(),
+            accumulation_state: ResourceState::idle(vk::ImageLayout::UNDEFINED),
+            scene_state: uploaded.clone(),
+            tlas_state: uploaded,
+            clear_pending: true,
+            last_slot: 0,
+            last_completion: None,
+            last_plan: None,
+            last_report: FrameReport::default(),
             settings,
             samples_done: 0,
             batch: 1,
@@ -234,72 +333,47 @@ impl PathTracer {
         self.totals
     }
 
-    /// Clears the accumulation: the next sample is sample 0 again.
+    /// The counts of the last frame with trace dispatches (or of the reset frame before any).
+    pub fn last_frame_report(&self) -> FrameReport {
+        self.last_report
+    }
+
+    /// The last frame's compiled graph as Graphviz DOT.
+    pub fn graph_dot(&self) -> Option<String> {
+        self.last_plan.as_ref().map(Plan::to_dot)
+    }
+
+    /// Clears the accumulation: the next sample is sample 0 again. The clear is a pass of a
+    /// frame submitted now (with no dispatches), so the image reads as black at once.
     pub fn reset(&mut self) -> GpuResult<()> {
-        let ctx = &self.ctx;
-        let cmd = self.recorder.begin()?;
-        let image = self.accumulation.raw;
-        // After any earlier render or readback of this image (a reset mid-session).
-        image_barrier(
-            ctx,
-            cmd,
-            image,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::GENERAL,
-            Access::COMPUTE_WRITE.and(Access::TRANSFER_WRITE),
-            Access::TRANSFER_WRITE,
-        );
-        let clear = vk::ClearColorValue { float32: [0.0; 4] };
-        // SAFETY: the image is in GENERAL layout with TRANSFER_DST usage.
-        unsafe {
-            ctx.device.cmd_clear_color_image(
-                cmd,
-                image,
-                vk::ImageLayout::GENERAL,
-                &clear,
-                &[crate::gpu::memory::color_range()],
-            )
-        };
-        self.recorder.submit_and_wait()?;
+        self.drain(&mut RenderStats::default(), &mut |_| {})?;
+        self.clear_pending = true;
         self.samples_done = 0;
         self.totals = RenderStats::default();
+        self.submit(0, 0)?;
         Ok(())
     }
 
-    /// Adds `samples` samples per pixel. `progress` is called after each submission with the
-    /// samples done so far in this call.
+    /// Adds `samples` samples per pixel. `progress` is called as each submission completes,
+    /// with the samples done so far in this call.
     pub fn render(
         &mut self,
         samples: u32,
         mut progress: impl FnMut(u32),
     ) -> GpuResult<RenderStats> {
-        let mut done = 0;
         let mut call = RenderStats::default();
-        while done < samples {
+        let mut submitted = 0;
+        while submitted < samples {
+            if self.in_flight.len() >= self.frames.count() {
+                self.complete_oldest(&mut call, &mut progress)?;
+            }
             let dispatches = self
                 .batch
-                .min((samples - done).div_ceil(self.settings.samples_per_dispatch));
-            let start = Instant::now();
-            let taken = self.submit(dispatches, samples - done)?;
-            let elapsed = start.elapsed();
-            let s: Vec<PathTraceStats> = self.stats.read(0, 1)?;
-            done += taken;
-            self.samples_done += taken;
-            call.rays += s[0].rays();
-            call.invalid_samples += s[0].invalid_samples as u64;
-            call.gpu_time += elapsed;
-            call.submissions += 1;
-            // Grow batches while submissions are short; shrink them if one ran long.
-            let target = self.settings.target_submission;
-            if elapsed * 2 < target && self.batch < 4096 {
-                self.batch *= 2;
-            } else if elapsed > target * 2 && self.batch > 1 {
-                self.batch /= 2;
-            }
-            progress(done);
+                .min((samples - submitted).div_ceil(self.settings.samples_per_dispatch));
+            submitted += self.submit(dispatches, samples - submitted)?;
         }
-        call.samples_per_pixel = done;
-        self.totals.samples_per_pixel += done;
+        self.drain(&mut call, &mut progress)?;
+        self.totals.samples_per_pixel += call.samples_per_pixel;
         self.totals.rays += call.rays;
         self.totals.invalid_samples += call.invalid_samples;
         self.totals.gpu_time += call.gpu_time;
@@ -310,73 +384,172 @@ impl PathTracer {
         Ok(call)
     }
 
-    /// Records `dispatches` dispatches (at most `limit` samples) into one submission; returns the
-    /// samples per pixel it added.
-    fn submit(&mut self, dispatches: u32, limit: u32) -> GpuResult<u32> {
-        let ctx = &self.ctx;
-        let device = &ctx.device;
-        let cmd = self.recorder.begin()?;
-        let (gx, gy) = self
-            .pipeline
-            .groups_for(self.settings.width, self.settings.height);
-        let sets: Vec<vk::DescriptorSet> = self.sets.iter().map(|s| s.raw).collect();
-        // SAFETY: all bound objects live as long as self; barriers order every access below.
-        unsafe {
-            // The previous submission's atomics on the counters finish before they are zeroed.
-            memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::TRANSFER_WRITE);
-            device.cmd_fill_buffer(cmd, self.stats.raw, 0, vk::WHOLE_SIZE, 0);
-            // Uploads, AS builds and the previous submission's writes are visible to this one.
-            // Ray queries read the TLAS through the acceleration-structure access type.
-            memory_barrier(
-                ctx,
-                cmd,
-                Access::ANY_WRITE,
-                Access::COMPUTE_READ_WRITE.and(Access::COMPUTE_RAY_QUERY),
-            );
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline.raw);
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                self.pipeline.layout.raw,
-                0,
-                &sets,
-                &[],
-            );
+    /// Waits for every frame in flight, accounting for them in `call`.
+    fn drain(&mut self, call: &mut RenderStats, progress: &mut dyn FnMut(u32)) -> GpuResult<()> {
+        while !self.in_flight.is_empty() {
+            self.complete_oldest(call, progress)?;
         }
+        Ok(())
+    }
+
+    /// Waits for the oldest frame in flight and reads its counters.
+    fn complete_oldest(
+        &mut self,
+        call: &mut RenderStats,
+        progress: &mut dyn FnMut(u32),
+    ) -> GpuResult<()> {
+        let Some(f) = self.in_flight.pop_front() else {
+            return Ok(());
+        };
+        self.frames.wait(f.frame)?;
+        let now = Instant::now();
+        // Busy time: from when the GPU could start it (submitted, and the frame before it
+        // done) to when it was seen done.
+        let began = self
+            .last_completion
+            .map_or(f.submitted, |c| c.max(f.submitted));
+        let elapsed = now.saturating_duration_since(began);
+        self.last_completion = Some(now);
+        if f.samples == 0 {
+            return Ok(());
+        }
+        let s: Vec<PathTraceStats> = self.slots[f.slot].stats.read(0, 1)?;
+        call.rays += s[0].rays();
+        call.invalid_samples += s[0].invalid_samples as u64;
+        call.gpu_time += elapsed;
+        call.submissions += 1;
+        call.samples_per_pixel += f.samples;
+        // Grow batches while submissions are short; shrink them if one ran long.
+        let target = self.settings.target_submission;
+        if elapsed * 2 < target && self.batch < 4096 {
+            self.batch *= 2;
+        } else if elapsed > target * 2 && self.batch > 1 {
+            self.batch /= 2;
+        }
+        progress(call.samples_per_pixel);
+        Ok(())
+    }
+
+    /// Records and submits one frame of `dispatches` dispatches (at most `limit` samples);
+    /// returns the samples per pixel it adds.
+    fn submit(&mut self, dispatches: u32, limit: u32) -> GpuResult<u32> {
+        let mut params = Vec::with_capacity(dispatches as usize);
         let mut added = 0;
-        for d in 0..dispatches {
+        for _ in 0..dispatches {
             let n = self.settings.samples_per_dispatch.min(limit - added);
             if n == 0 {
                 break;
             }
-            let params = PathTraceParams {
+            params.push(PathTraceParams {
                 sample_index: self.samples_done + added,
                 samples_per_dispatch: n,
                 seed: self.settings.seed,
                 max_depth: self.settings.max_depth,
                 clamp_radiance: self.settings.clamp.unwrap_or(0.0),
                 vndf_variant: self.settings.vndf.shader_value(),
-            };
-            // SAFETY: as above.
-            unsafe {
-                if d > 0 {
-                    // Each dispatch reads the running mean the previous one wrote.
-                    memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::COMPUTE_READ_WRITE);
-                }
-                device.cmd_push_constants(
-                    cmd,
-                    self.pipeline.layout.raw,
-                    self.pipeline.layout.push_stages,
-                    0,
-                    bytemuck::bytes_of(&params),
-                );
-                device.cmd_dispatch(cmd, gx, gy, 1);
-            }
+            });
             added += n;
         }
-        memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
-        self.recorder.submit_and_wait()?;
+        let frame_graph = pathtrace_graph::declare(&FrameInputs {
+            width: self.settings.width,
+            height: self.settings.height,
+            dispatches: params,
+            clear: self.clear_pending,
+            accumulation: self.accumulation_state.clone(),
+            scene: self.scene_state.clone(),
+            tlas: self.tlas_state.clone(),
+        });
+        let plan = self
+            .executor
+            .compile(&frame_graph.graph)
+            .map_err(|e| GpuError::Invalid(format!("path-tracer graph: {e}")))?;
+
+        let start = self.frames.begin()?;
+        self.descriptors.begin_frame(start.frame, start.completed)?;
+        self.uniforms.begin_frame(start.frame, start.completed);
+        if let Some(c) = start.completed {
+            self.statics.retire(c);
+            self.scene_set.retire(c);
+        }
+        let recorded = self.record(&plan, &frame_graph, start);
+        // A frame begun is always submitted, so the frame slots stay in step; on a recording
+        // error it is submitted as far as it got and the error returned after.
+        let frame = self.frames.submit()?;
+        let report = recorded?;
+        let ids = frame_graph.ids;
+        let exit = |r: crate::graph::ResourceId| plan.exit_state(r).cloned().unwrap_or_default();
+        self.accumulation_state = exit(ids.accumulation.0);
+        self.scene_state = exit(ids.scene.0);
+        self.tlas_state = exit(ids.tlas.0);
+        self.clear_pending = false;
+        self.samples_done += added;
+        self.last_slot = start.slot;
+        if added > 0 || self.last_plan.is_none() {
+            self.last_report = report;
+            self.last_plan = Some(plan);
+        }
+        self.in_flight.push_back(InFlight {
+            frame,
+            slot: start.slot,
+            samples: added,
+            submitted: Instant::now(),
+        });
         Ok(added)
+    }
+
+    fn record(
+        &mut self,
+        plan: &Plan,
+        frame_graph: &pathtrace_graph::FrameGraph,
+        start: crate::gpu::frames::FrameStart,
+    ) -> GpuResult<FrameReport> {
+        self.statics.flush(start.cmd, &mut self.frames)?;
+        let camera = self
+            .statics
+            .binding(self.camera)
+            .ok_or_else(|| GpuError::Invalid("camera constants were freed".into()))?;
+        let slot = &self.slots[start.slot];
+        let ids = frame_graph.ids;
+        let mut imports = Imports::default();
+        imports
+            .accel(ids.tlas, &self.scene.tlas)
+            .logical(ids.scene.0)
+            .buffer(ids.stats, &slot.stats)
+            .image(ids.accumulation, &self.accumulation)
+            .buffer(ids.linear, &slot.linear)
+            .buffer(ids.png, &slot.png);
+        let mut recording = Recording {
+            trace: &self.trace,
+            accumulate: &self.accumulate,
+            tonemap: &self.tonemap,
+            scene_set: self.scene_set.bind(start.frame),
+            camera,
+            uniforms: &mut self.uniforms,
+            post: &self.post,
+            ids,
+            width: self.settings.width,
+            height: self.settings.height,
+        };
+        let jobs: &[Job] = &frame_graph.jobs;
+        self.executor.execute(
+            plan,
+            start.cmd,
+            start.frame,
+            &imports,
+            &mut self.descriptors,
+            &mut self.frames,
+            |pass, pc| recording.record(jobs[pass.0 as usize], pc),
+        )
+    }
+
+    /// Waits for the last frame and reads what its readback pass copied.
+    fn read_slot<T: bytemuck::Pod>(
+        &mut self,
+        which: impl Fn(&SlotBuffers) -> &Buffer,
+        count: usize,
+    ) -> GpuResult<Vec<T>> {
+        self.drain(&mut RenderStats::default(), &mut |_| {})?;
+        which(&self.slots[self.last_slot]).read(0, count)
     }
 
     /// The image so far as linear RGBA (alpha 1), rows top to bottom.
@@ -398,62 +571,26 @@ impl PathTracer {
             .collect())
     }
 
+    /// The image so far tonemapped (Khronos PBR Neutral) and sRGB-encoded on the GPU: 8-bit
+    /// RGBA, alpha 255, rows top to bottom (what a PNG holds).
+    pub fn read_tonemapped(&mut self) -> GpuResult<Vec<u8>> {
+        let n = (self.settings.width * self.settings.height * 4) as usize;
+        self.read_slot(|s| &s.png, n)
+    }
+
     /// The accumulation image as stored: rgb = running mean, a = samples accepted.
     fn read_accumulation(&mut self) -> GpuResult<Vec<f32>> {
-        let ctx = &self.ctx;
-        let (w, h) = (self.settings.width, self.settings.height);
-        let cmd = self.recorder.begin()?;
-        let image = self.accumulation.raw;
-        image_barrier(
-            ctx,
-            cmd,
-            image,
-            vk::ImageLayout::GENERAL,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            Access::COMPUTE_WRITE.and(Access::TRANSFER_WRITE),
-            Access::TRANSFER_READ,
-        );
-        let region = [vk::BufferImageCopy::default()
-            .image_subresource(
-                vk::ImageSubresourceLayers::default()
-                    .aspect_mask(vk::ImageAspectFlags::COLOR)
-                    .mip_level(0)
-                    .base_array_layer(0)
-                    .layer_count(1),
-            )
-            .image_extent(vk::Extent3D {
-                width: w,
-                height: h,
-                depth: 1,
-            })];
-        // SAFETY: the image is in TRANSFER_SRC_OPTIMAL layout; the buffer holds w*h*16 bytes.
-        unsafe {
-            ctx.device.cmd_copy_image_to_buffer(
-                cmd,
-                image,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                self.readback.raw,
-                &region,
-            )
-        };
-        // Back to GENERAL for the next dispatches (ordered after the copy's reads).
-        image_barrier(
-            ctx,
-            cmd,
-            image,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            vk::ImageLayout::GENERAL,
-            Access::TRANSFER_READ,
-            Access::COMPUTE_READ_WRITE,
-        );
-        memory_barrier(ctx, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);
-        self.recorder.submit_and_wait()?;
-        self.readback.read(0, (w * h * 4) as usize)
+        let n = (self.settings.width * self.settings.height * 4) as usize;
+        self.read_slot(|s| &s.linear, n)
     }
 }
 
 impl Drop for PathTracer {
     fn drop(&mut self) {
-        self.ctx.wait_idle();
+        // Everything the frames use is released only after their fences (Frames waits for
+        // them when it is dropped, but the fields before it drop first).
+        if let Err(e) = self.frames.wait_all() {
+            log::error!("waiting for the path tracer's frames: {e}");
+        }
     }
 }
