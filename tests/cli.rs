@@ -71,6 +71,71 @@ fn render_writes_exr_and_png_of_the_asked_size() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `--dump-graph` writes the compiled graph of the render's last frame as DOT that parses, with
+/// the path tracer's passes in level clusters; the summary reports the frame's counts.
+#[test]
+fn render_dumps_its_graph_as_dot() {
+    let Some(_gpu) = common::gpu("render_dumps_its_graph_as_dot") else {
+        return;
+    };
+    let dir = temp_dir("dump-graph");
+    let dot = dir.join("graph/frame.dot");
+    let png = dir.join("x.png");
+    let out = vkrt(&[
+        "render",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--spp",
+        "2",
+        "-o",
+        png.to_str().unwrap(),
+        "--dump-graph",
+        dot.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "vkrt render failed: {}", stderr(&out));
+    let summary = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        summary.contains("passes in") && summary.contains("barrier calls"),
+        "no frame summary: {summary}"
+    );
+    let text = std::fs::read_to_string(&dot).expect("DOT written");
+    let parsed = common::dot::parse(&text);
+    assert!(parsed.clusters.contains_key("cluster_level_0"));
+    for pass in [
+        "clear counters",
+        "trace 0",
+        "accumulate 0",
+        "tonemap",
+        "readback",
+    ] {
+        assert!(
+            parsed
+                .nodes
+                .values()
+                .any(|(a, c)| c.is_some() && a.get("label").is_some_and(|l| l.starts_with(pass))),
+            "pass {pass} is not in a level cluster"
+        );
+    }
+    assert!(parsed.nodes.contains_key("memory"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bench_reports_per_frame_graph_counts() {
+    let Some(_gpu) = common::gpu("bench_reports_per_frame_graph_counts") else {
+        return;
+    };
+    let out = vkrt(&["bench", "--width", "16", "--height", "16", "--spp", "4"]);
+    assert!(out.status.success(), "vkrt bench failed: {}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("per frame") && text.contains("MiB with aliasing"),
+        "{text}"
+    );
+}
+
 fn assert_usage_error(args: &[&str], needle: &str) {
     let out = vkrt(args);
     assert_eq!(

@@ -2,6 +2,8 @@
 //! skip-or-fail rule of VKRT_REQUIRE_GPU, and image statistics.
 #![allow(dead_code)]
 
+pub mod dot;
+
 use std::sync::Arc;
 use vkrt::gpu::context::{env_flag, validation_layer_available};
 use vkrt::gpu::{Context, ContextOptions, GpuError, RayTracingPath};
