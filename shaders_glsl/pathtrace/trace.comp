@@ -10,9 +10,6 @@ layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 #include "material.glsl"
 #include "surface.glsl"
 
-// This dispatch's samples: rgb = sum of accepted radiance, a = number accepted.
-layout(set = SET_VIEW, binding = 1, rgba32f) uniform writeonly image2D samples;
-
 // Alpha-masked geometry is built non-opaque: every candidate it yields is tested here, with the
 // same coverage function as the pipeline backend's any-hit shader.
 void resolve_candidates(rayQueryEXT rq, vec3 origin, vec3 direction) {

@@ -9,6 +9,7 @@ pub mod error;
 pub mod frames;
 pub mod memory;
 pub mod pipeline;
+pub mod rt_pipeline;
 pub mod sampler;
 pub mod uniforms;
 mod validation;
