@@ -70,12 +70,8 @@ void main() {
     if (invalid > 0u) {
         atomicAdd(stats.invalid_samples, invalid);
     }
-    if (accepted > 0u) {
-        vec4 acc = imageLoad(accumulation, ivec2(pixel));
-        float n = acc.w + float(accepted);
-        vec3 mean = acc.rgb + (sum - float(accepted) * acc.rgb) / n;
-        imageStore(accumulation, ivec2(pixel), vec4(mean, n));
-    }
+    // The render graph's accumulate pass folds this dispatch into the running mean.
+    imageStore(samples, ivec2(pixel), vec4(sum, float(accepted)));
 }
 
 #endif

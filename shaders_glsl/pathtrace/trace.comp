@@ -1,6 +1,7 @@
 #version 460
 // Progressive path tracing with ray queries: each invocation traces `samples_per_dispatch` paths
-// through its pixel and folds them into the running mean.
+// through its pixel and writes their sum and count; post/accumulate.comp folds them into the
+// running mean (a separate render-graph pass, so the sample image is a transient).
 #extension GL_EXT_ray_query : require
 #extension GL_GOOGLE_include_directive : require
 
@@ -89,10 +90,5 @@ void main() {
     if (invalid > 0u) {
         atomicAdd(stats.invalid_samples, invalid);
     }
-    if (accepted > 0u) {
-        vec4 acc = imageLoad(accumulation, ivec2(pixel));
-        float n = acc.w + float(accepted);
-        vec3 mean = acc.rgb + (sum - float(accepted) * acc.rgb) / n;
-        imageStore(accumulation, ivec2(pixel), vec4(mean, n));
-    }
+    imageStore(samples, ivec2(pixel), vec4(sum, float(accepted)));
 }

@@ -6,10 +6,12 @@ pub mod commands;
 pub mod context;
 pub mod descriptors;
 pub mod error;
+pub mod frames;
 pub mod memory;
 pub mod pipeline;
 pub mod rt_pipeline;
 pub mod sampler;
+pub mod uniforms;
 mod validation;
 
 pub use context::{Capabilities, Context, ContextOptions, DeviceReport, RayTracingPath};

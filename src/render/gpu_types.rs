@@ -88,8 +88,9 @@ pub struct GpuEnvTexel {
 
 // Uniform and push-constant blocks are generated from the reflected SPIR-V by build.rs, with
 // const assertions of every offset: FrameConstants (set 0, binding 0), CameraConstants (set 1,
-// binding 0) and the PathTraceParams push constants.
-pub use crate::shaders::blocks::{CameraConstants, FrameConstants, PathTraceParams};
+// binding 0), the PathTraceParams push constants and PostParams (set 1, binding 0 of the post
+// passes).
+pub use crate::shaders::blocks::{CameraConstants, FrameConstants, PathTraceParams, PostParams};
 
 /// `PathTraceStats` (set 2, binding 0).
 #[repr(C)]
@@ -287,5 +288,17 @@ mod tests {
             ]
         );
         assert_eq!(b.size as usize, size_of::<PathTraceStats>());
+    }
+
+    #[test]
+    fn storage_structs_have_std430_sizes() {
+        // vec4-only structs: std430 size is the sum of members, no padding.
+        assert_eq!(size_of::<GpuVertex>(), 64);
+        assert_eq!(size_of::<GpuGeometry>(), 16);
+        assert_eq!(size_of::<GpuTextureSlot>(), 32);
+        assert_eq!(size_of::<GpuMaterial>(), 80 + 6 * 32);
+        assert_eq!(size_of::<GpuLight>(), 80);
+        assert_eq!(size_of::<GpuEnvTexel>(), 16);
+        assert_eq!(size_of::<PathTraceStats>(), 12);
     }
 }
