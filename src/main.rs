@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use vkrt::gpu::{Context, ContextOptions, GpuError, RayTracingPath};
 use vkrt::output::{self, ImageMeta, OutputFormat};
-use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu, Vndf};
+use vkrt::render::{Backend, PathTracer, PathTracerSettings, SceneGpu, Vndf};
 use vkrt::scene::environment::EnvironmentMap;
 use vkrt::scene::{builtin, gltf, Environment, Scene};
 
@@ -36,6 +36,33 @@ enum Command {
     Info,
     /// Render the embedded Cornell box and print samples/s and rays/s.
     Bench(BenchArgs),
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum BackendArg {
+    /// Ray queries where the device has them, else the ray-tracing pipeline.
+    Auto,
+    /// VK_KHR_ray_query in a compute shader.
+    Query,
+    /// VK_KHR_ray_tracing_pipeline (raygen, miss, closest-hit, any-hit).
+    Pipeline,
+}
+
+impl BackendArg {
+    fn backend(self) -> Backend {
+        match self {
+            BackendArg::Auto => Backend::Auto,
+            BackendArg::Query => Backend::Query,
+            BackendArg::Pipeline => Backend::Pipeline,
+        }
+    }
+}
+
+/// The backend `arg` means on `ctx`; one the device lacks is a usage error (exit 2).
+fn resolve_backend(ctx: &Context, arg: BackendArg) -> anyhow::Result<Backend> {
+    arg.backend()
+        .resolve(ctx)
+        .map_err(|e| usage(format!("--backend: {e}")))
 }
 
 #[derive(Args)]
@@ -113,12 +140,22 @@ struct RenderArgs {
     /// lifetimes, barriers) as Graphviz DOT.
     #[arg(long, value_name = "FILE.dot")]
     dump_graph: Option<PathBuf>,
+    /// How rays are traced.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: BackendArg,
     #[command(flatten)]
     device: DeviceArgs,
 }
 
 #[derive(Args)]
 struct BenchArgs {
+    /// The scene to time (a glTF file or a built-in scene; the Cornell box by default).
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Backends to time, one after the other on the same scene; all of them by default, with
+    /// the ratio between them.
+    #[arg(long, value_enum)]
+    backend: Option<BackendArg>,
     #[arg(long, default_value_t = 256)]
     width: u32,
     #[arg(long, default_value_t = 256)]
@@ -175,7 +212,8 @@ fn context(args: &DeviceArgs) -> anyhow::Result<Arc<Context>> {
     let mut options = ContextOptions::from_env();
     options.validation |= args.validation;
     options.device_index = args.device;
-    options.require = Some(RayTracingPath::RayQuery);
+    // Either path will do; the path tracer picks (or is told) which one to use.
+    options.require = None;
     Ok(Context::new(&options)?)
 }
 
@@ -340,8 +378,10 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
     let scene = load_scene(&args.scene, args.width as f32 / args.height as f32)?;
 
     let ctx = context(&args.device)?;
+    let backend = resolve_backend(&ctx, args.backend)?;
     let scene_gpu = upload(&ctx, &scene)?;
     let settings = PathTracerSettings {
+        backend,
         width: args.width,
         height: args.height,
         max_depth: args.max_depth,
@@ -518,6 +558,14 @@ fn info() -> anyhow::Result<()> {
         if !d.missing.is_empty() {
             println!("    missing: {}", d.missing.join(", "));
         }
+        let auto = if d.caps.supports(RayTracingPath::RayQuery) {
+            "ray query"
+        } else if d.caps.supports(RayTracingPath::Pipeline) {
+            "ray-tracing pipeline"
+        } else {
+            "none (no hardware ray tracing)"
+        };
+        println!("    --backend auto: {auto}");
     }
     println!(
         "validation layer: {}",
@@ -532,39 +580,66 @@ fn info() -> anyhow::Result<()> {
 
 fn bench(args: BenchArgs) -> anyhow::Result<()> {
     check_image(args.width, args.height, args.spp)?;
+    let scene = load_scene(&args.scene, args.width as f32 / args.height as f32)?;
     let ctx = context(&args.device)?;
-    let scene = builtin::cornell_box();
-    let scene_gpu = upload(&ctx, &scene)?;
-    let settings = PathTracerSettings {
-        width: args.width,
-        height: args.height,
-        ..Default::default()
+    let backends = match args.backend {
+        Some(b) => vec![resolve_backend(&ctx, b)?],
+        None => [Backend::Query, Backend::Pipeline]
+            .into_iter()
+            .filter(|b| b.resolve(&ctx).is_ok())
+            .collect(),
     };
-    let mut tracer = PathTracer::new(&ctx, scene_gpu, &scene.camera, settings)?;
-    tracer.render(2, |_| {})?;
-    let start = Instant::now();
-    let stats = tracer.render(args.spp, |_| {})?;
-    let secs = start.elapsed().as_secs_f64();
+    let scene_gpu = upload(&ctx, &scene)?;
     let pixels = args.width as f64 * args.height as f64;
     println!("device: {} ({})", ctx.report.name, ctx.report.driver);
-    println!("| scene | size | spp | time (s) | Msamples/s | Mrays/s | rays/sample |");
-    println!("|---|---|---|---|---|---|---|");
-    println!(
-        "| {} | {}x{} | {} | {:.2} | {:.3} | {:.3} | {:.2} |",
-        scene.name,
-        args.width,
-        args.height,
-        args.spp,
-        secs,
-        mega_rate(pixels * args.spp as f64, secs),
-        mega_rate(stats.rays as f64, secs),
-        stats.rays as f64 / (pixels * args.spp as f64)
-    );
-    println!(
-        "per frame ({} submissions, {:.1} spp each): {}",
-        stats.submissions,
-        args.spp as f64 / stats.submissions.max(1) as f64,
-        frame_summary(&tracer.last_frame_report())
-    );
+    println!("| scene | backend | size | spp | time (s) | Msamples/s | Mrays/s | rays/sample |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let mut times = Vec::new();
+    let mut last_report = None;
+    for backend in backends {
+        let settings = PathTracerSettings {
+            backend,
+            width: args.width,
+            height: args.height,
+            ..Default::default()
+        };
+        let mut tracer = PathTracer::new(&ctx, scene_gpu.clone(), &scene.camera, settings)?;
+        tracer.render(2, |_| {})?;
+        let start = Instant::now();
+        let stats = tracer.render(args.spp, |_| {})?;
+        let secs = start.elapsed().as_secs_f64();
+        println!(
+            "| {} | {} | {}x{} | {} | {:.2} | {:.3} | {:.3} | {:.2} |",
+            scene.name,
+            backend.name(),
+            args.width,
+            args.height,
+            args.spp,
+            secs,
+            mega_rate(pixels * args.spp as f64, secs),
+            mega_rate(stats.rays as f64, secs),
+            stats.rays as f64 / (pixels * args.spp as f64)
+        );
+        times.push((backend, secs));
+        last_report = Some((stats, tracer.last_frame_report()));
+    }
+    if let [(a, ta), (b, tb)] = times[..] {
+        println!(
+            "{} / {} time ratio: {:.3} ({} is {:.2}x as fast)",
+            b.name(),
+            a.name(),
+            tb / ta,
+            b.name(),
+            ta / tb
+        );
+    }
+    if let Some((stats, report)) = last_report {
+        println!(
+            "per frame ({} submissions, {:.1} spp each): {}",
+            stats.submissions,
+            args.spp as f64 / stats.submissions.max(1) as f64,
+            frame_summary(&report)
+        );
+    }
     check_validation(&ctx)
 }

@@ -8,6 +8,12 @@ pub struct Shader {
     pub layout: shader_reflect::Layout,
 }
 
+impl std::fmt::Debug for Shader {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Shader({})", self.path)
+    }
+}
+
 include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 
 /// Host mirrors of the shaders' uniform and push-constant blocks, generated from reflection with

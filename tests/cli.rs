@@ -296,3 +296,49 @@ fn gltf_files_render_with_a_default_or_given_environment() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn both_backends_render_and_bench_compares_them() {
+    let Some(_gpu) = common::gpu("both_backends_render_and_bench_compares_them") else {
+        return;
+    };
+    let dir = temp_dir("backends");
+    let mut images = Vec::new();
+    for backend in ["query", "pipeline"] {
+        let exr = dir.join(format!("{backend}.exr"));
+        let out = vkrt(&[
+            "render",
+            "--backend",
+            backend,
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--spp",
+            "2",
+            "-o",
+            exr.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "--backend {backend}: {}",
+            stderr(&out)
+        );
+        images.push(vkrt::output::read_exr(&exr).expect("exr").2);
+    }
+    assert_eq!(
+        images[0], images[1],
+        "same seed, different backends, different pixels"
+    );
+    let out = vkrt(&["bench", "--width", "16", "--height", "16", "--spp", "2"]);
+    assert!(out.status.success(), "bench: {}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("| ray query |") && text.contains("| ray-tracing pipeline |"),
+        "{text}"
+    );
+    assert!(text.contains("time ratio"), "{text}");
+    let out = vkrt(&["info"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("--backend auto: ray query"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

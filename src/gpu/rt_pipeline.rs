@@ -78,6 +78,7 @@ impl SbtLayout {
 pub struct RayTracingPipeline {
     ctx: Arc<Context>,
     pub raw: vk::Pipeline,
+    pub name: String,
     pub layout: PipelineLayout,
     _sbt: Buffer,
     pub sbt_layout: SbtLayout,
@@ -215,6 +216,7 @@ impl RayTracingPipeline {
                 Ok(RayTracingPipeline {
                     ctx: ctx.clone(),
                     raw,
+                    name: name.to_string(),
                     layout: pipeline_layout,
                     _sbt: sbt,
                     sbt_layout,

@@ -21,7 +21,8 @@ use crate::gpu::descriptors::{write_named, BoundSet, Descriptor, DynamicDescript
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::frames::Frames;
 use crate::gpu::memory::{Buffer, Image};
-use crate::gpu::pipeline::ComputePipeline;
+use crate::gpu::pipeline::{ComputePipeline, PipelineLayout};
+use crate::gpu::rt_pipeline::RayTracingPipeline;
 use crate::gpu::uniforms::UniformBinding;
 use crate::gpu::Context;
 use ash::vk;
@@ -570,8 +571,43 @@ impl PassContext<'_> {
         statics: &[BoundSet],
         named: &[(&str, Bind)],
     ) -> GpuResult<()> {
-        let layout = &pipeline.layout;
-        let what = format!("pass '{}' ({})", self.name, pipeline.name);
+        self.bind(
+            vk::PipelineBindPoint::COMPUTE,
+            pipeline.raw,
+            &pipeline.layout,
+            &pipeline.name,
+            statics,
+            named,
+        )
+    }
+
+    /// `bind_compute` for a ray-tracing pipeline.
+    pub fn bind_ray_tracing(
+        &mut self,
+        pipeline: &RayTracingPipeline,
+        statics: &[BoundSet],
+        named: &[(&str, Bind)],
+    ) -> GpuResult<()> {
+        self.bind(
+            vk::PipelineBindPoint::RAY_TRACING_KHR,
+            pipeline.raw,
+            &pipeline.layout,
+            &pipeline.name,
+            statics,
+            named,
+        )
+    }
+
+    fn bind(
+        &mut self,
+        point: vk::PipelineBindPoint,
+        pipeline: vk::Pipeline,
+        layout: &PipelineLayout,
+        pipeline_name: &str,
+        statics: &[BoundSet],
+        named: &[(&str, Bind)],
+    ) -> GpuResult<()> {
+        let what = format!("pass '{}' ({pipeline_name})", self.name);
         let mut resolved: Vec<(u32, &str, Descriptor)> = Vec::with_capacity(named.len());
         for &(name, bind) in named {
             let (set, _, ty) = resolve(layout, &what, name)?;
@@ -579,7 +615,7 @@ impl PassContext<'_> {
         }
         let device = &self.ctx.device;
         // SAFETY: recording command buffer; the pipeline outlives the frame (owner's duty).
-        unsafe { device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw) };
+        unsafe { device.cmd_bind_pipeline(self.cmd, point, pipeline) };
         for (set, keys) in layout.sets.iter().enumerate() {
             let set = set as u32;
             let raw = if let Some(s) = statics.iter().find(|s| s.set == set) {
@@ -604,30 +640,33 @@ impl PassContext<'_> {
             };
             // SAFETY: the set was allocated with this pipeline layout's set layout.
             unsafe {
-                device.cmd_bind_descriptor_sets(
-                    self.cmd,
-                    vk::PipelineBindPoint::COMPUTE,
-                    layout.raw,
-                    set,
-                    &[raw],
-                    &[],
-                )
+                device.cmd_bind_descriptor_sets(self.cmd, point, layout.raw, set, &[raw], &[])
             };
         }
         Ok(())
     }
 
     pub fn push_constants<T: bytemuck::Pod>(&self, pipeline: &ComputePipeline, value: &T) {
+        self.push_constants_to(&pipeline.layout, value);
+    }
+
+    /// Push constants for whatever pipeline `layout` belongs to (compute or ray tracing).
+    pub fn push_constants_to<T: bytemuck::Pod>(&self, layout: &PipelineLayout, value: &T) {
         // SAFETY: the pipeline layout declares push constants of this size (reflected).
         unsafe {
             self.ctx.device.cmd_push_constants(
                 self.cmd,
-                pipeline.layout.raw,
-                pipeline.layout.push_stages,
+                layout.raw,
+                layout.push_stages,
                 0,
                 bytemuck::bytes_of(value),
             )
         };
+    }
+
+    /// Traces `width` x `height` rays through a pipeline bound by `bind_ray_tracing`.
+    pub fn trace_rays(&self, pipeline: &RayTracingPipeline, width: u32, height: u32) {
+        pipeline.cmd_trace(self.cmd, width, height);
     }
 
     pub fn dispatch(&self, x: u32, y: u32, z: u32) {

@@ -6,5 +6,5 @@ pub mod pathtracer;
 pub mod scene_gpu;
 pub mod textures;
 
-pub use pathtracer::{PathTracer, PathTracerSettings, RenderStats, Vndf};
+pub use pathtracer::{Backend, PathTracer, PathTracerSettings, RenderStats, Vndf};
 pub use scene_gpu::SceneGpu;

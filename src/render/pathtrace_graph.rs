@@ -18,6 +18,7 @@ use crate::gpu::descriptors::BoundSet;
 use crate::gpu::error::GpuResult;
 use crate::gpu::memory::color_range;
 use crate::gpu::pipeline::ComputePipeline;
+use crate::gpu::rt_pipeline::RayTracingPipeline;
 use crate::gpu::uniforms::{DynamicUniforms, UniformBinding};
 use crate::graph::{
     AccelId, Access, Bind, BufferId, FinalState, Graph, ImageDesc, ImageId, ImportedBuffer,
@@ -35,6 +36,8 @@ pub const TONEMAPPED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 pub struct FrameInputs {
     pub width: u32,
     pub height: u32,
+    /// Compute (ray query) or RayTracing (the pipeline backend): the trace passes' stages.
+    pub trace_kind: PassKind,
     /// One entry per trace dispatch.
     pub dispatches: Vec<PathTraceParams>,
     /// Clear the accumulation first (after a reset).
@@ -139,7 +142,7 @@ pub fn declare(input: &FrameInputs) -> FrameGraph {
             &format!("samples {k}"),
             ImageDesc::new_2d(w, h, ACCUMULATION_FORMAT),
         );
-        g.pass(&format!("trace {k}"), PassKind::Compute)
+        g.pass(&format!("trace {k}"), input.trace_kind)
             .accel(tlas, Access::AccelerationStructureRead)
             .buffer(scene, Access::StorageRead)
             .buffer(scene, Access::UniformRead)
@@ -179,9 +182,16 @@ pub fn declare(input: &FrameInputs) -> FrameGraph {
     }
 }
 
+/// The pipeline that traces: the same integrator either way.
+#[derive(Clone, Copy)]
+pub enum TracePipeline<'a> {
+    Query(&'a ComputePipeline),
+    Pipeline(&'a RayTracingPipeline),
+}
+
 /// What the passes record with.
 pub struct Recording<'a> {
-    pub trace: &'a ComputePipeline,
+    pub trace: TracePipeline<'a>,
     pub accumulate: &'a ComputePipeline,
     pub tonemap: &'a ComputePipeline,
     pub scene_set: BoundSet,
@@ -238,18 +248,24 @@ impl Recording<'_> {
                 };
             }
             Job::Trace { params, samples } => {
-                pc.bind_compute(
-                    self.trace,
-                    &[self.scene_set],
-                    &[
-                        ("camera", Bind::Uniform(self.camera)),
-                        ("samples", Bind::Image(samples)),
-                        ("stats", Bind::Buffer(ids.stats)),
-                    ],
-                )?;
-                pc.push_constants(self.trace, &params);
-                let (gx, gy) = self.trace.groups_for(w, h);
-                pc.dispatch(gx, gy, 1);
+                let named = [
+                    ("camera", Bind::Uniform(self.camera)),
+                    ("samples", Bind::Image(samples)),
+                    ("stats", Bind::Buffer(ids.stats)),
+                ];
+                match self.trace {
+                    TracePipeline::Query(p) => {
+                        pc.bind_compute(p, &[self.scene_set], &named)?;
+                        pc.push_constants(p, &params);
+                        let (gx, gy) = p.groups_for(w, h);
+                        pc.dispatch(gx, gy, 1);
+                    }
+                    TracePipeline::Pipeline(p) => {
+                        pc.bind_ray_tracing(p, &[self.scene_set], &named)?;
+                        pc.push_constants_to(&p.layout, &params);
+                        pc.trace_rays(p, w, h);
+                    }
+                }
             }
             Job::Accumulate { samples } => {
                 let post = self.uniforms.push(self.post)?;

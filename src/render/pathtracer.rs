@@ -6,16 +6,17 @@
 //! device to go idle.
 
 use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
-use super::pathtrace_graph::{self, FrameInputs, Job, Recording};
+use super::pathtrace_graph::{self, FrameInputs, Job, Recording, TracePipeline};
 use super::scene_gpu::SceneGpu;
 use crate::gpu::alloc::Versioned;
 use crate::gpu::descriptors::{Descriptor, DynamicDescriptors, StaticDescriptors};
 use crate::gpu::frames::{Frames, DEFAULT_FRAMES_IN_FLIGHT};
 use crate::gpu::memory::{Buffer, Image, Location};
 use crate::gpu::pipeline::ComputePipeline;
+use crate::gpu::rt_pipeline::RayTracingPipeline;
 use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms, UniformBinding};
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
-use crate::graph::{Executor, FrameReport, Imports, Plan, ResourceState, Sync};
+use crate::graph::{Executor, FrameReport, Imports, PassKind, Plan, ResourceState, Sync};
 use crate::scene::{Camera, Projection};
 use crate::shaders;
 use ash::vk;
@@ -41,6 +42,134 @@ pub struct PathTracerSettings {
     pub vndf: Vndf,
     /// Submissions the GPU may have queued while the CPU records the next.
     pub frames_in_flight: usize,
+    /// Ray queries in compute or the ray-tracing pipeline; both compute the same estimator.
+    pub backend: Backend,
+    /// Tests only: a different raygen shader for the pipeline backend (a planted bug).
+    #[doc(hidden)]
+    pub raygen_override: Option<&'static shaders::Shader>,
+}
+
+/// How rays are traced.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Backend {
+    /// Ray queries where the device has them, else the ray-tracing pipeline.
+    #[default]
+    Auto,
+    /// `VK_KHR_ray_query` from a compute shader.
+    Query,
+    /// `VK_KHR_ray_tracing_pipeline`: raygen, miss, closest-hit and any-hit shaders.
+    Pipeline,
+}
+
+impl Backend {
+    /// The backend `Auto` means on `ctx`, or an error if the device lacks the one asked for.
+    pub fn resolve(self, ctx: &Context) -> GpuResult<Backend> {
+        let query = ctx.caps.supports(RayTracingPath::RayQuery);
+        let pipeline = ctx.caps.supports(RayTracingPath::Pipeline) && ctx.rt_pipeline.is_some();
+        match self {
+            Backend::Auto if query => Ok(Backend::Query),
+            Backend::Auto if pipeline => Ok(Backend::Pipeline),
+            Backend::Query if query => Ok(Backend::Query),
+            Backend::Pipeline if pipeline => Ok(Backend::Pipeline),
+            wanted => Err(GpuError::Unsupported(format!(
+                "{} cannot trace with {} ({})",
+                ctx.report.name,
+                match wanted {
+                    Backend::Query => "ray queries (VK_KHR_ray_query)",
+                    Backend::Pipeline => "the ray-tracing pipeline (VK_KHR_ray_tracing_pipeline)",
+                    Backend::Auto => "either ray queries or the ray-tracing pipeline",
+                },
+                ctx.caps.describe()
+            ))),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Query => "ray query",
+            Backend::Pipeline => "ray-tracing pipeline",
+        }
+    }
+}
+
+/// The trace pass's pipeline, of either kind.
+enum Tracer {
+    Query(ComputePipeline),
+    Pipeline(RayTracingPipeline),
+}
+
+impl Tracer {
+    fn layout(&self) -> &crate::gpu::pipeline::PipelineLayout {
+        match self {
+            Tracer::Query(p) => &p.layout,
+            Tracer::Pipeline(p) => &p.layout,
+        }
+    }
+
+    fn new(
+        ctx: &Arc<Context>,
+        backend: Backend,
+        raygen: Option<&shaders::Shader>,
+    ) -> GpuResult<Tracer> {
+        match backend {
+            Backend::Pipeline => {
+                use crate::gpu::rt_pipeline::{RtGroup, RtStage};
+                let stage = |s: &'static shaders::Shader, stage| RtStage {
+                    stage,
+                    spirv: s.spirv,
+                    name: s.path,
+                };
+                let rgen = raygen.unwrap_or(&shaders::PATHTRACE_TRACE_RGEN);
+                let stages = [
+                    RtStage {
+                        stage: vk::ShaderStageFlags::RAYGEN_KHR,
+                        spirv: rgen.spirv,
+                        name: rgen.path,
+                    },
+                    stage(
+                        &shaders::PATHTRACE_TRACE_RMISS,
+                        vk::ShaderStageFlags::MISS_KHR,
+                    ),
+                    stage(
+                        &shaders::PATHTRACE_SHADOW_RMISS,
+                        vk::ShaderStageFlags::MISS_KHR,
+                    ),
+                    stage(
+                        &shaders::PATHTRACE_TRACE_RCHIT,
+                        vk::ShaderStageFlags::CLOSEST_HIT_KHR,
+                    ),
+                    stage(
+                        &shaders::PATHTRACE_TRACE_RAHIT,
+                        vk::ShaderStageFlags::ANY_HIT_KHR,
+                    ),
+                ];
+                // SBT order: raygen, miss (camera/bounce), miss (shadow), one triangle hit group.
+                let groups = [
+                    RtGroup::Raygen(0),
+                    RtGroup::Miss(1),
+                    RtGroup::Miss(2),
+                    RtGroup::TrianglesHit {
+                        closest: Some(3),
+                        any: Some(4),
+                    },
+                ];
+                Ok(Tracer::Pipeline(RayTracingPipeline::new(
+                    ctx,
+                    &stages,
+                    &groups,
+                    &shaders::PATHTRACE_TRACE_PIPELINE,
+                    "pathtrace/trace.rgen",
+                )?))
+            }
+            _ => {
+                let s = &shaders::PATHTRACE_TRACE_COMP;
+                Ok(Tracer::Query(ComputePipeline::new(
+                    ctx, s.spirv, &s.layout, s.path,
+                )?))
+            }
+        }
+    }
 }
 
 /// GGX visible-normal sampling: Heitz 2018 or Dupuy & Benyoub 2023 (spherical caps).
@@ -98,6 +227,8 @@ impl Default for PathTracerSettings {
             target_submission: Duration::from_millis(100),
             vndf: Vndf::default(),
             frames_in_flight: DEFAULT_FRAMES_IN_FLIGHT,
+            backend: Backend::Auto,
+            raygen_override: None,
         }
     }
 }
@@ -134,7 +265,8 @@ struct InFlight {
 
 pub struct PathTracer {
     scene: Arc<SceneGpu>,
-    trace: ComputePipeline,
+    trace: Tracer,
+    backend: Backend,
     accumulate: ComputePipeline,
     tonemap: ComputePipeline,
     scene_set: StaticDescriptors,
@@ -167,19 +299,18 @@ pub struct PathTracer {
 }
 
 impl PathTracer {
+    /// The backend this tracer traces with (never `Auto`).
+    pub fn backend(&self) -> Backend {
+        self.backend
+    }
+
     pub fn new(
         ctx: &Arc<Context>,
         scene: Arc<SceneGpu>,
         camera: &Camera,
         settings: PathTracerSettings,
     ) -> GpuResult<PathTracer> {
-        if !ctx.caps.supports(RayTracingPath::RayQuery) {
-            return Err(GpuError::Unsupported(format!(
-                "{} has no ray queries ({}); the path tracer needs VK_KHR_ray_query",
-                ctx.report.name,
-                ctx.caps.describe()
-            )));
-        }
+        let backend = settings.backend.resolve(ctx)?;
         let (w, h) = (settings.width, settings.height);
         if w == 0 || h == 0 || settings.samples_per_dispatch == 0 || settings.frames_in_flight == 0
         {
@@ -191,13 +322,13 @@ impl PathTracer {
         let pipeline = |shader: &shaders::Shader| {
             ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path)
         };
-        let trace = pipeline(&shaders::PATHTRACE_TRACE_COMP)?;
+        let trace = Tracer::new(ctx, backend, settings.raygen_override)?;
         let accumulate = pipeline(&shaders::POST_ACCUMULATE_COMP)?;
         let tonemap = pipeline(&shaders::POST_TONEMAP_COMP)?;
 
         // Set 0: the scene, a static group written once; its bindless textures are one group,
         // which must start at element 0 (materials index the array directly).
-        let mut scene_set = StaticDescriptors::new(ctx, &trace.layout, 0, "scene set")?;
+        let mut scene_set = StaticDescriptors::new(ctx, trace.layout(), 0, "scene set")?;
         let buffer = |b: &Buffer| Descriptor::StorageBuffer(b.descriptor());
         scene_set.write(&[
             (
@@ -286,6 +417,7 @@ impl PathTracer {
             uniforms: DynamicUniforms::new(ctx, 4096),
             executor: Executor::new(ctx),
             trace,
+            backend,
             accumulate,
             tonemap,
             scene_set,
@@ -451,6 +583,10 @@ impl PathTracer {
             added += n;
         }
         let frame_graph = pathtrace_graph::declare(&FrameInputs {
+            trace_kind: match self.trace {
+                Tracer::Query(_) => PassKind::Compute,
+                Tracer::Pipeline(_) => PassKind::RayTracing,
+            },
             width: self.settings.width,
             height: self.settings.height,
             dispatches: params,
@@ -519,7 +655,10 @@ impl PathTracer {
             .buffer(ids.linear, &slot.linear)
             .buffer(ids.png, &slot.png);
         let mut recording = Recording {
-            trace: &self.trace,
+            trace: match &self.trace {
+                Tracer::Query(p) => TracePipeline::Query(p),
+                Tracer::Pipeline(p) => TracePipeline::Pipeline(p),
+            },
             accumulate: &self.accumulate,
             tonemap: &self.tonemap,
             scene_set: self.scene_set.bind(start.frame),
