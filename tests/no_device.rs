@@ -22,7 +22,7 @@ fn render_without_a_device_explains_and_exits_3() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "stderr: {err}");
     assert!(
-        err.contains("no Vulkan device supports ray queries"),
+        err.contains("no Vulkan device supports hardware ray tracing"),
         "{err}"
     );
     assert!(!std::env::temp_dir().join("vkrt-no-device.exr").exists());

@@ -63,13 +63,19 @@ pub struct DeviceReport {
 }
 
 /// Lists every device and what it lacks: the message a user sees when nothing can trace rays.
-pub fn describe_unsuitable(reports: &[DeviceReport], wanted: RayTracingPath) -> String {
-    let what = match wanted {
-        RayTracingPath::RayQuery => {
+pub fn describe_unsuitable(
+    reports: &[DeviceReport],
+    wanted: impl Into<Option<RayTracingPath>>,
+) -> String {
+    let what = match wanted.into() {
+        Some(RayTracingPath::RayQuery) => {
             "ray queries (VK_KHR_acceleration_structure + VK_KHR_ray_query)"
         }
-        RayTracingPath::Pipeline => {
+        Some(RayTracingPath::Pipeline) => {
             "a ray-tracing pipeline (VK_KHR_acceleration_structure + VK_KHR_ray_tracing_pipeline)"
+        }
+        None => {
+            "hardware ray tracing (VK_KHR_acceleration_structure + VK_KHR_ray_query or VK_KHR_ray_tracing_pipeline)"
         }
     };
     let mut s = format!("no Vulkan device supports {what}.\n");
@@ -434,7 +440,7 @@ pub fn list_devices() -> GpuResult<Vec<DeviceReport>> {
 impl Context {
     pub fn new(options: &ContextOptions) -> GpuResult<Arc<Context>> {
         let entry = load_entry()?;
-        let want = options.require.unwrap_or(RayTracingPath::RayQuery);
+        let want = options.require;
         let (instance, debug_utils, validation_enabled, instance_api) =
             match create_instance(&entry, options.validation) {
                 Err(GpuError::NoDriver) => {
