@@ -143,8 +143,40 @@ struct RenderArgs {
     /// How rays are traced.
     #[arg(long, value_enum, default_value = "auto")]
     backend: BackendArg,
+    /// What to render: the path tracer, or ambient occlusion (R=G=B; --spp is the number of
+    /// accumulated frames of the still camera).
+    #[arg(long, value_enum, default_value = "pt")]
+    mode: ModeArg,
+    /// AO ray length in metres, or `inf` (a miss is unoccluded).
+    #[arg(long, value_name = "R|inf", default_value = "inf")]
+    ao_radius: String,
+    /// AO rays per pixel per frame.
+    #[arg(long, default_value_t = 1)]
+    ao_rays: u32,
     #[command(flatten)]
     device: DeviceArgs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ModeArg {
+    /// Path tracing.
+    Pt,
+    /// Ray-traced ambient occlusion.
+    Ao,
+}
+
+/// `--ao-radius`: a positive length or `inf`.
+fn parse_ao_radius(text: &str) -> anyhow::Result<Option<f32>> {
+    if text.eq_ignore_ascii_case("inf") {
+        return Ok(None);
+    }
+    match text.parse::<f32>() {
+        Ok(r) if r.is_infinite() && r > 0.0 => Ok(None),
+        Ok(r) if r.is_finite() && r > 0.0 => Ok(Some(r)),
+        _ => Err(usage(format!(
+            "--ao-radius {text}: must be a positive number or inf"
+        ))),
+    }
 }
 
 #[derive(Args)]
@@ -353,6 +385,77 @@ fn check_image(width: u32, height: u32, spp: u32) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `vkrt render --mode ao`: accumulates `--spp` frames of AO and writes R=G=B (PNG: the AO
+/// sRGB-encoded, no tonemapping).
+fn render_ao(
+    args: &RenderArgs,
+    ctx: &std::sync::Arc<vkrt::gpu::Context>,
+    scene: &vkrt::scene::Scene,
+    scene_gpu: std::sync::Arc<vkrt::render::SceneGpu>,
+    radius: Option<f32>,
+    outputs: &[(PathBuf, OutputFormat)],
+) -> anyhow::Result<()> {
+    use vkrt::render::ao::{AoRenderer, AoSettings};
+    let settings = AoSettings {
+        width: args.width,
+        height: args.height,
+        radius,
+        rays: args.ao_rays,
+        seed: args.seed,
+    };
+    let mut ao = AoRenderer::new(ctx, scene_gpu, &scene.camera, settings)?;
+    let start = Instant::now();
+    ao.render(args.spp, |_| {})?;
+    let rgba = ao.read_image()?;
+    let secs = start.elapsed().as_secs_f64();
+    let meta = ImageMeta {
+        spp: args.spp,
+        seed: args.seed,
+        scene: scene.name.clone(),
+        max_depth: 0,
+    };
+    for (path, format) in outputs {
+        match format {
+            OutputFormat::Exr => output::write_exr(path, args.width, args.height, &rgba, &meta)?,
+            OutputFormat::Png => {
+                let bytes: Vec<u8> = rgba
+                    .chunks_exact(4)
+                    .flat_map(|p| {
+                        let encode = |v: f32| {
+                            let v = v.clamp(0.0, 1.0);
+                            let s = if v <= 0.003_130_8 {
+                                12.92 * v
+                            } else {
+                                1.055 * v.powf(1.0 / 2.4) - 0.055
+                            };
+                            (s * 255.0 + 0.5) as u8
+                        };
+                        [encode(p[0]), encode(p[1]), encode(p[2]), 255]
+                    })
+                    .collect();
+                output::write_png_rgba8(path, args.width, args.height, &bytes)?
+            }
+        }
+    }
+    check_validation(ctx)?;
+    println!(
+        "vkrt: {} AO {}x{} {} frames x {} rays, radius {} in {:.2} s; wrote {}",
+        scene.name,
+        args.width,
+        args.height,
+        args.spp,
+        args.ao_rays,
+        radius.map_or("inf".to_string(), |r| format!("{r}")),
+        secs,
+        outputs
+            .iter()
+            .map(|(p, _)| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}
+
 fn render(args: RenderArgs) -> anyhow::Result<()> {
     check_image(args.width, args.height, args.spp)?;
     if args.samples_per_dispatch == 0 {
@@ -377,7 +480,16 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
     }
     let scene = load_scene(&args.scene, args.width as f32 / args.height as f32)?;
 
+    let ao_radius = parse_ao_radius(&args.ao_radius)?;
+    if args.ao_rays == 0 {
+        return Err(usage("--ao-rays must be at least 1"));
+    }
+
     let ctx = context(&args.device)?;
+    if args.mode == ModeArg::Ao {
+        let scene_gpu = upload(&ctx, &scene)?;
+        return render_ao(&args, &ctx, &scene, scene_gpu, ao_radius, &outputs);
+    }
     let backend = resolve_backend(&ctx, args.backend)?;
     let scene_gpu = upload(&ctx, &scene)?;
     let settings = PathTracerSettings {

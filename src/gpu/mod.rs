@@ -7,6 +7,7 @@ pub mod context;
 pub mod descriptors;
 pub mod error;
 pub mod frames;
+pub mod graphics_pipeline;
 pub mod memory;
 pub mod pipeline;
 pub mod rt_pipeline;

@@ -51,8 +51,12 @@ pub enum Access {
     StorageReadWrite,
     /// Colour attachment. Counts as read and write: the load op or blending may read it.
     ColorAttachment,
+    /// Colour attachment cleared by the load op: writes without reading what was there.
+    ColorAttachmentClear,
     /// Depth attachment with depth writes (the depth test reads it too).
     DepthAttachmentWrite,
+    /// Depth attachment cleared by the load op, then tested and written: defines the contents.
+    DepthAttachmentClear,
     /// Depth attachment with depth writes off (test only).
     DepthAttachmentRead,
     TransferSrc,
@@ -61,6 +65,8 @@ pub enum Access {
     UniformRead,
     /// Indirect draw or dispatch arguments.
     IndirectRead,
+    /// Vertex and index buffers read by a draw's input assembly.
+    VertexInput,
     /// A ray query or trace reading an acceleration structure.
     AccelerationStructureRead,
     /// An acceleration-structure build writing its destination.
@@ -134,7 +140,9 @@ impl Access {
             Access::StorageWrite
                 | Access::StorageReadWrite
                 | Access::ColorAttachment
+                | Access::ColorAttachmentClear
                 | Access::DepthAttachmentWrite
+                | Access::DepthAttachmentClear
                 | Access::TransferDst
                 | Access::AccelerationStructureBuild
         )
@@ -145,7 +153,11 @@ impl Access {
     pub fn reads(self) -> bool {
         !matches!(
             self,
-            Access::StorageWrite | Access::TransferDst | Access::AccelerationStructureBuild
+            Access::StorageWrite
+                | Access::ColorAttachmentClear
+                | Access::DepthAttachmentClear
+                | Access::TransferDst
+                | Access::AccelerationStructureBuild
         )
     }
 
@@ -154,14 +166,18 @@ impl Access {
         match self {
             Access::SampledRead
             | Access::ColorAttachment
+            | Access::ColorAttachmentClear
             | Access::DepthAttachmentWrite
+            | Access::DepthAttachmentClear
             | Access::DepthAttachmentRead => ty == Image,
             Access::StorageRead
             | Access::StorageWrite
             | Access::StorageReadWrite
             | Access::TransferSrc
             | Access::TransferDst => ty == Image || ty == Buffer,
-            Access::UniformRead | Access::IndirectRead | Access::HostRead => ty == Buffer,
+            Access::UniformRead | Access::IndirectRead | Access::VertexInput | Access::HostRead => {
+                ty == Buffer
+            }
             Access::AccelerationStructureRead | Access::AccelerationStructureBuild => {
                 ty == AccelerationStructure
             }
@@ -186,8 +202,11 @@ impl Access {
     pub fn allowed_in(self, kind: PassKind) -> bool {
         match self {
             Access::ColorAttachment
+            | Access::ColorAttachmentClear
             | Access::DepthAttachmentWrite
-            | Access::DepthAttachmentRead => kind == PassKind::Graphics,
+            | Access::DepthAttachmentClear
+            | Access::DepthAttachmentRead
+            | Access::VertexInput => kind == PassKind::Graphics,
             a if a.in_shader() => kind != PassKind::Transfer,
             _ => true,
         }
@@ -210,7 +229,10 @@ impl Access {
                 S::COLOR_ATTACHMENT_OUTPUT,
                 A::COLOR_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
             ),
-            Access::DepthAttachmentWrite => Sync::new(
+            Access::ColorAttachmentClear => {
+                Sync::new(S::COLOR_ATTACHMENT_OUTPUT, A::COLOR_ATTACHMENT_WRITE)
+            }
+            Access::DepthAttachmentWrite | Access::DepthAttachmentClear => Sync::new(
                 fragment_tests,
                 A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
             ),
@@ -221,6 +243,10 @@ impl Access {
             Access::TransferDst => Sync::new(S::ALL_TRANSFER, A::TRANSFER_WRITE),
             Access::UniformRead => Sync::new(shader, A::UNIFORM_READ),
             Access::IndirectRead => Sync::new(S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ),
+            Access::VertexInput => Sync::new(
+                S::VERTEX_ATTRIBUTE_INPUT | S::INDEX_INPUT,
+                A::VERTEX_ATTRIBUTE_READ | A::INDEX_READ,
+            ),
             Access::AccelerationStructureRead => {
                 Sync::new(shader, A::ACCELERATION_STRUCTURE_READ_KHR)
             }
@@ -245,8 +271,12 @@ impl Access {
             Access::StorageRead | Access::StorageWrite | Access::StorageReadWrite => {
                 vk::ImageLayout::GENERAL
             }
-            Access::ColorAttachment => vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            Access::DepthAttachmentWrite => vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+            Access::ColorAttachment | Access::ColorAttachmentClear => {
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+            }
+            Access::DepthAttachmentWrite | Access::DepthAttachmentClear => {
+                vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL
+            }
             Access::DepthAttachmentRead => vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
             Access::TransferSrc => vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             Access::TransferDst => vk::ImageLayout::TRANSFER_DST_OPTIMAL,
@@ -259,10 +289,10 @@ impl Access {
         match self {
             Access::SampledRead => U::SAMPLED,
             Access::StorageRead | Access::StorageWrite | Access::StorageReadWrite => U::STORAGE,
-            Access::ColorAttachment => U::COLOR_ATTACHMENT,
-            Access::DepthAttachmentWrite | Access::DepthAttachmentRead => {
-                U::DEPTH_STENCIL_ATTACHMENT
-            }
+            Access::ColorAttachment | Access::ColorAttachmentClear => U::COLOR_ATTACHMENT,
+            Access::DepthAttachmentWrite
+            | Access::DepthAttachmentClear
+            | Access::DepthAttachmentRead => U::DEPTH_STENCIL_ATTACHMENT,
             Access::TransferSrc => U::TRANSFER_SRC,
             Access::TransferDst => U::TRANSFER_DST,
             _ => U::empty(),
@@ -279,6 +309,7 @@ impl Access {
             Access::TransferDst => U::TRANSFER_DST,
             Access::UniformRead => U::UNIFORM_BUFFER,
             Access::IndirectRead => U::INDIRECT_BUFFER,
+            Access::VertexInput => U::VERTEX_BUFFER | U::INDEX_BUFFER,
             Access::AccelerationStructureBuildInput => {
                 U::ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_KHR | U::SHADER_DEVICE_ADDRESS
             }
@@ -293,10 +324,12 @@ impl Access {
             Access::StorageRead | Access::StorageWrite | Access::StorageReadWrite => {
                 Some(ViewKind::Storage)
             }
-            Access::ColorAttachment => Some(ViewKind::ColorAttachment),
-            Access::DepthAttachmentWrite | Access::DepthAttachmentRead => {
-                Some(ViewKind::DepthAttachment)
+            Access::ColorAttachment | Access::ColorAttachmentClear => {
+                Some(ViewKind::ColorAttachment)
             }
+            Access::DepthAttachmentWrite
+            | Access::DepthAttachmentClear
+            | Access::DepthAttachmentRead => Some(ViewKind::DepthAttachment),
             _ => None,
         }
     }

@@ -7,7 +7,7 @@
 //! next frame with the same plan; what is not taken for a few frames is destroyed after the
 //! GPU is done with it.
 
-use super::access::{Sync, ViewKind};
+use super::access::{Access, Sync, ViewKind};
 use super::memory::{full_range, requirement_or_estimate, GroupKey, VkGroup};
 use super::plan::Plan;
 use super::pool::TransientPool;
@@ -20,6 +20,7 @@ use crate::gpu::descriptors::bind::resolve;
 use crate::gpu::descriptors::{write_named, BoundSet, Descriptor, DynamicDescriptors};
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::frames::Frames;
+use crate::gpu::graphics_pipeline::GraphicsPipeline;
 use crate::gpu::memory::{Buffer, Image};
 use crate::gpu::pipeline::{ComputePipeline, PipelineLayout};
 use crate::gpu::rt_pipeline::RayTracingPipeline;
@@ -660,6 +661,165 @@ impl PassContext<'_> {
                 layout.push_stages,
                 0,
                 bytemuck::bytes_of(value),
+            )
+        };
+    }
+
+    /// `bind_compute` for a graphics pipeline (call inside `begin_rendering`).
+    pub fn bind_graphics(
+        &mut self,
+        pipeline: &GraphicsPipeline,
+        statics: &[BoundSet],
+        named: &[(&str, Bind)],
+    ) -> GpuResult<()> {
+        self.bind(
+            vk::PipelineBindPoint::GRAPHICS,
+            pipeline.raw,
+            &pipeline.layout,
+            &pipeline.name,
+            statics,
+            named,
+        )
+    }
+
+    /// Whether this pass declared `access` on `r`.
+    fn declares(&self, r: ResourceId, access: Access) -> bool {
+        self.plan.passes[self.pass.0 as usize]
+            .uses
+            .iter()
+            .any(|u| u.resource == r && u.accesses.contains(&access))
+    }
+
+    /// Begins dynamic rendering into this pass's declared attachments, over `extent`, with a
+    /// viewport and scissor covering it: `colors` and `depth` are cleared to the values given
+    /// where the pass declared `ColorAttachmentClear` / `DepthAttachmentClear`, and loaded
+    /// where it declared `ColorAttachment` / `DepthAttachmentWrite` / `DepthAttachmentRead`.
+    pub fn begin_rendering(
+        &self,
+        colors: &[(ImageId, [f32; 4])],
+        depth: Option<(ImageId, f32)>,
+        extent: vk::Extent2D,
+    ) -> GpuResult<()> {
+        let mut color_infos = Vec::with_capacity(colors.len());
+        for &(id, clear) in colors {
+            let layout = self.layout(id)?;
+            if layout != vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL {
+                return Err(GpuError::Invalid(format!(
+                    "pass '{}': '{}' is rendered to but the pass sees it in {layout:?}",
+                    self.name, self.plan.resources[id.0 .0 as usize].name
+                )));
+            }
+            color_infos.push(
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(self.view(id, ViewKind::ColorAttachment)?)
+                    .image_layout(layout)
+                    .load_op(if self.declares(id.0, Access::ColorAttachmentClear) {
+                        vk::AttachmentLoadOp::CLEAR
+                    } else {
+                        vk::AttachmentLoadOp::LOAD
+                    })
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue { float32: clear },
+                    }),
+            );
+        }
+        let depth_info = match depth {
+            Some((id, clear)) => {
+                let layout = self.layout(id)?;
+                let load = match layout {
+                    vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL
+                        if self.declares(id.0, Access::DepthAttachmentClear) =>
+                    {
+                        vk::AttachmentLoadOp::CLEAR
+                    }
+                    vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL
+                    | vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL => {
+                        vk::AttachmentLoadOp::LOAD
+                    }
+                    other => {
+                        return Err(GpuError::Invalid(format!(
+                            "pass '{}': depth '{}' is in {other:?}, not a depth attachment",
+                            self.name, self.plan.resources[id.0 .0 as usize].name
+                        )))
+                    }
+                };
+                Some(
+                    vk::RenderingAttachmentInfo::default()
+                        .image_view(self.view(id, ViewKind::DepthAttachment)?)
+                        .image_layout(layout)
+                        .load_op(load)
+                        .store_op(vk::AttachmentStoreOp::STORE)
+                        .clear_value(vk::ClearValue {
+                            depth_stencil: vk::ClearDepthStencilValue {
+                                depth: clear,
+                                stencil: 0,
+                            },
+                        }),
+                )
+            }
+            None => None,
+        };
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent,
+        };
+        let mut info = vk::RenderingInfo::default()
+            .render_area(area)
+            .layer_count(1)
+            .color_attachments(&color_infos);
+        if let Some(d) = depth_info.as_ref() {
+            info = info.depth_attachment(d);
+        }
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let device = &self.ctx.device;
+        // SAFETY: recording command buffer; the views belong to images the graph put in the
+        // attachment layouts above for this pass.
+        unsafe {
+            device.cmd_begin_rendering(self.cmd, &info);
+            device.cmd_set_viewport(self.cmd, 0, &[viewport]);
+            device.cmd_set_scissor(self.cmd, 0, &[area]);
+        }
+        Ok(())
+    }
+
+    pub fn end_rendering(&self) {
+        // SAFETY: paired with begin_rendering in the same pass.
+        unsafe { self.ctx.device.cmd_end_rendering(self.cmd) };
+    }
+
+    /// Binds `vertices` (binding 0) and 32-bit `indices`, both declared `Access::VertexInput`.
+    pub fn bind_vertex_index(&self, vertices: BufferId, indices: BufferId) -> GpuResult<()> {
+        let (v, i) = (self.buffer(vertices)?, self.buffer(indices)?);
+        // SAFETY: recording command buffer; buffers made with vertex/index usage.
+        unsafe {
+            self.ctx
+                .device
+                .cmd_bind_vertex_buffers(self.cmd, 0, &[v], &[0]);
+            self.ctx
+                .device
+                .cmd_bind_index_buffer(self.cmd, i, 0, vk::IndexType::UINT32);
+        }
+        Ok(())
+    }
+
+    pub fn draw_indexed(&self, index_count: u32, first_index: u32, vertex_offset: i32) {
+        // SAFETY: a graphics pipeline, its sets and vertex/index buffers are bound.
+        unsafe {
+            self.ctx.device.cmd_draw_indexed(
+                self.cmd,
+                index_count,
+                1,
+                first_index,
+                vertex_offset,
+                0,
             )
         };
     }

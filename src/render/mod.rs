@@ -1,5 +1,6 @@
 //! Techniques on top of gpu/: scene upload and the path tracer.
 
+pub mod ao;
 pub mod gpu_types;
 pub mod pathtrace_graph;
 pub mod pathtracer;

@@ -30,8 +30,19 @@ pub struct SceneGpu {
     pub tlas: AccelerationStructure,
     _blases: Vec<AccelerationStructure>,
     pub triangle_count: usize,
+    /// One indexed draw per (instance, primitive), for rasterization.
+    pub draws: Vec<Draw>,
     pub light_count: usize,
     pub light_power: f32,
+}
+
+/// A rasterized draw of one primitive of one instance: 32-bit indices local to the primitive.
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    pub world_from_object: glam::Mat4,
+    pub first_index: u32,
+    pub index_count: u32,
+    pub vertex_offset: u32,
 }
 
 /// Top three rows of a column-major matrix, row-major: the layout of `VkTransformMatrixKHR`.
@@ -228,7 +239,10 @@ impl SceneGpu {
         }
         let geometry_usage = vk::BufferUsageFlags::STORAGE_BUFFER
             | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
-            | vk::BufferUsageFlags::ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_KHR;
+            | vk::BufferUsageFlags::ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_KHR
+            // Rasterized too (the AO G-buffer).
+            | vk::BufferUsageFlags::VERTEX_BUFFER
+            | vk::BufferUsageFlags::INDEX_BUFFER;
         let vertex_buffer = upload_buffer(ctx, &vertices, geometry_usage, "scene vertices")?;
         let index_buffer = upload_buffer(ctx, &indices, geometry_usage, "scene indices")?;
 
@@ -261,6 +275,7 @@ impl SceneGpu {
 
         let mut tlas_instances = Vec::with_capacity(scene.instances.len());
         let mut geometry_rows = Vec::new();
+        let mut draws = Vec::new();
         for inst in &scene.instances {
             let mesh = &scene.meshes[inst.mesh as usize];
             let custom_index = geometry_rows.len() as u32;
@@ -274,6 +289,12 @@ impl SceneGpu {
                 mesh.primitives.iter().zip(&prim_ranges[inst.mesh as usize])
             {
                 let row = geometry_rows.len();
+                draws.push(Draw {
+                    world_from_object: inst.transform,
+                    first_index,
+                    index_count: prim.indices.len() as u32,
+                    vertex_offset,
+                });
                 geometry_rows.push(GpuGeometry {
                     first_index,
                     vertex_offset,
@@ -386,6 +407,7 @@ impl SceneGpu {
             tlas,
             _blases: blases,
             triangle_count: scene.triangle_count(),
+            draws,
             light_count,
             light_power: light_set.total_power,
         })
