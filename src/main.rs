@@ -148,7 +148,12 @@ struct RenderArgs {
     #[arg(long, value_enum, default_value = "pt")]
     mode: ModeArg,
     /// AO ray length in metres, or `inf` (a miss is unoccluded).
-    #[arg(long, value_name = "R|inf", default_value = "inf")]
+    #[arg(
+        long,
+        value_name = "R|inf",
+        default_value = "inf",
+        allow_negative_numbers = true
+    )]
     ao_radius: String,
     /// AO rays per pixel per frame.
     #[arg(long, default_value_t = 1)]

@@ -197,8 +197,7 @@ fn wall_closed_form_along_a_line_of_pixels() {
     bias /= checked as f64;
     println!(
         "wall: {checked} pixels, max |error| {max_err:.5}, max z {max_z:.2}, mean error {bias:.5} \
-         ({} rays a pixel)",
-        n
+         ({n} rays a pixel)"
     );
     assert!(checked >= 64, "only {checked} pixels checked");
     // Per pixel, 5 binomial standard errors (a Sidak bound over ~128 pixels at 0.01 is ~3.8).

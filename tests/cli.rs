@@ -136,6 +136,57 @@ fn bench_reports_per_frame_graph_counts() {
     );
 }
 
+/// `--mode ao` writes AO in [0, 1] with R = G = B, partly occluded on average in the Cornell box.
+#[test]
+fn render_mode_ao_writes_grey_ao() {
+    let Some(_gpu) = common::gpu("render_mode_ao_writes_grey_ao") else {
+        return;
+    };
+    let dir = temp_dir("render-ao");
+    let exr = dir.join("ao.exr");
+    let png = dir.join("ao.png");
+    let out = vkrt(&[
+        "render",
+        "cornell",
+        "--mode",
+        "ao",
+        "--ao-radius",
+        "0.5",
+        "--ao-rays",
+        "2",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--spp",
+        "8",
+        "-o",
+        exr.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "vkrt render --mode ao failed: {}",
+        stderr(&out)
+    );
+    let (w, h, rgba, attrs) = vkrt::output::read_exr(&exr).expect("read exr");
+    assert_eq!((w, h), (32, 32));
+    for p in rgba.chunks_exact(4) {
+        assert!(
+            (0.0..=1.0).contains(&p[0]) && p[0] == p[1] && p[1] == p[2],
+            "{p:?}"
+        );
+    }
+    assert_eq!(attrs.get("vkrt.spp").map(String::as_str), Some("8"));
+    // Walls meeting at corners occlude; nothing is fully dark or fully open on average.
+    let mean = rgba.chunks_exact(4).map(|p| p[0] as f64).sum::<f64>() / (w * h) as f64;
+    assert!((0.3..0.97).contains(&mean), "mean AO {mean}");
+    let img = image::open(&png).expect("decode png").to_rgba8();
+    assert_eq!(img.dimensions(), (32, 32));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn assert_usage_error(args: &[&str], needle: &str) {
     let out = vkrt(args);
     assert_eq!(
@@ -170,6 +221,10 @@ fn bad_arguments_exit_2_with_a_message() {
     assert_usage_error(&["render", "-o", under_file.to_str().unwrap()], "out.exr");
     assert_usage_error(&["render", "no-such-scene", "-o", ok], "no-such-scene");
     assert_usage_error(&["render", "--clamp", "-1", "-o", ok], "--clamp");
+    let ao = ["render", "--mode", "ao", "-o", ok];
+    assert_usage_error(&[&ao[..], &["--ao-radius", "-1"]].concat(), "--ao-radius");
+    assert_usage_error(&[&ao[..], &["--ao-radius", "far"]].concat(), "--ao-radius");
+    assert_usage_error(&[&ao[..], &["--ao-rays", "0"]].concat(), "--ao-rays");
     // Nothing was written by any of them.
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
