@@ -132,11 +132,23 @@ fn wall_closed_form_along_a_line_of_pixels() {
     let Some(gpu) = common::gpu("wall_closed_form_along_a_line_of_pixels") else {
         return;
     };
-    let h = 1.0f32;
-    // Floor, and a wall at z = 0 from y = 0 to h, 2000 m wide, facing +z.
+    wall_case(&gpu, 1.0, 1000.0);
+}
+
+/// A very tall wall: AO tends to 1/2 at its foot.
+#[test]
+fn very_tall_wall_gives_one_half_at_its_foot() {
+    let Some(gpu) = common::gpu("very_tall_wall_gives_one_half_at_its_foot") else {
+        return;
+    };
+    wall_case(&gpu, 1000.0, 1.0e5);
+}
+
+/// Floor and a wall at z = 0 from y = 0 to `h`, `2 half` wide, facing +z.
+fn wall_case(gpu: &common::GpuTest, h: f32, half: f32) {
     let wall = quad(
-        Vec3::new(-1000.0, 0.0, 0.0),
-        Vec3::new(2000.0, 0.0, 0.0),
+        Vec3::new(-half, 0.0, 0.0),
+        Vec3::new(2.0 * half, 0.0, 0.0),
         Vec3::new(0.0, h, 0.0),
     );
     // High above the floor in front of the wall, looking nearly straight down.
@@ -145,7 +157,7 @@ fn wall_closed_form_along_a_line_of_pixels() {
         Vec3::new(0.0, 0.0, 1.5),
         9f32.to_radians(),
     );
-    let s = scene("wall", vec![floor(1000.0), wall], camera.clone());
+    let s = scene("wall", vec![floor(half), wall], camera.clone());
     let (w, ht) = (16u32, 64u32);
     let (rays, frames) = (64u32, 64u32);
     let rgba = render_ao(
@@ -196,7 +208,7 @@ fn wall_closed_form_along_a_line_of_pixels() {
     }
     bias /= checked as f64;
     println!(
-        "wall: {checked} pixels, max |error| {max_err:.5}, max z {max_z:.2}, mean error {bias:.5} \
+        "wall of height {h}: {checked} pixels, max |error| {max_err:.5}, max z {max_z:.2}, mean error {bias:.5} \
          ({n} rays a pixel)"
     );
     assert!(checked >= 64, "only {checked} pixels checked");
