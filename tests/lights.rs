@@ -99,6 +99,17 @@ fn add_texture(scene: &mut Scene, w: u32, h: u32, pixels: Vec<u8>) -> TextureRef
     TextureRef::new(scene.textures.len() as u32 - 1)
 }
 
+/// UVs on the lit plane's light that put its x < 0 half on texel 0 and the other on texel 1 of
+/// a 2x1 texture.
+fn split_light_uvs(scene: &mut Scene) {
+    let light = &mut scene.meshes[1].primitives[0];
+    light.uv0 = light
+        .positions
+        .iter()
+        .map(|p| Vec2::new(if p.x < 0.0 { 0.0 } else { 1.0 }, 0.0))
+        .collect();
+}
+
 fn point(position: Vec3, intensity: f32) -> PunctualLight {
     PunctualLight {
         name: "point".into(),
@@ -392,12 +403,7 @@ fn emissive_textures_light_what_they_show() {
     let (half, height, radiance) = (0.3f32, 1.0f32, 6.0f32);
     let mut scene = builtin::lit_plane(half, height, radiance, ALBEDO, true);
     let tex = add_texture(&mut scene, 2, 1, vec![0, 0, 0, 255, 255, 255, 255, 255]);
-    let light_mesh = &mut scene.meshes[1].primitives[0];
-    light_mesh.uv0 = light_mesh
-        .positions
-        .iter()
-        .map(|p| Vec2::new(if p.x < 0.0 { 0.0 } else { 1.0 }, 0.0))
-        .collect();
+    split_light_uvs(&mut scene);
     scene.materials[1].emissive_texture = Some(tex);
     let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 8), 64);
     let e = builtin::square_light_irradiance(half, height, radiance) as f64;
@@ -479,12 +485,7 @@ fn cut_out_emitters_emit_only_where_covered() {
     let (half, height, radiance) = (0.3f32, 1.0f32, 6.0f32);
     let mut scene = builtin::lit_plane(half, height, radiance, ALBEDO, true);
     let tex = add_texture(&mut scene, 2, 1, vec![255, 255, 255, 0, 255, 255, 255, 255]);
-    let light_mesh = &mut scene.meshes[1].primitives[0];
-    light_mesh.uv0 = light_mesh
-        .positions
-        .iter()
-        .map(|p| Vec2::new(if p.x < 0.0 { 0.0 } else { 1.0 }, 0.0))
-        .collect();
+    split_light_uvs(&mut scene);
     scene.materials[1].base_color_texture = Some(tex);
     scene.materials[1].alpha_mode = AlphaMode::Mask { cutoff: 0.5 };
     let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 8), 64);

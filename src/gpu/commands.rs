@@ -15,42 +15,53 @@ pub struct Recorder {
     fence: vk::Fence,
 }
 
+/// A command pool with one primary command buffer and an unsignalled fence, all named after
+/// `name`. On failure nothing is left behind.
+pub fn command_pool_with_buffer(
+    ctx: &Context,
+    flags: vk::CommandPoolCreateFlags,
+    name: &str,
+) -> GpuResult<(vk::CommandPool, vk::CommandBuffer, vk::Fence)> {
+    let device = &ctx.device;
+    let pool_info = vk::CommandPoolCreateInfo::default()
+        .queue_family_index(ctx.queue_family)
+        .flags(flags);
+    // SAFETY: valid device.
+    let pool = unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
+    let info = vk::CommandBufferAllocateInfo::default()
+        .command_pool(pool)
+        .level(vk::CommandBufferLevel::PRIMARY)
+        .command_buffer_count(1);
+    // SAFETY: valid pool and device; on failure the pool (and its buffers) is destroyed.
+    let made = unsafe {
+        device
+            .allocate_command_buffers(&info)
+            .vk("vkAllocateCommandBuffers")
+            .and_then(|cmds| {
+                let fence = device
+                    .create_fence(&vk::FenceCreateInfo::default(), None)
+                    .vk("vkCreateFence")?;
+                Ok((cmds[0], fence))
+            })
+    };
+    let (cmd, fence) = match made {
+        Ok(v) => v,
+        Err(e) => {
+            // SAFETY: nothing from the pool was submitted.
+            unsafe { device.destroy_command_pool(pool, None) };
+            return Err(e);
+        }
+    };
+    ctx.set_name(pool, &format!("{name} pool"));
+    ctx.set_name(cmd, name);
+    ctx.set_name(fence, &format!("{name} fence"));
+    Ok((pool, cmd, fence))
+}
+
 impl Recorder {
     pub fn new(ctx: &Arc<Context>, name: &str) -> GpuResult<Recorder> {
-        let device = &ctx.device;
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(ctx.queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: valid device.
-        let pool =
-            unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
-        let info = vk::CommandBufferAllocateInfo::default()
-            .command_pool(pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: valid pool and device; on failure the pool (and its buffers) is destroyed.
-        let made = unsafe {
-            device
-                .allocate_command_buffers(&info)
-                .vk("vkAllocateCommandBuffers")
-                .and_then(|cmds| {
-                    let fence = device
-                        .create_fence(&vk::FenceCreateInfo::default(), None)
-                        .vk("vkCreateFence")?;
-                    Ok((cmds[0], fence))
-                })
-        };
-        let (cmd, fence) = match made {
-            Ok(v) => v,
-            Err(e) => {
-                // SAFETY: nothing from the pool was submitted.
-                unsafe { device.destroy_command_pool(pool, None) };
-                return Err(e);
-            }
-        };
-        ctx.set_name(pool, &format!("{name} pool"));
-        ctx.set_name(cmd, name);
-        ctx.set_name(fence, &format!("{name} fence"));
+        let (pool, cmd, fence) =
+            command_pool_with_buffer(ctx, vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER, name)?;
         Ok(Recorder {
             ctx: ctx.clone(),
             pool,

@@ -60,40 +60,11 @@ impl Frames {
     }
 
     fn make_slot(&self, name: &str) -> GpuResult<Slot> {
-        let device = &self.ctx.device;
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(self.ctx.queue_family)
-            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
-        // SAFETY: valid device.
-        let pool =
-            unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
-        let info = vk::CommandBufferAllocateInfo::default()
-            .command_pool(pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: valid pool; on failure the pool (with its buffers) is destroyed.
-        let made = unsafe {
-            device
-                .allocate_command_buffers(&info)
-                .vk("vkAllocateCommandBuffers")
-                .and_then(|cmds| {
-                    let fence = device
-                        .create_fence(&vk::FenceCreateInfo::default(), None)
-                        .vk("vkCreateFence")?;
-                    Ok((cmds[0], fence))
-                })
-        };
-        let (cmd, fence) = match made {
-            Ok(v) => v,
-            Err(e) => {
-                // SAFETY: nothing from the pool was submitted.
-                unsafe { device.destroy_command_pool(pool, None) };
-                return Err(e);
-            }
-        };
-        self.ctx.set_name(pool, &format!("{name} pool"));
-        self.ctx.set_name(cmd, name);
-        self.ctx.set_name(fence, &format!("{name} fence"));
+        let (pool, cmd, fence) = super::commands::command_pool_with_buffer(
+            &self.ctx,
+            vk::CommandPoolCreateFlags::TRANSIENT,
+            name,
+        )?;
         Ok(Slot {
             pool,
             cmd,

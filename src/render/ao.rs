@@ -15,13 +15,13 @@ use super::gpu_types::CameraConstants;
 use super::pathtracer::camera_constants;
 use super::scene_gpu::SceneGpu;
 use crate::gpu::alloc::Versioned;
-use crate::gpu::descriptors::{Descriptor, DynamicDescriptors, StaticDescriptors};
+use crate::gpu::descriptors::{DynamicDescriptors, StaticDescriptors};
 use crate::gpu::frames::{Frames, DEFAULT_FRAMES_IN_FLIGHT};
 use crate::gpu::graphics_pipeline::{GraphicsDesc, GraphicsPipeline, VertexAttribute};
 use crate::gpu::memory::{color_range, Buffer, Image, Location};
 use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::sampler::{Sampler, SamplerDesc};
-use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms, UniformBinding};
+use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms};
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
 use crate::graph::{
     AccelId, Access, Bind, BufferId, Executor, FinalState, Graph, ImageDesc, ImageId,
@@ -182,32 +182,7 @@ impl AoRenderer {
         let trace = ComputePipeline::new(ctx, t.spirv, &t.layout, t.path)?;
 
         let mut scene_set = StaticDescriptors::new(ctx, &trace.layout, 0, "ao scene set")?;
-        let buffer = |b: &Buffer| Descriptor::StorageBuffer(b.descriptor());
-        let all = [
-            (
-                "frame",
-                Descriptor::Uniform(UniformBinding {
-                    buffer: scene.frame.raw,
-                    offset: 0,
-                    range: vk::WHOLE_SIZE,
-                }),
-            ),
-            ("tlas", Descriptor::Accel(scene.tlas.raw)),
-            ("Vertices", buffer(&scene.vertices)),
-            ("Indices", buffer(&scene.indices)),
-            ("Geometries", buffer(&scene.geometries)),
-            ("Materials", buffer(&scene.materials)),
-            ("Lights", buffer(&scene.lights)),
-            (
-                "environment_map",
-                Descriptor::Sampled(
-                    scene.environment_map.view,
-                    scene.environment_sampler.raw,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                ),
-            ),
-            ("EnvDistribution", buffer(&scene.environment_distribution)),
-        ];
+        let all = scene.set0_descriptors();
         // The shader uses the TLAS and the frame constants; the optimizer drops the rest of
         // scene.glsl's bindings, but write whatever the layout kept.
         let present: Vec<_> = all

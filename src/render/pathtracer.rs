@@ -9,12 +9,12 @@ use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostPar
 use super::pathtrace_graph::{self, FrameInputs, Job, Recording, TracePipeline};
 use super::scene_gpu::SceneGpu;
 use crate::gpu::alloc::Versioned;
-use crate::gpu::descriptors::{Descriptor, DynamicDescriptors, StaticDescriptors};
+use crate::gpu::descriptors::{DynamicDescriptors, StaticDescriptors};
 use crate::gpu::frames::{Frames, DEFAULT_FRAMES_IN_FLIGHT};
 use crate::gpu::memory::{Buffer, Image, Location};
 use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::rt_pipeline::RayTracingPipeline;
-use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms, UniformBinding};
+use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms};
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
 use crate::graph::{Executor, FrameReport, Imports, PassKind, Plan, ResourceState, Sync};
 use crate::scene::{Camera, Projection};
@@ -329,32 +329,7 @@ impl PathTracer {
         // Set 0: the scene, a static group written once; its bindless textures are one group,
         // which must start at element 0 (materials index the array directly).
         let mut scene_set = StaticDescriptors::new(ctx, trace.layout(), 0, "scene set")?;
-        let buffer = |b: &Buffer| Descriptor::StorageBuffer(b.descriptor());
-        scene_set.write(&[
-            (
-                "frame",
-                Descriptor::Uniform(UniformBinding {
-                    buffer: scene.frame.raw,
-                    offset: 0,
-                    range: vk::WHOLE_SIZE,
-                }),
-            ),
-            ("tlas", Descriptor::Accel(scene.tlas.raw)),
-            ("Vertices", buffer(&scene.vertices)),
-            ("Indices", buffer(&scene.indices)),
-            ("Geometries", buffer(&scene.geometries)),
-            ("Materials", buffer(&scene.materials)),
-            ("Lights", buffer(&scene.lights)),
-            (
-                "environment_map",
-                Descriptor::Sampled(
-                    scene.environment_map.view,
-                    scene.environment_sampler.raw,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                ),
-            ),
-            ("EnvDistribution", buffer(&scene.environment_distribution)),
-        ])?;
+        scene_set.write(&scene.set0_descriptors())?;
         if !scene.textures.descriptors.is_empty() {
             let group = scene_set.push_group(&scene.textures.descriptors, None)?;
             if scene_set.range(group).map(|r| r.start) != Some(0) {

@@ -8,8 +8,10 @@ use super::gpu_types::{
 };
 use super::textures::TextureSet;
 use crate::gpu::accel::{self, AccelerationStructure, TriangleGeometry};
+use crate::gpu::descriptors::Descriptor;
 use crate::gpu::memory::{upload_buffer, upload_image, Buffer, Image, Location};
 use crate::gpu::sampler::{Sampler, SamplerDesc};
+use crate::gpu::uniforms::UniformBinding;
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::scene::lights::{LightKind, LightSet};
 use crate::scene::{AlphaMode, Environment, Material, PunctualKind, Scene, TextureRef};
@@ -202,6 +204,37 @@ fn upload_environment(ctx: &Arc<Context>, scene: &Scene) -> GpuResult<(Image, Bu
 }
 
 impl SceneGpu {
+    /// Set 0's scene bindings by their names in lib/scene.glsl (all but the bindless
+    /// `textures`, which go in as a descriptor group), for every technique that traces the scene.
+    pub fn set0_descriptors(&self) -> Vec<(&'static str, Descriptor)> {
+        let buffer = |b: &Buffer| Descriptor::StorageBuffer(b.descriptor());
+        vec![
+            (
+                "frame",
+                Descriptor::Uniform(UniformBinding {
+                    buffer: self.frame.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }),
+            ),
+            ("tlas", Descriptor::Accel(self.tlas.raw)),
+            ("Vertices", buffer(&self.vertices)),
+            ("Indices", buffer(&self.indices)),
+            ("Geometries", buffer(&self.geometries)),
+            ("Materials", buffer(&self.materials)),
+            ("Lights", buffer(&self.lights)),
+            (
+                "environment_map",
+                Descriptor::Sampled(
+                    self.environment_map.view,
+                    self.environment_sampler.raw,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                ),
+            ),
+            ("EnvDistribution", buffer(&self.environment_distribution)),
+        ]
+    }
+
     pub fn upload(ctx: &Arc<Context>, scene: &Scene) -> GpuResult<SceneGpu> {
         scene
             .validate()
