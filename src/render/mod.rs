@@ -1,6 +1,7 @@
 //! Techniques on top of gpu/: scene upload and the path tracer.
 
 pub mod ao;
+pub mod blue_noise;
 pub mod gpu_types;
 pub mod pathtrace_graph;
 pub mod pathtracer;
