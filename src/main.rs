@@ -155,11 +155,42 @@ struct RenderArgs {
         allow_negative_numbers = true
     )]
     ao_radius: String,
-    /// AO rays per pixel per frame.
+    /// AO rays per traced pixel per frame.
     #[arg(long, default_value_t = 1)]
     ao_rays: u32,
+    /// Trace and filter AO at half resolution (each axis), then upsample to the image.
+    #[arg(long)]
+    ao_half_res: bool,
+    /// Trace one AO pixel of each 2x2 block per frame, rotating (a quarter of the rays).
+    #[arg(long)]
+    ao_interleave: bool,
+    /// AO reuse after the rays: `off` (the unbiased running mean of a still camera),
+    /// `temporal` (reprojected history) or `full` (temporal, 5x5 spatial reuse, A-Trous).
+    #[arg(long, value_enum, default_value = "off")]
+    ao_filter: AoFilterArg,
+    /// White-noise AO ray directions instead of blue noise (to compare).
+    #[arg(long)]
+    ao_white_noise: bool,
     #[command(flatten)]
     device: DeviceArgs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum AoFilterArg {
+    Off,
+    Temporal,
+    Full,
+}
+
+impl From<AoFilterArg> for vkrt::render::ao::AoFilter {
+    fn from(f: AoFilterArg) -> Self {
+        use vkrt::render::ao::AoFilter;
+        match f {
+            AoFilterArg::Off => AoFilter::Off,
+            AoFilterArg::Temporal => AoFilter::Temporal,
+            AoFilterArg::Full => AoFilter::Full,
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -197,9 +228,16 @@ struct BenchArgs {
     width: u32,
     #[arg(long, default_value_t = 256)]
     height: u32,
-    /// Measured samples per pixel (after 2 warm-up samples).
+    /// Measured samples per pixel (after 2 warm-up samples); with `--mode ao`, measured frames.
     #[arg(long, default_value_t = 64)]
     spp: u32,
+    /// What to time: the path tracer's backends, or the AO pipeline's frame time at full
+    /// resolution, half resolution, interleaved, and both (with the ratio to full resolution).
+    #[arg(long, value_enum, default_value = "pt")]
+    mode: ModeArg,
+    /// The AO filter to time with `--mode ao`.
+    #[arg(long, value_enum, default_value = "full")]
+    ao_filter: AoFilterArg,
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -285,7 +323,8 @@ fn parse_env(value: &str, rotate_deg: f32) -> anyhow::Result<Environment> {
     Ok(Environment::Map(map))
 }
 
-fn load_scene(args: &SceneArgs, aspect: f32) -> anyhow::Result<Scene> {
+/// `lit`: the render uses the scene's lights (AO does not: no default environment, no warning).
+fn load_scene(args: &SceneArgs, aspect: f32, lit: bool) -> anyhow::Result<Scene> {
     if !args.env_rotate.is_finite() {
         return Err(usage("--env-rotate must be a finite number of degrees"));
     }
@@ -322,7 +361,8 @@ fn load_scene(args: &SceneArgs, aspect: f32) -> anyhow::Result<Scene> {
     }
     // glTF describes no sky, and an emissive decal (a helmet's visor) is not meant to light a
     // model: like every glTF viewer, give a file without punctual lights an environment.
-    if scene.has_no_light() || (from_file && scene.lights.is_empty() && args.env.is_none()) {
+    if lit && (scene.has_no_light() || (from_file && scene.lights.is_empty() && args.env.is_none()))
+    {
         log::warn!(
             "scene '{}' has no {}: lighting it with a uniform environment of radiance 1 (--env 0 for none)",
             scene.name,
@@ -407,12 +447,21 @@ fn render_ao(
         radius,
         rays: args.ao_rays,
         seed: args.seed,
+        half_res: args.ao_half_res,
+        interleave: args.ao_interleave,
+        filter: args.ao_filter.into(),
+        blue_noise: !args.ao_white_noise,
+        ..AoSettings::default()
     };
     let mut ao = AoRenderer::new(ctx, scene_gpu, &scene.camera, settings)?;
     let start = Instant::now();
     ao.render(args.spp, |_| {})?;
     let rgba = ao.read_image()?;
     let secs = start.elapsed().as_secs_f64();
+    if let Some(path) = &args.dump_graph {
+        let dot = ao.graph_dot().context("no frame was rendered")?;
+        std::fs::write(path, dot).with_context(|| format!("writing {}", path.display()))?;
+    }
     let meta = ImageMeta {
         spp: args.spp,
         seed: args.seed,
@@ -444,13 +493,24 @@ fn render_ao(
     }
     check_validation(ctx)?;
     println!(
-        "vkrt: {} AO {}x{} {} frames x {} rays, radius {} in {:.2} s; wrote {}",
+        "vkrt: {} AO {}x{} {} frames x {} rays, radius {}, filter {}{}{} in {:.2} s; wrote {}",
         scene.name,
         args.width,
         args.height,
         args.spp,
         args.ao_rays,
         radius.map_or("inf".to_string(), |r| format!("{r}")),
+        vkrt::render::ao::AoFilter::from(args.ao_filter),
+        if args.ao_half_res {
+            ", half resolution"
+        } else {
+            ""
+        },
+        if args.ao_interleave {
+            ", interleaved"
+        } else {
+            ""
+        },
         secs,
         outputs
             .iter()
@@ -483,7 +543,11 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
     if let Some(dot) = &args.dump_graph {
         check_dump_path(dot)?;
     }
-    let scene = load_scene(&args.scene, args.width as f32 / args.height as f32)?;
+    let scene = load_scene(
+        &args.scene,
+        args.width as f32 / args.height as f32,
+        args.mode == ModeArg::Pt,
+    )?;
 
     let ao_radius = parse_ao_radius(&args.ao_radius)?;
     if args.ao_rays == 0 {
@@ -605,6 +669,62 @@ fn check_dump_path(path: &Path) -> anyhow::Result<()> {
 }
 
 /// One executed frame in words: passes, levels, barriers, transient memory.
+/// `vkrt bench --mode ao`: the real-time AO frame (G-buffer, rays, filters, resolve; no
+/// readback) timed over `--spp` frames after 4 warm-up frames, in four tracing configurations.
+fn bench_ao(
+    args: &BenchArgs,
+    ctx: &std::sync::Arc<vkrt::gpu::Context>,
+    scene: &vkrt::scene::Scene,
+) -> anyhow::Result<()> {
+    use vkrt::render::ao::{AoRenderer, AoSettings};
+    let scene_gpu = upload(ctx, scene)?;
+    let filter: vkrt::render::ao::AoFilter = args.ao_filter.into();
+    println!("device: {} ({})", ctx.report.name, ctx.report.driver);
+    println!(
+        "| scene | size | filter | tracing | rays/frame | frames | ms/frame | Mrays/s | vs full res |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut full_ms = None;
+    for (half_res, interleave) in [(false, false), (true, false), (false, true), (true, true)] {
+        let settings = AoSettings {
+            width: args.width,
+            height: args.height,
+            filter,
+            half_res,
+            interleave,
+            ..AoSettings::default()
+        };
+        let (aw, ah) = settings.ao_size();
+        let rays = aw as f64 * ah as f64 / if interleave { 4.0 } else { 1.0 };
+        let mut ao = AoRenderer::new(ctx, scene_gpu.clone(), &scene.camera, settings)?;
+        ao.render(4, |_| {})?;
+        let start = Instant::now();
+        ao.render(args.spp, |_| {})?;
+        let secs = start.elapsed().as_secs_f64();
+        let ms = secs * 1e3 / args.spp as f64;
+        let base = *full_ms.get_or_insert(ms);
+        println!(
+            "| {} | {}x{} | {} | {} | {:.0} | {} | {:.1} | {:.3} | {:.3} |",
+            scene.name,
+            args.width,
+            args.height,
+            filter,
+            match (half_res, interleave) {
+                (false, false) => "full resolution",
+                (true, false) => "half resolution",
+                (false, true) => "interleaved",
+                (true, true) => "half resolution + interleaved",
+            },
+            rays,
+            args.spp,
+            ms,
+            mega_rate(rays * args.spp as f64, secs),
+            ms / base
+        );
+    }
+    check_validation(ctx)
+}
+
 fn frame_summary(r: &vkrt::graph::FrameReport) -> String {
     let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
     format!(
@@ -697,8 +817,15 @@ fn info() -> anyhow::Result<()> {
 
 fn bench(args: BenchArgs) -> anyhow::Result<()> {
     check_image(args.width, args.height, args.spp)?;
-    let scene = load_scene(&args.scene, args.width as f32 / args.height as f32)?;
+    let scene = load_scene(
+        &args.scene,
+        args.width as f32 / args.height as f32,
+        args.mode == ModeArg::Pt,
+    )?;
     let ctx = context(&args.device)?;
+    if args.mode == ModeArg::Ao {
+        return bench_ao(&args, &ctx, &scene);
+    }
     let backends = match args.backend {
         Some(b) => vec![resolve_backend(&ctx, b)?],
         None => [Backend::Query, Backend::Pipeline]

@@ -1,14 +1,21 @@
-//! Ray-traced AO on lavapipe: the rasterized G-buffer, depth reconstruction and AO rays.
-//! - An unoccluded plane has AO exactly 1 in every pixel.
+//! Ray-traced AO on lavapipe (validation with sync validation on: any message fails a test).
+//! - An unoccluded plane has AO exactly 1 in every pixel, at every combination of filter, half
+//!   resolution and interleaving.
 //! - Closed form: with unlimited radius, a floor point at distance x from the foot of a very wide
 //!   wall of height h has AO = 1/2 + x / (2 sqrt(x^2 + h^2)); checked along a line of pixels of
-//!   the converged, unfiltered AO (the box filter over each pixel computed on the CPU).
+//!   the converged, unfiltered AO (the box filter over each pixel computed on the CPU), and 1/2
+//!   at the foot of a very tall wall.
+//! - Convergence: filters off, N frames against a high-sample reference within noise.
+//! - Blue noise lowers the error of block means against white noise.
+//! - Interleaved and half-resolution output has no holes after the first frame.
+//! - Motion: a filtered orbit stays close to a reference and flickers far less than no reuse.
+//!   History images (depth, normal, AO history) are carried across every one of these frames.
 
 mod common;
 
 use glam::{Mat4, Vec3, Vec4Swizzles};
 use std::sync::Arc;
-use vkrt::render::ao::{AoRenderer, AoSettings};
+use vkrt::render::ao::{AoFilter, AoImage, AoRenderer, AoSettings};
 use vkrt::render::SceneGpu;
 use vkrt::scene::{Camera, Instance, Material, Mesh, Primitive, Projection, Scene};
 
@@ -69,36 +76,68 @@ fn render_ao(
     ao.read_image().expect("readback")
 }
 
+/// Every combination of filter, half resolution and interleaving.
+fn stage_combinations() -> Vec<(AoFilter, bool, bool)> {
+    let mut all = Vec::new();
+    for filter in [AoFilter::Off, AoFilter::Temporal, AoFilter::Full] {
+        for half_res in [false, true] {
+            for interleave in [false, true] {
+                all.push((filter, half_res, interleave));
+            }
+        }
+    }
+    all
+}
+
 #[test]
 fn unoccluded_plane_is_one_everywhere() {
     let Some(gpu) = common::gpu("unoccluded_plane_is_one_everywhere") else {
         return;
     };
     // Looking down at a plane at an angle, so depth varies across the image; with a bounded
-    // and an unlimited radius.
+    // and an unlimited radius, through every stage combination (4 frames: every interleaved
+    // pixel traced once).
     let camera = Camera::look_at(Vec3::new(0.0, 2.0, 3.0), Vec3::ZERO, 40f32.to_radians());
     let s = scene("plane", vec![floor(1000.0)], camera);
-    for radius in [None, Some(0.5)] {
-        let settings = AoSettings {
-            width: 48,
-            height: 32,
-            radius,
-            rays: 4,
-            seed: 3,
-        };
-        let rgba = render_ao(&gpu.ctx, &s, settings, 4);
-        let wrong: Vec<(usize, f32)> = rgba
-            .chunks_exact(4)
-            .enumerate()
-            .filter(|(_, p)| p[0] != 1.0 || p[1] != 1.0 || p[2] != 1.0)
-            .map(|(i, p)| (i, p[0]))
-            .collect();
-        assert!(
-            wrong.is_empty(),
-            "radius {radius:?}: {} pixels are not 1: {:?}",
-            wrong.len(),
-            &wrong[..wrong.len().min(8)]
-        );
+    let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &s).expect("upload"));
+    for (filter, half_res, interleave) in stage_combinations() {
+        for radius in [None, Some(0.5)] {
+            let settings = AoSettings {
+                width: 48,
+                height: 32,
+                radius,
+                rays: 2,
+                seed: 3,
+                filter,
+                half_res,
+                interleave,
+                ..Default::default()
+            };
+            let mut ao = AoRenderer::new(&gpu.ctx, scene_gpu.clone(), &s.camera, settings)
+                .expect("ao renderer");
+            ao.render(4, |_| {}).expect("render");
+            let image = ao.read_ao().expect("readback");
+            let wrong: Vec<(usize, f32)> = image
+                .ao
+                .iter()
+                .enumerate()
+                .filter(|(_, &a)| a != 1.0)
+                .map(|(i, &a)| (i, a))
+                .collect();
+            let holes = (0..image.ao.len())
+                .filter(|&i| image.background[i] || image.support[i] <= 0.0)
+                .count();
+            let what = format!(
+                "filter {filter}, half res {half_res}, interleave {interleave}, radius {radius:?}"
+            );
+            assert!(
+                wrong.is_empty(),
+                "{what}: {} pixels are not 1: {:?}",
+                wrong.len(),
+                &wrong[..wrong.len().min(8)]
+            );
+            assert_eq!(holes, 0, "{what}: background or pixels with no sample");
+        }
     }
 }
 
@@ -169,6 +208,7 @@ fn wall_case(gpu: &common::GpuTest, h: f32, half: f32) {
             radius: None,
             rays,
             seed: 11,
+            ..Default::default()
         },
         frames,
     );
@@ -220,4 +260,388 @@ fn wall_case(gpu: &common::GpuTest, h: f32, half: f32) {
         bias.abs() < 4.0 * sigma_mean,
         "mean error {bias:.5} vs sigma {sigma_mean:.5}"
     );
+}
+
+/// One AO render of `scene` from its camera: the image after `frames` frames.
+fn ao_image(
+    ctx: &Arc<vkrt::gpu::Context>,
+    scene_gpu: &Arc<SceneGpu>,
+    camera: &Camera,
+    settings: AoSettings,
+    frames: u32,
+) -> AoImage {
+    let mut ao = AoRenderer::new(ctx, scene_gpu.clone(), camera, settings).expect("ao renderer");
+    ao.render(frames, |_| {}).expect("render");
+    ao.read_ao().expect("readback")
+}
+
+fn cornell(size: u32) -> (Scene, AoSettings) {
+    let s = vkrt::scene::builtin::cornell_box();
+    let settings = AoSettings {
+        width: size,
+        height: size,
+        ..Default::default()
+    };
+    (s, settings)
+}
+
+/// Convergence: with filters off, the AO after N frames of one ray matches a high-sample
+/// reference of the same view within noise, pixel by pixel (the z-score of each pixel against
+/// the Bernoulli standard error of both renders), and without bias over the image. Run at full
+/// resolution and at half resolution with interleaving (the reference then has the same AO
+/// pixels: its own settings, many rays).
+#[test]
+fn filters_off_converge_to_a_high_sample_reference() {
+    let Some(gpu) = common::gpu("filters_off_converge_to_a_high_sample_reference") else {
+        return;
+    };
+    let (s, base) = cornell(40);
+    let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &s).expect("upload"));
+    for (half_res, interleave) in [(false, false), (true, true)] {
+        let settings = AoSettings {
+            half_res,
+            interleave,
+            seed: 5,
+            ..base.clone()
+        };
+        // 32 samples a pixel in both cases (interleaving traces a pixel every fourth frame).
+        let frames = if interleave { 128 } else { 32 };
+        let n = 32.0;
+        let got = ao_image(&gpu.ctx, &scene_gpu, &s.camera, settings.clone(), frames);
+        let (ref_frames, ref_rays) = (if interleave { 64 } else { 16 }, 32u32);
+        let n_ref = (ref_frames / if interleave { 4 } else { 1 }) as f64 * ref_rays as f64;
+        let reference = ao_image(
+            &gpu.ctx,
+            &scene_gpu,
+            &s.camera,
+            AoSettings {
+                rays: ref_rays,
+                seed: 99,
+                ..settings
+            },
+            ref_frames,
+        );
+        let (mut count, mut outliers, mut max_z, mut bias, mut mean_z2) = (0, 0, 0.0f64, 0.0, 0.0);
+        for (i, (&a, &r)) in got.ao.iter().zip(&reference.ao).enumerate() {
+            if reference.background[i] {
+                continue;
+            }
+            assert!(got.support[i] > 0.0, "pixel {i} has no sample");
+            let p = (r as f64).clamp(0.02, 0.98);
+            // Per frame the estimate is Bernoulli in the pixel-averaged AO: p(1-p) bounds it
+            // (and the reference's many rays per frame only lower theirs).
+            let sigma = (p * (1.0 - p) * (1.0 / n + 1.0 / n_ref)).sqrt();
+            let z = (a as f64 - r as f64) / sigma;
+            max_z = max_z.max(z.abs());
+            mean_z2 += z * z;
+            bias += a as f64 - r as f64;
+            outliers += (z.abs() > 3.5) as usize;
+            count += 1;
+        }
+        bias /= count as f64;
+        mean_z2 /= count as f64;
+        println!(
+            "half res {half_res}, interleave {interleave}: {count} pixels, mean z^2 {mean_z2:.3}, \
+             max |z| {max_z:.2}, {outliers} beyond 3.5, mean error {bias:.5}"
+        );
+        assert!(count > 1000, "{count} pixels");
+        // Beyond 3.5 sigma: 0.05% of a normal; allow 0.5%.
+        assert!(
+            outliers * 200 <= count,
+            "{outliers} of {count} pixels beyond 3.5 sigma"
+        );
+        // Mean z^2 is 1 for a calibrated estimate (less: the bound is loose where rays agree).
+        assert!(mean_z2 < 1.3, "mean z^2 {mean_z2:.3}");
+        let sigma_mean = 0.5 * (1.0 / n + 1.0 / n_ref).sqrt() / (count as f64).sqrt();
+        assert!(
+            bias.abs() < 4.0 * sigma_mean,
+            "mean error {bias:.5} vs sigma {sigma_mean:.5}"
+        );
+    }
+}
+
+/// Blue-noise stratification: in one frame of one ray a pixel, neighbouring pixels' errors
+/// cancel, so the error of 4x4 block means against a converged reference is well below white
+/// noise's (with white noise block means are 16 independent samples).
+#[test]
+fn blue_noise_lowers_the_error_of_block_means() {
+    let Some(gpu) = common::gpu("blue_noise_lowers_the_error_of_block_means") else {
+        return;
+    };
+    let (s, base) = cornell(64);
+    let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &s).expect("upload"));
+    let reference = ao_image(
+        &gpu.ctx,
+        &scene_gpu,
+        &s.camera,
+        AoSettings {
+            rays: 64,
+            ..base.clone()
+        },
+        16,
+    );
+    let block_rmse = |image: &AoImage| {
+        let (mut sum, mut blocks) = (0.0f64, 0);
+        for by in 0..16 {
+            for bx in 0..16 {
+                let (mut a, mut r, mut all) = (0.0f64, 0.0f64, true);
+                for y in 0..4 {
+                    for x in 0..4 {
+                        let i = ((by * 4 + y) * 64 + bx * 4 + x) as usize;
+                        all &= !reference.background[i];
+                        a += image.ao[i] as f64;
+                        r += reference.ao[i] as f64;
+                    }
+                }
+                if all {
+                    sum += ((a - r) / 16.0).powi(2);
+                    blocks += 1;
+                }
+            }
+        }
+        (sum / blocks as f64).sqrt()
+    };
+    // Average over several frames (independent rotations) so the comparison is not luck.
+    let mut rmse = [0.0f64; 2];
+    for (k, blue_noise) in [false, true].into_iter().enumerate() {
+        for seed in 0..8 {
+            let one = ao_image(
+                &gpu.ctx,
+                &scene_gpu,
+                &s.camera,
+                AoSettings {
+                    blue_noise,
+                    seed,
+                    ..base.clone()
+                },
+                1,
+            );
+            rmse[k] += block_rmse(&one) / 8.0;
+        }
+    }
+    println!(
+        "4x4 block-mean RMSE of one frame: white {:.4}, blue {:.4} (ratio {:.3})",
+        rmse[0],
+        rmse[1],
+        rmse[1] / rmse[0]
+    );
+    assert!(
+        rmse[1] < 0.8 * rmse[0],
+        "blue noise {:.4} vs white {:.4}",
+        rmse[1],
+        rmse[0]
+    );
+}
+
+/// Interleaved and half-resolution output has no holes after the first frame: every pixel that
+/// shows a surface has at least one sample behind it, at every filter setting, and its AO is in
+/// [0, 1].
+#[test]
+fn interleaved_and_half_resolution_output_has_no_holes() {
+    let Some(gpu) = common::gpu("interleaved_and_half_resolution_output_has_no_holes") else {
+        return;
+    };
+    let (s, base) = cornell(61); // odd: the last AO row and column are partial blocks
+    let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &s).expect("upload"));
+    for (filter, half_res, interleave) in stage_combinations() {
+        if !half_res && !interleave {
+            continue;
+        }
+        let settings = AoSettings {
+            filter,
+            half_res,
+            interleave,
+            ..base.clone()
+        };
+        for frames in [1, 2, 5] {
+            let image = ao_image(&gpu.ctx, &scene_gpu, &s.camera, settings.clone(), frames);
+            let surface = image.background.iter().filter(|&&b| !b).count();
+            assert!(surface > 3000, "{surface} surface pixels");
+            let holes: Vec<usize> = (0..image.ao.len())
+                .filter(|&i| !image.background[i])
+                .filter(|&i| image.support[i] <= 0.0 || !(0.0..=1.0).contains(&image.ao[i]))
+                .collect();
+            assert!(
+                holes.is_empty(),
+                "filter {filter}, half res {half_res}, interleave {interleave}, {frames} frames: \
+                 {} holes, first at {:?}",
+                holes.len(),
+                holes.first().map(|&i| (i % 61, i / 61))
+            );
+        }
+    }
+}
+
+/// The camera of frame `k` of a slow orbit (0.4 degrees a frame) about the Cornell box's
+/// vertical axis, from its default view.
+fn orbit(camera: &Camera, k: u32) -> Camera {
+    let centre = Vec3::new(0.0, 0.5, 0.0);
+    let eye = camera.transform.w_axis.xyz();
+    let rotation = glam::Quat::from_rotation_y((0.4 * k as f32).to_radians());
+    let mut c = Camera::look_at(centre + rotation * (eye - centre), centre, camera.yfov());
+    c.projection = camera.projection;
+    c
+}
+
+/// Mean absolute frame-to-frame difference of `sequence` over pixels that the reference says
+/// did not change (static regions: AO moved by under 0.01 between the frames).
+fn flicker(sequence: &[AoImage], reference: &[AoImage]) -> f64 {
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for k in 1..sequence.len() {
+        for i in 0..sequence[k].ao.len() {
+            let (r0, r1) = (&reference[k - 1], &reference[k]);
+            if r0.background[i] || r1.background[i] || (r1.ao[i] - r0.ao[i]).abs() >= 0.01 {
+                continue;
+            }
+            sum += (sequence[k].ao[i] - sequence[k - 1].ao[i]).abs() as f64;
+            count += 1;
+        }
+    }
+    sum / count as f64
+}
+
+/// Motion: 30 frames of a slow orbit, rendered with temporal + spatial + A-Trous reuse (one ray
+/// a pixel, after 16 frames of looking at the start), with no reuse and one ray, and as a
+/// reference with 256 samples a pixel per frame. The filtered sequence stays close to the
+/// reference every frame (mean absolute error under 0.06; 0.09 at half resolution with
+/// interleaving, a sixteenth of the rays), and flickers at least 15 times less than the
+/// unfiltered one in static regions. Measured (lavapipe, 64x64): error 0.041 (worst 0.051),
+/// flicker 23x less; half resolution + interleave 0.069 (worst 0.078), 34x less. Without the
+/// temporal stage (history capped at one sample) spatial reuse and A-Trous alone reach 9.6x and
+/// 9.4x, which this bound rejects.
+#[test]
+fn filtered_orbit_stays_close_to_the_reference_and_does_not_flicker() {
+    let Some(gpu) = common::gpu("filtered_orbit_stays_close_to_the_reference_and_does_not_flicker")
+    else {
+        return;
+    };
+    let (s, base) = cornell(64);
+    let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &s).expect("upload"));
+    let frames = 30;
+    let poses: Vec<Camera> = (0..frames).map(|k| orbit(&s.camera, k)).collect();
+    let sequence = |settings: AoSettings, per_pose: u32, warm_up: u32| -> Vec<AoImage> {
+        let mut ao =
+            AoRenderer::new(&gpu.ctx, scene_gpu.clone(), &poses[0], settings).expect("ao renderer");
+        if warm_up > 0 {
+            ao.render(warm_up, |_| {}).expect("warm-up");
+        }
+        poses
+            .iter()
+            .map(|pose| {
+                ao.set_camera(pose).expect("camera");
+                ao.render(per_pose, |_| {}).expect("render");
+                ao.read_ao().expect("readback")
+            })
+            .collect()
+    };
+    let reference = sequence(
+        AoSettings {
+            rays: 64,
+            seed: 1,
+            ..base.clone()
+        },
+        4,
+        0,
+    );
+    let unfiltered = sequence(
+        AoSettings {
+            seed: 2,
+            ..base.clone()
+        },
+        1,
+        0,
+    );
+    let unfiltered_flicker = flicker(&unfiltered, &reference);
+    for (half_res, interleave, max_error, flicker_factor) in
+        [(false, false, 0.06, 15.0), (true, true, 0.09, 15.0)]
+    {
+        let filtered = sequence(
+            AoSettings {
+                filter: AoFilter::Full,
+                half_res,
+                interleave,
+                seed: 3,
+                ..base.clone()
+            },
+            1,
+            16,
+        );
+        let errors: Vec<f64> = filtered
+            .iter()
+            .zip(&reference)
+            .map(|(f, r)| {
+                let (mut sum, mut n) = (0.0f64, 0);
+                for i in 0..f.ao.len() {
+                    if !r.background[i] {
+                        sum += (f.ao[i] - r.ao[i]).abs() as f64;
+                        n += 1;
+                    }
+                }
+                sum / n as f64
+            })
+            .collect();
+        let worst = errors.iter().cloned().fold(0.0, f64::max);
+        let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+        let filtered_flicker = flicker(&filtered, &reference);
+        println!(
+            "orbit, half res {half_res}, interleave {interleave}: mean absolute error vs reference \
+             {mean:.4} (worst frame {worst:.4}); flicker {filtered_flicker:.4} vs unfiltered \
+             {unfiltered_flicker:.4} (x{:.1} less)",
+            unfiltered_flicker / filtered_flicker
+        );
+        assert!(
+            worst < max_error,
+            "worst frame error {worst:.4}: {errors:?}"
+        );
+        assert!(
+            filtered_flicker * flicker_factor < unfiltered_flicker,
+            "flicker {filtered_flicker:.4} vs unfiltered {unfiltered_flicker:.4}"
+        );
+    }
+}
+
+/// A still camera: the temporal history is the unfiltered running mean (every pixel keeps its own
+/// history, whatever surfaces or background the jitter lands on), and the full filter's bias (a
+/// blur brightens the convex AO profile near creases; the Cornell box is mostly creases) is
+/// small after 32 frames and gone once the history is long enough for the A-Trous radius to
+/// have shrunk to nothing (160 frames).
+#[test]
+fn filters_on_a_still_camera_keep_the_mean() {
+    let Some(gpu) = common::gpu("filters_on_a_still_camera_keep_the_mean") else {
+        return;
+    };
+    let (s, base) = cornell(48);
+    let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &s).expect("upload"));
+    let mean = |a: &AoImage| {
+        let surface = (0..a.ao.len()).filter(|&i| !a.background[i]);
+        surface.clone().map(|i| a.ao[i] as f64).sum::<f64>() / surface.count() as f64
+    };
+    for (filter, frames, max_shift) in [
+        (AoFilter::Temporal, 32, 1e-4),
+        (AoFilter::Full, 32, 0.03),
+        (AoFilter::Full, 160, 0.002),
+    ] {
+        let unfiltered = ao_image(&gpu.ctx, &scene_gpu, &s.camera, base.clone(), frames);
+        let image = ao_image(
+            &gpu.ctx,
+            &scene_gpu,
+            &s.camera,
+            AoSettings {
+                filter,
+                ..base.clone()
+            },
+            frames,
+        );
+        let shift = mean(&image) - mean(&unfiltered);
+        println!(
+            "still camera, {frames} frames, filter {filter}: mean {:.4} vs unfiltered {:.4} \
+             (shift {shift:+.4})",
+            mean(&image),
+            mean(&unfiltered),
+        );
+        assert!(
+            shift.abs() < max_shift,
+            "filter {filter}, {frames} frames: mean shifted by {shift:+.5}"
+        );
+    }
 }

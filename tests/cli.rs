@@ -184,6 +184,39 @@ fn render_mode_ao_writes_grey_ao() {
     assert!((0.3..0.97).contains(&mean), "mean AO {mean}");
     let img = image::open(&png).expect("decode png").to_rgba8();
     assert_eq!(img.dimensions(), (32, 32));
+
+    // The real-time stages from the command line: half resolution, interleaved, all filters.
+    let filtered = dir.join("ao-full.exr");
+    let out = vkrt(&[
+        "render",
+        "cornell",
+        "--mode",
+        "ao",
+        "--ao-half-res",
+        "--ao-interleave",
+        "--ao-filter",
+        "full",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--spp",
+        "8",
+        "-o",
+        filtered.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "filtered AO failed: {}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("filter full, half resolution, interleaved"),
+        "{stdout}"
+    );
+    let (_, _, full, _) = vkrt::output::read_exr(&filtered).expect("read exr");
+    let mean_full = full.chunks_exact(4).map(|p| p[0] as f64).sum::<f64>() / (w * h) as f64;
+    assert!(
+        (0.3..0.97).contains(&mean_full),
+        "mean filtered AO {mean_full}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -225,6 +258,7 @@ fn bad_arguments_exit_2_with_a_message() {
     assert_usage_error(&[&ao[..], &["--ao-radius", "-1"]].concat(), "--ao-radius");
     assert_usage_error(&[&ao[..], &["--ao-radius", "far"]].concat(), "--ao-radius");
     assert_usage_error(&[&ao[..], &["--ao-rays", "0"]].concat(), "--ao-rays");
+    assert_usage_error(&[&ao[..], &["--ao-filter", "blur"]].concat(), "--ao-filter");
     // Nothing was written by any of them.
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()

@@ -438,6 +438,32 @@ pub fn list_devices() -> GpuResult<Vec<DeviceReport>> {
 }
 
 impl Context {
+    /// Whether shaders can write `format` as a storage image: the format's own support, and for
+    /// formats outside Vulkan's required set the extended-formats feature (which the device
+    /// enables wherever it is reported).
+    pub fn supports_storage_format(&self, format: vk::Format) -> bool {
+        // SAFETY: plain queries of the physical device this context was made from.
+        let (features, props) = unsafe {
+            (
+                self.instance.get_physical_device_features(self.physical),
+                self.instance
+                    .get_physical_device_format_properties(self.physical, format),
+            )
+        };
+        let required = matches!(
+            format,
+            vk::Format::R32_SFLOAT
+                | vk::Format::R32G32_SFLOAT
+                | vk::Format::R32G32B32A32_SFLOAT
+                | vk::Format::R16G16B16A16_SFLOAT
+                | vk::Format::R8G8B8A8_UNORM
+        );
+        props
+            .optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::STORAGE_IMAGE)
+            && (required || features.shader_storage_image_extended_formats == vk::TRUE)
+    }
+
     pub fn new(options: &ContextOptions) -> GpuResult<Arc<Context>> {
         let entry = load_entry()?;
         let want = options.require;
@@ -725,7 +751,11 @@ fn create_device(
 
     let f10 = vk::PhysicalDeviceFeatures::default()
         .shader_int64(s10.shader_int64 == vk::TRUE)
-        .sampler_anisotropy(s10.sampler_anisotropy == vk::TRUE);
+        .sampler_anisotropy(s10.sampler_anisotropy == vk::TRUE)
+        // Storage images in R16F, RG16F and RG16_UNORM (the AO history and filters).
+        .shader_storage_image_extended_formats(
+            s10.shader_storage_image_extended_formats == vk::TRUE,
+        );
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
         .buffer_device_address(true)
         .descriptor_indexing(s12.descriptor_indexing == vk::TRUE)
