@@ -32,7 +32,10 @@ Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
 SRC
 fi
 
+# The viewer: winit loads the X11 libraries at run time; its tests run it under Xvfb, drive it with
+# xdotool and take screenshots with ImageMagick's import.
 pkgs="ca-certificates libvulkan-dev libshaderc-dev glslang-dev glslang-tools spirv-tools vulkan-validationlayers vulkan-tools pkg-config build-essential"
+pkgs="$pkgs libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0 xvfb xdotool imagemagick"
 
 installed() {
   [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]

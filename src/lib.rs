@@ -11,3 +11,4 @@ pub mod render;
 pub mod scene;
 pub mod shaders;
 pub mod stats;
+pub mod viewer;

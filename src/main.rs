@@ -36,6 +36,39 @@ enum Command {
     Info,
     /// Render the embedded Cornell box and print samples/s and rays/s.
     Bench(BenchArgs),
+    /// Open the desktop viewer (a window; headless with no display or with --headless).
+    View(ViewArgs),
+}
+
+#[derive(Args)]
+struct ViewArgs {
+    /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name; the Cornell box when omitted.
+    scene: Option<String>,
+    /// The window's (or the headless surface's) size in pixels.
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    /// Run this many frames, then exit (after the screenshot).
+    #[arg(long)]
+    frames: Option<u64>,
+    /// Save the last frame as a PNG of what is shown (and an EXR of the linear image beside it).
+    #[arg(long, value_name = "OUT.png")]
+    screenshot: Option<PathBuf>,
+    /// Timed input events (camera moves, settings, clicks): see src/viewer/script.rs.
+    #[arg(long, value_name = "FILE")]
+    script: Option<PathBuf>,
+    /// Presentation mode.
+    #[arg(long, value_enum, default_value = "fifo")]
+    present: vkrt::viewer::PresentMode,
+    /// Use VK_EXT_headless_surface even when a display is there.
+    #[arg(long)]
+    headless: bool,
+    /// The view to start in: pt, ao, normal, depth, velocity, ao-raw, ao-temporal, ao-spatial.
+    #[arg(long, default_value = "pt")]
+    view: String,
+    #[command(flatten)]
+    device: DeviceArgs,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -264,6 +297,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render(args),
         Command::Info => info(),
         Command::Bench(args) => bench(args),
+        Command::View(args) => view(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -281,6 +315,42 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+fn view(args: ViewArgs) -> anyhow::Result<()> {
+    use vkrt::viewer::script::View;
+    if args.width == 0 || args.height == 0 {
+        return Err(usage("--width and --height must be at least 1"));
+    }
+    if let Some(path) = &args.screenshot {
+        if path.extension().and_then(|e| e.to_str()) != Some("png") {
+            return Err(usage(format!(
+                "--screenshot {}: the screenshot is a .png",
+                path.display()
+            )));
+        }
+    }
+    let view = View::from_name(&args.view).ok_or_else(|| {
+        usage(format!(
+            "--view {}: expected one of {}",
+            args.view,
+            View::ALL.map(View::name).join(", ")
+        ))
+    })?;
+    let scene = args.scene.unwrap_or_else(|| "cornell".into());
+    vkrt::viewer::run(vkrt::viewer::ViewerOptions {
+        scene,
+        width: args.width,
+        height: args.height,
+        frames: args.frames,
+        screenshot: args.screenshot,
+        script: args.script,
+        present: args.present,
+        headless: args.headless,
+        validation: args.device.validation || vkrt::gpu::context::env_flag("VKRT_VALIDATION"),
+        device_index: args.device.device,
+        view,
+    })
 }
 
 fn context(args: &DeviceArgs) -> anyhow::Result<Arc<Context>> {

@@ -1192,6 +1192,15 @@ fn invalid_json_and_schema_errors() {
             path.display()
         )
     );
+    // A dangling POSITION accessor: gltf-json's own check would index past the accessors.
+    let mut w = one_triangle();
+    w.root["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(7);
+    w.write_embedded(&path);
+    let err = load_err(&path);
+    assert!(
+        err.contains("meshes[0].primitives[0]") && err.contains("POSITION refers to accessor 7"),
+        "{err}"
+    );
     let missing = dir.join("nothing.gltf");
     assert_eq!(
         load_err(&missing),

@@ -14,13 +14,22 @@ layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 layout(push_constant) uniform ResolveParams {
     uint support_channel; // where the sample count is in `result`: 1 (g) or 3 (a)
     float support_scale;  // and by what it is multiplied (255 for the UNORM history)
+    uint view;            // what to show: an AO_VIEW_* below
 } resolve;
+
+// AO (of whichever stage `result` is), or the G-buffer for the viewer's debug views.
+const uint AO_VIEW_AO = 0u;
+const uint AO_VIEW_NORMAL = 1u;   // world normal * 0.5 + 0.5
+const uint AO_VIEW_DEPTH = 2u;    // 1 / (1 + view depth)
+const uint AO_VIEW_VELOCITY = 3u; // 0.5 + velocity * 8 (G-buffer UV per frame)
+const uint AO_VIEW_RAW = 4u;      // `result` as it is, nearest AO pixel, no hole filling
 
 layout(set = SET_PASS, binding = 0) uniform sampler2D result;
 layout(set = SET_PASS, binding = 1) uniform sampler2D depth;
 layout(set = SET_PASS, binding = 2) uniform sampler2D normals;
 layout(set = SET_PASS, binding = 3) uniform sampler2D ao_geometry;
-layout(set = SET_PASS, binding = 4, rgba32f) uniform writeonly image2D ao_image;
+layout(set = SET_PASS, binding = 4) uniform sampler2D velocity;
+layout(set = SET_PASS, binding = 5, rgba32f) uniform writeonly image2D ao_image;
 
 vec2 fetch(ivec2 q) {
     vec4 r = texelFetch(result, q, 0);
@@ -39,6 +48,14 @@ void main() {
     }
     float z = ao_view.near_plane / d;
     vec3 n = normalize(texelFetch(normals, pixel, 0).xyz);
+    if (resolve.view != AO_VIEW_AO) {
+        vec3 c = resolve.view == AO_VIEW_NORMAL   ? n * 0.5 + 0.5
+               : resolve.view == AO_VIEW_DEPTH    ? vec3(1.0 / (1.0 + z))
+               : resolve.view == AO_VIEW_VELOCITY ? vec3(0.5 + texelFetch(velocity, pixel, 0).rg * 8.0, 0.5)
+               : vec3(texelFetch(result, pixel / int(ao_view.trace_scale), 0).r);
+        imageStore(ao_image, pixel, vec4(c, 1.0));
+        return;
+    }
     float ao = 0.0;
     float support = 0.0;
     if (ao_view.trace_scale == 1u) {

@@ -113,6 +113,10 @@ pub struct ContextOptions {
     pub device_index: Option<usize>,
     /// The ray-tracing path the caller needs; `None` accepts any device with acceleration structures.
     pub require: Option<RayTracingPath>,
+    /// Instance extensions a front end needs beyond vkrt's own (the viewer's surface extensions).
+    pub instance_extensions: Vec<&'static CStr>,
+    /// Enable VK_KHR_swapchain (the viewer presents).
+    pub swapchain: bool,
 }
 
 impl ContextOptions {
@@ -158,7 +162,8 @@ pub struct Context {
     pub report: DeviceReport,
     pub accel: khr::acceleration_structure::Device,
     pub rt_pipeline: Option<khr::ray_tracing_pipeline::Device>,
-    allocator: ManuallyDrop<vk_mem::Allocator>,
+    /// Shared with egui-ash-renderer, whose buffers and font atlas come from the same pool.
+    allocator: ManuallyDrop<Arc<vk_mem::Allocator>>,
     debug_device: Option<ext::debug_utils::Device>,
     messenger: Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     validation_log: Box<ValidationLog>,
@@ -353,6 +358,7 @@ fn probe_device(
 fn create_instance(
     entry: &ash::Entry,
     validation: bool,
+    extra: &[&'static CStr],
 ) -> GpuResult<(ash::Instance, bool, bool, u32)> {
     // SAFETY: plain query.
     let loader_version = unsafe { entry.try_enumerate_instance_version() }
@@ -379,6 +385,15 @@ fn create_instance(
     let mut extensions: Vec<*const c_char> = Vec::new();
     if debug_utils {
         extensions.push(ext::debug_utils::NAME.as_ptr());
+    }
+    for name in extra {
+        if !has_instance_extension(entry, name) {
+            return Err(GpuError::Unsupported(format!(
+                "the Vulkan loader has no instance extension {}",
+                name.to_string_lossy()
+            )));
+        }
+        extensions.push(name.as_ptr());
     }
     let layers: Vec<*const c_char> = if use_layer {
         vec![VALIDATION_LAYER.as_ptr()]
@@ -427,7 +442,7 @@ fn enumerate(
 /// Every device the loader sees, for `vkrt info`.
 pub fn list_devices() -> GpuResult<Vec<DeviceReport>> {
     let entry = load_entry()?;
-    let (instance, _, _, _) = match create_instance(&entry, false) {
+    let (instance, _, _, _) = match create_instance(&entry, false, &[]) {
         Err(GpuError::NoDriver) => return Ok(Vec::new()),
         other => other?,
     };
@@ -468,7 +483,7 @@ impl Context {
         let entry = load_entry()?;
         let want = options.require;
         let (instance, debug_utils, validation_enabled, instance_api) =
-            match create_instance(&entry, options.validation) {
+            match create_instance(&entry, options.validation, &options.instance_extensions) {
                 Err(GpuError::NoDriver) => {
                     return Err(GpuError::NoSuitableDevice(describe_unsuitable(&[], want)))
                 }
@@ -556,7 +571,7 @@ impl Context {
         // A device is used at most at the version the instance asked for.
         let device_api = probe.api.min(instance_api);
 
-        let created = create_device(&instance, physical, caps, device_api);
+        let created = create_device(&instance, physical, caps, device_api, options.swapchain);
         let (device, queue_family) = match created {
             Ok(d) => d,
             Err(e) => {
@@ -635,7 +650,7 @@ impl Context {
             report,
             accel,
             rt_pipeline,
-            allocator: ManuallyDrop::new(allocator),
+            allocator: ManuallyDrop::new(Arc::new(allocator)),
             debug_device,
             messenger,
             validation_log,
@@ -648,6 +663,12 @@ impl Context {
 
     pub fn allocator(&self) -> &vk_mem::Allocator {
         &self.allocator
+    }
+
+    /// The allocator for a library that keeps its own handle (egui-ash-renderer). Every clone
+    /// must be dropped before the context.
+    pub fn shared_allocator(&self) -> Arc<vk_mem::Allocator> {
+        Arc::clone(&self.allocator)
     }
 
     /// Whether the Khronos validation layer is active on this context.
@@ -706,6 +727,7 @@ fn create_device(
     physical: vk::PhysicalDevice,
     caps: Capabilities,
     api: u32,
+    swapchain: bool,
 ) -> GpuResult<(ash::Device, u32)> {
     // SAFETY: physical belongs to instance.
     let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };
@@ -736,6 +758,20 @@ fn create_device(
     }
     if caps.ray_tracing_pipeline {
         extensions.push(khr::ray_tracing_pipeline::NAME.as_ptr());
+    }
+    if swapchain {
+        // SAFETY: plain query.
+        let available = unsafe { instance.enumerate_device_extension_properties(physical) }
+            .vk("vkEnumerateDeviceExtensionProperties")?;
+        let has = available
+            .iter()
+            .any(|e| e.extension_name_as_c_str() == Ok(khr::swapchain::NAME));
+        if !has {
+            return Err(GpuError::Unsupported(
+                "the device cannot present: no VK_KHR_swapchain".into(),
+            ));
+        }
+        extensions.push(khr::swapchain::NAME.as_ptr());
     }
 
     // Query what is supported and enable only the features vkrt uses.
@@ -803,6 +839,9 @@ fn create_device(
 impl Drop for Context {
     fn drop(&mut self) {
         self.wait_idle();
+        if Arc::strong_count(&self.allocator) > 1 {
+            log::error!("a shared allocator handle outlives the Vulkan context");
+        }
         // SAFETY: every resource made from this context holds an Arc to it, so none is alive now.
         unsafe {
             self.layouts.destroy(&self.device);

@@ -137,6 +137,17 @@ impl Frames {
 
     /// Ends and submits the frame being recorded; returns its number.
     pub fn submit(&mut self) -> GpuResult<u64> {
+        self.submit_with(&[], &[])
+    }
+
+    /// Like `submit`, waiting for `waits` (semaphore, at the stages that use what it guards)
+    /// and signalling `signals`: the viewer's frames wait for the swapchain image and signal
+    /// presentation.
+    pub fn submit_with(
+        &mut self,
+        waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
+        signals: &[vk::Semaphore],
+    ) -> GpuResult<u64> {
         let start = self
             .recording
             .take()
@@ -148,7 +159,12 @@ impl Frames {
         unsafe {
             device.end_command_buffer(s.cmd).vk("vkEndCommandBuffer")?;
             let cmds = [s.cmd];
-            let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+            let (wait_semaphores, wait_stages): (Vec<_>, Vec<_>) = waits.iter().copied().unzip();
+            let submit = [vk::SubmitInfo::default()
+                .command_buffers(&cmds)
+                .wait_semaphores(&wait_semaphores)
+                .wait_dst_stage_mask(&wait_stages)
+                .signal_semaphores(signals)];
             let queue = self
                 .ctx
                 .queue

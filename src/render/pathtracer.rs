@@ -450,6 +450,31 @@ impl PathTracer {
         self.last_plan.as_ref().map(Plan::to_dot)
     }
 
+    /// Looks through `camera` from now on and restarts the accumulation (the viewer moves it).
+    pub fn set_camera(&mut self, camera: &Camera) -> GpuResult<()> {
+        let (w, h) = (self.settings.width, self.settings.height);
+        let fresh = self
+            .statics
+            .allocate(&camera_constants(camera, w, h), "camera constants")?;
+        // The old constants stay until the last frame that may read them has completed.
+        let last = self.frames.last_submitted().unwrap_or(0);
+        let old = std::mem::replace(&mut self.camera, fresh);
+        self.statics.free(old, last);
+        self.reset()
+    }
+
+    /// Changes the path depth and firefly clamp (per-dispatch parameters) and restarts.
+    pub fn set_quality(&mut self, max_depth: u32, clamp: Option<f32>) -> GpuResult<()> {
+        if max_depth == 0 || clamp.is_some_and(|c| !(c.is_finite() && c > 0.0)) {
+            return Err(GpuError::Invalid(format!(
+                "max depth {max_depth}, clamp {clamp:?}"
+            )));
+        }
+        self.settings.max_depth = max_depth;
+        self.settings.clamp = clamp;
+        self.reset()
+    }
+
     /// Clears the accumulation: the next sample is sample 0 again. The clear is a pass of a
     /// frame submitted now (with no dispatches), so the image reads as black at once.
     pub fn reset(&mut self) -> GpuResult<()> {

@@ -23,6 +23,7 @@ pub fn gpu(test: &str) -> Option<GpuTest> {
         validation,
         device_index: None,
         require: Some(RayTracingPath::RayQuery),
+        ..Default::default()
     };
     match Context::new(&options) {
         Ok(ctx) => Some(GpuTest { ctx }),

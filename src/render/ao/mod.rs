@@ -99,6 +99,7 @@ enum Job {
         result: ImageId,
         support_channel: u32,
         support_scale: f32,
+        view: u32,
     },
     Readback,
 }
@@ -113,8 +114,76 @@ enum Slot {
     BlueNoise,
 }
 
+/// What the viewer shows of the AO pipeline: the AO (after the configured filters), one stage
+/// of it, or the G-buffer.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AoOutput {
+    #[default]
+    Ao,
+    /// This frame's traced AO (untraced pixels show whatever the image held).
+    Raw,
+    /// The temporal history (the running mean with filters off).
+    Temporal,
+    /// The spatial pass's result (the temporal history unless the filter is `full`).
+    Spatial,
+    Normal,
+    Depth,
+    Velocity,
+}
+
+/// The images whose size follows the settings.
+struct Sized {
+    geometry: [Persistent; 2],
+    history: [Persistent; 2],
+    accumulation: Persistent,
+    output: Persistent,
+    readback: Buffer,
+}
+
+impl Sized {
+    fn new(ctx: &Arc<Context>, settings: &AoSettings) -> GpuResult<Sized> {
+        let (w, h) = (settings.width, settings.height);
+        let ao = settings.ao_size();
+        let storage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED;
+        let pair = |format, name: &str| -> GpuResult<[Persistent; 2]> {
+            Ok([
+                Persistent::new(ctx, ao, format, storage, &format!("{name} 0"))?,
+                Persistent::new(ctx, ao, format, storage, &format!("{name} 1"))?,
+            ])
+        };
+        Ok(Sized {
+            geometry: pair(GEOMETRY_FORMAT, "ao geometry")?,
+            history: pair(HISTORY_FORMAT, "ao history")?,
+            accumulation: Persistent::new(
+                ctx,
+                ao,
+                ACCUMULATION_FORMAT,
+                storage | vk::ImageUsageFlags::TRANSFER_DST,
+                "ao accumulation",
+            )?,
+            output: Persistent::new(
+                ctx,
+                (w, h),
+                OUTPUT_FORMAT,
+                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+                "ao image",
+            )?,
+            readback: Buffer::new(
+                ctx,
+                w as u64 * h as u64 * 16,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                Location::Readback,
+                "ao readback",
+            )?,
+        })
+    }
+}
+
 pub struct AoRenderer {
+    ctx: Arc<Context>,
     scene: Arc<SceneGpu>,
+    /// The camera as last set (its constants are remade when the size changes).
+    scene_camera: Camera,
     pipelines: AoPipelines,
     scene_set: StaticDescriptors,
     sampler: Sampler,
@@ -127,13 +196,10 @@ pub struct AoRenderer {
     prev_transform: glam::Mat4,
     prev_jitter: [f32; 2],
     view: Versioned<AoView>,
-    geometry: [Persistent; 2],
-    history: [Persistent; 2],
-    accumulation: Persistent,
-    output: Persistent,
+    sized: Sized,
     blue_noise: Persistent,
-    readback: Buffer,
     last_plan: Option<Plan>,
+    output_view: AoOutput,
     scene_state: ResourceState,
     tlas_state: ResourceState,
     clear_pending: bool,
@@ -193,30 +259,7 @@ impl AoRenderer {
             "ao g-buffer sampler",
         )?;
         let (w, h) = (settings.width, settings.height);
-        let ao = settings.ao_size();
-        let storage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED;
-        let pair = |format, name: &str| -> GpuResult<[Persistent; 2]> {
-            Ok([
-                Persistent::new(ctx, ao, format, storage, &format!("{name} 0"))?,
-                Persistent::new(ctx, ao, format, storage, &format!("{name} 1"))?,
-            ])
-        };
-        let geometry = pair(GEOMETRY_FORMAT, "ao geometry")?;
-        let history = pair(HISTORY_FORMAT, "ao history")?;
-        let accumulation = Persistent::new(
-            ctx,
-            ao,
-            ACCUMULATION_FORMAT,
-            storage | vk::ImageUsageFlags::TRANSFER_DST,
-            "ao accumulation",
-        )?;
-        let output = Persistent::new(
-            ctx,
-            (w, h),
-            OUTPUT_FORMAT,
-            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-            "ao image",
-        )?;
+        let sized = Sized::new(ctx, &settings)?;
         let mut noise = Persistent::new(
             ctx,
             (blue_noise::SIZE as u32, blue_noise::SIZE as u32),
@@ -231,15 +274,10 @@ impl AoRenderer {
             vk::PipelineStageFlags2::COMPUTE_SHADER,
         )?;
         noise.state = uploaded(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
-        let readback = Buffer::new(
-            ctx,
-            w as u64 * h as u64 * 16,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            Location::Readback,
-            "ao readback",
-        )?;
         Ok(AoRenderer {
+            ctx: ctx.clone(),
             scene,
+            scene_camera: camera.clone(),
             pipelines,
             scene_set,
             sampler,
@@ -252,13 +290,10 @@ impl AoRenderer {
             prev_transform: camera.transform,
             prev_jitter: [0.5; 2],
             view: Versioned::new(1, bytemuck::Zeroable::zeroed()),
-            geometry,
-            history,
-            accumulation,
-            output,
+            sized,
             blue_noise: noise,
-            readback,
             last_plan: None,
+            output_view: AoOutput::Ao,
             scene_state: uploaded(vk::ImageLayout::UNDEFINED),
             tlas_state: uploaded(vk::ImageLayout::UNDEFINED),
             clear_pending: true,
@@ -285,11 +320,41 @@ impl AoRenderer {
         let constants = camera_constants(camera, self.settings.width, self.settings.height);
         let moved = self.camera.set(constants);
         self.camera_transform = camera.transform;
+        self.scene_camera = camera.clone();
         if moved && self.settings.filter == AoFilter::Off {
             self.clear_pending = true;
             self.frames_done = 0;
         }
         Ok(())
+    }
+
+    /// Changes the settings. The images are made again when the size or resolution changes;
+    /// either way every sample is forgotten.
+    pub fn set_settings(&mut self, settings: AoSettings) -> GpuResult<()> {
+        settings.check().map_err(GpuError::Invalid)?;
+        let resized = (settings.width, settings.height, settings.half_res)
+            != (
+                self.settings.width,
+                self.settings.height,
+                self.settings.half_res,
+            );
+        if resized {
+            self.frames.wait_all()?;
+            self.sized = Sized::new(&self.ctx, &settings)?;
+            self.camera.set(camera_constants(
+                &self.scene_camera,
+                settings.width,
+                settings.height,
+            ));
+        }
+        self.settings = settings;
+        self.reset();
+        Ok(())
+    }
+
+    /// What the next frames show (the viewer's stage and G-buffer views).
+    pub fn set_output(&mut self, output: AoOutput) {
+        self.output_view = output;
     }
 
     /// Forgets every sample: the next frame starts from nothing.
@@ -375,6 +440,7 @@ impl AoRenderer {
             .image(raw, Access::StorageWrite);
         jobs.push(Job::Trace);
 
+        let mut stage_spatial = None;
         let resolve = match filter {
             AoFilter::Off => {
                 if self.clear_pending {
@@ -390,6 +456,7 @@ impl AoRenderer {
                     result: accumulation,
                     support_channel: 3,
                     support_scale: 1.0,
+                    view: 0,
                 }
             }
             AoFilter::Temporal | AoFilter::Full => {
@@ -406,6 +473,7 @@ impl AoRenderer {
                         result: history,
                         support_channel: 1,
                         support_scale: 255.0,
+                        view: 0,
                     }
                 } else {
                     let spatial =
@@ -433,22 +501,52 @@ impl AoRenderer {
                         });
                         source = target;
                     }
+                    stage_spatial = Some(spatial);
                     Job::Resolve {
                         result: source,
                         support_channel: 1,
                         support_scale: 1.0,
+                        view: 0,
                     }
                 }
             }
         };
-        let Job::Resolve { result, .. } = resolve else {
+        let Job::Resolve {
+            result,
+            support_channel,
+            support_scale,
+            ..
+        } = resolve
+        else {
             unreachable!("resolve is a Resolve job")
+        };
+        // The viewer's stage and G-buffer views: the image the stage wrote, shown as it is.
+        let temporal = if filter == AoFilter::Off {
+            accumulation
+        } else {
+            history
+        };
+        let (result, view) = match self.output_view {
+            AoOutput::Ao => (result, 0),
+            AoOutput::Normal => (result, 1),
+            AoOutput::Depth => (result, 2),
+            AoOutput::Velocity => (result, 3),
+            AoOutput::Raw => (raw, 4),
+            AoOutput::Temporal => (temporal, 4),
+            AoOutput::Spatial => (stage_spatial.unwrap_or(temporal), 4),
+        };
+        let resolve = Job::Resolve {
+            result,
+            support_channel,
+            support_scale,
+            view,
         };
         g.pass("ao resolve", PassKind::Compute)
             .image(result, Access::SampledRead)
             .image(depth, Access::SampledRead)
             .image(normal, Access::SampledRead)
             .image(geometry, Access::SampledRead)
+            .image(velocity, Access::SampledRead)
             .image(output, Access::StorageWrite);
         jobs.push(resolve);
         if readback {
@@ -480,20 +578,20 @@ impl AoRenderer {
 
     fn persistent(&self, slot: Slot) -> &Persistent {
         match slot {
-            Slot::Geometry(i) => &self.geometry[i],
-            Slot::History(i) => &self.history[i],
-            Slot::Accumulation => &self.accumulation,
-            Slot::Output => &self.output,
+            Slot::Geometry(i) => &self.sized.geometry[i],
+            Slot::History(i) => &self.sized.history[i],
+            Slot::Accumulation => &self.sized.accumulation,
+            Slot::Output => &self.sized.output,
             Slot::BlueNoise => &self.blue_noise,
         }
     }
 
     fn persistent_mut(&mut self, slot: Slot) -> &mut Persistent {
         match slot {
-            Slot::Geometry(i) => &mut self.geometry[i],
-            Slot::History(i) => &mut self.history[i],
-            Slot::Accumulation => &mut self.accumulation,
-            Slot::Output => &mut self.output,
+            Slot::Geometry(i) => &mut self.sized.geometry[i],
+            Slot::History(i) => &mut self.sized.history[i],
+            Slot::Accumulation => &mut self.sized.accumulation,
+            Slot::Output => &mut self.sized.output,
             Slot::BlueNoise => &mut self.blue_noise,
         }
     }
@@ -575,13 +673,13 @@ impl AoRenderer {
             .buffer(ids.vertices, &self.scene.vertices)
             .buffer(ids.indices, &self.scene.indices)
             .image(ids.blue_noise, &self.blue_noise.image)
-            .image(ids.geometry, &self.geometry[cur].image)
-            .image(ids.prev_geometry, &self.geometry[1 - cur].image)
-            .image(ids.history, &self.history[cur].image)
-            .image(ids.prev_history, &self.history[1 - cur].image)
-            .image(ids.accumulation, &self.accumulation.image)
-            .image(ids.output, &self.output.image)
-            .buffer(ids.readback, &self.readback);
+            .image(ids.geometry, &self.sized.geometry[cur].image)
+            .image(ids.prev_geometry, &self.sized.geometry[1 - cur].image)
+            .image(ids.history, &self.sized.history[cur].image)
+            .image(ids.prev_history, &self.sized.history[1 - cur].image)
+            .image(ids.accumulation, &self.sized.accumulation.image)
+            .image(ids.output, &self.sized.output.image)
+            .buffer(ids.readback, &self.sized.readback);
         let scene_set = self.scene_set.bind(start.frame);
         let (w, h) = (self.settings.width, self.settings.height);
         let (aw, ah) = self.settings.ao_size();
@@ -740,6 +838,7 @@ impl AoRenderer {
                         result,
                         support_channel,
                         support_scale,
+                        view,
                     } => {
                         pc.bind_compute(
                             &p.resolve,
@@ -749,6 +848,7 @@ impl AoRenderer {
                                 ("depth", sampled(ids.depth)),
                                 ("normals", sampled(ids.normal)),
                                 ("ao_geometry", sampled(ids.geometry)),
+                                ("velocity", sampled(ids.velocity)),
                                 ("ao_image", Bind::Image(ids.output)),
                             ]),
                         )?;
@@ -757,6 +857,7 @@ impl AoRenderer {
                             &ResolveParams {
                                 support_channel,
                                 support_scale,
+                                view,
                             },
                         );
                         let (gx, gy) = p.resolve.groups_for(w, h);
@@ -796,7 +897,7 @@ impl AoRenderer {
     pub fn read_ao(&mut self) -> GpuResult<AoImage> {
         self.frames.wait_all()?;
         let (w, h) = (self.settings.width, self.settings.height);
-        let rgba: Vec<f32> = self.readback.read(0, (w * h * 4) as usize)?;
+        let rgba: Vec<f32> = self.sized.readback.read(0, (w * h * 4) as usize)?;
         Ok(AoImage {
             width: w,
             height: h,
@@ -804,6 +905,18 @@ impl AoRenderer {
             support: rgba.chunks_exact(4).map(|p| p[3].max(0.0)).collect(),
             background: rgba.chunks_exact(4).map(|p| p[3] < 0.0).collect(),
         })
+    }
+
+    /// The output image's colour as linear RGB plus alpha 1 (the AO, or a G-buffer view), rows
+    /// top to bottom, as of the last `render` call.
+    pub fn read_rgba(&mut self) -> GpuResult<Vec<f32>> {
+        self.frames.wait_all()?;
+        let (w, h) = (self.settings.width, self.settings.height);
+        let mut rgba: Vec<f32> = self.sized.readback.read(0, (w * h * 4) as usize)?;
+        for p in rgba.chunks_exact_mut(4) {
+            p[3] = 1.0;
+        }
+        Ok(rgba)
     }
 
     /// The AO as linear RGBA (r = g = b = AO, alpha 1), rows top to bottom, as of the last

@@ -40,7 +40,7 @@ impl fmt::Display for AoFilter {
     }
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct AoSettings {
     pub width: u32,
     pub height: u32,

@@ -108,6 +108,39 @@ fn check_extensions(root: &json::Root) -> Result<()> {
     Ok(())
 }
 
+/// gltf-json's schema check indexes POSITION's accessor before checking that it exists (a
+/// panic on a dangling index), so primitives' accessor indices are checked first.
+fn check_primitive_accessors(root: &json::Root) -> Result<()> {
+    let count = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let attributes = primitive.attributes.iter().map(|(semantic, index)| {
+                let name = match semantic {
+                    json::validation::Checked::Valid(s) => s.to_string(),
+                    json::validation::Checked::Invalid => "an invalid attribute".to_string(),
+                };
+                (name, index.value())
+            });
+            let indices = primitive
+                .indices
+                .iter()
+                .map(|i| ("indices".to_string(), i.value()));
+            for (name, index) in attributes.chain(indices) {
+                if index >= count {
+                    return Err(Fault::new(
+                        GltfErrorKind::Invalid,
+                        format!("meshes[{m}].primitives[{p}]"),
+                        format!(
+                            "{name} refers to accessor {index}, but the file has {count} accessors"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The schema's checks (dangling indices, invalid enums, strides), less two that are ours: the
 /// required extensions (checked above against our list, not the gltf crate's) and POSITION's
 /// min/max, which we never read.
@@ -142,6 +175,7 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     let (root, blob) = parse(&bytes)?;
     drop(bytes);
     check_extensions(&root)?;
+    check_primitive_accessors(&root)?;
     validate_schema(&root)?;
     let base = path.parent().unwrap_or(Path::new(""));
 

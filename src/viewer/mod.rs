@@ -1,0 +1,81 @@
+//! `vkrt view`: the desktop viewer. A window (winit) or, with no display, a headless surface;
+//! the path tracer and the real-time AO pipeline with its debug views; an orbit/fly camera;
+//! egui panels; scripted input for tests.
+
+mod app;
+pub mod camera_control;
+mod driver;
+mod headless;
+mod presenter;
+pub mod script;
+mod surface;
+mod swapchain;
+mod ui;
+mod window;
+
+pub use swapchain::PresentMode;
+
+use crate::gpu::{Context, ContextOptions};
+use script::{Scheduler, Script, View};
+use std::ffi::CStr;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+#[derive(Clone, Debug)]
+pub struct ViewerOptions {
+    /// A glTF file or a built-in scene name.
+    pub scene: String,
+    pub width: u32,
+    pub height: u32,
+    /// Run this many frames, then exit (after the `--screenshot`).
+    pub frames: Option<u64>,
+    pub screenshot: Option<PathBuf>,
+    pub script: Option<PathBuf>,
+    pub present: PresentMode,
+    /// Headless even when a display is there.
+    pub headless: bool,
+    pub validation: bool,
+    pub device_index: Option<usize>,
+    pub view: View,
+}
+
+/// Runs the viewer until the window closes or the frames are done.
+pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
+    let display = std::env::var_os("DISPLAY").is_some_and(|d| !d.is_empty())
+        || std::env::var_os("WAYLAND_DISPLAY").is_some_and(|d| !d.is_empty());
+    if options.headless || !display {
+        if !options.headless {
+            log::info!("no display: running headless");
+        }
+        headless::run(options)
+    } else {
+        window::run(options)
+    }
+}
+
+fn script_scheduler(options: &ViewerOptions) -> anyhow::Result<Option<Scheduler>> {
+    Ok(match &options.script {
+        Some(path) => Some(Script::load(path)?.scheduler(driver::SCRIPT_DT)),
+        None => None,
+    })
+}
+
+fn context(
+    options: &ViewerOptions,
+    instance_extensions: Vec<&'static CStr>,
+) -> anyhow::Result<Arc<Context>> {
+    Ok(Context::new(&ContextOptions {
+        validation: options.validation,
+        device_index: options.device_index,
+        require: None,
+        instance_extensions,
+        swapchain: true,
+    })?)
+}
+
+fn make_app(ctx: &Arc<Context>, options: &ViewerOptions) -> anyhow::Result<app::App> {
+    let scene = app::load_scene(&options.scene, options.width as f32 / options.height as f32)?;
+    let mut app = app::App::new(ctx, scene, &options.scene, (options.width, options.height))?;
+    app.settings.view = options.view;
+    Ok(app)
+}
