@@ -12,6 +12,7 @@ pub mod memory;
 pub mod pipeline;
 pub mod rt_pipeline;
 pub mod sampler;
+pub mod timestamps;
 pub mod uniforms;
 mod validation;
 

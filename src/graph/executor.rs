@@ -6,6 +6,13 @@
 //! binding name. At the end of the frame the groups go back to the pool, to be taken by the
 //! next frame with the same plan; what is not taken for a few frames is destroyed after the
 //! GPU is done with it.
+//!
+//! With `enable_timestamps`, every pass is bracketed by two timestamps (vkCmdWriteTimestamp2,
+//! ALL_COMMANDS) into its frame slot's query pool, and the frame by two more (before the first
+//! barrier batch and after the last). A slot's results are read, without waiting, once its
+//! frame is known complete: at the next `execute` (any slot whose frame `Frames` has seen
+//! finish, and always the slot about to be reused, before its queries are reset) or from
+//! `poll_pass_times`.
 
 use super::access::{Access, Sync, ViewKind};
 use super::memory::{full_range, requirement_or_estimate, GroupKey, VkGroup};
@@ -24,6 +31,7 @@ use crate::gpu::graphics_pipeline::GraphicsPipeline;
 use crate::gpu::memory::{Buffer, Image};
 use crate::gpu::pipeline::{ComputePipeline, PipelineLayout};
 use crate::gpu::rt_pipeline::RayTracingPipeline;
+use crate::gpu::timestamps::{TimestampQueries, TimestampReading};
 use crate::gpu::uniforms::UniformBinding;
 use crate::gpu::Context;
 use ash::vk;
@@ -132,10 +140,82 @@ pub struct FrameReport {
     pub descriptor_sets: u32,
 }
 
+/// GPU time of each pass of one executed frame, from timestamp queries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PassTimes {
+    /// The frame number given to `Executor::execute`.
+    pub frame: u64,
+    /// Every live pass of the frame's plan, in recording (level) order: (name as declared with
+    /// `Graph::pass`, milliseconds). A pass's time runs from when all work recorded before it
+    /// had finished to when its own work had, so passes never overlap and their sum is at most
+    /// `total_ms`; barriers between levels count in no pass.
+    pub passes: Vec<(String, f64)>,
+    /// From before the frame's first barrier batch to after its last.
+    pub total_ms: f64,
+}
+
+impl PassTimes {
+    /// The time of the pass named `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.passes
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|&(_, ms)| ms)
+    }
+
+    /// The sum over passes (the total less the barriers between levels).
+    pub fn passes_ms(&self) -> f64 {
+        self.passes.iter().map(|&(_, ms)| ms).sum()
+    }
+}
+
+struct PassTiming {
+    queries: TimestampQueries,
+    /// Per slot: the frame whose queries it holds and its pass names, in query order.
+    names: Vec<Option<(u64, Vec<String>)>>,
+    latest: Option<PassTimes>,
+}
+
+impl PassTiming {
+    /// Reads what completed and keeps the newest frame's times.
+    fn collect(&mut self, completed: Option<u64>) -> GpuResult<()> {
+        let Some(TimestampReading { frame, slot, ticks }) = self.queries.collect(completed)? else {
+            return Ok(());
+        };
+        if self.latest.as_ref().is_some_and(|l| l.frame >= frame) {
+            return Ok(());
+        }
+        let Some(Some((named, names))) = self.names.get(slot) else {
+            return Ok(());
+        };
+        let n = names.len();
+        if *named != frame || ticks.len() != 2 * n + 2 {
+            return Ok(());
+        }
+        let clock = self.queries.clock();
+        self.latest = Some(PassTimes {
+            frame,
+            passes: names
+                .iter()
+                .enumerate()
+                .map(|(i, name)| {
+                    (
+                        name.clone(),
+                        clock.elapsed_ms(ticks[2 * i], ticks[2 * i + 1]),
+                    )
+                })
+                .collect(),
+            total_ms: clock.elapsed_ms(ticks[2 * n], ticks[2 * n + 1]),
+        });
+        Ok(())
+    }
+}
+
 pub struct Executor {
     ctx: Arc<Context>,
     pool: TransientPool<GroupKey, VkGroup>,
     requirements: HashMap<(TransientDesc, Usage), MemoryRequirement>,
+    timing: Option<PassTiming>,
     /// Frames a pooled group may go unused before it is destroyed.
     pub keep_frames: u64,
     pub options: CompileOptions,
@@ -147,6 +227,7 @@ impl Executor {
             ctx: ctx.clone(),
             pool: TransientPool::default(),
             requirements: HashMap::new(),
+            timing: None,
             keep_frames: 4,
             options: CompileOptions::default(),
         }
@@ -162,6 +243,41 @@ impl Executor {
                 .entry((*desc, usage.clone()))
                 .or_insert_with(|| requirement_or_estimate(ctx, desc, usage))
         })
+    }
+
+    /// Times every pass of every frame executed from now on with GPU timestamps, in query
+    /// pools for `slots` frame slots (the `Frames` count; more are added if a frame's slot
+    /// needs them). Returns false, and times nothing, when the queue writes no timestamps
+    /// (`timestampValidBits` 0).
+    pub fn enable_timestamps(&mut self, slots: usize) -> bool {
+        if self.timing.is_none() {
+            self.timing =
+                TimestampQueries::new(&self.ctx, slots, "render graph").map(|queries| PassTiming {
+                    queries,
+                    names: Vec::new(),
+                    latest: None,
+                });
+        }
+        self.timing.is_some()
+    }
+
+    /// The pass times of the newest frame whose timestamps have been read; `None` before the
+    /// first is, or when timing is off or unavailable. Results are read when `execute` reuses a
+    /// frame slot, so this trails the newest frame by up to the frames in flight; see
+    /// `poll_pass_times`.
+    pub fn pass_times(&self) -> Option<&PassTimes> {
+        self.timing.as_ref()?.latest.as_ref()
+    }
+
+    /// Reads, without waiting, the timestamps of every frame up to `completed` (the newest frame
+    /// whose fence was seen signalled, `Frames::completed`) not read yet, then gives
+    /// `pass_times`. A failure to read is logged and leaves the times as they were.
+    pub fn poll_pass_times(&mut self, completed: Option<u64>) -> Option<&PassTimes> {
+        let timing = self.timing.as_mut()?;
+        if let Err(e) = timing.collect(completed) {
+            log::warn!("reading render-graph timestamps: {e}");
+        }
+        timing.latest.as_ref()
     }
 
     /// Pooled groups waiting for a frame to take them.
@@ -205,6 +321,26 @@ impl Executor {
         let handles = self.handles(plan, &groups, imports)?;
         let (image_entry, buffer_entry) = frame_boundary(plan, &groups);
 
+        // Timestamps: read what completed (this slot's last frame among it: `Frames::begin`
+        // waited for it), then reset this slot's queries for this frame.
+        let slot = frames.slot_of(frame);
+        let pass_count = report.passes as u32;
+        if let Some(t) = self.timing.as_mut() {
+            t.collect(frames.completed())?;
+            t.queries
+                .begin(cmd, slot, frame, 2 * pass_count + 2, frames)?;
+        }
+        // Queries 2i and 2i + 1 bracket the i-th pass recorded, 2n and 2n + 1 the frame. Each
+        // is written when all earlier commands have finished (ALL_COMMANDS).
+        let stamp = |query: u32| {
+            if let Some(t) = self.timing.as_ref() {
+                t.queries
+                    .write(cmd, slot, query, vk::PipelineStageFlags2::ALL_COMMANDS);
+            }
+        };
+        stamp(2 * pass_count);
+        let mut timed = 0u32;
+
         for (level, passes) in plan.levels.iter().enumerate() {
             self.barriers(
                 plan,
@@ -218,6 +354,7 @@ impl Executor {
             for &pass in passes {
                 let name = &plan.passes[pass.0 as usize].name;
                 self.ctx.begin_label(cmd, name);
+                stamp(2 * timed);
                 let mut pc = PassContext {
                     cmd,
                     pass,
@@ -230,6 +367,8 @@ impl Executor {
                 };
                 let result = record(pass, &mut pc);
                 report.descriptor_sets += pc.sets;
+                stamp(2 * timed + 1);
+                timed += 1;
                 self.ctx.end_label(cmd);
                 result?;
             }
@@ -243,6 +382,20 @@ impl Executor {
             &buffer_entry,
             &mut report,
         )?;
+        stamp(2 * pass_count + 1);
+        if let Some(t) = self.timing.as_mut() {
+            t.queries.finish(slot);
+            let names = plan
+                .levels
+                .iter()
+                .flatten()
+                .map(|p| plan.passes[p.0 as usize].name.clone())
+                .collect();
+            if t.names.len() <= slot {
+                t.names.resize(slot + 1, None);
+            }
+            t.names[slot] = Some((frame, names));
+        }
 
         // Back to the pool, remembering what the next user must wait for.
         for (g, (key, mut group)) in groups.into_iter().enumerate() {

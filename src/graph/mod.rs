@@ -24,7 +24,7 @@ pub use access::{
 pub use barriers::{BarrierBatch, BufferBarrier, ImageBarrier};
 pub use builder::{imported_image, Graph, PassBuilder, PassDecl, Use};
 pub use error::GraphError;
-pub use executor::{Bind, Executor, FrameReport, Handle, Imports, PassContext};
+pub use executor::{Bind, Executor, FrameReport, Handle, Imports, PassContext, PassTimes};
 pub use memory::{query_requirement, GroupKey};
 pub use plan::{Plan, PlannedPass, PlannedResource};
 pub use pool::{MemoryKey, PhysicalKey, TransientPool};

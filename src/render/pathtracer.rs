@@ -16,7 +16,9 @@ use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::rt_pipeline::RayTracingPipeline;
 use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms};
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
-use crate::graph::{Executor, FrameReport, Imports, PassKind, Plan, ResourceState, Sync};
+use crate::graph::{
+    Executor, FrameReport, Imports, PassKind, PassTimes, Plan, ResourceState, Sync,
+};
 use crate::scene::{Camera, Projection};
 use crate::shaders;
 use ash::vk;
@@ -424,6 +426,7 @@ impl PathTracer {
             batch: 1,
             totals: RenderStats::default(),
         };
+        pt.executor.enable_timestamps(pt.frames.count());
         pt.reset()?;
         Ok(pt)
     }
@@ -473,6 +476,12 @@ impl PathTracer {
         self.settings.max_depth = max_depth;
         self.settings.clamp = clamp;
         self.reset()
+    }
+
+    /// GPU time per graph pass of the newest completed frame whose timestamps could be read
+    /// without waiting (None where the queue has no timestamps).
+    pub fn pass_times(&mut self) -> Option<&PassTimes> {
+        self.executor.poll_pass_times(self.frames.completed())
     }
 
     /// Clears the accumulation: the next sample is sample 0 again. The clear is a pass of a

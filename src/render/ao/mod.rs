@@ -36,7 +36,7 @@ use crate::gpu::uniforms::DynamicUniforms;
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
 use crate::graph::{
     AccelId, Access, Bind, BufferId, Executor, FinalState, Graph, ImageDesc, ImageId,
-    ImportedBuffer, Imports, PassContext, PassKind, Plan, ResourceState, Sync,
+    ImportedBuffer, Imports, PassContext, PassKind, PassTimes, Plan, ResourceState, Sync,
 };
 use crate::render::blue_noise;
 use crate::scene::{Camera, Projection};
@@ -274,6 +274,8 @@ impl AoRenderer {
             vk::PipelineStageFlags2::COMPUTE_SHADER,
         )?;
         noise.state = uploaded(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+        let mut executor = Executor::new(ctx);
+        executor.enable_timestamps(DEFAULT_FRAMES_IN_FLIGHT);
         Ok(AoRenderer {
             ctx: ctx.clone(),
             scene,
@@ -282,7 +284,7 @@ impl AoRenderer {
             scene_set,
             sampler,
             frames: Frames::new(ctx, DEFAULT_FRAMES_IN_FLIGHT, "ao")?,
-            executor: Executor::new(ctx),
+            executor,
             descriptors: DynamicDescriptors::new(ctx, DEFAULT_FRAMES_IN_FLIGHT, 64),
             uniforms: DynamicUniforms::new(ctx, 4096),
             camera: Versioned::new(2, camera_constants(camera, w, h)),
@@ -660,6 +662,12 @@ impl AoRenderer {
     /// The last frame's compiled graph as Graphviz DOT.
     pub fn graph_dot(&self) -> Option<String> {
         self.last_plan.as_ref().map(Plan::to_dot)
+    }
+
+    /// GPU time per graph pass of the newest completed frame whose timestamps could be read
+    /// without waiting (None where the queue has no timestamps).
+    pub fn pass_times(&mut self) -> Option<&PassTimes> {
+        self.executor.poll_pass_times(self.frames.completed())
     }
 
     fn record(&mut self, plan: &Plan, ids: Ids, jobs: &[Job], start: FrameStart) -> GpuResult<()> {
