@@ -189,6 +189,9 @@ pub struct Stats {
     pub rays_per_second: f64,
     pub gpu_memory_mib: f64,
     pub resets: u64,
+    /// GPU time per graph pass of the shown renderer's newest measured frame, and its total.
+    pub pass_times: Vec<(String, f64)>,
+    pub gpu_frame_ms: f64,
 }
 
 /// Counts for the scene panel.
@@ -454,6 +457,8 @@ impl App {
                 self.picture_size = (w, h);
             }
             self.stats.spp = tracer.samples_done();
+            let times = tracer.pass_times().cloned();
+            self.note_pass_times(times);
         } else {
             let output = match view {
                 View::Ao => AoOutput::Ao,
@@ -495,6 +500,8 @@ impl App {
             );
             self.stats.samples_per_second = 0.0;
             self.stats.spp = ao.frames_done();
+            let times = ao.pass_times().cloned();
+            self.note_pass_times(times);
             self.picture = encode_srgb(&rgba);
             self.picture_size = (w, h);
         }
@@ -528,9 +535,11 @@ impl App {
         (self.picture_size.0, self.picture_size.1, &self.picture)
     }
 
-    /// GPU time per pass of the shown renderer's last measured frame.
-    pub fn pass_times(&self) -> Vec<(String, f64)> {
-        Vec::new()
+    fn note_pass_times(&mut self, times: Option<crate::graph::PassTimes>) {
+        if let Some(t) = times {
+            self.stats.pass_times = t.passes;
+            self.stats.gpu_frame_ms = t.total_ms;
+        }
     }
 
     /// A new environment strength or rotation is a new scene on the GPU (the light table's

@@ -157,8 +157,11 @@ fn stats_section(ui: &mut egui::Ui, app: &mut App) {
             }
             ui.label(format!("{:.2} Mrays/s", st.rays_per_second / 1e6));
             ui.label(format!("GPU memory {:.1} MiB", st.gpu_memory_mib));
-            for (pass, ms) in app.pass_times() {
-                ui.label(format!("  {pass}: {ms:.2} ms"));
+            if !st.pass_times.is_empty() {
+                ui.label(format!("GPU {:.2} ms a frame:", st.gpu_frame_ms));
+                for (pass, ms) in &st.pass_times {
+                    ui.label(format!("  {pass}: {ms:.2} ms"));
+                }
             }
         });
 }
