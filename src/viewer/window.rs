@@ -195,7 +195,14 @@ impl ApplicationHandler for Handler {
                 Ok(())
             }
             WindowEvent::KeyboardInput { event, .. } => {
-                if !r.driver.egui.egui_wants_keyboard_input() {
+                // Ctrl+Q quits like closing the window (the run is checked for validation
+                // messages either way).
+                if event.state == ElementState::Pressed
+                    && r.modifiers.control_key()
+                    && event.physical_key == PhysicalKey::Code(KeyCode::KeyQ)
+                {
+                    r.driver.quit = true;
+                } else if !r.driver.egui.egui_wants_keyboard_input() {
                     if let PhysicalKey::Code(code) = event.physical_key {
                         if let Some(key) = key_of(code) {
                             r.driver
