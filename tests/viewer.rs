@@ -252,3 +252,56 @@ fn bad_view_arguments_exit_2() {
         assert!(stderr(&out).contains(needle), "{args:?}: {}", stderr(&out));
     }
 }
+
+/// The G-buffer debug views show what the G-buffer holds: in the albedo view (its linear EXR)
+/// each Cornell material's base colour appears (RGBA8: within 1/255 and rounding), and in the
+/// normal view the floor is n * 0.5 + 0.5 = (0.5, 1, 0.5).
+#[test]
+fn g_buffer_views_show_albedo_and_normals() {
+    let Some(_gpu) = common::gpu("g_buffer_views_show_albedo_and_normals") else {
+        return;
+    };
+    let dir = temp_dir("gbuffer");
+    let scene = vkrt::scene::builtin::cornell_box();
+    let count = |rgba: &[f32], want: [f32; 3], tol: f32| {
+        rgba.chunks_exact(4)
+            .filter(|p| (0..3).all(|k| (p[k] - want[k]).abs() <= tol))
+            .count()
+    };
+    for (name, wants) in [
+        (
+            "albedo",
+            scene
+                .materials
+                .iter()
+                .filter(|m| m.name != "light")
+                .map(|m| m.base_color.truncate().to_array())
+                .collect::<Vec<_>>(),
+        ),
+        ("normal", vec![[0.5, 1.0, 0.5]]),
+    ] {
+        let script = write_script(&dir, &format!("0 view {name}\n"));
+        let shot = dir.join(format!("{name}.png"));
+        let out = view(&[
+            "--width",
+            "400",
+            "--height",
+            "160",
+            "--frames",
+            "2",
+            "--script",
+            script.to_str().unwrap(),
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ]);
+        let log = stderr(&out);
+        assert!(out.status.success(), "vkrt view failed:\n{log}");
+        let (_, _, rgba, _) =
+            vkrt::output::read_exr(&shot.with_extension("exr")).expect("the view's EXR");
+        for want in wants {
+            let n = count(&rgba, want, 0.006);
+            assert!(n > 100, "{name} view: {n} pixels of {want:?}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -192,6 +192,20 @@ fn window_under_xvfb_clicks_drags_and_resizes() {
         red > 200,
         "the Cornell box's red wall is not on screen ({red} pixels)"
     );
+    // The panels: light text on the dark panel left of the picture.
+    let (mut text, mut panel) = (0, 0);
+    for y in 0..480 {
+        for x in 0..260 {
+            let p = img.get_pixel(x, y).0.map(i32::from);
+            let l = p[0] + p[1] + p[2];
+            text += (l > 450) as u32;
+            panel += (l < 150) as u32;
+        }
+    }
+    assert!(
+        text > 300 && panel > 20000,
+        "panels: {text} text, {panel} panel pixels"
+    );
 
     // Click the checkbox.
     let snapshot = log.lock().unwrap().clone();

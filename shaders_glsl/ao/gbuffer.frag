@@ -1,15 +1,33 @@
 #version 460
 // G-buffer: world normal (RGBA16F, facing the camera; the geometric normal where the mesh has no
-// normals) and velocity (RG16_SNORM: previous minus current position in UV units, unjittered).
+// normals), velocity (RG16_SNORM: previous minus current position in UV units, unjittered) and
+// albedo (RGBA8: the material's base colour, factor times texture, for the viewer's debug view).
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_nonuniform_qualifier : require
 
 #include "ao_view.glsl"
+#include "scene_types.glsl"
+
+layout(push_constant) uniform DrawConstants {
+    mat4 world_from_object;
+    uint material;
+    uint draw_pad0;
+    uint draw_pad1;
+    uint draw_pad2;
+} draw;
+
+layout(set = SET_PASS, binding = 0, std430) readonly buffer Materials { MaterialData materials[]; };
+layout(set = SET_PASS, binding = 1) uniform sampler2D textures[];
+
+#include "texture_slots.glsl"
 
 layout(location = 0) in vec3 world_normal;
 layout(location = 1) in vec3 world_position;
+layout(location = 2) in vec4 uvs;
 
 layout(location = 0) out vec4 out_normal;
 layout(location = 1) out vec2 out_velocity;
+layout(location = 2) out vec4 out_albedo;
 
 vec2 uv_of(mat4 world_from_camera, vec3 world) {
     vec4 c = ao_clip(inverse(world_from_camera), world, vec2(0.5));
@@ -27,4 +45,12 @@ void main() {
     out_normal = vec4(n, 1.0);
     out_velocity = uv_of(ao_view.prev_world_from_camera, world_position) -
                    uv_of(camera.world_from_camera, world_position);
+    MaterialData m = materials[draw.material];
+    vec4 albedo = m.base_color;
+    if (has_texture(m.base_color_tex)) {
+        // The rasterizer's own derivatives pick the level of detail.
+        uint index = floatBitsToUint(m.base_color_tex.offset_index.z);
+        albedo *= texture(textures[nonuniformEXT(index)], slot_uv(m.base_color_tex, uvs.xy, uvs.zw));
+    }
+    out_albedo = vec4(albedo.rgb, 1.0);
 }

@@ -23,13 +23,15 @@ const uint AO_VIEW_NORMAL = 1u;   // world normal * 0.5 + 0.5
 const uint AO_VIEW_DEPTH = 2u;    // 1 / (1 + view depth)
 const uint AO_VIEW_VELOCITY = 3u; // 0.5 + velocity * 8 (G-buffer UV per frame)
 const uint AO_VIEW_RAW = 4u;      // `result` as it is, nearest AO pixel, no hole filling
+const uint AO_VIEW_ALBEDO = 5u;   // the material's base colour
 
 layout(set = SET_PASS, binding = 0) uniform sampler2D result;
 layout(set = SET_PASS, binding = 1) uniform sampler2D depth;
 layout(set = SET_PASS, binding = 2) uniform sampler2D normals;
 layout(set = SET_PASS, binding = 3) uniform sampler2D ao_geometry;
 layout(set = SET_PASS, binding = 4) uniform sampler2D velocity;
-layout(set = SET_PASS, binding = 5, rgba32f) uniform writeonly image2D ao_image;
+layout(set = SET_PASS, binding = 5) uniform sampler2D albedo;
+layout(set = SET_PASS, binding = 6, rgba32f) uniform writeonly image2D ao_image;
 
 vec2 fetch(ivec2 q) {
     vec4 r = texelFetch(result, q, 0);
@@ -52,6 +54,7 @@ void main() {
         vec3 c = resolve.view == AO_VIEW_NORMAL   ? n * 0.5 + 0.5
                : resolve.view == AO_VIEW_DEPTH    ? vec3(1.0 / (1.0 + z))
                : resolve.view == AO_VIEW_VELOCITY ? vec3(0.5 + texelFetch(velocity, pixel, 0).rg * 8.0, 0.5)
+               : resolve.view == AO_VIEW_ALBEDO   ? texelFetch(albedo, pixel, 0).rgb
                : vec3(texelFetch(result, pixel / int(ao_view.trace_scale), 0).r);
         imageStore(ao_image, pixel, vec4(c, 1.0));
         return;

@@ -45,6 +45,7 @@ pub struct Draw {
     pub first_index: u32,
     pub index_count: u32,
     pub vertex_offset: u32,
+    pub material: u32,
 }
 
 /// Top three rows of a column-major matrix, row-major: the layout of `VkTransformMatrixKHR`.
@@ -327,6 +328,7 @@ impl SceneGpu {
                     first_index,
                     index_count: prim.indices.len() as u32,
                     vertex_offset,
+                    material: prim.material,
                 });
                 geometry_rows.push(GpuGeometry {
                     first_index,

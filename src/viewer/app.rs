@@ -468,10 +468,8 @@ impl App {
                 View::AoRaw => AoOutput::Raw,
                 View::AoTemporal => AoOutput::Temporal,
                 View::AoSpatial => AoOutput::Spatial,
-                View::Albedo | View::PathTraced => {
-                    self.settings.view = self.applied.view;
-                    anyhow::bail!("the albedo view is not available: the G-buffer has no albedo")
-                }
+                View::Albedo => AoOutput::Albedo,
+                View::PathTraced => unreachable!("handled above"),
             };
             let wanted = self.settings.ao(w, h);
             let ao = match self.ao.take() {
@@ -645,21 +643,26 @@ fn scene_info(scene: &Scene, source: &str) -> SceneInfo {
     }
 }
 
-/// Linear [0, 1] to 8-bit sRGB (the AO and G-buffer views; the path tracer tonemaps on the GPU).
+/// Linear [0, 1] to 8-bit sRGB (the AO and G-buffer views; the path tracer tonemaps on the GPU),
+/// through a 4096-entry table: the exact curve per channel was a large part of an AO frame.
 pub fn encode_srgb(rgba: &[f32]) -> Vec<u8> {
-    rgba.chunks_exact(4)
-        .flat_map(|p| {
-            let e = |v: f32| {
-                let v = v.clamp(0.0, 1.0);
+    static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        (0..4096)
+            .map(|i| {
+                let v = (i as f32 + 0.5) / 4096.0;
                 let s = if v <= 0.003_130_8 {
                     12.92 * v
                 } else {
                     1.055 * v.powf(1.0 / 2.4) - 0.055
                 };
                 (s * 255.0 + 0.5) as u8
-            };
-            [e(p[0]), e(p[1]), e(p[2]), 255]
-        })
+            })
+            .collect()
+    });
+    let e = |v: f32| table[((v.clamp(0.0, 1.0) * 4096.0) as usize).min(4095)];
+    rgba.chunks_exact(4)
+        .flat_map(|p| [e(p[0]), e(p[1]), e(p[2]), 255])
         .collect()
 }
 

@@ -32,6 +32,8 @@ pub struct Driver {
     pub options: ViewerOptions,
     /// The window's size changed to this at that time: the renderers follow once it is still.
     pub pending_size: Option<((u32, u32), Instant)>,
+    /// Per frame: whole frame, render, UI (layout + tessellation), present (CPU ms).
+    timings: Vec<[f64; 4]>,
 }
 
 impl Driver {
@@ -56,6 +58,7 @@ impl Driver {
             screenshot: None,
             options,
             pending_size: None,
+            timings: Vec::new(),
         }
     }
 
@@ -179,6 +182,7 @@ impl Driver {
         mut input: egui::RawInput,
         dt: f32,
     ) -> anyhow::Result<egui::PlatformOutput> {
+        let step_start = Instant::now();
         self.run_script()?;
         if let Some((size, since)) = self.pending_size {
             if since.elapsed().as_millis() >= 250 {
@@ -233,7 +237,8 @@ impl Driver {
         delta.clear();
         applied?;
         let primitives = self.egui.tessellate(output.shapes, output.pixels_per_point);
-        self.app.stats.ui_ms = smooth(self.app.stats.ui_ms, ui_start.elapsed().as_secs_f64() * 1e3);
+        let ui_ms = ui_start.elapsed().as_secs_f64() * 1e3;
+        self.app.stats.ui_ms = smooth(self.app.stats.ui_ms, ui_ms);
         if let Some(path) = requests.open {
             self.app.open(&path);
         }
@@ -244,7 +249,10 @@ impl Driver {
             self.screenshot = Some(PathBuf::from(path));
         }
 
-        if let Err(e) = self.app.frame(dt) {
+        let render_start = Instant::now();
+        let rendered = self.app.frame(dt);
+        let render_ms = render_start.elapsed().as_secs_f64() * 1e3;
+        if let Err(e) = rendered {
             // A view the device cannot show (AO without ray queries, albedo) is reported and
             // left; anything failing in the path tracer is the end.
             if self.app.settings.view == View::PathTraced {
@@ -255,6 +263,7 @@ impl Driver {
             self.app.error = Some(message);
             self.app.settings.view = View::PathTraced;
         }
+        let present_start = Instant::now();
         let screenshot = self.screenshot.take();
         let rss = resident_mib();
         log::debug!("frame {}: rss {:.1} MiB", self.frame, rss);
@@ -282,6 +291,13 @@ impl Driver {
                 self.screenshot = Some(path);
             }
         }
+        let present_ms = present_start.elapsed().as_secs_f64() * 1e3;
+        self.timings.push([
+            step_start.elapsed().as_secs_f64() * 1e3,
+            render_ms,
+            ui_ms,
+            present_ms,
+        ]);
         self.frame += 1;
         Ok(platform)
     }
@@ -304,6 +320,7 @@ impl Driver {
 
     /// Saves `--screenshot` from one more frame, then checks validation.
     pub fn finish(&mut self) -> anyhow::Result<()> {
+        self.log_timings();
         if let Some(path) = self.options.screenshot.clone() {
             self.screenshot = Some(path);
             self.step(egui::RawInput::default(), SCRIPT_DT as f32)?;
@@ -318,6 +335,29 @@ impl Driver {
             );
         }
         Ok(())
+    }
+}
+
+impl Driver {
+    /// Medians over the run after its first 5 frames (pipelines compile, renderers start).
+    fn log_timings(&self) {
+        let steady = self.timings.get(5..).unwrap_or(&[]);
+        if steady.is_empty() {
+            return;
+        }
+        let median = |k: usize| {
+            let mut v: Vec<f64> = steady.iter().map(|t| t[k]).collect();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        log::info!(
+            "timing over {} frames (median ms): frame {:.1}, render {:.1}, UI {:.2}, present {:.2}",
+            steady.len(),
+            median(0),
+            median(1),
+            median(2),
+            median(3)
+        );
     }
 }
 

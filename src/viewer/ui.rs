@@ -66,9 +66,7 @@ fn render_section(ui: &mut egui::Ui, app: &mut App, note: &mut Note<'_>) {
                 .selected_text(view_label(s.view))
                 .show_ui(ui, |ui| {
                     for v in View::ALL {
-                        if v != View::Albedo {
-                            ui.selectable_value(&mut s.view, v, view_label(v));
-                        }
+                        ui.selectable_value(&mut s.view, v, view_label(v));
                     }
                 });
             let r = ui.add(

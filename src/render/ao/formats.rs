@@ -10,6 +10,8 @@ use std::sync::Arc;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const VELOCITY_FORMAT: vk::Format = vk::Format::R16G16_SNORM;
+/// Base colour (linear), for the viewer's debug view.
+pub const ALBEDO_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 /// AO-resolution geometry: normal (xyz) and view depth (w; 0: nothing drawn), one fetch a tap.
 pub const GEOMETRY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// This frame's traced AO.

@@ -70,6 +70,7 @@ struct Ids {
     depth: ImageId,
     normal: ImageId,
     velocity: ImageId,
+    albedo: ImageId,
     geometry: ImageId,
     prev_geometry: ImageId,
     raw: ImageId,
@@ -129,6 +130,8 @@ pub enum AoOutput {
     Normal,
     Depth,
     Velocity,
+    /// The material's base colour (factor times texture).
+    Albedo,
 }
 
 /// The images whose size follows the settings.
@@ -186,6 +189,7 @@ pub struct AoRenderer {
     scene_camera: Camera,
     pipelines: AoPipelines,
     scene_set: StaticDescriptors,
+    gbuffer_set: StaticDescriptors,
     sampler: Sampler,
     frames: Frames,
     executor: Executor,
@@ -246,6 +250,20 @@ impl AoRenderer {
             scene_set.push_group(&scene.textures.descriptors, None)?;
         }
 
+        // The G-buffer's materials and textures (its set 2: the fragment stage cannot declare
+        // set 0's acceleration structure).
+        let gb = &pipelines.gbuffer.layout;
+        let mut gbuffer_set = StaticDescriptors::new(ctx, gb, 2, "ao g-buffer materials")?;
+        let materials: Vec<_> = scene
+            .set0_descriptors()
+            .into_iter()
+            .filter(|(n, _)| *n == "Materials")
+            .collect();
+        gbuffer_set.write(&materials)?;
+        if !scene.textures.descriptors.is_empty() {
+            gbuffer_set.push_group(&scene.textures.descriptors, None)?;
+        }
+
         let sampler = Sampler::new(
             ctx,
             &SamplerDesc {
@@ -282,6 +300,7 @@ impl AoRenderer {
             scene_camera: camera.clone(),
             pipelines,
             scene_set,
+            gbuffer_set,
             sampler,
             frames: Frames::new(ctx, DEFAULT_FRAMES_IN_FLIGHT, "ao")?,
             executor,
@@ -407,6 +426,7 @@ impl AoRenderer {
         let depth = g.transient_image("depth", ImageDesc::new_2d(w, h, DEPTH_FORMAT));
         let normal = g.transient_image("normal", ImageDesc::new_2d(w, h, NORMAL_FORMAT));
         let velocity = g.transient_image("velocity", ImageDesc::new_2d(w, h, VELOCITY_FORMAT));
+        let albedo = g.transient_image("albedo", ImageDesc::new_2d(w, h, ALBEDO_FORMAT));
         let raw = g.transient_image("ao raw", ImageDesc::new_2d(aw, ah, RAW_FORMAT));
         let readback_buffer = g.import_buffer(
             "ao readback",
@@ -426,7 +446,8 @@ impl AoRenderer {
             .buffer(indices, Access::VertexInput)
             .image(depth, Access::DepthAttachmentClear)
             .image(normal, Access::ColorAttachmentClear)
-            .image(velocity, Access::ColorAttachmentClear);
+            .image(velocity, Access::ColorAttachmentClear)
+            .image(albedo, Access::ColorAttachmentClear);
         jobs.push(Job::GBuffer);
         g.pass("ao prepare", PassKind::Compute)
             .buffer(scene, Access::UniformRead)
@@ -533,6 +554,7 @@ impl AoRenderer {
             AoOutput::Normal => (result, 1),
             AoOutput::Depth => (result, 2),
             AoOutput::Velocity => (result, 3),
+            AoOutput::Albedo => (result, 5),
             AoOutput::Raw => (raw, 4),
             AoOutput::Temporal => (temporal, 4),
             AoOutput::Spatial => (stage_spatial.unwrap_or(temporal), 4),
@@ -549,6 +571,7 @@ impl AoRenderer {
             .image(normal, Access::SampledRead)
             .image(geometry, Access::SampledRead)
             .image(velocity, Access::SampledRead)
+            .image(albedo, Access::SampledRead)
             .image(output, Access::StorageWrite);
         jobs.push(resolve);
         if readback {
@@ -566,6 +589,7 @@ impl AoRenderer {
             depth,
             normal,
             velocity,
+            albedo,
             geometry,
             prev_geometry,
             raw,
@@ -634,6 +658,7 @@ impl AoRenderer {
         self.uniforms.begin_frame(start.frame, start.completed);
         if let Some(c) = start.completed {
             self.scene_set.retire(c);
+            self.gbuffer_set.retire(c);
         }
         let recorded = self.record(&plan, ids, &jobs, start);
         self.frames.submit()?;
@@ -689,6 +714,7 @@ impl AoRenderer {
             .image(ids.output, &self.sized.output.image)
             .buffer(ids.readback, &self.sized.readback);
         let scene_set = self.scene_set.bind(start.frame);
+        let gbuffer_set = self.gbuffer_set.bind(start.frame);
         let (w, h) = (self.settings.width, self.settings.height);
         let (aw, ah) = self.settings.ao_size();
         let interleave = self.settings.interleave;
@@ -731,20 +757,26 @@ impl AoRenderer {
                     }
                     Job::GBuffer => {
                         pc.begin_rendering(
-                            &[(ids.normal, [0.0; 4]), (ids.velocity, [0.0; 4])],
+                            &[
+                                (ids.normal, [0.0; 4]),
+                                (ids.velocity, [0.0; 4]),
+                                (ids.albedo, [0.0; 4]),
+                            ],
                             Some((ids.depth, 0.0)),
                             vk::Extent2D {
                                 width: w,
                                 height: h,
                             },
                         )?;
-                        pc.bind_graphics(&p.gbuffer, &[], &view_binds)?;
+                        pc.bind_graphics(&p.gbuffer, &[gbuffer_set], &view_binds)?;
                         pc.bind_vertex_index(ids.vertices, ids.indices)?;
                         for d in &scene.draws {
                             pc.push_constants_to(
                                 &p.gbuffer.layout,
                                 &DrawConstants {
                                     world_from_object: d.world_from_object.to_cols_array_2d(),
+                                    material: d.material,
+                                    ..bytemuck::Zeroable::zeroed()
                                 },
                             );
                             pc.draw_indexed(d.index_count, d.first_index, d.vertex_offset as i32);
@@ -857,6 +889,7 @@ impl AoRenderer {
                                 ("normals", sampled(ids.normal)),
                                 ("ao_geometry", sampled(ids.geometry)),
                                 ("velocity", sampled(ids.velocity)),
+                                ("albedo", sampled(ids.albedo)),
                                 ("ao_image", Bind::Image(ids.output)),
                             ]),
                         )?;

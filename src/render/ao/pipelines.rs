@@ -7,7 +7,7 @@ use crate::shaders;
 use ash::vk;
 use std::sync::Arc;
 
-use super::formats::{DEPTH_FORMAT, NORMAL_FORMAT, VELOCITY_FORMAT};
+use super::formats::{ALBEDO_FORMAT, DEPTH_FORMAT, NORMAL_FORMAT, VELOCITY_FORMAT};
 
 pub struct AoPipelines {
     pub gbuffer: GraphicsPipeline,
@@ -33,6 +33,12 @@ impl AoPipelines {
                 format: vk::Format::R32G32B32A32_SFLOAT,
                 offset: 16,
             },
+            // GpuVertex::uv1 (set 0's u and v ride in the w of the first two).
+            VertexAttribute {
+                location: 2,
+                format: vk::Format::R32G32B32A32_SFLOAT,
+                offset: 48,
+            },
         ];
         let gbuffer = GraphicsPipeline::new(
             ctx,
@@ -42,7 +48,7 @@ impl AoPipelines {
             &GraphicsDesc {
                 vertex_stride: std::mem::size_of::<crate::render::gpu_types::GpuVertex>() as u32,
                 attributes: &attributes,
-                color_formats: &[NORMAL_FORMAT, VELOCITY_FORMAT],
+                color_formats: &[NORMAL_FORMAT, VELOCITY_FORMAT, ALBEDO_FORMAT],
                 depth_format: Some(DEPTH_FORMAT),
                 depth_compare: vk::CompareOp::GREATER,
                 // Both sides are surfaces to AO (the normal is turned to face the camera).

@@ -1,0 +1,81 @@
+// The scene's GPU structs (render/gpu_types.rs mirrors them), apart from set 0's bindings so
+// stages that cannot declare an acceleration structure (the G-buffer's fragment shader) can use
+// them.
+#ifndef VKRT_SCENE_TYPES_GLSL
+#define VKRT_SCENE_TYPES_GLSL
+
+const uint NO_LIGHT = 0xFFFFFFFFu;
+const uint NO_TEXTURE = 0xFFFFFFFFu;
+
+struct Vertex {
+    vec4 position_u; // object-space position, texture set 0 u
+    vec4 normal_v;   // object-space normal (zero: flat shading), texture set 0 v
+    vec4 tangent;    // object-space tangent, w = bitangent sign (zero: none)
+    vec4 uv1;        // texture set 1 in xy
+};
+
+// One row per (instance, primitive): the TLAS instance custom index is the row of the instance's
+// first primitive, and the BLAS geometry index selects the primitive.
+struct GeometryData {
+    uint first_index;   // into Indices, of the primitive's first triangle
+    uint vertex_offset; // added to every index of the primitive
+    uint material;
+    uint light_offset;  // light index of the row's triangle 0, or NO_LIGHT
+};
+
+// A material's texture: KHR_texture_transform's matrix, the bindless index and the UV set.
+struct TextureSlot {
+    vec4 transform;    // columns of the 2x2 part
+    vec4 offset_index; // xy translation, z bindless index (uint bits), w UV set (uint bits)
+};
+
+const uint ALPHA_OPAQUE = 0u;
+const uint ALPHA_MASK = 1u;
+const uint ALPHA_BLEND = 2u;
+
+struct MaterialData {
+    vec4 base_color;
+    vec4 emission_normal_scale;           // rgb radiance (one-sided), w normal-map scale
+    vec4 metallic_roughness_specular_ior;
+    vec4 specular_color_alpha_cutoff;
+    uvec4 flags;                          // x alpha mode, y double-sided
+    TextureSlot base_color_tex;
+    TextureSlot metallic_roughness_tex;
+    TextureSlot normal_tex;
+    TextureSlot emissive_tex;
+    TextureSlot specular_tex;
+    TextureSlot specular_color_tex;
+};
+
+const uint LIGHT_TRIANGLE = 0u;
+const uint LIGHT_POINT = 1u;
+const uint LIGHT_SPOT = 2u;
+const uint LIGHT_DIRECTIONAL = 3u;
+const uint LIGHT_ENVIRONMENT = 4u;
+
+// One entry of the light-selection distribution (alias table over every light's power).
+//   triangle:    p0, p1, p2 world space, area in p0.w, emission factor
+//   point/spot:  position in p0, axis (direction of travel) in p1, spot (cos outer, scale,
+//                offset) in p2, intensity
+//   directional: direction of travel in p1, irradiance
+struct LightData {
+    vec4 p0_area;
+    vec4 p1_pmf;         // w: probability of selecting this light
+    vec4 p2_alias_prob;  // w: alias-table probability of keeping this entry
+    vec4 emission_alias; // rgb radiance / intensity / irradiance, w alias index (uint bits)
+    uvec4 info;          // x kind, y geometry row, z primitive, w range (float bits, 0 = none)
+};
+
+// The environment map's alias table: one entry per texel, weights luminance x sin(theta).
+struct EnvTexel {
+    float prob;
+    uint alias;
+    float pmf;
+    float pad;
+};
+
+const uint ENV_NONE = 0u;
+const uint ENV_UNIFORM = 1u;
+const uint ENV_MAP = 2u;
+
+#endif
