@@ -58,7 +58,7 @@ if ! dpkg --compare-versions "$mesa" ge 24.1; then
 fi
 
 if ! command -v cargo >/dev/null 2>&1; then
-  echo "setup.sh: cargo not found; install a Rust toolchain (1.85+) first" >&2
+  echo "setup.sh: cargo not found; install a Rust toolchain (1.95+) first" >&2
   exit 1
 fi
 echo "setup.sh: system packages ready (mesa-vulkan-drivers $mesa)"
