@@ -528,6 +528,12 @@ fn render_ao(
     ao.render(args.spp, |_| {})?;
     let rgba = ao.read_image()?;
     let secs = start.elapsed().as_secs_f64();
+    if let Some(times) = ao.pass_times() {
+        println!(
+            "vkrt: GPU time of the last AO frame: {}",
+            pass_summary(times)
+        );
+    }
     if let Some(path) = &args.dump_graph {
         let dot = ao.graph_dot().context("no frame was rendered")?;
         std::fs::write(path, dot).with_context(|| format!("writing {}", path.display()))?;
@@ -715,7 +721,20 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
         stats.submissions,
         frame_summary(&tracer.last_frame_report())
     );
+    if let Some(times) = tracer.pass_times() {
+        println!("vkrt: GPU time of the last frame: {}", pass_summary(times));
+    }
     Ok(())
+}
+
+/// `name ms, ...` of a frame's passes and its total (timestamp queries).
+fn pass_summary(times: &vkrt::graph::PassTimes) -> String {
+    let passes: Vec<String> = times
+        .passes
+        .iter()
+        .map(|(name, ms)| format!("{name} {ms:.2} ms"))
+        .collect();
+    format!("{:.2} ms ({})", times.total_ms, passes.join(", "))
 }
 
 /// A `--dump-graph` path must be writable before the render starts.
