@@ -231,7 +231,7 @@ impl Gen {
         for (i, &n) in dims.iter().enumerate() {
             strides.push(stride);
             if let Some(&inner) = dims.get(i + 1) {
-                if n == 0 || inner == 0 || stride % inner != 0 {
+                if n == 0 || inner == 0 || !stride.is_multiple_of(inner) {
                     return Err(err(format!("cannot split array stride {stride}")));
                 }
                 stride /= inner;
@@ -266,7 +266,7 @@ impl Gen {
                     (columns, rows)
                 };
                 let stride = m.matrix_stride;
-                if stride % size != 0 || stride / size < components {
+                if !stride.is_multiple_of(size) || stride / size < components {
                     return Err(err(format!("matrix stride {stride}")));
                 }
                 RustType {

@@ -307,7 +307,7 @@ pub fn words_from_bytes(bytes: &[u8], file: &str) -> Result<Vec<u32>, ReflectErr
     if bytes.is_empty() {
         return Err(malformed("the file is empty".to_owned()));
     }
-    if bytes.len() % 4 != 0 {
+    if !bytes.len().is_multiple_of(4) {
         return Err(malformed(format!(
             "{} bytes is not a whole number of 32-bit words",
             bytes.len()

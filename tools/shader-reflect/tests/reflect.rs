@@ -208,7 +208,7 @@ fn id_named(words: &[u32], name: &str) -> u32 {
             u32::from_le_bytes(b)
         })
         .collect();
-    if name.len() % 4 == 0 {
+    if name.len().is_multiple_of(4) {
         encoded.push(0);
     }
     let named: Vec<u32> = instructions(words)
