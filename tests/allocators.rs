@@ -57,7 +57,11 @@ fn ring_random_frames_never_overlap_live_memory() {
                 let max = if rng.chance(5) { 5000 } else { 400 };
                 let size = 1 + rng.below(max);
                 let a = ring.allocate(size, frame);
-                assert!(a.size >= size && a.offset % alignment == 0 && a.size % alignment == 0);
+                assert!(
+                    a.size >= size
+                        && a.offset.is_multiple_of(alignment)
+                        && a.size.is_multiple_of(alignment)
+                );
                 assert!(!freed.contains(&a.block), "allocation in a freed block");
                 let (_, block_size) = ring
                     .blocks()

@@ -633,7 +633,11 @@ fn bsdf_sampling_fits_bsdf_pdf_and_agrees_with_eval() {
         for degrees in BSDF_DEGREES {
             k += 1;
             // Alternate the VNDF variant: the distribution must be the same.
-            let variant = if k % 2 == 0 { VNDF_HEITZ } else { VNDF_CAPS };
+            let variant = if k.is_multiple_of(2) {
+                VNDF_HEITZ
+            } else {
+                VNDF_CAPS
+            };
             let fit = bsdf_fit(&h, m, degrees, variant, 1000 + k);
             println!(
                 "BSDF {:27} view {degrees:2} deg (vndf {variant}): p = {:.3e}, p_spec {:.3}, rejected {:.4}, \

@@ -219,7 +219,7 @@ fn load_primitive(
 fn triangulate(mode: Mode, idx: &[u32], object: &str) -> Vec<u32> {
     match mode {
         Mode::Triangles => {
-            if idx.len() % 3 != 0 {
+            if !idx.len().is_multiple_of(3) {
                 log::warn!(
                     "{object}: {} indices is not a multiple of 3; the last {} are ignored",
                     idx.len(),
