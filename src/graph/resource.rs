@@ -116,6 +116,18 @@ impl ResourceState {
             ..Default::default()
         }
     }
+
+    /// Written before a renderer's first frame (an upload, an acceleration-structure build)
+    /// by work already waited for: the first frame still orders itself after any device write.
+    pub fn uploaded(layout: vk::ImageLayout) -> ResourceState {
+        ResourceState::written(
+            layout,
+            Sync::new(
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                vk::AccessFlags2::MEMORY_WRITE,
+            ),
+        )
+    }
 }
 
 /// The state an imported resource must be left in: its next user's layout and access.

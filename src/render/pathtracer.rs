@@ -16,9 +16,7 @@ use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::rt_pipeline::RayTracingPipeline;
 use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms};
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
-use crate::graph::{
-    Executor, FrameReport, Imports, PassKind, PassTimes, Plan, ResourceState, Sync,
-};
+use crate::graph::{Executor, FrameReport, Imports, PassKind, PassTimes, Plan, ResourceState};
 use crate::scene::{Camera, Projection};
 use crate::shaders;
 use ash::vk;
@@ -381,13 +379,7 @@ impl PathTracer {
         // Uploads and acceleration-structure builds finished before this (each waited for its
         // fence); the first frame still orders itself after any device write, as a frame
         // reading data made elsewhere must.
-        let uploaded = ResourceState::written(
-            vk::ImageLayout::UNDEFINED,
-            Sync::new(
-                vk::PipelineStageFlags2::ALL_COMMANDS,
-                vk::AccessFlags2::MEMORY_WRITE,
-            ),
-        );
+        let uploaded = ResourceState::uploaded(vk::ImageLayout::UNDEFINED);
         let mut pt = PathTracer {
             scene,
             descriptors: DynamicDescriptors::new(ctx, settings.frames_in_flight, 256),

@@ -291,7 +291,7 @@ impl AoRenderer {
             &[bytemuck::cast_slice(&blue_noise::texture_rgba32f())],
             vk::PipelineStageFlags2::COMPUTE_SHADER,
         )?;
-        noise.state = uploaded(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+        noise.state = ResourceState::uploaded(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
         let mut executor = Executor::new(ctx);
         executor.enable_timestamps(DEFAULT_FRAMES_IN_FLIGHT);
         Ok(AoRenderer {
@@ -315,8 +315,8 @@ impl AoRenderer {
             blue_noise: noise,
             last_plan: None,
             output_view: AoOutput::Ao,
-            scene_state: uploaded(vk::ImageLayout::UNDEFINED),
-            tlas_state: uploaded(vk::ImageLayout::UNDEFINED),
+            scene_state: ResourceState::uploaded(vk::ImageLayout::UNDEFINED),
+            tlas_state: ResourceState::uploaded(vk::ImageLayout::UNDEFINED),
             clear_pending: true,
             history_valid: false,
             frame: 0,
@@ -464,7 +464,8 @@ impl AoRenderer {
         jobs.push(Job::Trace);
 
         let mut stage_spatial = None;
-        let resolve = match filter {
+        // The filters' last image, and where its sample count is (channel, scale).
+        let (result, support_channel, support_scale) = match filter {
             AoFilter::Off => {
                 if self.clear_pending {
                     g.pass("clear ao accumulation", PassKind::Transfer)
@@ -475,12 +476,7 @@ impl AoRenderer {
                     .image(raw, Access::SampledRead)
                     .image(accumulation, Access::StorageReadWrite);
                 jobs.push(Job::Accumulate);
-                Job::Resolve {
-                    result: accumulation,
-                    support_channel: 3,
-                    support_scale: 1.0,
-                    view: 0,
-                }
+                (accumulation, 3, 1.0)
             }
             AoFilter::Temporal | AoFilter::Full => {
                 g.pass("ao temporal", PassKind::Compute)
@@ -492,12 +488,7 @@ impl AoRenderer {
                     .image(history, Access::StorageWrite);
                 jobs.push(Job::Temporal);
                 if filter == AoFilter::Temporal {
-                    Job::Resolve {
-                        result: history,
-                        support_channel: 1,
-                        support_scale: 255.0,
-                        view: 0,
-                    }
+                    (history, 1, 255.0)
                 } else {
                     let spatial =
                         g.transient_image("ao spatial", ImageDesc::new_2d(aw, ah, FILTERED_FORMAT));
@@ -525,23 +516,9 @@ impl AoRenderer {
                         source = target;
                     }
                     stage_spatial = Some(spatial);
-                    Job::Resolve {
-                        result: source,
-                        support_channel: 1,
-                        support_scale: 1.0,
-                        view: 0,
-                    }
+                    (source, 1, 1.0)
                 }
             }
-        };
-        let Job::Resolve {
-            result,
-            support_channel,
-            support_scale,
-            ..
-        } = resolve
-        else {
-            unreachable!("resolve is a Resolve job")
         };
         // The viewer's stage and G-buffer views: the image the stage wrote, shown as it is.
         let temporal = if filter == AoFilter::Off {
@@ -984,20 +961,4 @@ fn check_perspective(camera: &Camera) -> GpuResult<()> {
             "AO renders perspective cameras only (so far)".into(),
         ))
     }
-}
-
-/// State of something written before the renderer's first frame (an upload, a build).
-fn uploaded(layout: vk::ImageLayout) -> ResourceState {
-    ResourceState::written(
-        layout,
-        Sync::new(
-            vk::PipelineStageFlags2::ALL_COMMANDS,
-            vk::AccessFlags2::MEMORY_WRITE,
-        ),
-    )
-}
-
-/// Camera constants the AO passes see (the path tracer's).
-pub fn ao_camera(camera: &Camera, width: u32, height: u32) -> CameraConstants {
-    camera_constants(camera, width, height)
 }
