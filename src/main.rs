@@ -429,16 +429,14 @@ fn load_scene(args: &SceneArgs, aspect: f32, lit: bool) -> anyhow::Result<Scene>
     } else if args.env_rotate != 0.0 {
         return Err(usage("--env-rotate needs --env FILE"));
     }
-    // glTF describes no sky, and an emissive decal (a helmet's visor) is not meant to light a
-    // model: like every glTF viewer, give a file without punctual lights an environment.
-    if lit && (scene.has_no_light() || (from_file && scene.lights.is_empty() && args.env.is_none()))
-    {
-        log::warn!(
-            "scene '{}' has no {}: lighting it with a uniform environment of radiance 1 (--env 0 for none)",
-            scene.name,
-            if scene.has_no_light() { "light at all" } else { "punctual light and no environment" }
-        );
-        scene.environment = Environment::Uniform(Vec3::ONE);
+    if let Some(reason) = scene.default_environment_reason(from_file && args.env.is_none()) {
+        if lit {
+            log::warn!(
+                "scene '{}' has no {reason}: lighting it with a uniform environment of radiance 1 (--env 0 for none)",
+                scene.name,
+            );
+            scene.environment = Environment::Uniform(Vec3::ONE);
+        }
     }
     Ok(scene)
 }
@@ -548,22 +546,7 @@ fn render_ao(
         match format {
             OutputFormat::Exr => output::write_exr(path, args.width, args.height, &rgba, &meta)?,
             OutputFormat::Png => {
-                let bytes: Vec<u8> = rgba
-                    .chunks_exact(4)
-                    .flat_map(|p| {
-                        let encode = |v: f32| {
-                            let v = v.clamp(0.0, 1.0);
-                            let s = if v <= 0.003_130_8 {
-                                12.92 * v
-                            } else {
-                                1.055 * v.powf(1.0 / 2.4) - 0.055
-                            };
-                            (s * 255.0 + 0.5) as u8
-                        };
-                        [encode(p[0]), encode(p[1]), encode(p[2]), 255]
-                    })
-                    .collect();
-                output::write_png_rgba8(path, args.width, args.height, &bytes)?
+                output::write_png_rgba8(path, args.width, args.height, &output::srgb_rgba8(&rgba))?
             }
         }
     }

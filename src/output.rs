@@ -288,6 +288,14 @@ pub fn linear_to_srgb(x: f32) -> f32 {
     }
 }
 
+/// Linear RGBA in [0, 1] (AO, G-buffer views: no tonemap) as 8-bit sRGB, alpha opaque.
+pub fn srgb_rgba8(rgba: &[f32]) -> Vec<u8> {
+    let e = |v: f32| (linear_to_srgb(v) * 255.0 + 0.5) as u8;
+    rgba.chunks_exact(4)
+        .flat_map(|p| [e(p[0]), e(p[1]), e(p[2]), 255])
+        .collect()
+}
+
 /// Tonemapped, sRGB-encoded 8-bit values of one linear pixel; alpha is always opaque. A pixel with
 /// any NaN or infinite channel is written black, so a numerical bug shows as a dark speck rather
 /// than a saturated one that looks like a firefly.

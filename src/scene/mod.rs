@@ -179,6 +179,23 @@ impl Scene {
 
     /// True when nothing in the scene emits light: no emissive material in use, no punctual light
     /// and no environment.
+    /// Why the scene should be lit by a uniform environment of radiance 1, if it should: it has
+    /// no light at all, or it is a glTF file (`from_file`, and no environment was asked for)
+    /// without punctual lights. glTF describes no sky, and an emissive decal (a helmet's visor)
+    /// is not meant to light a model, so like every glTF viewer both front ends add one.
+    pub fn default_environment_reason(&self, from_file: bool) -> Option<&'static str> {
+        if self.has_no_light() {
+            Some("light at all")
+        } else if from_file
+            && self.lights.is_empty()
+            && matches!(self.environment, Environment::None)
+        {
+            Some("punctual light and no environment")
+        } else {
+            None
+        }
+    }
+
     pub fn has_no_light(&self) -> bool {
         let emissive_used = self.instances.iter().any(|inst| {
             self.meshes[inst.mesh as usize]

@@ -227,7 +227,7 @@ pub fn load_scene(source: &str, aspect: f32) -> anyhow::Result<Scene> {
             aspect,
         },
     )?;
-    if scene.lights.is_empty() && matches!(scene.environment, Environment::None) {
+    if scene.default_environment_reason(true).is_some() {
         scene.environment = Environment::Uniform(Vec3::ONE);
     }
     Ok(scene)
@@ -325,22 +325,26 @@ impl App {
     /// Opens a scene; on any error the current scene stays and the error is shown.
     pub fn open(&mut self, source: &str) {
         let aspect = self.size.0 as f32 / self.size.1 as f32;
-        match load_scene(source, aspect).and_then(|scene| {
+        let (strength, rotation) = (self.settings.env_strength, self.settings.env_rotation_deg);
+        // The environment settings carry over: applied before the one upload.
+        match load_scene(source, aspect).and_then(|mut scene| {
+            let base = scene.environment.clone();
+            scene.environment = adjusted_environment(&base, strength, rotation);
             let gpu = SceneGpu::upload(&self.ctx, &scene)?;
-            Ok((scene, gpu))
+            Ok((scene, base, gpu))
         }) {
-            Ok((scene, gpu)) => {
+            Ok((scene, base, gpu)) => {
                 self.tracer = None;
                 self.ao = None;
                 self.camera = CameraControl::from_camera(&scene.camera, scene.bounds());
                 self.camera.set_viewport(self.size.0, self.size.1);
                 self.info = scene_info(&scene, source);
-                self.base_environment = scene.environment.clone();
+                self.base_environment = base;
                 self.scene = scene;
                 self.scene_gpu = Arc::new(gpu);
-                self.applied.env_strength = 1.0;
-                self.applied.env_rotation_deg = 0.0;
-                self.environment_changed = Some(Instant::now() - Duration::from_secs(1));
+                self.applied.env_strength = strength;
+                self.applied.env_rotation_deg = rotation;
+                self.environment_changed = None;
                 self.error = None;
                 self.say(format!("opened {source}"));
             }
@@ -556,19 +560,11 @@ impl App {
         if !self.settings.environment_differs(&self.applied) {
             return Ok(());
         }
-        let strength = self.settings.env_strength;
-        self.scene.environment = match &self.base_environment {
-            Environment::None => Environment::None,
-            Environment::Uniform(c) => Environment::Uniform(*c * strength),
-            Environment::Map(m) => {
-                let mut m = m.clone();
-                for t in &mut m.texels {
-                    *t *= strength;
-                }
-                m.rotation += self.settings.env_rotation_deg.to_radians();
-                Environment::Map(m)
-            }
-        };
+        self.scene.environment = adjusted_environment(
+            &self.base_environment,
+            self.settings.env_strength,
+            self.settings.env_rotation_deg,
+        );
         self.tracer = None;
         self.ao = None;
         self.scene_gpu = Arc::new(SceneGpu::upload(&self.ctx, &self.scene)?);
@@ -610,7 +606,24 @@ impl App {
     }
 }
 
-fn smooth(old: f64, new: f64) -> f64 {
+/// The scene's own environment scaled by `strength` and (a map) turned by `rotation_deg` more.
+fn adjusted_environment(base: &Environment, strength: f32, rotation_deg: f32) -> Environment {
+    match base {
+        Environment::None => Environment::None,
+        Environment::Uniform(c) => Environment::Uniform(*c * strength),
+        Environment::Map(m) => {
+            let mut m = m.clone();
+            for t in &mut m.texels {
+                *t *= strength;
+            }
+            m.rotation += rotation_deg.to_radians();
+            Environment::Map(m)
+        }
+    }
+}
+
+/// An exponential average over about ten frames (the stats panel's times and rates).
+pub(super) fn smooth(old: f64, new: f64) -> f64 {
     if old == 0.0 {
         new
     } else {
@@ -643,21 +656,13 @@ fn scene_info(scene: &Scene, source: &str) -> SceneInfo {
     }
 }
 
-/// Linear [0, 1] to 8-bit sRGB (the AO and G-buffer views; the path tracer tonemaps on the GPU),
-/// through a 4096-entry table: the exact curve per channel was a large part of an AO frame.
+/// `output::srgb_rgba8` through a 4096-entry table: the exact curve per channel was a large
+/// part of a 1280x720 AO frame. Within one code value of the exact encoding.
 pub fn encode_srgb(rgba: &[f32]) -> Vec<u8> {
     static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
     let table = TABLE.get_or_init(|| {
         (0..4096)
-            .map(|i| {
-                let v = (i as f32 + 0.5) / 4096.0;
-                let s = if v <= 0.003_130_8 {
-                    12.92 * v
-                } else {
-                    1.055 * v.powf(1.0 / 2.4) - 0.055
-                };
-                (s * 255.0 + 0.5) as u8
-            })
+            .map(|i| (crate::output::linear_to_srgb((i as f32 + 0.5) / 4096.0) * 255.0 + 0.5) as u8)
             .collect()
     });
     let e = |v: f32| table[((v.clamp(0.0, 1.0) * 4096.0) as usize).min(4095)];

@@ -1,9 +1,9 @@
 //! One viewer frame, the same with a window and without: script events, the UI, the render,
 //! presentation, screenshots. The front ends (window.rs, headless.rs) only feed it input.
 
-use super::app::{App, Settings};
+use super::app::{smooth, App, Settings};
 use super::presenter::{Picture, Presenter};
-use super::script::{Action, Scheduler, View};
+use super::script::{Action, Scheduler, View, HEADLESS_FRAME_DT};
 use super::ui::{self, Layout};
 use super::ViewerOptions;
 use crate::gpu::Context;
@@ -12,9 +12,6 @@ use ash::vk;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
-
-/// Headless runs and scripts advance this much virtual time a frame, so runs repeat exactly.
-pub const SCRIPT_DT: f64 = 1.0 / 60.0;
 
 pub struct Driver {
     pub ctx: Arc<Context>,
@@ -323,7 +320,7 @@ impl Driver {
         self.log_timings();
         if let Some(path) = self.options.screenshot.clone() {
             self.screenshot = Some(path);
-            self.step(egui::RawInput::default(), SCRIPT_DT as f32)?;
+            self.step(egui::RawInput::default(), HEADLESS_FRAME_DT as f32)?;
         }
         self.presenter.wait_idle()?;
         let messages = self.ctx.validation_messages();
@@ -358,14 +355,6 @@ impl Driver {
             median(2),
             median(3)
         );
-    }
-}
-
-fn smooth(old: f64, new: f64) -> f64 {
-    if old == 0.0 {
-        new
-    } else {
-        old + (new - old) * 0.1
     }
 }
 

@@ -1,8 +1,9 @@
 //! `vkrt view` with no display: a `VK_EXT_headless_surface` swapchain, virtual time, input only
 //! from the script. Used by tests and scripts; the frames are the windowed viewer's frames.
 
-use super::driver::{Driver, SCRIPT_DT};
+use super::driver::Driver;
 use super::presenter::Presenter;
+use super::script::HEADLESS_FRAME_DT;
 use super::surface::{self, Surface, SurfaceTarget};
 use super::{context, make_app, script_scheduler, ViewerOptions};
 use ash::vk;
@@ -20,7 +21,7 @@ pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
     let mut driver = Driver::new(ctx, presenter, app, options, scheduler);
     let limit = driver.frame_limit().unwrap_or(1);
     while driver.frame < limit && !driver.quit {
-        driver.step(egui::RawInput::default(), SCRIPT_DT as f32)?;
+        driver.step(egui::RawInput::default(), HEADLESS_FRAME_DT as f32)?;
     }
     log::info!("headless: {} frames", driver.frame);
     driver.finish()

@@ -55,7 +55,7 @@ pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
 
 fn script_scheduler(options: &ViewerOptions) -> anyhow::Result<Option<Scheduler>> {
     Ok(match &options.script {
-        Some(path) => Some(Script::load(path)?.scheduler(driver::SCRIPT_DT)),
+        Some(path) => Some(Script::load(path)?.scheduler(script::HEADLESS_FRAME_DT)),
         None => None,
     })
 }
