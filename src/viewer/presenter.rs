@@ -252,21 +252,7 @@ impl Presenter {
         // SAFETY: every image and buffer is alive until this slot's fence (the staging buffer
         // and display image are this slot's; the swapchain image was acquired for this frame).
         unsafe {
-            barrier(
-                device,
-                cmd,
-                display.raw,
-                (
-                    vk::ImageLayout::UNDEFINED,
-                    vk::PipelineStageFlags2::NONE,
-                    vk::AccessFlags2::NONE,
-                ),
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                ),
-            );
+            barrier(device, cmd, display.raw, UNDEFINED, COPY_DST);
             let region = vk::BufferImageCopy::default()
                 .image_subresource(layers())
                 .image_extent(vk::Extent3D {
@@ -281,38 +267,8 @@ impl Presenter {
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 &[region],
             );
-            barrier(
-                device,
-                cmd,
-                display.raw,
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                ),
-                (
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::PipelineStageFlags2::BLIT,
-                    vk::AccessFlags2::TRANSFER_READ,
-                ),
-            );
-            // The acquire semaphore's wait covers TRANSFER and COLOR_ATTACHMENT_OUTPUT.
-            barrier(
-                device,
-                cmd,
-                target,
-                (
-                    vk::ImageLayout::UNDEFINED,
-                    vk::PipelineStageFlags2::TRANSFER
-                        | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                    vk::AccessFlags2::NONE,
-                ),
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::PipelineStageFlags2::CLEAR,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                ),
-            );
+            barrier(device, cmd, display.raw, COPY_DST, BLIT_SRC);
+            barrier(device, cmd, target, ACQUIRED, CLEAR_DST);
             let corner = |x: u32, y: u32| vk::Offset3D {
                 x: x as i32,
                 y: y as i32,
@@ -329,21 +285,7 @@ impl Presenter {
                 &[color_range()],
             );
             // The clear and the blit both write: order them.
-            barrier(
-                device,
-                cmd,
-                target,
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::PipelineStageFlags2::CLEAR,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                ),
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::PipelineStageFlags2::BLIT,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                ),
-            );
+            barrier(device, cmd, target, CLEAR_DST, BLIT_DST);
             let x0 = target_rect[0].min(extent.width.saturating_sub(1));
             let y0 = target_rect[1].min(extent.height.saturating_sub(1));
             let x1 = (target_rect[0] + target_rect[2]).clamp(x0 + 1, extent.width);
@@ -369,22 +311,7 @@ impl Presenter {
                 &[blit],
                 vk::Filter::LINEAR,
             );
-            barrier(
-                device,
-                cmd,
-                target,
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::PipelineStageFlags2::BLIT,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                ),
-                (
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                    vk::AccessFlags2::COLOR_ATTACHMENT_READ
-                        | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                ),
-            );
+            barrier(device, cmd, target, BLIT_DST, ATTACHMENT);
             let attachment = [vk::RenderingAttachmentInfo::default()
                 .image_view(self.swapchain.views[index as usize])
                 .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
@@ -406,16 +333,6 @@ impl Presenter {
         // SAFETY: rendering began above on this command buffer.
         unsafe { device.cmd_end_rendering(cmd) };
         drawn?;
-        let attachment_written = (
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        );
-        let present = (
-            vk::ImageLayout::PRESENT_SRC_KHR,
-            vk::PipelineStageFlags2::NONE,
-            vk::AccessFlags2::NONE,
-        );
         if screenshot && self.swapchain.readable {
             let size = extent.width as u64 * extent.height as u64 * 4;
             let reuse =
@@ -438,17 +355,7 @@ impl Presenter {
             };
             // SAFETY: as above; the readback buffer is read only after this frame's fence.
             unsafe {
-                barrier(
-                    device,
-                    cmd,
-                    target,
-                    attachment_written,
-                    (
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        vk::PipelineStageFlags2::COPY,
-                        vk::AccessFlags2::TRANSFER_READ,
-                    ),
-                );
+                barrier(device, cmd, target, ATTACHMENT_WRITTEN, COPY_SRC);
                 let region = vk::BufferImageCopy::default()
                     .image_subresource(layers())
                     .image_extent(vk::Extent3D {
@@ -463,17 +370,7 @@ impl Presenter {
                     buffer.raw,
                     &[region],
                 );
-                barrier(
-                    device,
-                    cmd,
-                    target,
-                    (
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        vk::PipelineStageFlags2::COPY,
-                        vk::AccessFlags2::NONE,
-                    ),
-                    present,
-                );
+                barrier(device, cmd, target, COPY_SRC_DONE, PRESENT);
                 let host = vk::MemoryBarrier2::default()
                     .src_stage_mask(vk::PipelineStageFlags2::COPY)
                     .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
@@ -489,7 +386,7 @@ impl Presenter {
                 log::warn!("the surface's images cannot be copied: no screenshot");
             }
             // SAFETY: as above.
-            unsafe { barrier(device, cmd, target, attachment_written, present) };
+            unsafe { barrier(device, cmd, target, ATTACHMENT_WRITTEN, PRESENT) };
         }
         Ok(())
     }
@@ -575,7 +472,35 @@ fn layers() -> vk::ImageSubresourceLayers {
         .layer_count(1)
 }
 
+/// An image's layout and the stage and access of its last (or next) use, for `barrier`.
 type State = (vk::ImageLayout, vk::PipelineStageFlags2, vk::AccessFlags2);
+
+use vk::{AccessFlags2 as A, ImageLayout as L, PipelineStageFlags2 as S};
+const UNDEFINED: State = (L::UNDEFINED, S::NONE, A::NONE);
+/// A swapchain image just acquired: the acquire semaphore's wait covers these stages.
+const ACQUIRED: State = (
+    L::UNDEFINED,
+    S::from_raw(S::TRANSFER.as_raw() | S::COLOR_ATTACHMENT_OUTPUT.as_raw()),
+    A::NONE,
+);
+const COPY_DST: State = (L::TRANSFER_DST_OPTIMAL, S::COPY, A::TRANSFER_WRITE);
+const CLEAR_DST: State = (L::TRANSFER_DST_OPTIMAL, S::CLEAR, A::TRANSFER_WRITE);
+const BLIT_DST: State = (L::TRANSFER_DST_OPTIMAL, S::BLIT, A::TRANSFER_WRITE);
+const BLIT_SRC: State = (L::TRANSFER_SRC_OPTIMAL, S::BLIT, A::TRANSFER_READ);
+const COPY_SRC: State = (L::TRANSFER_SRC_OPTIMAL, S::COPY, A::TRANSFER_READ);
+/// After the copy out: a layout change only has to wait for it, not make anything visible.
+const COPY_SRC_DONE: State = (L::TRANSFER_SRC_OPTIMAL, S::COPY, A::NONE);
+const ATTACHMENT: State = (
+    L::COLOR_ATTACHMENT_OPTIMAL,
+    S::COLOR_ATTACHMENT_OUTPUT,
+    A::from_raw(A::COLOR_ATTACHMENT_READ.as_raw() | A::COLOR_ATTACHMENT_WRITE.as_raw()),
+);
+const ATTACHMENT_WRITTEN: State = (
+    L::COLOR_ATTACHMENT_OPTIMAL,
+    S::COLOR_ATTACHMENT_OUTPUT,
+    A::COLOR_ATTACHMENT_WRITE,
+);
+const PRESENT: State = (L::PRESENT_SRC_KHR, S::NONE, A::NONE);
 
 /// # Safety
 /// `cmd` is recording and `image` is alive until it completes.
