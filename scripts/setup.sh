@@ -33,9 +33,12 @@ SRC
 fi
 
 # The viewer: winit loads the X11 libraries at run time; its tests run it under Xvfb, drive it with
-# xdotool and take screenshots with ImageMagick's import.
+# xdotool, check the server answers with xdpyinfo (x11-utils) and take screenshots with
+# ImageMagick's import. graphviz: tests/graph_dot.rs renders the plan's DOT with `dot`, and in CI
+# (VKRT_REQUIRE_GPU=1 or CI=true) a missing tool fails those tests rather than skipping them.
 pkgs="ca-certificates libvulkan-dev libshaderc-dev glslang-dev glslang-tools spirv-tools vulkan-validationlayers vulkan-tools pkg-config build-essential"
-pkgs="$pkgs libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0 xvfb xdotool imagemagick"
+pkgs="$pkgs libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0 xvfb xdotool x11-utils imagemagick"
+pkgs="$pkgs graphviz"
 
 installed() {
   [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]

@@ -1,9 +1,12 @@
 //! `Plan::to_dot` output parses as DOT and has the structure of the plan: one cluster per
 //! level holding its passes (and the barrier batch before it), culled passes apart, every
 //! resource a node, every edge between declared nodes. A small parser for the DOT grammar
-//! (tests/common/dot.rs) keeps the test free of graphviz.
+//! (tests/common/dot.rs) keeps that structural test free of graphviz; a second test has graphviz
+//! render the file, and fails without it under VKRT_REQUIRE_GPU=1 or CI=true.
 
 mod common;
+#[path = "support/strict.rs"]
+mod strict;
 
 use ash::vk;
 use common::dot::parse;
@@ -138,27 +141,44 @@ fn dot_output_parses_and_mirrors_the_plan() {
     );
 }
 
-/// Writes the example to a file (and a PNG when graphviz is installed) for a person to look at;
-/// never fails for want of graphviz.
+/// Writes the example to a file and has graphviz render it to a PNG for a person to look at:
+/// graphviz is the real judge of the syntax the small parser above only approximates. Without
+/// `dot` the render is skipped, except under VKRT_REQUIRE_GPU=1 or CI=true, where it fails
+/// (scripts/setup.sh installs graphviz).
 #[test]
-fn dot_file_renders_when_graphviz_is_installed() {
+fn dot_file_renders_with_graphviz() {
+    const TEST: &str = "dot_file_renders_with_graphviz";
     let (_, plan) = frame();
-    let dir = std::env::temp_dir().join("vkrt-graph-dot");
+    let dir = std::env::temp_dir().join(format!("vkrt-graph-dot-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("frame.dot");
     plan.write_dot(&path).unwrap();
     assert_eq!(std::fs::read_to_string(&path).unwrap(), plan.to_dot());
-    if let Ok(out) = std::process::Command::new("dot")
+    if !strict::have("dot") {
+        strict::skip_or_fail(TEST, "graphviz's `dot` is not installed");
+        return;
+    }
+    let png = dir.join("frame.png");
+    let out = std::process::Command::new("dot")
         .arg("-Tpng")
         .arg(&path)
         .arg("-o")
-        .arg(dir.join("frame.png"))
+        .arg(&png)
         .output()
-    {
-        assert!(
-            out.status.success(),
-            "dot rejected the file: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
+        .unwrap_or_else(|e| panic!("{TEST}: running dot: {e}"));
+    assert!(
+        out.status.success(),
+        "dot rejected the file: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // A PNG signature and more than a header: dot wrote a picture, not an empty file.
+    let bytes = std::fs::read(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+    assert!(
+        bytes.len() > 1000 && bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{}: not a PNG ({} bytes)",
+        png.display(),
+        bytes.len()
+    );
+    println!("{TEST}: rendered {} ({} bytes)", png.display(), bytes.len());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -4,9 +4,12 @@
 //! export), in the plan's level order; every time is finite and >= 0, the passes add up to at
 //! most the frame total, and the total is > 0 and no more than the wall time of the render.
 //! Timing keeps working as plans change size between frames (the path tracer's batches grow,
-//! which grows the query pools). `--nocapture` prints the times.
+//! which grows the query pools). `--nocapture` prints the times. A queue without timestamps is a
+//! reported skip, except under VKRT_REQUIRE_GPU=1 or CI=true, where it fails.
 
 mod common;
+#[path = "support/strict.rs"]
+mod strict;
 
 use common::{gpu, settings};
 use std::sync::Arc;
@@ -114,7 +117,8 @@ fn path_tracer(test: &str, size: u32, calls: &[u32]) {
                 !supported,
                 "{test}: the queue has timestamps but no pass times"
             );
-            println!("SKIP {test}: the queue writes no timestamps");
+            // Lavapipe writes timestamps, so in CI a missing clock is a broken device, not a skip.
+            strict::skip_or_fail(test, "the queue writes no timestamps");
             return;
         };
         assert!(
@@ -168,7 +172,8 @@ fn ao(test: &str, size: u32, filter: AoFilter, frames: &[u32]) {
                 !supported,
                 "{test}: the queue has timestamps but no pass times"
             );
-            println!("SKIP {test}: the queue writes no timestamps");
+            // Lavapipe writes timestamps, so in CI a missing clock is a broken device, not a skip.
+            strict::skip_or_fail(test, "the queue writes no timestamps");
             return;
         };
         check(

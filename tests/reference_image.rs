@@ -3,9 +3,13 @@
 //! in-place running-mean dispatch per sample) on lavapipe, and every later version must match
 //! them exactly. Lavapipe is deterministic on one machine (same LLVM, same CPU features); on
 //! another device or driver the references would have to be regenerated, which
-//! `VKRT_WRITE_REFERENCE=1` does (only ever do that with code known to be right).
+//! `VKRT_WRITE_REFERENCE=1` does (only ever do that with code known to be right): that run writes
+//! the files and fails ("golden rewritten; rerun without VKRT_WRITE_REFERENCE"); any value but
+//! exactly `1` is an error (tests/support/golden.rs).
 
 mod common;
+#[path = "support/golden.rs"]
+mod golden;
 
 use common::{gpu, settings};
 use std::path::PathBuf;
@@ -19,6 +23,8 @@ const SPP: u32 = 8;
 const DEPTH: u32 = 8;
 const SEED: u32 = 7;
 
+const WRITE: &str = "VKRT_WRITE_REFERENCE";
+
 fn reference(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data")
@@ -26,6 +32,7 @@ fn reference(name: &str) -> PathBuf {
 }
 
 fn check(test: &str, scene: Scene, samples_per_dispatch: u32) {
+    let mode = golden::mode(WRITE);
     let Some(gpu) = gpu(test) else {
         return;
     };
@@ -41,16 +48,29 @@ fn check(test: &str, scene: Scene, samples_per_dispatch: u32) {
         "every pixel accepted {SPP} samples"
     );
     let path = reference(&scene.name);
-    if std::env::var("VKRT_WRITE_REFERENCE").is_ok_and(|v| v == "1") {
+    if mode == golden::Mode::Rewrite {
         let meta = ImageMeta {
             spp: SPP,
             seed: SEED,
             scene: scene.name.clone(),
             max_depth: DEPTH,
         };
+        // The EXR header's attribute order varies from run to run (the exr crate keeps them in
+        // a HashMap), so the file is only rewritten when its pixels would change: an identical
+        // regeneration leaves no diff behind.
+        let same = read_exr(&path).is_ok_and(|(w, h, old, _)| {
+            (w, h) == (SIZE, SIZE)
+                && old.len() == rgba.len()
+                && old
+                    .iter()
+                    .zip(&rgba)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+        });
+        if same {
+            golden::rewritten(WRITE, &path, "pixels unchanged, file left as it was");
+        }
         write_exr(&path, SIZE, SIZE, &rgba, &meta).expect("write reference");
-        println!("wrote {}", path.display());
-        return;
+        golden::rewritten(WRITE, &path, "pixels changed, review them");
     }
     let (w, h, want, _) = read_exr(&path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!((w, h), (SIZE, SIZE));

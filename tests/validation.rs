@@ -2,6 +2,8 @@
 //! "no validation message" checks of every other GPU test would prove nothing.
 
 mod common;
+#[path = "support/strict.rs"]
+mod strict;
 
 use ash::vk;
 
@@ -11,7 +13,12 @@ fn a_deliberate_misuse_is_reported() {
         return;
     };
     if !gpu.ctx.validation_enabled() {
-        println!("SKIP a_deliberate_misuse_is_reported: the validation layer is not installed");
+        // common::gpu already refuses a missing layer under VKRT_REQUIRE_GPU=1; this also
+        // catches a layer that is installed but did not come up.
+        strict::skip_or_fail(
+            "a_deliberate_misuse_is_reported",
+            "the validation layer is not enabled",
+        );
         return;
     }
     // A zero-sized buffer violates VUID-VkBufferCreateInfo-size-00912.

@@ -3,22 +3,25 @@
 //! logs the new values (and the next screenshot shows the checkbox changed); the window goes
 //! through several sizes, 1x1 among them, and the viewer keeps rendering; Ctrl+Q ends it with
 //! exit 0 (which needs a silent validation layer). Needs Xvfb, xdotool and ImageMagick's
-//! `import` (scripts/setup.sh installs them); without them the test is skipped, except in CI.
+//! `import` (scripts/setup.sh installs them); without them the test is skipped, except under
+//! VKRT_REQUIRE_GPU=1 or CI=true, where it fails. Nothing here can hang: Xvfb picks a free display
+//! itself and must answer within a deadline, and every X tool call (xdotool's `--sync` waits
+//! among them) is killed at its own deadline.
 
 mod common;
+#[path = "support/strict.rs"]
+mod strict;
 
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
+use std::os::unix::net::UnixStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::{Arc, Mutex};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 
-fn have(tool: &str) -> bool {
-    Command::new("sh")
-        .args(["-c", &format!("command -v {tool}")])
-        .output()
-        .is_ok_and(|o| o.status.success())
-}
+/// How long Xvfb may take to come up, and any one X tool call (a `--sync` wait for a window or
+/// the pointer included) may run: each is well under a second here, so this only bounds a hang.
+const X_DEADLINE: Duration = Duration::from_secs(30);
 
 struct Killed(Child);
 impl Drop for Killed {
@@ -28,18 +31,163 @@ impl Drop for Killed {
     }
 }
 
+/// Runs `cmd` to completion, or kills it at `deadline` and fails naming `what`.
+fn output_within(cmd: &mut Command, what: &str, deadline: Duration) -> Output {
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{what}: {e}"));
+    // Drained on threads so a chatty tool cannot block on a full pipe while we wait.
+    let drain = |mut r: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut v = Vec::new();
+            let _ = r.read_to_end(&mut v);
+            v
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap_or_else(|e| panic!("{what}: {e}")) {
+            break status;
+        }
+        if start.elapsed() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            let err = stderr.join().unwrap_or_default();
+            panic!(
+                "{what}: timed out after {deadline:?} (killed); stderr: {}",
+                String::from_utf8_lossy(&err)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    Output {
+        status,
+        stdout: stdout.join().unwrap_or_default(),
+        stderr: stderr.join().unwrap_or_default(),
+    }
+}
+
 fn x(display: &str, tool: &str, args: &[&str]) -> String {
-    let out = Command::new(tool)
-        .args(args)
-        .env("DISPLAY", display)
-        .output()
-        .unwrap_or_else(|e| panic!("{tool}: {e}"));
+    let what = format!("{tool} {args:?}");
+    let out = output_within(
+        Command::new(tool).args(args).env("DISPLAY", display),
+        &what,
+        X_DEADLINE,
+    );
     assert!(
         out.status.success(),
-        "{tool} {args:?}: {}",
+        "{what}: {}; stderr: {}",
+        out.status,
         String::from_utf8_lossy(&out.stderr)
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// `child`'s exit status, or "still running" when it has none within `wait`.
+fn exit_status_within(child: &mut Child, wait: Duration) -> String {
+    let start = Instant::now();
+    while start.elapsed() < wait {
+        if let Ok(Some(status)) = child.try_wait() {
+            return status.to_string();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    "nothing yet (still running)".into()
+}
+
+/// A running Xvfb on a display it chose, known to accept connections.
+struct Xvfb {
+    display: String,
+    server: Killed,
+}
+
+impl Drop for Xvfb {
+    /// SIGTERM first, so the server removes its lock file and socket (a SIGKILL leaves them);
+    /// `Killed` still kills it if it lingers.
+    fn drop(&mut self) {
+        let pid = self.server.0.id().to_string();
+        if Command::new("kill").args(["-TERM", &pid]).status().is_ok() {
+            let _ = exit_status_within(&mut self.server.0, Duration::from_secs(3));
+        }
+    }
+}
+
+/// Starts Xvfb with `-displayfd`, so the server itself takes the first display with no lock
+/// file or socket (no clash with another test run or a desktop) and reports it when it is ready
+/// to connect. Then proves it: the process is alive, its socket accepts a connection, and
+/// `xdpyinfo` (when installed) completes an X handshake. Any failure shows the server's stderr.
+fn start_xvfb(dir: &Path) -> Xvfb {
+    let log = dir.join("xvfb.stderr");
+    let stderr = std::fs::File::create(&log).expect("Xvfb's log file");
+    let mut child = Command::new("Xvfb")
+        .args([
+            "-displayfd",
+            "1",
+            "-screen",
+            "0",
+            "1024x768x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(stderr)
+        .spawn()
+        .expect("start Xvfb");
+    let stdout = child.stdout.take().unwrap();
+    let mut server = Killed(child);
+    let fail = |why: String| -> ! {
+        panic!(
+            "Xvfb did not start: {why}; its stderr:\n{}",
+            std::fs::read_to_string(&log).unwrap_or_default()
+        )
+    };
+    let (send, receive) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = send.send(line);
+    });
+    let line = receive
+        .recv_timeout(X_DEADLINE)
+        .unwrap_or_else(|_| fail(format!("no display number within {X_DEADLINE:?}")));
+    if line.is_empty() {
+        // Its stdout closed without a number: it is exiting, so its status says why.
+        let status = exit_status_within(&mut server.0, Duration::from_secs(5));
+        fail(format!("it closed its display fd and exited with {status}"));
+    }
+    let n: u32 = line
+        .trim()
+        .parse()
+        .unwrap_or_else(|_| fail(format!("it reported the display {line:?}")));
+    if let Some(status) = server.0.try_wait().expect("Xvfb's status") {
+        fail(format!("it exited with {status}"));
+    }
+    let socket = format!("/tmp/.X11-unix/X{n}");
+    if let Err(e) = UnixStream::connect(&socket) {
+        fail(format!("{socket} refuses connections: {e}"));
+    }
+    let display = format!(":{n}");
+    if strict::have("xdpyinfo") {
+        let out = output_within(
+            Command::new("xdpyinfo").env("DISPLAY", &display),
+            "xdpyinfo",
+            X_DEADLINE,
+        );
+        if !out.status.success() {
+            fail(format!(
+                "xdpyinfo on {display}: {}: {}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr)
+            ));
+        }
+    }
+    Xvfb { display, server }
 }
 
 fn wait_for(log: &Mutex<String>, what: &str, timeout: Duration, test: impl Fn(&str) -> bool) {
@@ -93,39 +241,19 @@ fn window_under_xvfb_clicks_drags_and_resizes() {
         return;
     };
     let tools = ["Xvfb", "xdotool", "import"];
-    if let Some(missing) = tools.iter().find(|t| !have(t)) {
-        assert!(
-            !vkrt::gpu::context::env_flag("CI"),
-            "CI needs {missing} (scripts/setup.sh installs it)"
+    if let Some(missing) = tools.iter().find(|t| !strict::have(t)) {
+        strict::skip_or_fail(
+            "window_under_xvfb_clicks_drags_and_resizes",
+            &format!("no {missing}"),
         );
-        println!("SKIP window_under_xvfb_clicks_drags_and_resizes: no {missing}");
         return;
     }
-    let n = 90 + std::process::id() % 100;
-    let display = format!(":{n}");
     let dir: PathBuf = std::env::temp_dir().join(format!("vkrt-view-xvfb-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let _xvfb = Killed(
-        Command::new("Xvfb")
-            .args([
-                display.as_str(),
-                "-screen",
-                "0",
-                "1024x768x24",
-                "-nolisten",
-                "tcp",
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("start Xvfb"),
-    );
-    let socket = format!("/tmp/.X11-unix/X{n}");
-    let start = Instant::now();
-    while !Path::new(&socket).exists() && start.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let xvfb = start_xvfb(&dir);
+    let display = xvfb.display.clone();
+    println!("Xvfb on {display}");
 
     // Two samples, then the path tracer rests: frames cost little more than the UI.
     let script = dir.join("script.txt");

@@ -4,9 +4,14 @@
 //! any-hit) sharing bindings with push-constant ranges that differ per stage.
 //!
 //! The golden files are reviewed by hand. After an intended change, rewrite them with
-//! `UPDATE_GOLDEN=1 cargo test -p shader-reflect --test golden` and review the diff.
+//! `UPDATE_GOLDEN=1 cargo test -p shader-reflect --test golden`: that run writes the files and
+//! fails ("golden rewritten; rerun without UPDATE_GOLDEN"); review the diff, then run it again
+//! without the variable. Any value but exactly `1` is an error (vkrt's tests/support/golden.rs).
 
 mod common;
+// vkrt's rule for rewritable reference files, shared with its own tests so there is one rule.
+#[path = "../../../tests/support/golden.rs"]
+mod golden;
 
 use std::path::PathBuf;
 
@@ -23,23 +28,31 @@ pub fn rt_pipeline() -> Layout {
     merge(&modules).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn check(golden: &str, actual: &str) {
+const UPDATE: &str = "UPDATE_GOLDEN";
+
+fn check(file: &str, actual: &str) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/golden")
-        .join(golden);
-    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        .join(file);
+    if golden::mode(UPDATE) == golden::Mode::Rewrite {
+        let changed = std::fs::read_to_string(&path).ok().as_deref() != Some(actual);
         std::fs::write(&path, actual).expect("writing golden file");
-        return;
+        let note = if changed {
+            "content changed, review the diff"
+        } else {
+            "content unchanged"
+        };
+        golden::rewritten(UPDATE, &path, note);
     }
     let expected = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e} (UPDATE_GOLDEN=1 writes it)", path.display()));
+        .unwrap_or_else(|e| panic!("{}: {e} ({UPDATE}=1 writes it)", path.display()));
     if expected != actual {
         let line = expected
             .lines()
             .zip(actual.lines())
             .position(|(a, b)| a != b)
             .map_or_else(|| "the end".to_owned(), |n| format!("line {}", n + 1));
-        panic!("{golden} differs from the output at {line}; see this file's header\n{actual}");
+        panic!("{file} differs from the output at {line}; see this file's header\n{actual}");
     }
 }
 
