@@ -352,3 +352,108 @@ pub fn export_scene(scene: &Scene) -> GltfWriter {
     w.scene(&roots);
     w
 }
+
+// ---------------------------------------------------------------------------------------------
+// Textures, lights and cameras for textured test scenes.
+
+/// glTF sampler filters and wrap modes (the WebGL enums the spec uses).
+pub const NEAREST: u32 = 9728;
+pub const LINEAR: u32 = 9729;
+pub const LINEAR_MIPMAP_LINEAR: u32 = 9987;
+pub const CLAMP_TO_EDGE: u32 = 33071;
+pub const MIRRORED_REPEAT: u32 = 33648;
+pub const REPEAT: u32 = 10497;
+
+/// A PNG of `width` x `height` RGBA8 `pixels` (rows top to bottom), as a base64 data URI.
+pub fn png_data_uri(width: u32, height: u32, pixels: &[u8]) -> String {
+    let img = image::RgbaImage::from_raw(width, height, pixels.to_vec())
+        .expect("pixels hold width x height RGBA8 texels");
+    let mut png = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut png, image::ImageFormat::Png)
+        .expect("PNG encoding");
+    format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(png.into_inner())
+    )
+}
+
+impl GltfWriter {
+    /// An image embedded as a PNG data URI; returns its index.
+    pub fn png_image(&mut self, width: u32, height: u32, pixels: &[u8]) -> usize {
+        let uri = png_data_uri(width, height, pixels);
+        self.add("images", json!({ "uri": uri }))
+    }
+
+    pub fn sampler(&mut self, mag: u32, min: u32, wrap_s: u32, wrap_t: u32) -> usize {
+        self.add(
+            "samplers",
+            json!({ "magFilter": mag, "minFilter": min, "wrapS": wrap_s, "wrapT": wrap_t }),
+        )
+    }
+
+    pub fn texture(&mut self, image: usize, sampler: usize) -> usize {
+        self.add("textures", json!({ "source": image, "sampler": sampler }))
+    }
+
+    /// A quad of corners `p[0..4]` (counter-clockwise seen from the front) with one normal, as
+    /// two triangles, TEXCOORD_0 `uv0` and optionally TEXCOORD_1 `uv1` at the corners.
+    pub fn quad_mesh(
+        &mut self,
+        p: [Vec3; 4],
+        normal: Vec3,
+        uv0: [Vec2; 4],
+        uv1: Option<[Vec2; 4]>,
+        material: usize,
+    ) -> usize {
+        let mut attributes = json!({
+            "POSITION": self.positions(&p),
+            "NORMAL": self.vec3(&[normal; 4]),
+            "TEXCOORD_0": self.vec2(&uv0),
+        });
+        if let Some(uv1) = uv1 {
+            attributes["TEXCOORD_1"] = json!(self.vec2(&uv1));
+        }
+        let indices = self.indices_u32(&[0, 1, 2, 0, 2, 3]);
+        self.mesh(vec![
+            json!({ "attributes": attributes, "indices": indices, "material": material }),
+        ])
+    }
+
+    /// A KHR_lights_punctual directional light on a new node turned by `rotation` (it shines
+    /// along the node's -Z); returns the node. Declares the extension.
+    pub fn directional_light(
+        &mut self,
+        color: Vec3,
+        intensity: f32,
+        rotation: glam::Quat,
+    ) -> usize {
+        let lights = &mut self.root["extensions"]["KHR_lights_punctual"]["lights"];
+        if !lights.is_array() {
+            *lights = json!([]);
+        }
+        let list = lights.as_array_mut().expect("an array");
+        list.push(
+            json!({ "type": "directional", "color": color.to_array(), "intensity": intensity }),
+        );
+        let light = list.len() - 1;
+        if light == 0 {
+            self.use_extension("KHR_lights_punctual", false);
+        }
+        self.node(json!({
+            "rotation": rotation.to_array(),
+            "extensions": { "KHR_lights_punctual": { "light": light } },
+        }))
+    }
+
+    /// An orthographic camera on a new node at `transform`; returns the node.
+    pub fn orthographic_camera(&mut self, xmag: f32, ymag: f32, transform: &Mat4) -> usize {
+        let c = self.add(
+            "cameras",
+            json!({
+                "type": "orthographic",
+                "orthographic": { "xmag": xmag, "ymag": ymag, "znear": 0.01, "zfar": 100.0 },
+            }),
+        );
+        self.node(json!({ "camera": c, "matrix": matrix(transform) }))
+    }
+}
