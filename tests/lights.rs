@@ -207,7 +207,8 @@ fn punctual_and_area_lights_share_one_selection_distribution() {
     // Off to the side, so the (one-sided, opaque) square does not hide it.
     let p = Vec3::new(1.5, 1.0, 0.0);
     scene.lights = vec![point(p, 2.0)];
-    let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 9), 32);
+    // 256 samples: at 32 the mean could not tell a 2% bias (common::assert_converges_to).
+    let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 9), 256);
     let d2 = p.length_squared() as f64;
     let e_point = 2.0 * (p.y as f64 / d2.sqrt()) / d2;
     let e = builtin::square_light_irradiance(half, height, radiance) as f64 + e_point;
@@ -377,7 +378,8 @@ fn alpha_mask_and_blend_let_every_kind_of_ray_through() {
     ];
     for (alpha, mode, texture, want, what) in cases {
         let scene = with_occluder(alpha, mode, texture);
-        let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 6), 32);
+        // 128 samples: the half-cut occluder's mean could not tell a 2% bias at 32.
+        let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 6), 128);
         assert_converges_to(&rgba, [lambert(want); 3], Z, what);
     }
     // Camera rays: from above the occluder, a masked-out one must show the floor as if absent.
@@ -488,7 +490,8 @@ fn cut_out_emitters_emit_only_where_covered() {
     split_light_uvs(&mut scene);
     scene.materials[1].base_color_texture = Some(tex);
     scene.materials[1].alpha_mode = AlphaMode::Mask { cutoff: 0.5 };
-    let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 8), 64);
+    // 160 samples: at 64 the mean could not tell a 2% bias.
+    let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 8), 160);
     let e = builtin::square_light_irradiance(half, height, radiance) as f64;
     assert_converges_to(&rgba, [lambert(0.5 * e); 3], Z, "half-masked emitter");
 }
@@ -520,7 +523,9 @@ fn stacked_blended_instances_multiply_their_transmittance() {
             transform: Mat4::from_translation(Vec3::new(0.0, y, 0.0)),
         });
     }
-    let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 12), 64);
+    // 1024 samples: at 64 the mean could not tell a 2% bias (the occluders halve and halve
+    // again the light that reaches the floor, and the noise stays).
+    let rgba = render(&gpu.ctx, &scene, settings(32, 32, 1, 12), 1024);
     let e = builtin::square_light_irradiance(half, height, radiance) as f64;
     assert_converges_to(
         &rgba,

@@ -87,6 +87,71 @@ pub fn render(
     tracer.read_image().expect("readback")
 }
 
+/// Per-pixel luminance of `blocks` independent estimates of `spp` samples each. They come from
+/// one path tracer (building a ray-tracing pipeline costs lavapipe seconds): the running mean
+/// after block k and after block k-1 give block k's own mean, and blocks use disjoint sample
+/// indices, so their random numbers are independent.
+pub fn luminance_blocks(
+    ctx: &Arc<vkrt::gpu::Context>,
+    scene: &Scene,
+    s: PathTracerSettings,
+    blocks: u32,
+    spp: u32,
+) -> Vec<Vec<f64>> {
+    let gpu_scene = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
+    let mut t = PathTracer::new(ctx, gpu_scene, &scene.camera, s).expect("path tracer");
+    let lum = |p: &[f32]| 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64;
+    let mut previous: Option<Vec<f64>> = None;
+    let mut out = Vec::new();
+    for k in 1..=blocks {
+        let stats = t.render(spp, |_| {}).expect("render");
+        assert_eq!(stats.invalid_samples, 0, "NaN/Inf samples");
+        let mean: Vec<f64> = t
+            .read_image()
+            .expect("readback")
+            .chunks_exact(4)
+            .map(lum)
+            .collect();
+        let (n, m) = (f64::from(k * spp), f64::from((k - 1) * spp));
+        let block = match &previous {
+            None => mean.clone(),
+            Some(prev) => mean
+                .iter()
+                .zip(prev)
+                .map(|(now, before)| (n * now - m * before) / f64::from(spp))
+                .collect(),
+        };
+        out.push(block);
+        previous = Some(mean);
+    }
+    out
+}
+
+pub fn mean_var(samples: &[f64]) -> (f64, f64) {
+    let n = samples.len() as f64;
+    let mean = samples.iter().sum::<f64>() / n;
+    let var = samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var)
+}
+
+/// Pixels whose means over the blocks of `a` and `b` differ (Welch's t-test, Sidak-corrected
+/// to family-wise level `alpha` over all pixels), and the pixel count.
+pub fn pixels_that_differ(a: &[Vec<f64>], b: &[Vec<f64>], alpha: f64) -> (usize, usize) {
+    let pixels = a[0].len();
+    let level = vkrt::stats::sidak(alpha, pixels);
+    let mut rejected = 0;
+    for p in 0..pixels {
+        let xa: Vec<f64> = a.iter().map(|r| r[p]).collect();
+        let xb: Vec<f64> = b.iter().map(|r| r[p]).collect();
+        let (ma, va) = mean_var(&xa);
+        let (mb, vb) = mean_var(&xb);
+        if vkrt::stats::welch_p(ma, va, xa.len() as f64, mb, vb, xb.len() as f64) < level {
+            rejected += 1;
+        }
+    }
+    (rejected, pixels)
+}
+
 /// Mean of one channel over all pixels and the standard error of that mean, from the spread of
 /// the per-pixel estimates (pixels are independent estimates of the same value).
 pub fn mean_and_standard_error(rgba: &[f32], channel: usize) -> (f64, f64) {
@@ -97,18 +162,48 @@ pub fn mean_and_standard_error(rgba: &[f32], channel: usize) -> (f64, f64) {
     (mean, (var / n).sqrt())
 }
 
-/// Asserts that the image estimates `expected` in every colour channel: |mean - expected| must be
-/// within `z` standard errors (measured), plus a relative 1e-5 for float32 accumulation error.
-pub fn assert_converges_to(rgba: &[f32], expected: [f64; 3], z: f64, what: &str) {
-    for (c, &want) in expected.iter().enumerate() {
-        let (mean, se) = mean_and_standard_error(rgba, c);
-        let tolerance = z * se + 1e-5 * want.abs() + 1e-7;
-        println!("{what} channel {c}: mean {mean:.6} expected {want:.6} (se {se:.2e}, tolerance {tolerance:.2e})");
-        assert!(
-            (mean - want).abs() <= tolerance,
-            "{what} channel {c}: mean {mean} differs from expected {want} by {:.3e} > {tolerance:.3e} ({:.1} standard errors)",
+/// Whether the image estimates `expected` in channel `c`: |mean - expected| within `z` standard
+/// errors (measured), plus a relative 1e-5 for float32 accumulation error. Err says by how much
+/// it misses.
+pub fn converges_in_channel(rgba: &[f32], c: usize, want: f64, z: f64) -> Result<String, String> {
+    let (mean, se) = mean_and_standard_error(rgba, c);
+    let tolerance = z * se + 1e-5 * want.abs() + 1e-7;
+    let report = format!(
+        "mean {mean:.6} expected {want:.6} (se {se:.2e}, tolerance {tolerance:.2e})"
+    );
+    if (mean - want).abs() <= tolerance {
+        Ok(report)
+    } else {
+        Err(format!(
+            "mean {mean} differs from expected {want} by {:.3e} > {tolerance:.3e} ({:.1} standard errors)",
             (mean - want).abs(),
             (mean - want).abs() / se.max(1e-30)
-        );
+        ))
+    }
+}
+
+/// The bias the convergence helper must always be able to see: a closed form off by 2%.
+pub const PLANTED_BIAS: f64 = 0.02;
+
+/// Asserts that the image estimates `expected` in every colour channel (see
+/// `converges_in_channel`), and that the same pixels reject an expectation 2% too high and 2%
+/// too low in every channel where it is not zero: a check that would also pass a renderer off
+/// by 2% has too few samples, and fails here instead of passing silently.
+pub fn assert_converges_to(rgba: &[f32], expected: [f64; 3], z: f64, what: &str) {
+    for (c, &want) in expected.iter().enumerate() {
+        match converges_in_channel(rgba, c, want, z) {
+            Ok(report) => println!("{what} channel {c}: {report}"),
+            Err(e) => panic!("{what} channel {c}: {e}"),
+        }
+        if want == 0.0 {
+            continue;
+        }
+        for planted in [want * (1.0 + PLANTED_BIAS), want * (1.0 - PLANTED_BIAS)] {
+            assert!(
+                converges_in_channel(rgba, c, planted, z).is_err(),
+                "{what} channel {c}: the check also accepts {planted:.6}, {}% off the closed form {want:.6}: too few samples to see a 2% bias",
+                PLANTED_BIAS * 100.0
+            );
+        }
     }
 }
