@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{gpu, settings};
+use common::{gpu, luminance_blocks as runs, pixels_that_differ, settings};
 use glam::{Mat4, Vec2, Vec3};
 use std::sync::Arc;
 use vkrt::render::{Backend, PathTracer, PathTracerSettings, SceneGpu};
@@ -14,7 +14,6 @@ use vkrt::scene::{
     Texture, TextureRef, Wrap,
 };
 use vkrt::shaders::TESTS_TRACE_NO_MIS_RGEN;
-use vkrt::stats::{sidak, welch_p};
 
 /// Family-wise significance over all pixels of one comparison.
 const ALPHA: f64 = 0.01;
@@ -32,68 +31,9 @@ fn render(
     t.read_image().expect("readback")
 }
 
-/// Per-pixel luminance of `blocks` independent estimates of `spp` samples each. They come from
-/// one path tracer (building a ray-tracing pipeline costs lavapipe seconds): the running mean
-/// after block k and after block k-1 give block k's own mean, and blocks use disjoint sample
-/// indices, so their random numbers are independent.
-fn runs(
-    ctx: &Arc<vkrt::gpu::Context>,
-    scene: &Scene,
-    s: PathTracerSettings,
-    blocks: u32,
-    spp: u32,
-) -> Vec<Vec<f64>> {
-    let gpu_scene = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
-    let mut t = PathTracer::new(ctx, gpu_scene, &scene.camera, s).expect("path tracer");
-    let lum = |p: &[f32]| 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64;
-    let mut previous: Option<Vec<f64>> = None;
-    let mut out = Vec::new();
-    for k in 1..=blocks {
-        let stats = t.render(spp, |_| {}).expect("render");
-        assert_eq!(stats.invalid_samples, 0, "NaN/Inf samples");
-        let mean: Vec<f64> = t
-            .read_image()
-            .expect("readback")
-            .chunks_exact(4)
-            .map(lum)
-            .collect();
-        let (n, m) = (f64::from(k * spp), f64::from((k - 1) * spp));
-        let block = match &previous {
-            None => mean.clone(),
-            Some(prev) => mean
-                .iter()
-                .zip(prev)
-                .map(|(now, before)| (n * now - m * before) / f64::from(spp))
-                .collect(),
-        };
-        out.push(block);
-        previous = Some(mean);
-    }
-    out
-}
-
-fn mean_var(samples: &[f64]) -> (f64, f64) {
-    let n = samples.len() as f64;
-    let mean = samples.iter().sum::<f64>() / n;
-    let var = samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, var)
-}
-
 /// Fraction of pixels whose means differ at the Sidak-corrected level.
 fn rejected_fraction(a: &[Vec<f64>], b: &[Vec<f64>]) -> (usize, usize) {
-    let pixels = a[0].len();
-    let level = sidak(ALPHA, pixels);
-    let mut rejected = 0;
-    for p in 0..pixels {
-        let xa: Vec<f64> = a.iter().map(|r| r[p]).collect();
-        let xb: Vec<f64> = b.iter().map(|r| r[p]).collect();
-        let (ma, va) = mean_var(&xa);
-        let (mb, vb) = mean_var(&xb);
-        if welch_p(ma, va, xa.len() as f64, mb, vb, xb.len() as f64) < level {
-            rejected += 1;
-        }
-    }
-    (rejected, pixels)
+    pixels_that_differ(a, b, ALPHA)
 }
 
 /// A glossy variant of the Cornell box: rough metal and a smooth dielectric, so GGX sampling,
@@ -197,10 +137,32 @@ fn a_pipeline_without_mis_is_caught() {
 
 #[test]
 fn same_seed_gives_the_same_image_on_both_backends() {
-    let Some(gpu) = gpu("same_seed_gives_the_same_image_on_both_backends") else {
+    same_seed_same_image("same_seed_gives_the_same_image_on_both_backends", glossy_cornell());
+}
+
+/// The glossy Cornell box as one mesh of many primitives (BLAS geometries), one instance: the
+/// pipeline backend once selected hit record k for geometry k (SBT stride 1 with one hit group)
+/// and lost every primitive after the first.
+#[test]
+fn a_mesh_of_many_primitives_renders_the_same_on_both_backends() {
+    let mut scene = glossy_cornell();
+    assert!(scene.instances.iter().all(|i| i.transform == Mat4::IDENTITY));
+    let primitives = scene.meshes.drain(..).flat_map(|m| m.primitives).collect();
+    scene.meshes = vec![Mesh {
+        name: "everything".into(),
+        primitives,
+    }];
+    scene.instances = vec![Instance {
+        mesh: 0,
+        transform: Mat4::IDENTITY,
+    }];
+    same_seed_same_image("a_mesh_of_many_primitives_renders_the_same_on_both_backends", scene);
+}
+
+fn same_seed_same_image(test: &str, scene: Scene) {
+    let Some(gpu) = gpu(test) else {
         return;
     };
-    let scene = glossy_cornell();
     let gpu_scene = Arc::new(SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
     let base = settings(32, 32, 8, 3);
     let q = render(

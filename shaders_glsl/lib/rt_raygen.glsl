@@ -10,8 +10,14 @@
 layout(location = PAYLOAD_HIT) rayPayloadEXT HitPayload hit_payload;
 layout(location = PAYLOAD_SHADOW) rayPayloadEXT uint shadow_payload;
 
+// One hit group serves every geometry of every instance, so the SBT record stride is 0: with 1,
+// geometry k of a multi-primitive mesh would select hit record k, past the end of the table
+// (lavapipe then found no hit shader: the second primitive of a mesh went missing).
+const uint SBT_OFFSET = 0u;
+const uint SBT_STRIDE = 0u;
+
 Hit trace_closest(vec3 origin, vec3 direction, float t_max) {
-    traceRayEXT(tlas, gl_RayFlagsNoneEXT, 0xFF, 0, 1, MISS_PRIMARY, origin, 0.0, direction, t_max, PAYLOAD_HIT);
+    traceRayEXT(tlas, gl_RayFlagsNoneEXT, 0xFF, SBT_OFFSET, SBT_STRIDE, MISS_PRIMARY, origin, 0.0, direction, t_max, PAYLOAD_HIT);
     Hit hit;
     hit.valid = hit_payload.valid != 0u;
     hit.t = hit_payload.t;
@@ -26,7 +32,7 @@ Hit trace_closest(vec3 origin, vec3 direction, float t_max) {
 
 bool trace_visible(vec3 origin, vec3 direction, float t_max) {
     shadow_payload = 0u;
-    traceRayEXT(tlas, gl_RayFlagsTerminateOnFirstHitEXT | gl_RayFlagsSkipClosestHitShaderEXT, 0xFF, 0, 1,
+    traceRayEXT(tlas, gl_RayFlagsTerminateOnFirstHitEXT | gl_RayFlagsSkipClosestHitShaderEXT, 0xFF, SBT_OFFSET, SBT_STRIDE,
                 MISS_SHADOW, origin, 0.0, direction, t_max, PAYLOAD_SHADOW);
     return shadow_payload != 0u;
 }
