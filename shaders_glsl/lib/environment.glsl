@@ -16,7 +16,12 @@ vec2 env_direction_to_uv(vec3 d) {
 }
 
 vec3 env_uv_to_direction(vec2 uv) {
+#ifdef VKRT_PLANTED_ENV_ROTATION_SIGN
+    // Planted (tests/environment_sampling.rs): the sampler turns the map the wrong way.
+    float phi = (uv.x - 0.5) * 2.0 * PI + frame.env_radiance_rotation.w;
+#else
     float phi = (uv.x - 0.5) * 2.0 * PI - frame.env_radiance_rotation.w;
+#endif
     float theta = uv.y * PI;
     float st = sin(theta);
     return vec3(st * sin(phi), cos(theta), -st * cos(phi));
@@ -39,6 +44,13 @@ vec3 env_radiance(vec3 d) {
 
 // Solid-angle pdf of env_sample choosing d (not counting the light-selection probability).
 float env_pdf(vec3 d) {
+#ifdef VKRT_PLANTED_UNIFORM_ENV
+    // Planted (tests/environment_sampling.rs): a map sampled as if it were uniform, with a
+    // consistent pdf: unbiased, but blind to where the light is.
+    if (frame.env_kind == ENV_MAP) {
+        return 1.0 / (4.0 * PI);
+    }
+#endif
     if (frame.env_kind == ENV_UNIFORM) {
         return 1.0 / (4.0 * PI);
     }
@@ -58,6 +70,7 @@ float env_pdf(vec3 d) {
 // A direction towards the environment and its solid-angle pdf; `bits`: 32 random bits for the
 // texel column, u: three uniforms.
 vec3 env_sample(uint bits, vec4 u, out float pdf) {
+#ifndef VKRT_PLANTED_UNIFORM_ENV
     if (frame.env_kind == ENV_MAP) {
         uint n = frame.env_width * frame.env_height;
         uint i = rng_index(bits, n);
@@ -70,6 +83,7 @@ vec3 env_sample(uint bits, vec4 u, out float pdf) {
         pdf = env_pdf(d);
         return d;
     }
+#endif
     // Uniform sphere.
     float z = 1.0 - 2.0 * u.z;
     float r = sqrt(max(0.0, 1.0 - z * z));

@@ -51,7 +51,11 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
             // Escaped: the environment, weighted against next-event estimation finding it.
             vec3 le = env_radiance(direction);
             if (any(greaterThan(le, vec3(0.0)))) {
+#ifdef VKRT_TEST_NO_LIGHT_SAMPLING
+                float weight = 1.0; // BSDF sampling alone (tests/environment_sampling.rs)
+#else
                 float weight = depth == 0u ? 1.0 : power_heuristic(bsdf_pdf_prev, env_light_pdf(direction));
+#endif
                 result.radiance += throughput * le * weight;
             }
             break;
@@ -63,6 +67,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
         // Emission found by BSDF sampling, weighted against NEE's chance of finding the same point.
         if (s.front_face && s.light_index != NO_LIGHT) {
             float weight = 1.0;
+#ifndef VKRT_TEST_NO_LIGHT_SAMPLING
             if (depth > 0u) {
                 // geometric_normal faces the ray, and on a front face that is the emitting side.
                 float cos_light = -dot(direction, s.geometric_normal);
@@ -70,6 +75,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
                 float pdf_light = frame.light_count > 0u ? triangle_light_pdf(s.light_index, hit.t, cos_light) : 0.0;
                 weight = power_heuristic(bsdf_pdf_prev, pdf_light);
             }
+#endif
             result.radiance += throughput * sp.emission * weight;
         }
         if (depth >= params.max_depth) {
@@ -86,6 +92,13 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
         vec3 wo = to_local(-direction, n);
         vec3 p = offset_ray(s.position, ng);
 
+#ifdef VKRT_TEST_NO_LIGHT_SAMPLING
+        // BSDF sampling alone: the light sample is drawn (the same random numbers and bindings as
+        // the renderer) and dropped.
+        if (frame.light_count > 0u) {
+            sample_light(s.position, rng);
+        }
+#else
         if (frame.light_count > 0u) {
             LightSample ls = sample_light(s.position, rng);
             if (ls.pdf > 0.0 && dot(ls.direction, ng) > 0.0 && any(greaterThan(ls.radiance, vec3(0.0)))) {
@@ -102,6 +115,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
                 }
             }
         }
+#endif
 
         BsdfSample bs;
         vec3 u = vec3(rng_next2(rng), rng_next(rng));
