@@ -118,9 +118,11 @@ struct SceneArgs {
     #[arg(long, value_name = "NAME|INDEX")]
     camera: Option<String>,
     /// Environment light: uniform radiance `R,G,B` (or one number) or an equirectangular
-    /// `.exr`/`.hdr` map. Without it, a glTF file with no punctual light (and any scene with no
-    /// light at all) gets a uniform environment of 1: an emissive decal is not a light rig.
-    /// `--env 0` for none.
+    /// `.exr`/`.hdr` map. Without it, a glTF file lit by a punctual light or by an emitter
+    /// brighter than 1 in some channel (emissiveFactor x emissive strength x the emissive
+    /// texture's brightest texel; Blender writes its Emission shaders so) is lit by those alone,
+    /// and one with neither (at most a glow, such as a visor) or any scene with no light at all
+    /// gets a uniform environment of 1 and a warning. `--env 0` for none.
     #[arg(long, value_name = "R,G,B|FILE", allow_hyphen_values = true)]
     env: Option<String>,
     /// Rotate the environment map about +Y (right-hand rule), in degrees.

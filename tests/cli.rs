@@ -2,6 +2,8 @@
 //! rejected with exit code 2 and a message, before any rendering and without leaving files.
 
 mod common;
+#[path = "common/gltf_writer.rs"]
+mod gltf_writer;
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -429,5 +431,76 @@ fn both_backends_render_and_bench_compares_them() {
     assert!(text.contains("time ratio"), "{text}");
     let out = vkrt(&["info"]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("--backend auto: ray query"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// What Blender exports for a room lit by an Emission shader stronger than 1: the emitter is
+/// written as emissiveFactor x KHR_materials_emissive_strength above 1, and the file renders with
+/// no environment at all, the same image as `--env 0`, with no warning. The same file with its
+/// emitter dimmed to a glow (at most 1) gets the default environment and the warning.
+#[test]
+fn a_file_lit_by_an_emitter_brighter_than_one_gets_no_environment() {
+    let Some(_gpu) = common::gpu("a_file_lit_by_an_emitter_brighter_than_one_gets_no_environment")
+    else {
+        return;
+    };
+    let dir = temp_dir("emitter-light");
+    let scene = vkrt::scene::builtin::cornell_box();
+    assert!(
+        scene.materials.iter().any(|m| m.emission.max_element() > 1.0),
+        "the Cornell box's light must be brighter than 1 for this test"
+    );
+    let file = dir.join("cornell.gltf");
+    let mut writer = gltf_writer::export_scene(&scene);
+    writer.write_embedded(&file);
+    let small = ["--width", "24", "--height", "24", "--spp", "4", "--seed", "3"];
+    let render = |extra: &[&str], out: &Path| {
+        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        args.extend(small);
+        args.extend(extra);
+        let o = vkrt(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (vkrt::output::read_exr(out).expect("exr").2, stderr(&o))
+    };
+    let (default, log) = render(&[], &dir.join("default.exr"));
+    assert!(!log.contains("environment"), "a warning for a lit file: {log}");
+    let (dark, _) = render(&["--env", "0"], &dir.join("env0.exr"));
+    assert_eq!(default, dark, "the default render differs from --env 0");
+
+    // Dim every emitter to a glow: now the file has no light rig and gets the sky.
+    for m in writer.root["materials"].as_array_mut().unwrap() {
+        if let Some(ext) = m.get_mut("extensions") {
+            if let Some(map) = ext.as_object_mut() {
+                map.remove("KHR_materials_emissive_strength");
+            }
+        }
+    }
+    writer.write_embedded(&file);
+    let (glow, log) = render(&[], &dir.join("glow.exr"));
+    assert!(log.contains("uniform environment of radiance 1"), "no warning: {log}");
+    let (glow_dark, _) = render(&["--env", "0"], &dir.join("glow0.exr"));
+    let sum = |img: &[f32]| img.iter().map(|&v| v as f64).sum::<f64>();
+    assert!(
+        sum(&glow) > 1.5 * sum(&glow_dark),
+        "the default environment added no light: {} vs {}",
+        sum(&glow),
+        sum(&glow_dark)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_gltf_file_of_another_version_exits_1_naming_file_and_version() {
+    let dir = temp_dir("version");
+    let file = dir.join("future.gltf");
+    let mut writer = gltf_writer::export_scene(&vkrt::scene::builtin::cornell_box());
+    writer.root["asset"]["version"] = serde_json::json!("3.0");
+    writer.write_embedded(&file);
+    let png = dir.join("x.png");
+    let out = vkrt(&["render", file.to_str().unwrap(), "-o", png.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("future.gltf") && err.contains("glTF version 3.0"), "{err}");
+    assert!(!png.exists(), "an output was written for a refused file");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -901,7 +901,6 @@ fn materials_textures_and_samplers() {
     assert_eq!(m.specular_color_texture.unwrap().texture, 0);
     assert_eq!(m.ior, 1.33);
     assert_eq!(m.alpha_mode, AlphaMode::Mask { cutoff: 0.5 });
-    assert!(m.double_sided);
     assert_eq!(s.materials[1].alpha_mode, AlphaMode::Blend);
     assert_eq!(s.materials[2].alpha_mode, AlphaMode::Mask { cutoff: 0.25 });
     let d = &s.materials[3];
@@ -1309,10 +1308,7 @@ fn cornell_box_round_trips_through_gltf() {
         ] {
             assert!(near(x, y), "{}: {x} vs {y}", a.name);
         }
-        assert_eq!(
-            (a.alpha_mode, a.double_sided),
-            (b.alpha_mode, b.double_sided)
-        );
+        assert_eq!(a.alpha_mode, b.alpha_mode);
         assert!(b.texture_refs().next().is_none());
     }
     assert_eq!(s.cameras.len(), 1);
@@ -1323,4 +1319,143 @@ fn cornell_box_round_trips_through_gltf() {
         original.camera.transform
     );
     assert!((s.camera.yfov() - original.camera.yfov()).abs() <= 1e-7);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The glTF version
+
+#[test]
+fn other_major_versions_and_higher_min_versions_are_refused() {
+    let dir = tmp("version");
+    let path = dir.join("t.gltf");
+    let with_asset = |asset: serde_json::Value| {
+        let mut w = one_triangle();
+        w.root["asset"] = asset;
+        w.write_embedded(&path);
+    };
+    let refused = |asset: serde_json::Value, message: &str| {
+        with_asset(asset);
+        let e = load(&path, &LoadOptions::default()).expect_err("loaded a file of another version");
+        assert_eq!(e.kind, GltfErrorKind::Version, "{e}");
+        assert_eq!(e.to_string(), format!("{}: asset: {message}", path.display()));
+    };
+    refused(
+        json!({ "version": "3.0" }),
+        "glTF version 3.0 is not supported (vkrt reads glTF 2.x)",
+    );
+    refused(
+        json!({ "version": "1.0" }),
+        "glTF version 1.0 is not supported (vkrt reads glTF 2.x)",
+    );
+    refused(
+        json!({ "version": "2.0", "minVersion": "2.1" }),
+        "asset.minVersion 2.1 is above 2.0, the glTF version vkrt reads",
+    );
+    refused(
+        json!({ "version": "two" }),
+        "asset.version \"two\" is not a version (<major>.<minor>)",
+    );
+    refused(
+        json!({ "generator": "x" }),
+        "no asset.version (a glTF 2.0 file must declare \"2.0\")",
+    );
+    refused(json!({ "version": 2 }), "asset.version is 2, not a string");
+    // A later minor version is readable by a 2.0 loader (the spec's rule), as is minVersion 2.0.
+    for ok in [
+        json!({ "version": "2.0" }),
+        json!({ "version": "2.1" }),
+        json!({ "version": "2.0", "minVersion": "2.0" }),
+    ] {
+        with_asset(ok);
+        load_ok(&path);
+    }
+    // A 3.0 file is refused for its version even where the 2.0 schema would trip first.
+    let mut w = one_triangle();
+    w.root["asset"] = json!({ "version": "3.0" });
+    w.root["nodes"] = json!("not an array");
+    w.write_embedded(&path);
+    let e = load(&path, &LoadOptions::default()).expect_err("loaded");
+    assert_eq!(e.kind, GltfErrorKind::Version, "{e}");
+    // And in a GLB.
+    let glb = dir.join("t.glb");
+    let mut w = one_triangle();
+    w.root["asset"] = json!({ "version": "3.0" });
+    w.write_glb(&glb);
+    let e = load(&glb, &LoadOptions::default()).expect_err("loaded");
+    assert!(e.to_string().contains("t.glb") && e.to_string().contains("3.0"), "{e}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The default-environment rule
+
+/// A file with one emissive triangle: emissiveFactor `factor`, optionally a strength, and
+/// optionally an emissive texture whose every texel is `texel` (sRGB-encoded).
+fn emitter_file(dir: &Path, factor: [f32; 3], strength: Option<f32>, texel: Option<u8>) -> PathBuf {
+    use base64::Engine as _;
+    let path = dir.join("emitter.gltf");
+    let mut w = GltfWriter::new();
+    let mut material = json!({ "emissiveFactor": factor });
+    if let Some(s) = strength {
+        w.use_extension("KHR_materials_emissive_strength", false);
+        material["extensions"] = json!({ "KHR_materials_emissive_strength": { "emissiveStrength": s } });
+    }
+    let uv = texel.map(|t| {
+        let img = w.add(
+            "images",
+            json!({ "uri": format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(png(2, 2, [t, t / 2, t / 4, 255]))) }),
+        );
+        let tex = w.add("textures", json!({ "source": img }));
+        material["emissiveTexture"] = json!({ "index": tex });
+        w.vec2(&[Vec2::ZERO, Vec2::X, Vec2::Y])
+    });
+    let m = w.add("materials", material);
+    let mesh = w.simple_mesh(&TRI, None, Some(m));
+    if let Some(uv) = uv {
+        w.root["meshes"][mesh]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
+    }
+    let n = w.node(json!({ "mesh": mesh }));
+    w.scene(&[n]);
+    w.write_embedded(&path);
+    path
+}
+
+#[test]
+fn emitters_brighter_than_one_are_lights_and_glows_get_the_default_environment() {
+    let dir = tmp("default_environment");
+    let reason = |path: &Path| load_ok(path).default_environment_reason(true);
+    // Blender's Emission shader of strength 5: factor 1 x strength 5 is a light.
+    assert_eq!(reason(&emitter_file(&dir, [1.0, 1.0, 1.0], Some(5.0), None)), None);
+    // Above 1 in one channel only is still a light.
+    assert_eq!(reason(&emitter_file(&dir, [0.2, 0.3, 0.9], Some(1.2), None)), None);
+    // At most 1 is a glow: the default environment, with its reason.
+    let glow = reason(&emitter_file(&dir, [1.0, 0.5, 0.5], None, None));
+    assert!(glow.is_some_and(|r| r.contains("emitter brighter than 1")), "{glow:?}");
+    assert!(reason(&emitter_file(&dir, [0.5, 0.5, 0.5], Some(2.0), None)).is_some());
+    // Textured: factor x strength x the brightest decoded texel. 255 decodes to 1: a light.
+    assert_eq!(reason(&emitter_file(&dir, [1.0; 3], Some(4.0), Some(255))), None);
+    // 100/255 decodes to 0.127: 4 x 0.127 = 0.51 is a glow, though the factor is 4.
+    let path = emitter_file(&dir, [1.0; 3], Some(4.0), Some(100));
+    let scene = load_ok(&path);
+    let peak = scene.peak_emission(&scene.materials[0]);
+    let want = 4.0 * vkrt::scene::texture::srgb_to_linear(100.0 / 255.0);
+    assert!((peak.x - want).abs() < 1e-6, "peak {peak} want {want}");
+    assert!(scene.default_environment_reason(true).is_some());
+    // A punctual light, or an environment already given, is never topped up.
+    let mut scene = load_ok(&emitter_file(&dir, [0.5; 3], None, None));
+    scene.environment = vkrt::scene::Environment::Uniform(Vec3::splat(0.3));
+    assert_eq!(scene.default_environment_reason(true), None);
+    // A built-in scene (not from a file) with a glow is lit by it alone.
+    let scene = load_ok(&emitter_file(&dir, [0.5; 3], None, None));
+    assert_eq!(scene.default_environment_reason(false), None);
+    // The DamagedHelmet's visor is emissive at most 1: a glow, so the helmet gets the sky.
+    let helmet = load_ok(Path::new(HELMET));
+    assert!(helmet.materials.iter().any(|m| m.is_emissive()));
+    assert!(helmet.default_environment_reason(true).is_some());
+    // An emitter that no instance places lights nothing.
+    let mut scene = load_ok(&emitter_file(&dir, [0.5; 3], None, None));
+    scene.materials.push(vkrt::scene::Material {
+        emission: Vec3::splat(9.0),
+        ..Default::default()
+    });
+    assert!(scene.default_environment_reason(true).is_some());
 }

@@ -38,7 +38,7 @@ struct MaterialData {
     vec4 emission_normal_scale;           // rgb radiance (one-sided), w normal-map scale
     vec4 metallic_roughness_specular_ior;
     vec4 specular_color_alpha_cutoff;
-    uvec4 flags;                          // x alpha mode, y double-sided
+    uvec4 flags;                          // x alpha mode, y-w unused
     TextureSlot base_color_tex;
     TextureSlot metallic_roughness_tex;
     TextureSlot normal_tex;

@@ -54,7 +54,7 @@ pub struct GpuMaterial {
     pub emission_normal_scale: [f32; 4],
     pub metallic_roughness_specular_ior: [f32; 4],
     pub specular_color_alpha_cutoff: [f32; 4],
-    /// x: alpha mode (0 opaque, 1 mask, 2 blend); y: double-sided.
+    /// x: alpha mode (0 opaque, 1 mask, 2 blend); y, z, w unused.
     pub flags: [u32; 4],
     pub base_color_tex: GpuTextureSlot,
     pub metallic_roughness_tex: GpuTextureSlot,

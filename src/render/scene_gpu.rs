@@ -150,7 +150,7 @@ fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
             m.specular_color.z,
             cutoff,
         ],
-        flags: [alpha_mode, u32::from(m.double_sided), 0, 0],
+        flags: [alpha_mode, 0, 0, 0],
         base_color_tex: texture_slot(&m.base_color_texture, textures, true),
         metallic_roughness_tex: texture_slot(&m.metallic_roughness_texture, textures, false),
         normal_tex: texture_slot(&m.normal_texture, textures, false),

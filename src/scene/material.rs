@@ -92,11 +92,11 @@ pub struct Material {
     /// KHR_materials_ior; glTF's default 1.5 otherwise.
     pub ior: f32,
     pub alpha_mode: AlphaMode,
-    pub double_sided: bool,
 }
 
 impl Default for Material {
-    /// glTF's defaults: white, metallic 1, roughness 1, specular 1, IOR 1.5, opaque, one-sided.
+    /// glTF's defaults: white, metallic 1, roughness 1, specular 1, IOR 1.5, opaque. (glTF's
+    /// doubleSided is not kept: vkrt shades both faces of every triangle, see README.)
     fn default() -> Self {
         Self {
             name: String::new(),
@@ -115,7 +115,6 @@ impl Default for Material {
             specular_color_texture: None,
             ior: 1.5,
             alpha_mode: AlphaMode::Opaque,
-            double_sided: false,
         }
     }
 }
@@ -129,7 +128,6 @@ impl Material {
             metallic: 0.0,
             roughness: 1.0,
             specular: 0.0,
-            double_sided: true,
             ..Self::default()
         }
     }

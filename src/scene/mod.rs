@@ -177,33 +177,79 @@ impl Scene {
         (lo.x <= hi.x).then_some((lo, hi))
     }
 
-    /// True when nothing in the scene emits light: no emissive material in use, no punctual light
-    /// and no environment.
-    /// Why the scene should be lit by a uniform environment of radiance 1, if it should: it has
-    /// no light at all, or it is a glTF file (`from_file`, and no environment was asked for)
-    /// without punctual lights. glTF describes no sky, and an emissive decal (a helmet's visor)
-    /// is not meant to light a model, so like every glTF viewer both front ends add one.
+    /// Why the scene should be lit by a uniform environment of radiance 1, if it should. A scene
+    /// with no light at all gets one; so does a glTF file (`from_file`, and no environment was
+    /// asked for) with neither a punctual light nor a light-emitting surface. glTF describes no
+    /// sky, and an emitter of at most 1 (a helmet's visor, a screen) is a glow that is not meant
+    /// to light the model, so like every glTF viewer both front ends add one. An emitter brighter
+    /// than 1 in some channel is a light rig (Blender writes an Emission shader stronger than 1
+    /// with KHR_materials_emissive_strength): adding a sky to it would brighten an open room and
+    /// spend a closed room's shadow rays on an occluded environment.
     pub fn default_environment_reason(&self, from_file: bool) -> Option<&'static str> {
         if self.has_no_light() {
             Some("light at all")
         } else if from_file
             && self.lights.is_empty()
             && matches!(self.environment, Environment::None)
+            && !self.has_light_emitter()
         {
-            Some("punctual light and no environment")
+            Some("punctual light, no emitter brighter than 1 and no environment")
         } else {
             None
         }
     }
 
+    /// Materials placed on some instance, each once.
+    fn used_materials(&self) -> impl Iterator<Item = &Material> {
+        let mut used = vec![false; self.materials.len()];
+        for inst in &self.instances {
+            for p in &self.meshes[inst.mesh as usize].primitives {
+                if let Some(u) = used.get_mut(p.material as usize) {
+                    *u = true;
+                }
+            }
+        }
+        self.materials
+            .iter()
+            .zip(used)
+            .filter_map(|(m, u)| u.then_some(m))
+    }
+
+    /// True when nothing in the scene emits light: no emissive material in use, no punctual light
+    /// and no environment.
     pub fn has_no_light(&self) -> bool {
-        let emissive_used = self.instances.iter().any(|inst| {
-            self.meshes[inst.mesh as usize]
-                .primitives
-                .iter()
-                .any(|p| self.materials[p.material as usize].is_emissive())
-        });
-        !emissive_used && self.lights.is_empty() && matches!(self.environment, Environment::None)
+        !self.used_materials().any(Material::is_emissive)
+            && self.lights.is_empty()
+            && matches!(self.environment, Environment::None)
+    }
+
+    /// True when some placed surface emits radiance above 1 in some channel: a light, not a glow.
+    pub fn has_light_emitter(&self) -> bool {
+        self.used_materials()
+            .any(|m| self.peak_emission(m).max_element() > 1.0)
+    }
+
+    /// The largest radiance a material emits, per channel: its emission (emissiveFactor x
+    /// KHR_materials_emissive_strength) times the emissive texture's largest decoded texel.
+    pub fn peak_emission(&self, material: &Material) -> Vec3 {
+        let Some(r) = material.emissive_texture else {
+            return material.emission;
+        };
+        let image = self
+            .textures
+            .get(r.texture as usize)
+            .and_then(|t| self.images.get(t.image as usize));
+        let Some(image) = image else {
+            return material.emission;
+        };
+        let mut peak = [0u8; 3];
+        for texel in image.pixels.chunks_exact(4) {
+            for c in 0..3 {
+                peak[c] = peak[c].max(texel[c]);
+            }
+        }
+        // The emissive texture is sRGB-encoded (glTF), and the decode is monotonic.
+        material.emission * Vec3::from(peak.map(|b| texture::srgb_to_linear(b as f32 / 255.0)))
     }
 
     /// Reorders every primitive's triangles along a Morton curve of their centroids. BVH builders

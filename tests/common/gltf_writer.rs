@@ -257,7 +257,7 @@ pub fn matrix(m: &Mat4) -> Value {
 
 /// The scene as glTF: one glTF mesh per mesh, one node per instance (matrix), materials as
 /// metallic-roughness with KHR_materials_specular (so `Material::diffuse` is specularFactor 0,
-/// metallic 0, roughness 1, doubleSided) and emission as emissiveFactor scaled to at most 1
+/// metallic 0, roughness 1) and emission as emissiveFactor scaled to at most 1
 /// times KHR_materials_emissive_strength, and the scene's camera as a camera node. Textured
 /// materials, punctual lights and environments are not written (panics on a textured material).
 pub fn export_scene(scene: &Scene) -> GltfWriter {
@@ -278,7 +278,6 @@ pub fn export_scene(scene: &Scene) -> GltfWriter {
                 "metallicFactor": m.metallic,
                 "roughnessFactor": m.roughness,
             },
-            "doubleSided": m.double_sided,
             "extensions": {
                 "KHR_materials_specular": {
                     "specularFactor": m.specular,

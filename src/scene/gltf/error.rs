@@ -20,6 +20,8 @@ pub enum GltfErrorKind {
     Index,
     /// A position is NaN or infinite.
     Position,
+    /// `asset.version` is not 2.x, or `asset.minVersion` is above 2.0.
+    Version,
     /// extensionsRequired names an extension vkrt does not implement.
     Extension,
     /// `LoadOptions::camera` names a camera the file does not have.

@@ -164,7 +164,6 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
             },
             ior: ext.and_then(|e| e.ior.as_ref()).map_or(1.5, |i| i.ior.0),
             alpha_mode,
-            double_sided: m.double_sided,
         });
     }
     Ok(out)

@@ -74,17 +74,76 @@ pub fn load(path: &Path, options: &LoadOptions) -> std::result::Result<Scene, Gl
 
 fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>)> {
     let parse_fail = |m: String| Fault::new(GltfErrorKind::Parse, "", m);
-    if bytes.starts_with(b"glTF") {
+    let (text, bin, chunk) = if bytes.starts_with(b"glTF") {
         let glb = gltf::binary::Glb::from_slice(bytes)
             .map_err(|e| parse_fail(format!("not a valid GLB file: {e}")))?;
-        let root = json::deserialize::from_slice(&glb.json)
-            .map_err(|e| parse_fail(format!("invalid JSON in the GLB JSON chunk: {e}")))?;
-        Ok((root, glb.bin.map(|b| b.into_owned())))
+        let bin = glb.bin.map(|b| b.into_owned());
+        (glb.json.into_owned(), bin, " in the GLB JSON chunk")
     } else {
-        let root = json::deserialize::from_slice(bytes)
-            .map_err(|e| parse_fail(format!("invalid JSON: {e}")))?;
-        Ok((root, None))
+        (bytes.to_vec(), None, "")
+    };
+    let value: json::Value = json::deserialize::from_slice(&text)
+        .map_err(|e| parse_fail(format!("invalid JSON{chunk}: {e}")))?;
+    // Before the schema: a file of another major version may differ anywhere, and its version is
+    // what the message must name, not whichever field the 2.0 schema trips on first.
+    check_version(&value)?;
+    let root = json::deserialize::from_value(value)
+        .map_err(|e| parse_fail(format!("invalid glTF JSON{chunk}: {e}")))?;
+    Ok((root, bin))
+}
+
+/// `asset.version` must have major version 2 and `asset.minVersion`, when present, must not be
+/// above 2.0 (glTF 2.0, section 3.2: a loader refuses a file whose minimum version it lacks).
+fn check_version(value: &json::Value) -> Result<()> {
+    let fault = |m: String| Fault::new(GltfErrorKind::Version, "asset", m);
+    let version = value
+        .get("asset")
+        .and_then(|a| a.get("version"))
+        .ok_or_else(|| fault("no asset.version (a glTF 2.0 file must declare \"2.0\")".into()))?;
+    let version = version
+        .as_str()
+        .ok_or_else(|| fault(format!("asset.version is {version}, not a string")))?;
+    match parse_version(version) {
+        Some((2, _)) => {}
+        Some(_) => {
+            return Err(fault(format!(
+                "glTF version {version} is not supported (vkrt reads glTF 2.x)"
+            )))
+        }
+        None => {
+            return Err(fault(format!(
+                "asset.version \"{version}\" is not a version (<major>.<minor>)"
+            )))
+        }
     }
+    if let Some(min) = value.get("asset").and_then(|a| a.get("minVersion")) {
+        let text = min.as_str().unwrap_or_default();
+        match parse_version(text) {
+            Some((major, minor)) if (major, minor) <= (2, 0) => {}
+            Some(_) => {
+                return Err(fault(format!(
+                    "asset.minVersion {text} is above 2.0, the glTF version vkrt reads"
+                )))
+            }
+            None => {
+                return Err(fault(format!(
+                    "asset.minVersion {min} is not a version (<major>.<minor>)"
+                )))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// glTF's version pattern, `^[0-9]+\.[0-9]+$`.
+fn parse_version(text: &str) -> Option<(u32, u32)> {
+    let (major, minor) = text.split_once('.')?;
+    let number = |s: &str| {
+        (!s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| s.parse().ok())
+            .flatten()
+    };
+    Some((number(major)?, number(minor)?))
 }
 
 fn check_extensions(root: &json::Root) -> Result<()> {
