@@ -71,7 +71,12 @@ Surface surface_from_hit(Hit hit, vec3 ray_dir) {
     s.area = 0.5 * length(c);
     vec3 ng = normalize(c);
     // A mirroring transform reverses the winding; glTF keeps the object-space front face.
-    if (determinant(mat3(hit.object_to_world)) < 0.0) {
+    // (VKRT_PLANTED_IGNORE_MIRROR: tests/mirrored_instances.rs shows that forgetting it is seen.)
+    bool mirrored = determinant(mat3(hit.object_to_world)) < 0.0;
+#ifdef VKRT_PLANTED_IGNORE_MIRROR
+    mirrored = false;
+#endif
+    if (mirrored) {
         ng = -ng;
     }
     vec2 t0 = vec2(v0.position_u.w, v0.normal_v.w);
@@ -96,7 +101,7 @@ Surface surface_from_hit(Hit hit, vec3 ray_dir) {
         // Tangents lie in the surface: they transform with the matrix itself.
         s.tangent = vec4(mat3(hit.object_to_world) * t_obj.xyz, v0.tangent.w < 0.0 ? -1.0 : 1.0);
         // A mirroring transform turns the object-space bitangent cross(n, t) w around.
-        if (determinant(mat3(hit.object_to_world)) < 0.0) {
+        if (mirrored) {
             s.tangent.w = -s.tangent.w;
         }
     } else {
