@@ -2,9 +2,12 @@
 //! item (proving the text is const-constructible Rust) and equal a fresh reflection.
 //!
 //! After changing the fixture or the generator, regenerate with
-//! `cargo test -p shader-reflect --test generated -- --ignored regenerate`.
+//! `UPDATE_GOLDEN=1 cargo test -p shader-reflect --test generated`: that run writes the file and
+//! fails ("golden rewritten; rerun without UPDATE_GOLDEN"), like tests/golden.rs.
 
 mod common;
+#[path = "../../../tests/support/golden.rs"]
+mod golden;
 
 use shader_reflect::{reflect_module, to_rust, Layout};
 
@@ -26,18 +29,25 @@ fn included_static_equals_fresh_reflection() {
     assert_eq!(TRACE, fresh(), "stale {GENERATED}: see this file's header");
 }
 
+const UPDATE: &str = "UPDATE_GOLDEN";
+
 #[test]
 fn checked_in_text_is_current() {
+    if golden::mode(UPDATE) == golden::Mode::Rewrite {
+        let text = to_rust(&fresh());
+        let changed = std::fs::read_to_string(generated_path()).ok().as_deref() != Some(&text);
+        std::fs::write(generated_path(), text).expect("writing generated file");
+        let note = if changed {
+            "content changed, review the diff"
+        } else {
+            "content unchanged"
+        };
+        golden::rewritten(UPDATE, &generated_path(), note);
+    }
     let checked_in = std::fs::read_to_string(generated_path()).expect("reading generated file");
     assert_eq!(
         checked_in,
         to_rust(&fresh()),
         "stale {GENERATED}: see this file's header"
     );
-}
-
-#[test]
-#[ignore = "writes tests/generated/; run by hand after changing the generator"]
-fn regenerate() {
-    std::fs::write(generated_path(), to_rust(&fresh())).expect("writing generated file");
 }
