@@ -20,7 +20,7 @@
 mod common;
 
 use ash::vk;
-use common::{gpu, settings};
+use common::{gpu, luminance_blocks, settings};
 use glam::{Mat4, Vec2, Vec3};
 use std::f64::consts::PI;
 use std::sync::{Arc, OnceLock};
@@ -31,7 +31,7 @@ use vkrt::gpu::memory::{upload_buffer, Buffer, Location};
 use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::Context;
 use vkrt::render::gpu_types::GpuEnvTexel;
-use vkrt::render::{Backend, PathTracer, PathTracerSettings, SceneGpu};
+use vkrt::render::{Backend, PathTracerSettings, SceneGpu};
 use vkrt::scene::environment::EnvironmentMap;
 use vkrt::scene::lights::AliasTable;
 use vkrt::scene::{Camera, Environment, Instance, Material, Mesh, Primitive, Scene};
@@ -628,43 +628,17 @@ struct Estimate {
     variance: f64,
 }
 
-/// Per-pixel luminance of BLOCKS independent blocks of SPP samples, from one path tracer (as
-/// tests/backends.rs does: the running means after blocks k and k-1 give block k's own mean;
-/// blocks use disjoint sample indices, so they are independent).
+/// BLOCKS independent blocks of SPP samples per pixel (common::luminance_blocks) from one
+/// integrator, summarised.
 fn estimate(ctx: &Arc<Context>, scene: &Scene, integrator: Integrator) -> Estimate {
     let started = Instant::now();
-    let gpu_scene = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
     let s = PathTracerSettings {
         backend: Backend::Pipeline,
         raygen_override: integrator.raygen(),
         ..settings(PIXELS, PIXELS, 1, 23)
     };
-    let mut tracer = PathTracer::new(ctx, gpu_scene, &scene.camera, s).expect("path tracer");
-    let built = started.elapsed().as_secs_f64();
-    let lum = |p: &[f32]| 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64;
     let pixels = (PIXELS * PIXELS) as usize;
-    let mut blocks: Vec<Vec<f64>> = Vec::new();
-    let mut previous: Option<Vec<f64>> = None;
-    for k in 1..=BLOCKS {
-        let stats = tracer.render(SPP, |_| {}).expect("render");
-        assert_eq!(stats.invalid_samples, 0, "{integrator:?}: NaN/Inf samples");
-        let mean: Vec<f64> = tracer
-            .read_image()
-            .expect("readback")
-            .chunks_exact(4)
-            .map(lum)
-            .collect();
-        let (n, m) = (f64::from(k * SPP), f64::from((k - 1) * SPP));
-        blocks.push(match &previous {
-            None => mean.clone(),
-            Some(prev) => mean
-                .iter()
-                .zip(prev)
-                .map(|(now, before)| (n * now - m * before) / f64::from(SPP))
-                .collect(),
-        });
-        previous = Some(mean);
-    }
+    let blocks = luminance_blocks(ctx, scene, s, BLOCKS, SPP);
     let b = BLOCKS as f64;
     let mut grand = 0.0;
     let mut block_variance = 0.0;
@@ -681,12 +655,11 @@ fn estimate(ctx: &Arc<Context>, scene: &Scene, integrator: Integrator) -> Estima
         variance: block_variance * SPP as f64,
     };
     println!(
-        "{integrator:?}: mean {:.5} (se {:.1e}), per-sample variance {:.4}, {built:.1} s to build, \
-         {:.1} s to render",
+        "{integrator:?}: mean {:.5} (se {:.1e}), per-sample variance {:.4}, {:.1} s to build and render",
         e.mean,
         e.se,
         e.variance,
-        started.elapsed().as_secs_f64() - built
+        started.elapsed().as_secs_f64()
     );
     e
 }
