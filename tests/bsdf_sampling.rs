@@ -6,8 +6,17 @@
 //!   combined pdf, both mirrored here in f64 and integrated over each bin;
 //! - per sample, that bsdf_sample's pdf and weight equal bsdf_pdf and bsdf_eval / bsdf_pdf (MIS);
 //! - a planted sampler bug (no G1) that the same chi-square must reject;
-//! - white furnaces: GGX with F = 1 against f64 quadrature, the full BSDF at most 1, specular 0 is
-//!   exactly Lambert; and (CPU) that ggx_albedo_bound() in ggx.glsl really bounds the albedo.
+//! - white furnaces: GGX with F = 1 against f64 quadrature; the full BSDF at most 1 and, two-sided,
+//!   equal to the directional albedo of the independent model (tests/support/material_f64.rs),
+//!   with the model's planted G1-for-G2 and F0-from-ior-1.4 variants rejected by the same
+//!   comparison; specular 0 is exactly Lambert; and (CPU) that ggx_albedo_bound() in ggx.glsl
+//!   really bounds the albedo;
+//! - bsdf_eval and bsdf_pdf at 32768 random (wo, wi, material) points against that model to f32
+//!   accuracy, and the same comparison rejecting its two planted variants.
+//!
+//! The f64 mirror of the pdf below (used for the chi-square bins) follows the GLSL; the model in
+//! tests/support/material_f64.rs is written from the specifications instead and is the reference
+//! for values.
 //!
 //! Binning: directions map to (v, phi) with tan^2(theta) = alpha^2 (1/(1-v)^2 - 1), the inverse CDF
 //! of the GGX D(m) cos(theta_m) measure squeezed towards the horizon so its density stays bounded;
@@ -15,10 +24,14 @@
 //! half vector h = normalize(wo + wi) in the same map, so the specular peak spreads over many bins.
 
 mod common;
+#[path = "support/material_f64.rs"]
+mod material_f64;
 
 use ash::vk;
+use material_f64 as model;
 use std::f64::consts::PI;
 use std::sync::Arc;
+use std::sync::OnceLock;
 use std::time::Instant;
 use vkrt::gpu::commands::{memory_barrier, one_shot, Access};
 use vkrt::gpu::descriptors::DescriptorSet;
@@ -26,7 +39,7 @@ use vkrt::gpu::memory::{Buffer, Location};
 use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::Context;
 use vkrt::shaders::TESTS_BSDF_SAMPLING_COMP;
-use vkrt::stats::chi_square_p;
+use vkrt::stats::{chi_square_p, gamma_q, sidak};
 
 const N: u32 = 1_000_000;
 
@@ -34,6 +47,7 @@ const N: u32 = 1_000_000;
 const MODE_VNDF: u32 = 0;
 const MODE_BSDF: u32 = 1;
 const MODE_FURNACE: u32 = 2;
+const MODE_EVAL: u32 = 3;
 const VNDF_HEITZ: u32 = 0;
 const VNDF_CAPS: u32 = 1;
 const VNDF_PLANTED_NO_G1: u32 = 2;
@@ -158,12 +172,22 @@ struct Harness {
     ctx: Arc<Context>,
     pipeline: ComputePipeline,
     buffer: Buffer,
+    /// MODE_EVAL's input points; bound in every mode (a binding the shader declares must be).
+    points: Buffer,
+    points_capacity: u32,
     set: DescriptorSet,
     capacity: u32,
 }
 
+/// Bytes of one MODE_EVAL input point: four vec4s.
+const POINT_BYTES: u64 = 64;
+
 impl Harness {
     fn new(ctx: &Arc<Context>, capacity: u32) -> Harness {
+        Harness::with_points(ctx, capacity, 1)
+    }
+
+    fn with_points(ctx: &Arc<Context>, capacity: u32, points_capacity: u32) -> Harness {
         let shader = &TESTS_BSDF_SAMPLING_COMP;
         let pipeline = ComputePipeline::new(
             ctx,
@@ -180,15 +204,51 @@ impl Harness {
             "bsdf records",
         )
         .expect("buffer");
+        let points = Buffer::new(
+            ctx,
+            points_capacity as u64 * POINT_BYTES,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            Location::Upload,
+            "bsdf eval points",
+        )
+        .expect("points buffer");
         let set = DescriptorSet::new(ctx, &pipeline.layout, 2, "bsdf sampling set").expect("set");
         set.write_buffer(0, &buffer).expect("write");
+        set.write_buffer(1, &points).expect("write points");
         Harness {
             ctx: ctx.clone(),
             pipeline,
             buffer,
+            points,
+            points_capacity,
             set,
             capacity,
         }
+    }
+
+    /// bsdf_eval, bsdf_pdf and the lobe probability at each point, by MODE_EVAL.
+    fn eval_points(&mut self, points: &[EvalPoint]) -> Vec<EvalResult> {
+        let n = points.len() as u32;
+        assert!(n <= self.points_capacity && n <= self.capacity);
+        let words: Vec<[f32; 16]> = points.iter().map(EvalPoint::words).collect();
+        self.points.write(0, &words).expect("write points");
+        let records = self.run(&Params {
+            wo: [0.0, 0.0, 1.0],
+            alpha: 0.0,
+            material: MATERIALS[0],
+            mode: MODE_EVAL,
+            variant: 0,
+            count: n,
+            seed: 0,
+        });
+        records
+            .iter()
+            .map(|r| EvalResult {
+                eval: [r[0][0], r[0][1], r[0][2]],
+                pdf: r[0][3],
+                p_spec: r[1][0],
+            })
+            .collect()
     }
 
     fn run(&self, params: &Params) -> Vec<Record> {
@@ -265,13 +325,6 @@ fn g1(v: V3, a: f64) -> f64 {
         return 0.0;
     }
     1.0 / (1.0 + lambda(v, a))
-}
-
-fn g2(wo: V3, wi: V3, a: f64) -> f64 {
-    if wo[2] <= 0.0 || wi[2] <= 0.0 {
-        return 0.0;
-    }
-    1.0 / (1.0 + lambda(wo, a) + lambda(wi, a))
 }
 
 fn ggx_d(m: V3, a: f64) -> f64 {
@@ -673,45 +726,6 @@ fn bsdf_sampling_fits_bsdf_pdf_and_agrees_with_eval() {
 // ---------------------------------------------------------------------------------------------
 // 3. White furnaces
 
-/// Directional albedo of the GGX lobe with F = 1 (and of its Schlick (1 - wo.h)^5 part), by f64
-/// quadrature over the half vector in the lobe-matched map: E = integral of w(h) D(h) G2 (wo.h) /
-/// wo.z over h (f cos over wi, with d wi = 4 (wo.h) d h). Independent of the samplers.
-fn ggx_albedo(cos_o: f64, alpha: f64) -> (f64, f64) {
-    let cos_o = cos_o.max(1e-6);
-    let wo = [(1.0 - cos_o * cos_o).max(0.0).sqrt(), 0.0, cos_o];
-    let map = LobeMap { alpha };
-    let term = |v: f64, phi: f64, schlick: bool| {
-        let (hv, jac) = map.dir(v, phi);
-        let c = dot(wo, hv);
-        if c <= 0.0 {
-            return 0.0;
-        }
-        let wi = reflect(wo, hv);
-        let w = if schlick { (1.0 - c).powi(5) } else { 1.0 };
-        w * ggx_d(hv, alpha) * g2(wo, wi, alpha) * c / cos_o * jac
-    };
-    let inside = |v: f64, phi: f64| {
-        let hv = map.dir(v, phi).0;
-        dot(wo, hv) > 0.0 && reflect(wo, hv)[2] > 0.0
-    };
-    // The integrand is symmetric in phi: integrate [0, pi] and double.
-    let mut e = (0.0, 0.0);
-    const C: usize = 12;
-    for i in 0..C {
-        for j in 0..C {
-            let r = (
-                i as f64 / C as f64,
-                (i + 1) as f64 / C as f64,
-                j as f64 * PI / C as f64,
-                (j + 1) as f64 * PI / C as f64,
-            );
-            e.0 += 2.0 * integrate(&|v, p| term(v, p, false), &inside, r, 4);
-            e.1 += 2.0 * integrate(&|v, p| term(v, p, true), &inside, r, 4);
-        }
-    }
-    e
-}
-
 /// Mean and standard error per furnace cell of channel `c`, from the per-invocation means.
 fn furnace_cells(records: &[Record], c: usize) -> Vec<(f64, f64)> {
     let cells = FURNACE_ROUGHNESS.len() * FURNACE_DEGREES.len();
@@ -750,21 +764,6 @@ fn furnace(h: &Harness, m: &Material, variant: u32, seed: u32) -> Vec<Record> {
 }
 
 #[test]
-fn ggx_quadrature_matches_the_closed_form_at_alpha_one() {
-    // At alpha = 1, normal incidence: D = 1/pi, m cosine-distributed, wi.z = cos(2 theta_m) and
-    // G2/G1 = 2 cos(theta_i) / (1 + cos(theta_i)); the integral is 1 - ln 2 = 0.30685.
-    let (e, _) = ggx_albedo(1.0, 1.0);
-    let want = 1.0 - 2f64.ln();
-    // About 1.4e-6 off (the integrand has a kink at the horizon): far below the Monte Carlo
-    // tolerances and the 0.003 margin of ggx_albedo_bound().
-    println!("E(alpha 1, normal) = {e:.7}, closed form {want:.7}");
-    assert!(
-        (e - want).abs() < 1e-5,
-        "E(alpha 1, normal) = {e}, closed form {want}"
-    );
-}
-
-#[test]
 fn white_furnace_ggx_with_f_one_matches_quadrature() {
     let Some(gpu) = common::gpu("white_furnace_ggx_with_f_one_matches_quadrature") else {
         return;
@@ -784,7 +783,7 @@ fn white_furnace_ggx_with_f_one_matches_quadrature() {
                 FURNACE_DEGREES[k / FURNACE_ROUGHNESS.len()],
             );
             let alpha = (r * r).max(ALPHA_MIN);
-            let (want, _) = ggx_albedo(deg.to_radians().cos(), alpha);
+            let want = model::lobe_albedo(deg.to_radians().cos(), alpha, model::Variant::Exact).e1;
             let tol = 4.0 * se + 2e-5;
             println!(
                 "furnace F=1 vndf {variant}: roughness {r:4} view {deg:2} deg: E = {mean:.5} +- {se:.1e}, quadrature {want:.5}"
@@ -801,13 +800,10 @@ fn white_furnace_ggx_with_f_one_matches_quadrature() {
     }
 }
 
-#[test]
-fn white_furnace_full_bsdf_reflects_at_most_one() {
-    let Some(gpu) = common::gpu("white_furnace_full_bsdf_reflects_at_most_one") else {
-        return;
-    };
+/// The materials of the full-BSDF furnace (the roughness comes from the furnace grid).
+fn full_furnace_materials() -> [Material; 5] {
     let white = dielectric("white dielectric", [1.0; 3], 0.0);
-    let materials = [
+    [
         white,
         Material {
             metallic: 0.5,
@@ -820,7 +816,7 @@ fn white_furnace_full_bsdf_reflects_at_most_one() {
             name: "ior 1 (F0 0, F90 1)",
             ..white
         },
-        // F0 clamps to 1: no diffuse left.
+        // F0 clamps to 1 in red: no diffuse left there.
         Material {
             ior: 3.0,
             specular_color: [4.0, 1.0, 0.25],
@@ -832,44 +828,159 @@ fn white_furnace_full_bsdf_reflects_at_most_one() {
             name: "specular 0",
             ..white
         },
-    ];
-    let h = Harness::new(&gpu.ctx, (FURNACE_PER_CELL * 36) as u32);
-    for (i, m) in materials.iter().enumerate() {
-        let records = furnace(&h, m, i as u32 % 2, 20 + i as u32);
-        let mut lowest = f64::MAX;
-        for c in 0..3 {
-            for (k, &(mean, se)) in furnace_cells(&records, c).iter().enumerate() {
-                let (r, deg) = (
-                    FURNACE_ROUGHNESS[k % FURNACE_ROUGHNESS.len()],
-                    FURNACE_DEGREES[k / FURNACE_ROUGHNESS.len()],
-                );
-                if c == 0 {
-                    println!(
-                        "furnace {:36} roughness {r:4} view {deg:2} deg: E = {mean:.5} +- {se:.1e}",
-                        m.name
-                    );
-                }
-                assert!(
-                    mean <= 1.0 + 4.0 * se + 1e-5,
-                    "{} channel {c}: E = {mean} +- {se:.1e} > 1 (roughness {r}, {deg} deg)",
-                    m.name
-                );
-                lowest = lowest.min(mean);
-                if m.specular == 0.0 {
-                    // Lambert with albedo 1: every weight is 1 (up to rounding), nothing lost.
-                    assert!((mean - 1.0).abs() < 1e-5, "{}: E = {mean}", m.name);
+    ]
+}
+
+/// One furnace cell's estimate: material, channel, roughness, view, mean and standard error.
+#[derive(Clone, Copy, Debug)]
+struct FurnaceCell {
+    material: usize,
+    channel: usize,
+    roughness: f64,
+    degrees: f64,
+    mean: f64,
+    se: f64,
+}
+
+/// The full-BSDF furnace on the GPU, once per test binary: the test and its planted control
+/// judge the same estimates.
+fn full_furnace(h: &Harness) -> &'static [FurnaceCell] {
+    static CELLS: OnceLock<Vec<FurnaceCell>> = OnceLock::new();
+    CELLS.get_or_init(|| {
+        let mut out = Vec::new();
+        for (i, m) in full_furnace_materials().iter().enumerate() {
+            let records = furnace(h, m, i as u32 % 2, 20 + i as u32);
+            for c in 0..3 {
+                for (k, &(mean, se)) in furnace_cells(&records, c).iter().enumerate() {
+                    out.push(FurnaceCell {
+                        material: i,
+                        channel: c,
+                        roughness: FURNACE_ROUGHNESS[k % FURNACE_ROUGHNESS.len()],
+                        degrees: FURNACE_DEGREES[k / FURNACE_ROUGHNESS.len()],
+                        mean,
+                        se,
+                    });
                 }
             }
         }
+        out
+    })
+}
+
+/// Two-sided family-wise significance of the furnace-vs-model comparison over all its cells.
+const FURNACE_ALPHA: f64 = 0.01;
+
+/// Cells whose estimate differs from the model's directional albedo (f64 quadrature) beyond
+/// their noise: two-sided normal p-value (each cell averages 131072 samples) below the Sidak
+/// level over all cells, the deviation first reduced by an absolute 2e-6 for the quadrature
+/// (converged to 1e-8, tests/furnace_materials.rs) and f32 accumulation of the means (relative 1e-6 of values near 1). Returns
+/// (failures, cells, largest |z|).
+fn furnace_against_model(cells: &[FurnaceCell], variant: model::Variant) -> (usize, usize, f64) {
+    let materials = full_furnace_materials();
+    let level = sidak(FURNACE_ALPHA, cells.len());
+    let mut lobes = std::collections::HashMap::new();
+    let (mut failures, mut worst) = (0, 0.0f64);
+    for cell in cells {
+        let m = &materials[cell.material];
+        let model_m = model::Material {
+            base: v64(m.base),
+            metallic: m.metallic as f64,
+            specular_color: v64(m.specular_color),
+            specular: m.specular as f64,
+            roughness: cell.roughness,
+            ior: m.ior as f64,
+        };
+        // The shader's own f32 view: cos(radians(degrees)) in f32.
+        let cos_o = (cell.degrees as f32).to_radians().cos() as f64;
+        let key = (cell.roughness.to_bits(), cell.degrees.to_bits());
+        let lobe = *lobes
+            .entry(key)
+            .or_insert_with(|| model::lobe_albedo(cos_o, model::alpha(cell.roughness), variant));
+        let want = model::directional_albedo(&model_m, lobe, cos_o, variant)[cell.channel];
+        let deviation = ((cell.mean - want).abs() - 2e-6).max(0.0);
+        let z = if cell.se > 0.0 {
+            deviation / cell.se
+        } else if deviation > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+        worst = worst.max(z);
+        if gamma_q(0.5, 0.5 * z * z) < level {
+            failures += 1;
+            if failures <= 5 {
+                println!(
+                    "  {variant:?}: {} channel {} roughness {} view {} deg: E = {:.5} +- {:.1e}, model {want:.5} (z {z:.1})",
+                    m.name, cell.channel, cell.roughness, cell.degrees, cell.mean, cell.se
+                );
+            }
+        }
+    }
+    (failures, cells.len(), worst)
+}
+
+/// At most 1 (energy conservation), and not less than the material reflects: each cell against
+/// the model's directional albedo, two-sided (the planted controls are in the next test).
+#[test]
+fn white_furnace_full_bsdf_reflects_at_most_one() {
+    let Some(gpu) = common::gpu("white_furnace_full_bsdf_reflects_at_most_one") else {
+        return;
+    };
+    let materials = full_furnace_materials();
+    let h = Harness::new(&gpu.ctx, (FURNACE_PER_CELL * 36) as u32);
+    let cells = full_furnace(&h);
+    for (i, m) in materials.iter().enumerate() {
+        let mut lowest = f64::MAX;
+        for cell in cells.iter().filter(|c| c.material == i) {
+            let (mean, se, c) = (cell.mean, cell.se, cell.channel);
+            let (r, deg) = (cell.roughness, cell.degrees);
+            if c == 0 {
+                println!(
+                    "furnace {:36} roughness {r:4} view {deg:2} deg: E = {mean:.5} +- {se:.1e}",
+                    m.name
+                );
+            }
+            assert!(
+                mean <= 1.0 + 4.0 * se + 1e-5,
+                "{} channel {c}: E = {mean} +- {se:.1e} > 1 (roughness {r}, {deg} deg)",
+                m.name
+            );
+            lowest = lowest.min(mean);
+            if m.specular == 0.0 {
+                // Lambert with albedo 1: every weight is 1 (up to rounding), nothing lost.
+                assert!((mean - 1.0).abs() < 1e-5, "{}: E = {mean}", m.name);
+            }
+        }
         println!("furnace {}: lowest E {lowest:.4}", m.name);
+    }
+    // And not less than it should be: every cell is the model's directional albedo.
+    let (failures, n, worst) = furnace_against_model(cells, model::Variant::Exact);
+    println!("furnace vs the f64 model: {failures} of {n} cells rejected, largest |z| {worst:.2}");
+    assert_eq!(
+        failures, 0,
+        "{failures} of {n} furnace cells differ from the model's albedo"
+    );
+}
+
+#[test]
+fn white_furnace_full_bsdf_rejects_planted_models() {
+    let Some(gpu) = common::gpu("white_furnace_full_bsdf_rejects_planted_models") else {
+        return;
+    };
+    let h = Harness::new(&gpu.ctx, (FURNACE_PER_CELL * 36) as u32);
+    let cells = full_furnace(&h);
+    for variant in [model::Variant::G1NotG2, model::Variant::IorLow] {
+        let (failures, n, worst) = furnace_against_model(cells, variant);
+        println!("furnace vs the {variant:?} model: {failures} of {n} cells rejected, largest |z| {worst:.1}");
+        assert!(
+            failures > 0,
+            "the furnace comparison accepts the {variant:?} model"
+        );
     }
 }
 
 // ---------------------------------------------------------------------------------------------
 // 4. The albedo bound behind the diffuse weight (CPU)
-
-/// The margin of ggx_albedo_bound() in ggx.glsl.
-const SCHLICK_ALBEDO_MARGIN: f64 = 0.003;
 
 #[test]
 fn schlick_albedo_bound_bounds_the_ggx_albedo() {
@@ -880,8 +991,8 @@ fn schlick_albedo_bound_bounds_the_ggx_albedo() {
         for j in 0..=32 {
             let (x, r) = (i as f64 / 48.0, j as f64 / 32.0);
             let cos_o = x * x;
-            let (_, b) = ggx_albedo(cos_o, (r * r).max(ALPHA_MIN));
-            let slack = (1.0 - cos_o).powi(5) + SCHLICK_ALBEDO_MARGIN - b;
+            let b = model::lobe_albedo(cos_o, model::alpha(r), model::Variant::Exact).schlick;
+            let slack = (1.0 - cos_o).powi(5) + model::ALBEDO_MARGIN - b;
             if slack < closest.0 {
                 closest = (slack, cos_o, r);
             }
@@ -897,5 +1008,299 @@ fn schlick_albedo_bound_bounds_the_ggx_albedo() {
         -closest.0,
         closest.1,
         closest.2
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5. bsdf_eval and bsdf_pdf against the independent f64 model (tests/support/material_f64.rs)
+
+/// Random (wo, wi, material) points compared with the model.
+const EVAL_POINTS: usize = 1 << 15;
+
+/// One MODE_EVAL input: the f32 values the GPU sees; the model reads the same values widened.
+#[derive(Clone, Copy, Debug)]
+struct EvalPoint {
+    wo: [f32; 3],
+    wi: [f32; 3],
+    base: [f32; 3],
+    metallic: f32,
+    specular_color: [f32; 3],
+    specular: f32,
+    roughness: f32,
+    ior: f32,
+}
+
+impl EvalPoint {
+    fn words(&self) -> [f32; 16] {
+        let (wo, wi, b, c) = (self.wo, self.wi, self.base, self.specular_color);
+        [
+            wo[0],
+            wo[1],
+            wo[2],
+            self.roughness,
+            wi[0],
+            wi[1],
+            wi[2],
+            self.ior,
+            b[0],
+            b[1],
+            b[2],
+            self.metallic,
+            c[0],
+            c[1],
+            c[2],
+            self.specular,
+        ]
+    }
+
+    fn material(&self) -> model::Material {
+        model::Material {
+            base: v64(self.base),
+            metallic: self.metallic as f64,
+            specular_color: v64(self.specular_color),
+            specular: self.specular as f64,
+            roughness: self.roughness as f64,
+            ior: self.ior as f64,
+        }
+    }
+}
+
+struct EvalResult {
+    eval: [f32; 3],
+    pdf: f32,
+    p_spec: f32,
+}
+
+/// splitmix64: the points must not depend on the code under test's random numbers.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// `value` with probability `p`, else `otherwise()`.
+    fn pick(&mut self, p: f64, value: f64, otherwise: impl FnOnce(&mut Self) -> f64) -> f64 {
+        if self.next() < p {
+            value
+        } else {
+            otherwise(self)
+        }
+    }
+}
+
+fn from_cos(cos: f64, phi: f64) -> V3 {
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    [sin * phi.cos(), sin * phi.sin(), cos]
+}
+
+fn f32s(v: V3) -> [f32; 3] {
+    [v[0] as f32, v[1] as f32, v[2] as f32]
+}
+
+/// A cosine near the horizon, log-uniform in [1e-4, 0.05].
+fn grazing_cos(r: &mut SplitMix) -> f64 {
+    1e-4 * 500f64.powf(r.next())
+}
+
+/// Materials over the whole parameter space (with the glTF defaults and the ends of each range
+/// often, where the formulas have their special cases), views down to cos 1e-4, and lights
+/// uniform, grazing, below the surface and concentrated around the mirror direction, where the
+/// specular lobe dominates and is hardest to get right.
+fn eval_points(seed: u64) -> Vec<EvalPoint> {
+    let mut r = SplitMix(seed);
+    (0..EVAL_POINTS)
+        .map(|_| {
+            let all_one = r.next() < 0.1;
+            let base = [0; 3].map(|_| if all_one { 1.0 } else { r.next() as f32 });
+            let metallic = r.pick(0.3, 0.0, |r| r.pick(0.3, 1.0, SplitMix::next));
+            let roughness = r.pick(0.1, 0.0, |r| r.pick(0.1, 1.0, SplitMix::next));
+            let specular = r.pick(0.3, 1.0, |r| r.pick(0.15, 0.0, SplitMix::next));
+            let white = r.next() < 0.4;
+            let specular_color = [0; 3].map(|_| if white { 1.0 } else { 3.0 * r.next() as f32 });
+            let ior = r.pick(0.3, 1.5, |r| r.pick(0.07, 1.0, |r| 1.0 + 2.0 * r.next()));
+            let cos_o = if r.next() < 0.2 {
+                grazing_cos(&mut r)
+            } else {
+                r.next().max(1e-4)
+            };
+            let wo = from_cos(cos_o, 2.0 * PI * r.next());
+            let kind = r.next();
+            let wi = if kind < 0.4 {
+                // Around the mirror direction: a half vector from GGX's D cos at this alpha.
+                let a = alpha_of(roughness as f32);
+                let u = r.next();
+                let t2 = a * a * u / (1.0 - u);
+                let h = from_cos(1.0 / (1.0 + t2).sqrt(), 2.0 * PI * r.next());
+                reflect(wo, h)
+            } else if kind < 0.7 {
+                from_cos(r.next(), 2.0 * PI * r.next())
+            } else if kind < 0.85 {
+                from_cos(grazing_cos(&mut r), 2.0 * PI * r.next())
+            } else {
+                from_cos(-r.next(), 2.0 * PI * r.next())
+            };
+            EvalPoint {
+                wo: f32s(wo),
+                wi: f32s(normalize(wi)),
+                base,
+                metallic: metallic as f32,
+                specular_color,
+                specular: specular as f32,
+                roughness: roughness as f32,
+                ior: ior as f32,
+            }
+        })
+        .collect()
+}
+
+/// How closely bsdf_eval and bsdf_pdf (f32) must match the exact model.
+///
+/// Every term of both is a product of non-negative factors and the terms are summed without
+/// cancellation, so f32 rounding (2^-24 = 6e-8 an operation, a few dozen operations) stays a
+/// relative error of order 1e-6, except where the inputs' own rounding is amplified:
+/// - D near its peak: the GLSL recomputes h = normalize(wo + wi) in f32, an angular error
+///   delta of about 2e-7, and d ln D / d theta_h is at most about 2 / alpha, so D errs by up to
+///   ~4e-7 / alpha relative (4e-4 at the alpha floor 1e-3). 1e-6 / alpha allows 2.5 times that.
+/// - The diffuse weight 1 - E_bound with E_bound near 1 (F0 clamped near 1) cancels: an
+///   absolute error of ~1e-7 in the weight, at most 1e-7 base cos / pi in the value; pdf's
+///   1 - p_spec likewise. The absolute floor 1e-7 covers both.
+///
+/// The planted defects change values by 1% to 100%, far outside this.
+fn eval_tolerance(model_value: f64, alpha: f64) -> f64 {
+    (3e-5 + 1e-6 / alpha) * model_value.abs() + 1e-7
+}
+
+#[derive(Debug, Default)]
+struct EvalComparison {
+    eval_failures: usize,
+    pdf_failures: usize,
+    /// Points where either fails.
+    failures: usize,
+    /// Largest |gpu - model| / tolerance over eval channels and pdf.
+    worst_ratio: f64,
+    worst: String,
+    /// Largest relative error of eval and pdf where the model value exceeds 1e-3.
+    worst_relative: f64,
+    /// Failures among the points with glTF's default ior 1.5, and those points.
+    default_ior: (usize, usize),
+}
+
+fn compare_with_model(
+    points: &[EvalPoint],
+    gpu: &[EvalResult],
+    variant: model::Variant,
+) -> EvalComparison {
+    let mut c = EvalComparison::default();
+    for (p, g) in points.iter().zip(gpu) {
+        let m = p.material();
+        let (wo, wi) = (v64(p.wo), v64(p.wi));
+        let a = model::alpha(m.roughness);
+        let want = model::eval_cos(&m, wo, wi, variant);
+        let want_pdf = model::pdf(&m, wo, wi, variant);
+        let mut eval_bad = false;
+        let mut check = |got: f64, want: f64, what: &str, bad: &mut bool| {
+            let ratio = (got - want).abs() / eval_tolerance(want, a);
+            if ratio > 1.0 {
+                *bad = true;
+            }
+            if want > 1e-3 {
+                c.worst_relative = c.worst_relative.max((got - want).abs() / want);
+            }
+            if ratio > c.worst_ratio {
+                c.worst_ratio = ratio;
+                c.worst = format!(
+                    "{what}: gpu {got:.7e} model {want:.7e} at {p:?} (p_spec gpu {})",
+                    g.p_spec
+                );
+            }
+        };
+        for (&got, want) in g.eval.iter().zip(want) {
+            check(got as f64, want, "eval", &mut eval_bad);
+        }
+        let mut pdf_bad = false;
+        check(g.pdf as f64, want_pdf, "pdf", &mut pdf_bad);
+        c.eval_failures += eval_bad as usize;
+        c.pdf_failures += pdf_bad as usize;
+        c.failures += (eval_bad || pdf_bad) as usize;
+        if p.ior == 1.5 {
+            c.default_ior.0 += (eval_bad || pdf_bad) as usize;
+            c.default_ior.1 += 1;
+        }
+    }
+    c
+}
+
+/// bsdf_eval and bsdf_pdf at the same random points, against one variant of the model.
+fn gpu_against_model(test: &str, variant: model::Variant) -> Option<EvalComparison> {
+    let gpu = common::gpu(test)?;
+    let points = eval_points(0x5eed_0013);
+    let mut h = Harness::with_points(&gpu.ctx, EVAL_POINTS as u32, EVAL_POINTS as u32);
+    let results = h.eval_points(&points);
+    let c = compare_with_model(&points, &results, variant);
+    println!(
+        "{variant:?} model vs GPU at {EVAL_POINTS} points: {} fail (eval {}, pdf {}); worst |error| / tolerance {:.3}, \
+         worst relative error (values > 1e-3) {:.2e}; at ior 1.5: {} of {} fail\n  worst: {}",
+        c.failures,
+        c.eval_failures,
+        c.pdf_failures,
+        c.worst_ratio,
+        c.worst_relative,
+        c.default_ior.0,
+        c.default_ior.1,
+        c.worst
+    );
+    Some(c)
+}
+
+#[test]
+fn bsdf_eval_and_pdf_match_the_independent_model() {
+    let Some(c) = gpu_against_model(
+        "bsdf_eval_and_pdf_match_the_independent_model",
+        model::Variant::Exact,
+    ) else {
+        return;
+    };
+    assert_eq!(
+        c.failures, 0,
+        "bsdf_eval/bsdf_pdf differ from the f64 model at {} of {EVAL_POINTS} points; worst {}",
+        c.failures, c.worst
+    );
+}
+
+#[test]
+fn model_comparison_rejects_f0_from_ior_1_4() {
+    let Some(c) = gpu_against_model(
+        "model_comparison_rejects_f0_from_ior_1_4",
+        model::Variant::IorLow,
+    ) else {
+        return;
+    };
+    // Points that do not see the dielectric F0 (metallic 1, or specular 0) cannot fail; most do.
+    assert!(
+        c.failures > EVAL_POINTS / 4,
+        "F0 from ior - 0.1 fails at only {} of {EVAL_POINTS} points",
+        c.failures
+    );
+}
+
+#[test]
+fn model_comparison_rejects_g1_instead_of_g2() {
+    let Some(c) = gpu_against_model(
+        "model_comparison_rejects_g1_instead_of_g2",
+        model::Variant::G1NotG2,
+    ) else {
+        return;
+    };
+    // Only eval sees G2; smooth lobes away from grazing have G1 = G2 to f32 accuracy.
+    assert!(
+        c.eval_failures > EVAL_POINTS / 10,
+        "G1 in place of G2 fails at only {} of {EVAL_POINTS} points",
+        c.eval_failures
     );
 }

@@ -1,7 +1,8 @@
 #version 460
 // Runs the renderer's own BSDF code (lib/bsdf.glsl, lib/ggx.glsl) for tests/bsdf_sampling.rs:
 // visible-normal samples, full BSDF samples with the pdf and value evaluated separately, and
-// white-furnace albedo estimates. Four vec4 records per invocation.
+// white-furnace albedo estimates, and bsdf_eval / bsdf_pdf at points given in an input buffer.
+// Four vec4 records per invocation.
 #extension GL_GOOGLE_include_directive : require
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
@@ -14,6 +15,8 @@ const uint MODE_VNDF = 0u;    // r0 = (m, 1), r1.x = vndf_pdf(wo, m)
 const uint MODE_BSDF = 1u;    // r0 = (wi, ok), r1 = (weight, pdf), r2 = (eval, pdf evaluated),
                               // r3 = (Lambert eval, p_spec)
 const uint MODE_FURNACE = 2u; // r0 = (mean weight over FURNACE_SAMPLES, fraction rejected)
+const uint MODE_EVAL = 3u;    // point i = points[4i .. 4i+3] (see Points): r0 = (bsdf_eval, bsdf_pdf),
+                              // r1.x = bsdf_specular_probability
 
 // The planted bug for the VNDF mode: samples D(m) cos(theta_m), forgetting G1 and wo.m.
 const uint VNDF_PLANTED_NO_G1 = 2u;
@@ -37,6 +40,9 @@ layout(push_constant, std430) uniform BsdfTestParams {
 } params;
 
 layout(set = SET_PASS, binding = 0, std430) writeonly buffer Records { vec4 records[]; };
+// MODE_EVAL's inputs, four vec4s a point: (wo, roughness), (wi, ior), (base_color, metallic),
+// (specular_color, specular). Every mode binds it; only MODE_EVAL reads it.
+layout(set = SET_PASS, binding = 1, std430) readonly buffer Points { vec4 points[]; };
 
 vec3 sample_planted_no_g1(float alpha, vec2 u) {
     // tan^2(theta) = alpha^2 u / (1 - u) inverts the CDF of D(m) cos(theta_m).
@@ -93,6 +99,20 @@ void main() {
         // The Lambert BRDF base_color cos / pi, written as bsdf_eval writes its diffuse term, so
         // specular = 0 can be checked for exact equality.
         r3 = vec4(m.base_color * (INV_PI * max(s.wi.z, 0.0)), bsdf_specular_probability(m, wo));
+    } else if (params.mode == MODE_EVAL) {
+        vec4 p0 = points[4u * i + 0u];
+        vec4 p1 = points[4u * i + 1u];
+        vec4 p2 = points[4u * i + 2u];
+        vec4 p3 = points[4u * i + 3u];
+        BsdfMaterial m;
+        m.base_color = p2.rgb;
+        m.metallic = p2.w;
+        m.specular_color = p3.rgb;
+        m.specular = p3.w;
+        m.roughness = p0.w;
+        m.ior = p1.w;
+        r0 = vec4(bsdf_eval(m, p0.xyz, p1.xyz), bsdf_pdf(m, p0.xyz, p1.xyz));
+        r1.x = bsdf_specular_probability(m, p0.xyz);
     } else {
         uint cell = i % (FURNACE_ROUGHNESS * FURNACE_ANGLES);
         BsdfMaterial m = material(furnace_roughness[cell % FURNACE_ROUGHNESS]);
