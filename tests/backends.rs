@@ -137,7 +137,10 @@ fn a_pipeline_without_mis_is_caught() {
 
 #[test]
 fn same_seed_gives_the_same_image_on_both_backends() {
-    same_seed_same_image("same_seed_gives_the_same_image_on_both_backends", glossy_cornell());
+    same_seed_same_image(
+        "same_seed_gives_the_same_image_on_both_backends",
+        glossy_cornell(),
+    );
 }
 
 /// The glossy Cornell box as one mesh of many primitives (BLAS geometries), one instance: the
@@ -146,7 +149,10 @@ fn same_seed_gives_the_same_image_on_both_backends() {
 #[test]
 fn a_mesh_of_many_primitives_renders_the_same_on_both_backends() {
     let mut scene = glossy_cornell();
-    assert!(scene.instances.iter().all(|i| i.transform == Mat4::IDENTITY));
+    assert!(scene
+        .instances
+        .iter()
+        .all(|i| i.transform == Mat4::IDENTITY));
     let primitives = scene.meshes.drain(..).flat_map(|m| m.primitives).collect();
     scene.meshes = vec![Mesh {
         name: "everything".into(),
@@ -156,7 +162,10 @@ fn a_mesh_of_many_primitives_renders_the_same_on_both_backends() {
         mesh: 0,
         transform: Mat4::IDENTITY,
     }];
-    same_seed_same_image("a_mesh_of_many_primitives_renders_the_same_on_both_backends", scene);
+    same_seed_same_image(
+        "a_mesh_of_many_primitives_renders_the_same_on_both_backends",
+        scene,
+    );
 }
 
 fn same_seed_same_image(test: &str, scene: Scene) {

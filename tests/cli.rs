@@ -447,15 +447,25 @@ fn a_file_lit_by_an_emitter_brighter_than_one_gets_no_environment() {
     let dir = temp_dir("emitter-light");
     let scene = vkrt::scene::builtin::cornell_box();
     assert!(
-        scene.materials.iter().any(|m| m.emission.max_element() > 1.0),
+        scene
+            .materials
+            .iter()
+            .any(|m| m.emission.max_element() > 1.0),
         "the Cornell box's light must be brighter than 1 for this test"
     );
     let file = dir.join("cornell.gltf");
     let mut writer = gltf_writer::export_scene(&scene);
     writer.write_embedded(&file);
-    let small = ["--width", "24", "--height", "24", "--spp", "4", "--seed", "3"];
+    let small = [
+        "--width", "24", "--height", "24", "--spp", "4", "--seed", "3",
+    ];
     let render = |extra: &[&str], out: &Path| {
-        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        let mut args = vec![
+            "render",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
         args.extend(small);
         args.extend(extra);
         let o = vkrt(&args);
@@ -463,7 +473,10 @@ fn a_file_lit_by_an_emitter_brighter_than_one_gets_no_environment() {
         (vkrt::output::read_exr(out).expect("exr").2, stderr(&o))
     };
     let (default, log) = render(&[], &dir.join("default.exr"));
-    assert!(!log.contains("environment"), "a warning for a lit file: {log}");
+    assert!(
+        !log.contains("environment"),
+        "a warning for a lit file: {log}"
+    );
     let (dark, _) = render(&["--env", "0"], &dir.join("env0.exr"));
     assert_eq!(default, dark, "the default render differs from --env 0");
 
@@ -477,7 +490,10 @@ fn a_file_lit_by_an_emitter_brighter_than_one_gets_no_environment() {
     }
     writer.write_embedded(&file);
     let (glow, log) = render(&[], &dir.join("glow.exr"));
-    assert!(log.contains("uniform environment of radiance 1"), "no warning: {log}");
+    assert!(
+        log.contains("uniform environment of radiance 1"),
+        "no warning: {log}"
+    );
     let (glow_dark, _) = render(&["--env", "0"], &dir.join("glow0.exr"));
     let sum = |img: &[f32]| img.iter().map(|&v| v as f64).sum::<f64>();
     assert!(
@@ -497,10 +513,18 @@ fn a_gltf_file_of_another_version_exits_1_naming_file_and_version() {
     writer.root["asset"]["version"] = serde_json::json!("3.0");
     writer.write_embedded(&file);
     let png = dir.join("x.png");
-    let out = vkrt(&["render", file.to_str().unwrap(), "-o", png.to_str().unwrap()]);
+    let out = vkrt(&[
+        "render",
+        file.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let err = stderr(&out);
-    assert!(err.contains("future.gltf") && err.contains("glTF version 3.0"), "{err}");
+    assert!(
+        err.contains("future.gltf") && err.contains("glTF version 3.0"),
+        "{err}"
+    );
     assert!(!png.exists(), "an output was written for a refused file");
     let _ = std::fs::remove_dir_all(&dir);
 }

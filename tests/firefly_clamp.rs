@@ -78,21 +78,33 @@ fn no_clamped_sample_exceeds_the_limit_and_hue_is_kept() {
         max(&clamped)
     );
     // The scene must be one where the clamp has work to do, on coloured samples too.
-    assert!(above >= 20, "only {above} samples exceed L: the scene tests nothing");
-    assert!(coloured_above >= 5, "only {coloured_above} coloured samples exceed L");
+    assert!(
+        above >= 20,
+        "only {above} samples exceed L: the scene tests nothing"
+    );
+    assert!(
+        coloured_above >= 5,
+        "only {coloured_above} coloured samples exceed L"
+    );
     assert!(
         max(&clamped) <= L * (1.0 + 1e-6),
         "a clamped sample reaches {} > {L}",
         max(&clamped)
     );
     let wrong = mismatches(&unclamped, &clamped, clamp_sample);
-    assert_eq!(wrong, 0, "{wrong} pixels are not the unclamped sample scaled to L");
+    assert_eq!(
+        wrong, 0,
+        "{wrong} pixels are not the unclamped sample scaled to L"
+    );
     // Negative controls, the same images: a per-channel clamp and no clamp both disagree.
     let per_channel = mismatches(&unclamped, &clamped, clamp_channels);
     let none = mismatches(&unclamped, &clamped, |c| c);
     println!("a per-channel clamp would differ at {per_channel} pixels, no clamp at {none}");
     assert!(per_channel >= 5, "the test cannot tell a per-channel clamp");
-    assert_eq!(none, above, "no clamp must differ exactly where samples exceed L");
+    assert_eq!(
+        none, above,
+        "no clamp must differ exactly where samples exceed L"
+    );
 }
 
 #[test]
@@ -116,6 +128,12 @@ fn with_several_samples_a_dispatch_each_sample_is_clamped_not_their_sum() {
     };
     let (same, control) = (differ(&batched, &single), differ(&batched, &unclamped));
     println!("8 samples a dispatch vs 1: {same} values differ; vs unclamped: {control}");
-    assert_eq!(same, 0, "batching samples into one dispatch changes the clamped image");
-    assert!(control >= 20, "the clamp changed only {control} values: nothing was tested");
+    assert_eq!(
+        same, 0,
+        "batching samples into one dispatch changes the clamped image"
+    );
+    assert!(
+        control >= 20,
+        "the clamp changed only {control} values: nothing was tested"
+    );
 }

@@ -1337,7 +1337,10 @@ fn other_major_versions_and_higher_min_versions_are_refused() {
         with_asset(asset);
         let e = load(&path, &LoadOptions::default()).expect_err("loaded a file of another version");
         assert_eq!(e.kind, GltfErrorKind::Version, "{e}");
-        assert_eq!(e.to_string(), format!("{}: asset: {message}", path.display()));
+        assert_eq!(
+            e.to_string(),
+            format!("{}: asset: {message}", path.display())
+        );
     };
     refused(
         json!({ "version": "3.0" }),
@@ -1382,7 +1385,10 @@ fn other_major_versions_and_higher_min_versions_are_refused() {
     w.root["asset"] = json!({ "version": "3.0" });
     w.write_glb(&glb);
     let e = load(&glb, &LoadOptions::default()).expect_err("loaded");
-    assert!(e.to_string().contains("t.glb") && e.to_string().contains("3.0"), "{e}");
+    assert!(
+        e.to_string().contains("t.glb") && e.to_string().contains("3.0"),
+        "{e}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1397,7 +1403,8 @@ fn emitter_file(dir: &Path, factor: [f32; 3], strength: Option<f32>, texel: Opti
     let mut material = json!({ "emissiveFactor": factor });
     if let Some(s) = strength {
         w.use_extension("KHR_materials_emissive_strength", false);
-        material["extensions"] = json!({ "KHR_materials_emissive_strength": { "emissiveStrength": s } });
+        material["extensions"] =
+            json!({ "KHR_materials_emissive_strength": { "emissiveStrength": s } });
     }
     let uv = texel.map(|t| {
         let img = w.add(
@@ -1424,15 +1431,27 @@ fn emitters_brighter_than_one_are_lights_and_glows_get_the_default_environment()
     let dir = tmp("default_environment");
     let reason = |path: &Path| load_ok(path).default_environment_reason(true);
     // Blender's Emission shader of strength 5: factor 1 x strength 5 is a light.
-    assert_eq!(reason(&emitter_file(&dir, [1.0, 1.0, 1.0], Some(5.0), None)), None);
+    assert_eq!(
+        reason(&emitter_file(&dir, [1.0, 1.0, 1.0], Some(5.0), None)),
+        None
+    );
     // Above 1 in one channel only is still a light.
-    assert_eq!(reason(&emitter_file(&dir, [0.2, 0.3, 0.9], Some(1.2), None)), None);
+    assert_eq!(
+        reason(&emitter_file(&dir, [0.2, 0.3, 0.9], Some(1.2), None)),
+        None
+    );
     // At most 1 is a glow: the default environment, with its reason.
     let glow = reason(&emitter_file(&dir, [1.0, 0.5, 0.5], None, None));
-    assert!(glow.is_some_and(|r| r.contains("emitter brighter than 1")), "{glow:?}");
+    assert!(
+        glow.is_some_and(|r| r.contains("emitter brighter than 1")),
+        "{glow:?}"
+    );
     assert!(reason(&emitter_file(&dir, [0.5, 0.5, 0.5], Some(2.0), None)).is_some());
     // Textured: factor x strength x the brightest decoded texel. 255 decodes to 1: a light.
-    assert_eq!(reason(&emitter_file(&dir, [1.0; 3], Some(4.0), Some(255))), None);
+    assert_eq!(
+        reason(&emitter_file(&dir, [1.0; 3], Some(4.0), Some(255))),
+        None
+    );
     // 100/255 decodes to 0.127: 4 x 0.127 = 0.51 is a glow, though the factor is 4.
     let path = emitter_file(&dir, [1.0; 3], Some(4.0), Some(100));
     let scene = load_ok(&path);

@@ -51,7 +51,13 @@ fn textures(scene: &mut Scene) -> (TextureRef, TextureRef) {
         .flat_map(|_| [encode(n.x), encode(n.y), encode(n.z), 255])
         .collect();
     let colour: Vec<u8> = (0..16)
-        .flat_map(|i| if i % 4 < 2 { [230, 200, 160, 255] } else { [90, 140, 220, 255] })
+        .flat_map(|i| {
+            if i % 4 < 2 {
+                [230, 200, 160, 255]
+            } else {
+                [90, 140, 220, 255]
+            }
+        })
         .collect();
     scene.images = vec![
         Image {
@@ -155,7 +161,11 @@ fn scene(left: LeftCopy) -> Scene {
         vec![Mesh::single("floor", floor), object()],
         Vec::new(),
         Vec::new(),
-        Camera::look_at(Vec3::new(0.0, 1.3, 3.2), Vec3::new(0.0, 0.5, 0.0), 45f32.to_radians()),
+        Camera::look_at(
+            Vec3::new(0.0, 1.3, 3.2),
+            Vec3::new(0.0, 0.5, 0.0),
+            45f32.to_radians(),
+        ),
     );
     let (normal, colour) = textures(&mut s);
     s.materials = vec![
@@ -213,7 +223,11 @@ fn asymmetric_pixels(test: &str, left: LeftCopy, planted: bool) -> Option<(usize
     let gpu = gpu(test)?;
     let s = scene(left);
     let base = PathTracerSettings {
-        backend: if planted { Backend::Pipeline } else { Backend::Query },
+        backend: if planted {
+            Backend::Pipeline
+        } else {
+            Backend::Query
+        },
         raygen_override: planted.then_some(&TESTS_TRACE_IGNORE_MIRROR_RGEN),
         ..settings(WIDTH, HEIGHT, 4, 77)
     };
@@ -255,7 +269,10 @@ fn a_mirrored_instance_shades_as_the_mirror_image() {
         return;
     };
     // Under symmetry the family-wise level says: no pair at all, but for a 1% chance.
-    assert!(rejected <= 1, "{rejected} pixel pairs differ from their mirror images");
+    assert!(
+        rejected <= 1,
+        "{rejected} pixel pairs differ from their mirror images"
+    );
 }
 
 #[test]

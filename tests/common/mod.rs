@@ -168,9 +168,8 @@ pub fn mean_and_standard_error(rgba: &[f32], channel: usize) -> (f64, f64) {
 pub fn converges_in_channel(rgba: &[f32], c: usize, want: f64, z: f64) -> Result<String, String> {
     let (mean, se) = mean_and_standard_error(rgba, c);
     let tolerance = z * se + 1e-5 * want.abs() + 1e-7;
-    let report = format!(
-        "mean {mean:.6} expected {want:.6} (se {se:.2e}, tolerance {tolerance:.2e})"
-    );
+    let report =
+        format!("mean {mean:.6} expected {want:.6} (se {se:.2e}, tolerance {tolerance:.2e})");
     if (mean - want).abs() <= tolerance {
         Ok(report)
     } else {
