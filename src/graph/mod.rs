@@ -1,7 +1,8 @@
 //! Render graph: passes declare what they read and write; `Graph::compile` turns that into a
 //! `Plan` (culled passes, dependency levels, barrier batches between levels, transient
 //! lifetimes, physical resources and memory aliasing) without touching Vulkan, so all of it is
-//! tested on the CPU. The executor (executor.rs, memory.rs) creates what the plan names on the
+//! tested on the CPU. The executor (executor.rs, memory.rs; pass_context.rs is what a pass records
+//! through, pass_timing.rs its timestamps) creates what the plan names on the
 //! device (memory groups with aliased transients, views from the declared uses) and records it.
 
 mod access;
@@ -11,6 +12,8 @@ mod dot;
 mod error;
 mod executor;
 mod memory;
+mod pass_context;
+mod pass_timing;
 mod plan;
 mod pool;
 mod resource;
@@ -24,8 +27,10 @@ pub use access::{
 pub use barriers::{BarrierBatch, BufferBarrier, ImageBarrier};
 pub use builder::{imported_image, Graph, PassBuilder, PassDecl, Use};
 pub use error::GraphError;
-pub use executor::{Bind, Executor, FrameReport, Handle, Imports, PassContext, PassTimes};
+pub use executor::{Executor, FrameReport, Handle, Imports};
 pub use memory::{query_requirement, GroupKey};
+pub use pass_context::{Bind, PassContext};
+pub use pass_timing::PassTimes;
 pub use plan::{Plan, PlannedPass, PlannedResource};
 pub use pool::{MemoryKey, PhysicalKey, TransientPool};
 pub use resource::{
