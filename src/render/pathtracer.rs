@@ -49,8 +49,8 @@ pub struct PathTracerSettings {
     pub raygen_override: Option<&'static shaders::Shader>,
 }
 
-/// How rays are traced.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// How rays are traced. Also the command line's `--backend auto|query|pipeline`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
     /// Ray queries where the device has them, else the ray-tracing pipeline.
     #[default]
@@ -172,11 +172,15 @@ impl Tracer {
     }
 }
 
-/// GGX visible-normal sampling: Heitz 2018 or Dupuy & Benyoub 2023 (spherical caps).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// GGX visible-normal sampling: Heitz 2018 or Dupuy & Benyoub 2023 (spherical caps). Also the
+/// command line's `--vndf heitz|caps`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Vndf {
+    /// Heitz 2018, "Sampling the GGX Distribution of Visible Normals".
     Heitz,
+    /// Dupuy and Benyoub 2023, "Sampling Visible GGX Normals with Spherical Caps".
     #[default]
+    #[value(name = "caps")]
     SphericalCaps,
 }
 

@@ -7,6 +7,7 @@ pub mod camera;
 pub mod environment;
 pub mod gltf;
 pub mod lights;
+pub mod load;
 pub mod material;
 pub mod morton;
 pub mod texture;

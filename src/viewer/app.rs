@@ -7,7 +7,8 @@ use super::script::{Key, Value, View};
 use crate::gpu::{Context, GpuResult};
 use crate::render::ao::{AoFilter, AoOutput, AoRenderer, AoSettings};
 use crate::render::{PathTracer, PathTracerSettings, SceneGpu};
-use crate::scene::{builtin, gltf, Environment, Scene};
+use crate::scene::load::{self, SceneOptions};
+use crate::scene::{Environment, Scene};
 use glam::Vec3;
 use std::collections::VecDeque;
 use std::path::Path;
@@ -208,29 +209,10 @@ pub struct SceneInfo {
     pub cameras: Vec<String>,
 }
 
-/// Loads a built-in scene or a glTF file, lit the way `vkrt render` lights it.
+/// Loads a built-in scene or a glTF file, lit the way `vkrt render` lights it (through the
+/// library's one scene loader).
 pub fn load_scene(source: &str, aspect: f32) -> anyhow::Result<Scene> {
-    if let Some(scene) = builtin::by_name(source) {
-        return Ok(scene);
-    }
-    let path = Path::new(source);
-    if !path.exists() {
-        anyhow::bail!(
-            "{source}: no such file or built-in scene (built-in: {})",
-            builtin::NAMES.join(", ")
-        );
-    }
-    let mut scene = gltf::load(
-        path,
-        &gltf::LoadOptions {
-            camera: None,
-            aspect,
-        },
-    )?;
-    if scene.default_environment_reason(true).is_some() {
-        scene.environment = Environment::Uniform(Vec3::ONE);
-    }
-    Ok(scene)
+    Ok(load::load(&SceneOptions::new(Some(source), aspect))?.scene)
 }
 
 pub struct App {

@@ -4,8 +4,9 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// Which reuse stages run after the rays.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Which reuse stages run after the rays. Also the command line's `--ao-filter off|temporal|full`
+/// (the names of `Display` and `FromStr`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum AoFilter {
     /// The running mean of every sample of a still camera: unbiased, converges to the true AO.
     #[default]

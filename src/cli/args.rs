@@ -1,0 +1,200 @@
+//! The command line's argument types (clap derive). Enumerated options are the library's own
+//! enums (`Backend`, `Vndf`, `AoFilter`, `PresentMode`); only `--mode` is the command line's.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use vkrt::render::ao::AoFilter;
+use vkrt::render::{Backend, Vndf};
+
+#[derive(Parser)]
+#[command(
+    name = "vkrt",
+    version,
+    about = "A Vulkan hardware ray-tracing renderer"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a scene headless to EXR and/or PNG.
+    Render(RenderArgs),
+    /// List Vulkan devices and which ray-tracing paths each supports.
+    Info,
+    /// Render the embedded Cornell box and print samples/s and rays/s.
+    Bench(BenchArgs),
+    /// Open the desktop viewer (a window; headless with no display or with --headless).
+    View(ViewArgs),
+}
+
+#[derive(Args)]
+pub struct ViewArgs {
+    /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name; the Cornell box when omitted.
+    pub scene: Option<String>,
+    /// The window's (or the headless surface's) size in pixels.
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    #[arg(long, default_value_t = 720)]
+    pub height: u32,
+    /// Run this many frames, then exit (after the screenshot).
+    #[arg(long)]
+    pub frames: Option<u64>,
+    /// Save the last frame as a PNG of what is shown (and an EXR of the linear image beside it).
+    #[arg(long, value_name = "OUT.png")]
+    pub screenshot: Option<PathBuf>,
+    /// Timed input events (camera moves, settings, clicks): see src/viewer/script.rs.
+    #[arg(long, value_name = "FILE")]
+    pub script: Option<PathBuf>,
+    /// Presentation mode.
+    #[arg(long, value_enum, default_value = "fifo")]
+    pub present: vkrt::viewer::PresentMode,
+    /// Use VK_EXT_headless_surface even when a display is there.
+    #[arg(long)]
+    pub headless: bool,
+    /// The view to start in: pt, ao, normal, depth, velocity, ao-raw, ao-temporal, ao-spatial.
+    #[arg(long, default_value = "pt")]
+    pub view: String,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}
+
+#[derive(Args)]
+pub struct DeviceArgs {
+    /// Use this device (index from `vkrt info`) instead of the best one.
+    #[arg(long)]
+    pub device: Option<usize>,
+    /// Enable the Khronos validation layer (also VKRT_VALIDATION=1).
+    #[arg(long)]
+    pub validation: bool,
+}
+
+#[derive(Args)]
+pub struct SceneArgs {
+    /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name (cornell, furnace, lit_plane);
+    /// the Cornell box when omitted.
+    pub scene: Option<String>,
+    /// The glTF camera to render through, by name or index; the file's first camera by default
+    /// (with none, the scene is framed automatically).
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub camera: Option<String>,
+    /// Environment light: uniform radiance `R,G,B` (or one number) or an equirectangular
+    /// `.exr`/`.hdr` map. Without it, a glTF file lit by a punctual light or by an emitter
+    /// brighter than 1 in some channel (emissiveFactor x emissive strength x the emissive
+    /// texture's brightest texel; Blender writes its Emission shaders so) is lit by those alone,
+    /// and one with neither (at most a glow, such as a visor) or any scene with no light at all
+    /// gets a uniform environment of 1 and a warning. `--env 0` for none.
+    #[arg(long, value_name = "R,G,B|FILE", allow_hyphen_values = true)]
+    pub env: Option<String>,
+    /// Rotate the environment map about +Y (right-hand rule), in degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub env_rotate: f32,
+}
+
+#[derive(Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// GGX visible-normal sampler (both draw the same distribution).
+    #[arg(long, value_enum, default_value = "caps")]
+    pub vndf: Vndf,
+    /// Samples per pixel.
+    #[arg(long, default_value_t = 256)]
+    pub spp: u32,
+    #[arg(long, default_value_t = 512)]
+    pub width: u32,
+    #[arg(long, default_value_t = 512)]
+    pub height: u32,
+    /// Maximum bounces (Russian roulette ends most paths long before).
+    #[arg(long, default_value_t = 32)]
+    pub max_depth: u32,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u32,
+    /// Output file (.exr: linear float32 RGBA; .png: tonemapped sRGB). May be given twice.
+    #[arg(short = 'o', long = "output")]
+    pub outputs: Vec<PathBuf>,
+    /// Clamp each sample's largest component to L (removes fireflies, adds bias). Off by default.
+    #[arg(long, value_name = "L", allow_negative_numbers = true)]
+    pub clamp: Option<f32>,
+    /// Samples per pixel in each dispatch.
+    #[arg(long, default_value_t = 1)]
+    pub samples_per_dispatch: u32,
+    /// Write the last frame's compiled render graph (passes by level, resources with
+    /// lifetimes, barriers) as Graphviz DOT.
+    #[arg(long, value_name = "FILE.dot")]
+    pub dump_graph: Option<PathBuf>,
+    /// How rays are traced.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// What to render: the path tracer, or ambient occlusion (R=G=B; --spp is the number of
+    /// accumulated frames of the still camera).
+    #[arg(long, value_enum, default_value = "pt")]
+    pub mode: ModeArg,
+    /// AO ray length in metres, or `inf` (a miss is unoccluded).
+    #[arg(
+        long,
+        value_name = "R|inf",
+        default_value = "inf",
+        allow_negative_numbers = true
+    )]
+    pub ao_radius: String,
+    /// AO rays per traced pixel per frame.
+    #[arg(long, default_value_t = 1)]
+    pub ao_rays: u32,
+    /// Trace and filter AO at half resolution (each axis), then upsample to the image.
+    #[arg(long)]
+    pub ao_half_res: bool,
+    /// Trace one AO pixel of each 2x2 block per frame, rotating (a quarter of the rays).
+    #[arg(long)]
+    pub ao_interleave: bool,
+    /// AO reuse after the rays: `off` (the unbiased running mean of a still camera),
+    /// `temporal` (reprojected history) or `full` (temporal, 5x5 spatial reuse, A-Trous).
+    #[arg(long, value_enum, default_value = "off")]
+    pub ao_filter: AoFilter,
+    /// White-noise AO ray directions instead of blue noise (to compare).
+    #[arg(long)]
+    pub ao_white_noise: bool,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Path tracing.
+    Pt,
+    /// Ray-traced ambient occlusion.
+    Ao,
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// The scene to time (a glTF file or a built-in scene; the Cornell box by default).
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Backends to time, one after the other on the same scene; all of them by default, with
+    /// the ratio between them.
+    #[arg(long, value_enum)]
+    pub backend: Option<Backend>,
+    #[arg(long, default_value_t = 256)]
+    pub width: u32,
+    #[arg(long, default_value_t = 256)]
+    pub height: u32,
+    /// Measured samples per pixel (after 2 warm-up samples); with `--mode ao`, measured frames.
+    #[arg(long, default_value_t = 64)]
+    pub spp: u32,
+    /// What to time: the path tracer's backends, or the AO pipeline's frame time at full
+    /// resolution, half resolution, interleaved, and both (with the ratio to full resolution).
+    #[arg(long, value_enum, default_value = "pt")]
+    pub mode: ModeArg,
+    /// The AO filter to time with `--mode ao`.
+    #[arg(long, value_enum, default_value = "full")]
+    pub ao_filter: AoFilter,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}

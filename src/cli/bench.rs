@@ -1,0 +1,136 @@
+//! `vkrt bench`: samples/s and rays/s of each path-tracing backend on one scene, or the AO
+//! pipeline's frame time in its tracing configurations, as Markdown tables.
+
+use super::args::{BenchArgs, ModeArg};
+use super::report::{frame_summary, mega_rate};
+use super::{check_image, check_validation, context, load_scene, resolve_backend, upload};
+use std::sync::Arc;
+use std::time::Instant;
+use vkrt::gpu::Context;
+use vkrt::render::ao::{AoRenderer, AoSettings};
+use vkrt::render::{Backend, PathTracer, PathTracerSettings};
+use vkrt::scene::Scene;
+
+pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    check_image(args.width, args.height, args.spp)?;
+    let scene = load_scene(
+        &args.scene,
+        args.width as f32 / args.height as f32,
+        args.mode == ModeArg::Pt,
+    )?;
+    let ctx = context(&args.device)?;
+    if args.mode == ModeArg::Ao {
+        return bench_ao(&args, &ctx, &scene);
+    }
+    let backends = match args.backend {
+        Some(b) => vec![resolve_backend(&ctx, b)?],
+        None => [Backend::Query, Backend::Pipeline]
+            .into_iter()
+            .filter(|b| b.resolve(&ctx).is_ok())
+            .collect(),
+    };
+    let scene_gpu = upload(&ctx, &scene)?;
+    let pixels = args.width as f64 * args.height as f64;
+    println!("device: {} ({})", ctx.report.name, ctx.report.driver);
+    println!("| scene | backend | size | spp | time (s) | Msamples/s | Mrays/s | rays/sample |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let mut times = Vec::new();
+    let mut last_report = None;
+    for backend in backends {
+        let settings = PathTracerSettings {
+            backend,
+            width: args.width,
+            height: args.height,
+            ..Default::default()
+        };
+        let mut tracer = PathTracer::new(&ctx, scene_gpu.clone(), &scene.camera, settings)?;
+        tracer.render(2, |_| {})?;
+        let start = Instant::now();
+        let stats = tracer.render(args.spp, |_| {})?;
+        let secs = start.elapsed().as_secs_f64();
+        println!(
+            "| {} | {} | {}x{} | {} | {:.2} | {:.3} | {:.3} | {:.2} |",
+            scene.name,
+            backend.name(),
+            args.width,
+            args.height,
+            args.spp,
+            secs,
+            mega_rate(pixels * args.spp as f64, secs),
+            mega_rate(stats.rays as f64, secs),
+            stats.rays as f64 / (pixels * args.spp as f64)
+        );
+        times.push((backend, secs));
+        last_report = Some((stats, tracer.last_frame_report()));
+    }
+    if let [(a, ta), (b, tb)] = times[..] {
+        println!(
+            "{} / {} time ratio: {:.3} ({} is {:.2}x as fast)",
+            b.name(),
+            a.name(),
+            tb / ta,
+            b.name(),
+            ta / tb
+        );
+    }
+    if let Some((stats, report)) = last_report {
+        println!(
+            "per frame ({} submissions, {:.1} spp each): {}",
+            stats.submissions,
+            args.spp as f64 / stats.submissions.max(1) as f64,
+            frame_summary(&report)
+        );
+    }
+    check_validation(&ctx)
+}
+
+/// `vkrt bench --mode ao`: the real-time AO frame (G-buffer, rays, filters, resolve; no
+/// readback) timed over `--spp` frames after 4 warm-up frames, in four tracing configurations.
+fn bench_ao(args: &BenchArgs, ctx: &Arc<Context>, scene: &Scene) -> anyhow::Result<()> {
+    let scene_gpu = upload(ctx, scene)?;
+    let filter = args.ao_filter;
+    println!("device: {} ({})", ctx.report.name, ctx.report.driver);
+    println!(
+        "| scene | size | filter | tracing | rays/frame | frames | ms/frame | Mrays/s | vs full res |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut full_ms = None;
+    for (half_res, interleave) in [(false, false), (true, false), (false, true), (true, true)] {
+        let settings = AoSettings {
+            width: args.width,
+            height: args.height,
+            filter,
+            half_res,
+            interleave,
+            ..AoSettings::default()
+        };
+        let (aw, ah) = settings.ao_size();
+        let rays = aw as f64 * ah as f64 / if interleave { 4.0 } else { 1.0 };
+        let mut ao = AoRenderer::new(ctx, scene_gpu.clone(), &scene.camera, settings)?;
+        ao.render(4, |_| {})?;
+        let start = Instant::now();
+        ao.render(args.spp, |_| {})?;
+        let secs = start.elapsed().as_secs_f64();
+        let ms = secs * 1e3 / args.spp as f64;
+        let base = *full_ms.get_or_insert(ms);
+        println!(
+            "| {} | {}x{} | {} | {} | {:.0} | {} | {:.1} | {:.3} | {:.3} |",
+            scene.name,
+            args.width,
+            args.height,
+            filter,
+            match (half_res, interleave) {
+                (false, false) => "full resolution",
+                (true, false) => "half resolution",
+                (false, true) => "interleaved",
+                (true, true) => "half resolution + interleaved",
+            },
+            rays,
+            args.spp,
+            ms,
+            mega_rate(rays * args.spp as f64, secs),
+            ms / base
+        );
+    }
+    check_validation(ctx)
+}

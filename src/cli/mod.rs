@@ -1,0 +1,106 @@
+//! The `vkrt` subcommands, one module each, over the library: `args` holds the argument types;
+//! this module holds what they share (usage errors, the device, the scene, validation).
+//!
+//! Errors here are `anyhow`; a mistake in the command line is a [`UsageError`], which `main`
+//! turns into exit code 2.
+
+pub mod args;
+pub mod bench;
+pub mod info;
+pub mod render;
+mod report;
+pub mod view;
+
+use anyhow::Context as _;
+use args::{DeviceArgs, SceneArgs};
+use std::sync::Arc;
+use vkrt::gpu::{Context, ContextOptions};
+use vkrt::render::{Backend, SceneGpu};
+use vkrt::scene::load::{self, SceneOptions};
+use vkrt::scene::Scene;
+
+/// A mistake in the command line: exit code 2.
+#[derive(Debug)]
+pub struct UsageError(String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for UsageError {}
+
+pub fn usage(msg: impl Into<String>) -> anyhow::Error {
+    UsageError(msg.into()).into()
+}
+
+/// The backend `backend` means on `ctx`; one the device lacks is a usage error (exit 2).
+fn resolve_backend(ctx: &Context, backend: Backend) -> anyhow::Result<Backend> {
+    backend
+        .resolve(ctx)
+        .map_err(|e| usage(format!("--backend: {e}")))
+}
+
+fn context(args: &DeviceArgs) -> anyhow::Result<Arc<Context>> {
+    let mut options = ContextOptions::from_env();
+    options.validation |= args.validation;
+    options.device_index = args.device;
+    // Either path will do; the path tracer picks (or is told) which one to use.
+    options.require = None;
+    Ok(Context::new(&options)?)
+}
+
+/// `lit`: the render uses the scene's lights (AO does not: no default environment, no warning).
+fn load_scene(args: &SceneArgs, aspect: f32, lit: bool) -> anyhow::Result<Scene> {
+    let options = SceneOptions {
+        scene: args.scene.as_deref(),
+        camera: args.camera.as_deref(),
+        env: args.env.as_deref(),
+        env_rotate_deg: args.env_rotate,
+        aspect,
+        lit,
+    };
+    let loaded = match load::load(&options) {
+        Ok(loaded) => loaded,
+        Err(e) if e.is_usage() => return Err(usage(e.to_string())),
+        Err(e) => return Err(e.into()),
+    };
+    if let Some(reason) = loaded.default_environment {
+        log::warn!(
+            "scene '{}' has no {reason}: lighting it with a uniform environment of radiance 1 (--env 0 for none)",
+            loaded.scene.name,
+        );
+    }
+    Ok(loaded.scene)
+}
+
+fn check_image(width: u32, height: u32, spp: u32) -> anyhow::Result<()> {
+    const MAX: u32 = 16384;
+    if width == 0 || height == 0 || width > MAX || height > MAX {
+        return Err(usage(format!(
+            "image size {width}x{height}: each side must be 1..={MAX}"
+        )));
+    }
+    if spp == 0 {
+        return Err(usage("--spp must be at least 1"));
+    }
+    Ok(())
+}
+
+fn upload(ctx: &Arc<Context>, scene: &Scene) -> anyhow::Result<Arc<SceneGpu>> {
+    let scene_gpu = SceneGpu::upload(ctx, scene)
+        .with_context(|| format!("uploading scene '{}'", scene.name))?;
+    Ok(Arc::new(scene_gpu))
+}
+
+fn check_validation(ctx: &Context) -> anyhow::Result<()> {
+    let messages = ctx.validation_messages();
+    if !messages.is_empty() {
+        anyhow::bail!(
+            "{} Vulkan validation messages (first: {})",
+            messages.len(),
+            messages[0]
+        );
+    }
+    Ok(())
+}
