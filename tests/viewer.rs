@@ -305,3 +305,26 @@ fn g_buffer_views_show_albedo_and_normals() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The viewer lights a file by the same rule as `vkrt render`, and says so the same way: Suzanne
+/// has no light at all, so it gets the uniform environment of 1 and the warning; the built-in
+/// Cornell box has its own light and gets neither.
+#[test]
+fn the_viewer_warns_when_it_adds_the_default_environment() {
+    let Some(_gpu) = common::gpu("the_viewer_warns_when_it_adds_the_default_environment") else {
+        return;
+    };
+    let suzanne = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/assets/Suzanne/Suzanne.gltf"
+    );
+    let warning = "lighting it with a uniform environment of radiance 1";
+    let out = view(&["--width", "200", "--height", "100", "--frames", "2", suzanne]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "vkrt view failed:\n{log}");
+    assert!(log.contains(warning), "no default-environment warning:\n{log}");
+    let out = view(&["--width", "200", "--height", "100", "--frames", "2"]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "vkrt view failed:\n{log}");
+    assert!(!log.contains(warning), "a warning for the lit Cornell box:\n{log}");
+}

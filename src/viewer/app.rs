@@ -212,7 +212,15 @@ pub struct SceneInfo {
 /// Loads a built-in scene or a glTF file, lit the way `vkrt render` lights it (through the
 /// library's one scene loader).
 pub fn load_scene(source: &str, aspect: f32) -> anyhow::Result<Scene> {
-    Ok(load::load(&SceneOptions::new(Some(source), aspect))?.scene)
+    let loaded = load::load(&SceneOptions::new(Some(source), aspect))?;
+    // The same warning as vkrt render's: the picture is lit by a sky the file did not ask for.
+    if let Some(reason) = loaded.default_environment {
+        log::warn!(
+            "scene '{}' has no {reason}: lighting it with a uniform environment of radiance 1",
+            loaded.scene.name
+        );
+    }
+    Ok(loaded.scene)
 }
 
 pub struct App {
