@@ -319,12 +319,20 @@ fn the_viewer_warns_when_it_adds_the_default_environment() {
         "/../shared/assets/Suzanne/Suzanne.gltf"
     );
     let warning = "lighting it with a uniform environment of radiance 1";
-    let out = view(&["--width", "200", "--height", "100", "--frames", "2", suzanne]);
+    let out = view(&[
+        "--width", "200", "--height", "100", "--frames", "2", suzanne,
+    ]);
     let log = stderr(&out);
     assert!(out.status.success(), "vkrt view failed:\n{log}");
-    assert!(log.contains(warning), "no default-environment warning:\n{log}");
+    assert!(
+        log.contains(warning),
+        "no default-environment warning:\n{log}"
+    );
     let out = view(&["--width", "200", "--height", "100", "--frames", "2"]);
     let log = stderr(&out);
     assert!(out.status.success(), "vkrt view failed:\n{log}");
-    assert!(!log.contains(warning), "a warning for the lit Cornell box:\n{log}");
+    assert!(
+        !log.contains(warning),
+        "a warning for the lit Cornell box:\n{log}"
+    );
 }
