@@ -15,7 +15,7 @@ use std::sync::Arc;
 use vkrt::gpu::alloc::Versioned;
 use vkrt::gpu::descriptors::{DynamicDescriptors, StaticDescriptors};
 use vkrt::gpu::frames::Frames;
-use vkrt::gpu::memory::{color_range, Buffer, Image, Location};
+use vkrt::gpu::memory::{Buffer, Image, Location};
 use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::sampler::{Sampler, SamplerDesc};
 use vkrt::gpu::uniforms::{DynamicUniforms, StaticUniforms};
@@ -55,20 +55,6 @@ fn aliasing_graph(b1_size: u64, b2_size: u64) -> (Graph, [ResourceId; 4]) {
         .image(t2, Access::TransferSrc)
         .buffer(b2, Access::TransferDst);
     (g, [t1.0, t2.0, b1.0, b2.0])
-}
-
-fn copy_region() -> [vk::BufferImageCopy; 1] {
-    [vk::BufferImageCopy::default()
-        .image_subresource(
-            vk::ImageSubresourceLayers::default()
-                .aspect_mask(vk::ImageAspectFlags::COLOR)
-                .layer_count(1),
-        )
-        .image_extent(vk::Extent3D {
-            width: 16,
-            height: 16,
-            depth: 1,
-        })]
 }
 
 #[test]
@@ -122,42 +108,11 @@ fn aliased_transients_share_memory_keep_their_contents_and_are_pooled() {
                 &mut frames,
                 |pass, pc| {
                     let name = pc.name().to_string();
-                    // SAFETY: the graph put every resource in the state the command needs.
-                    unsafe {
-                        match name.as_str() {
-                            "clear t1" | "clear t2" => {
-                                let id = ImageId(if name == "clear t1" { t1 } else { t2 });
-                                let clear = vk::ClearColorValue {
-                                    float32: if name == "clear t1" {
-                                        [value, 2.0, 3.0, 4.0]
-                                    } else {
-                                        [0.0, value, 1.0, 1.0]
-                                    },
-                                };
-                                pc.device().cmd_clear_color_image(
-                                    pc.cmd,
-                                    pc.image(id)?,
-                                    pc.layout(id)?,
-                                    &clear,
-                                    &[color_range()],
-                                );
-                            }
-                            _ => {
-                                let (id, buf) = if name == "copy t1" {
-                                    (t1, rb1)
-                                } else {
-                                    (t2, rb2)
-                                };
-                                let id = ImageId(id);
-                                pc.device().cmd_copy_image_to_buffer(
-                                    pc.cmd,
-                                    pc.image(id)?,
-                                    pc.layout(id)?,
-                                    pc.buffer(BufferId(buf))?,
-                                    &copy_region(),
-                                );
-                            }
-                        }
+                    match name.as_str() {
+                        "clear t1" => pc.clear_color(ImageId(t1), [value, 2.0, 3.0, 4.0])?,
+                        "clear t2" => pc.clear_color(ImageId(t2), [0.0, value, 1.0, 1.0])?,
+                        "copy t1" => pc.copy_image_to_buffer(ImageId(t1), BufferId(rb1))?,
+                        _ => pc.copy_image_to_buffer(ImageId(t2), BufferId(rb2))?,
                     }
                     let _ = pass;
                     Ok(())

@@ -5,8 +5,8 @@
 //! not declare), binds a pipeline and its descriptor sets by reflected binding name (sets
 //! other than the static ones written from this frame's descriptor ring), sets push
 //! constants, begins dynamic rendering with the load ops its declared accesses imply, and
-//! dispatches, traces or draws. Clears and copies are still recorded on `device()` with
-//! `cmd`.
+//! dispatches, traces or draws, and records the transfers techniques need (buffer fills, colour
+//! clears, image-to-buffer copies), so no technique records raw Vulkan.
 
 use super::access::{Access, ViewKind};
 use super::executor::Handle;
@@ -16,6 +16,7 @@ use crate::gpu::descriptors::bind::resolve;
 use crate::gpu::descriptors::{write_named, BoundSet, Descriptor, DynamicDescriptors};
 use crate::gpu::error::{GpuError, GpuResult};
 use crate::gpu::graphics_pipeline::GraphicsPipeline;
+use crate::gpu::memory::color_range;
 use crate::gpu::pipeline::{ComputePipeline, PipelineLayout};
 use crate::gpu::rt_pipeline::RayTracingPipeline;
 use crate::gpu::uniforms::UniformBinding;
@@ -77,10 +78,6 @@ impl<'a> PassContext<'a> {
 }
 
 impl PassContext<'_> {
-    pub fn device(&self) -> &ash::Device {
-        &self.ctx.device
-    }
-
     pub fn name(&self) -> &str {
         self.name
     }
@@ -458,5 +455,64 @@ impl PassContext<'_> {
     pub fn dispatch(&self, x: u32, y: u32, z: u32) {
         // SAFETY: a compute pipeline and its sets were bound by bind_compute.
         unsafe { self.ctx.device.cmd_dispatch(self.cmd, x, y, z) };
+    }
+
+    /// Fills all of buffer `id` with the 32-bit word `value`; the pass declares a transfer write.
+    pub fn fill_buffer(&self, id: BufferId, value: u32) -> GpuResult<()> {
+        let buffer = self.buffer(id)?;
+        // SAFETY: the graph put the buffer in the transfer-write state the pass declared.
+        unsafe {
+            self.ctx
+                .device
+                .cmd_fill_buffer(self.cmd, buffer, 0, vk::WHOLE_SIZE, value)
+        };
+        Ok(())
+    }
+
+    /// Clears every mip and layer of colour image `id` to `value` (float formats); the pass
+    /// declares a transfer write.
+    pub fn clear_color(&self, id: ImageId, value: [f32; 4]) -> GpuResult<()> {
+        let (image, layout) = (self.image(id)?, self.layout(id)?);
+        let clear = vk::ClearColorValue { float32: value };
+        // SAFETY: the graph transitioned the image to `layout` for the declared transfer write.
+        unsafe {
+            self.ctx
+                .device
+                .cmd_clear_color_image(self.cmd, image, layout, &clear, &[color_range()])
+        };
+        Ok(())
+    }
+
+    /// Copies mip 0, layer 0 of colour image `image` to the start of `buffer`, tightly packed;
+    /// the pass declares a transfer read of the image and a transfer write of the buffer.
+    pub fn copy_image_to_buffer(&self, image: ImageId, buffer: BufferId) -> GpuResult<()> {
+        let (raw, layout, dst) = (
+            self.image(image)?,
+            self.layout(image)?,
+            self.buffer(buffer)?,
+        );
+        let desc = self.plan.resources[image.0 .0 as usize]
+            .image
+            .ok_or_else(|| self.wrong_type(image.0, "an image of known size"))?;
+        let region = [vk::BufferImageCopy::default()
+            .image_subresource(
+                vk::ImageSubresourceLayers::default()
+                    .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .mip_level(0)
+                    .base_array_layer(0)
+                    .layer_count(1),
+            )
+            .image_extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })];
+        // SAFETY: the image is in `layout` (TRANSFER_SRC) and the buffer was declared to hold it.
+        unsafe {
+            self.ctx
+                .device
+                .cmd_copy_image_to_buffer(self.cmd, raw, layout, dst, &region)
+        };
+        Ok(())
     }
 }

@@ -16,7 +16,6 @@ use super::gpu_types::{PathTraceParams, PostParams};
 use crate::gpu::alloc::Versioned;
 use crate::gpu::descriptors::BoundSet;
 use crate::gpu::error::GpuResult;
-use crate::gpu::memory::color_range;
 use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::rt_pipeline::RayTracingPipeline;
 use crate::gpu::uniforms::{DynamicUniforms, UniformBinding};
@@ -203,50 +202,13 @@ pub struct Recording<'a> {
     pub height: u32,
 }
 
-fn whole_image_copy(width: u32, height: u32) -> [vk::BufferImageCopy; 1] {
-    [vk::BufferImageCopy::default()
-        .image_subresource(
-            vk::ImageSubresourceLayers::default()
-                .aspect_mask(vk::ImageAspectFlags::COLOR)
-                .mip_level(0)
-                .base_array_layer(0)
-                .layer_count(1),
-        )
-        .image_extent(vk::Extent3D {
-            width,
-            height,
-            depth: 1,
-        })]
-}
-
 impl Recording<'_> {
     pub fn record(&mut self, job: Job, pc: &mut PassContext<'_>) -> GpuResult<()> {
         let ids = self.ids;
         let (w, h) = (self.width, self.height);
         match job {
-            Job::ClearCounters => {
-                let stats = pc.buffer(ids.stats)?;
-                // SAFETY: the graph put the buffer in a transfer-write state.
-                unsafe {
-                    pc.device()
-                        .cmd_fill_buffer(pc.cmd, stats, 0, vk::WHOLE_SIZE, 0)
-                };
-            }
-            Job::ClearAccumulation => {
-                let image = pc.image(ids.accumulation)?;
-                let layout = pc.layout(ids.accumulation)?;
-                let clear = vk::ClearColorValue { float32: [0.0; 4] };
-                // SAFETY: the graph transitioned the image to `layout` for a transfer write.
-                unsafe {
-                    pc.device().cmd_clear_color_image(
-                        pc.cmd,
-                        image,
-                        layout,
-                        &clear,
-                        &[color_range()],
-                    )
-                };
-            }
+            Job::ClearCounters => pc.fill_buffer(ids.stats, 0)?,
+            Job::ClearAccumulation => pc.clear_color(ids.accumulation, [0.0; 4])?,
             Job::Trace { params, samples } => {
                 let named = [
                     ("camera", Bind::Uniform(self.camera)),
@@ -296,17 +258,8 @@ impl Recording<'_> {
                 pc.dispatch(gx, gy, 1);
             }
             Job::Readback => {
-                let region = whole_image_copy(w, h);
-                let pairs = [(ids.accumulation, ids.linear), (ids.tonemapped, ids.png)];
-                for (image, buffer) in pairs {
-                    let (raw, layout, dst) =
-                        (pc.image(image)?, pc.layout(image)?, pc.buffer(buffer)?);
-                    // SAFETY: the image is in `layout` (TRANSFER_SRC) and the buffer holds it.
-                    unsafe {
-                        pc.device()
-                            .cmd_copy_image_to_buffer(pc.cmd, raw, layout, dst, &region)
-                    };
-                }
+                pc.copy_image_to_buffer(ids.accumulation, ids.linear)?;
+                pc.copy_image_to_buffer(ids.tonemapped, ids.png)?;
             }
         }
         Ok(())

@@ -19,7 +19,6 @@ use super::{
     DEPTH_FORMAT, FILTERED_FORMAT, NORMAL_FORMAT, RAW_FORMAT, VELOCITY_FORMAT,
 };
 use crate::gpu::frames::FrameStart;
-use crate::gpu::memory::color_range;
 use crate::gpu::GpuResult;
 use crate::graph::{
     AccelId, Access, Bind, BufferId, FinalState, Graph, ImageDesc, ImageId, ImportedBuffer,
@@ -309,21 +308,7 @@ impl AoRenderer {
             &mut self.frames,
             |pass, pc: &mut PassContext<'_>| {
                 match jobs[pass.0 as usize] {
-                    Job::Clear => {
-                        let (image, layout) =
-                            (pc.image(ids.accumulation)?, pc.layout(ids.accumulation)?);
-                        let clear = vk::ClearColorValue { float32: [0.0; 4] };
-                        // SAFETY: the graph put the image in `layout` for a transfer write.
-                        unsafe {
-                            pc.device().cmd_clear_color_image(
-                                pc.cmd,
-                                image,
-                                layout,
-                                &clear,
-                                &[color_range()],
-                            )
-                        };
-                    }
+                    Job::Clear => pc.clear_color(ids.accumulation, [0.0; 4])?,
                     Job::GBuffer => {
                         pc.begin_rendering(
                             &[
@@ -473,29 +458,7 @@ impl AoRenderer {
                         let (gx, gy) = p.resolve.groups_for(w, h);
                         pc.dispatch(gx, gy, 1);
                     }
-                    Job::Readback => {
-                        let region = [vk::BufferImageCopy::default()
-                            .image_subresource(
-                                vk::ImageSubresourceLayers::default()
-                                    .aspect_mask(vk::ImageAspectFlags::COLOR)
-                                    .layer_count(1),
-                            )
-                            .image_extent(vk::Extent3D {
-                                width: w,
-                                height: h,
-                                depth: 1,
-                            })];
-                        let (raw, layout, dst) = (
-                            pc.image(ids.output)?,
-                            pc.layout(ids.output)?,
-                            pc.buffer(ids.readback)?,
-                        );
-                        // SAFETY: the image is in TRANSFER_SRC and the buffer holds it.
-                        unsafe {
-                            pc.device()
-                                .cmd_copy_image_to_buffer(pc.cmd, raw, layout, dst, &region)
-                        };
-                    }
+                    Job::Readback => pc.copy_image_to_buffer(ids.output, ids.readback)?,
                 }
                 Ok(())
             },
