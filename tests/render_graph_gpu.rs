@@ -169,16 +169,34 @@ fn gpu_tonemap_matches_the_cpu_one_within_one_step() {
     let gpu_bytes = tracer.read_tonemapped().unwrap();
     let cpu_bytes = vkrt::output::tonemap_to_rgba8(&rgba);
     assert_eq!(gpu_bytes.len(), cpu_bytes.len());
-    let worst = gpu_bytes
-        .iter()
-        .zip(&cpu_bytes)
-        .map(|(a, b)| a.abs_diff(*b))
-        .max()
-        .unwrap();
+    let worst = |reference: &[u8]| {
+        gpu_bytes
+            .iter()
+            .zip(reference)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap()
+    };
     // Both round to the nearest of 255 steps from pow() results a few ulps apart.
-    assert!(worst <= 1, "GPU and CPU tonemaps differ by {worst}/255");
+    let real = worst(&cpu_bytes);
+    assert!(real <= 1, "GPU and CPU tonemaps differ by {real}/255");
     // The Cornell box's light is brighter than 1: the highlight compression ran.
     assert!(rgba.chunks_exact(4).any(|p| p[0] > 1.0));
+    // Negative controls on the same bytes: the sRGB encoding without the tonemap, and the
+    // tonemap with red and blue swapped, are both far outside one step.
+    let no_tonemap = vkrt::output::srgb_rgba8(&rgba);
+    let swapped: Vec<u8> = cpu_bytes
+        .chunks_exact(4)
+        .flat_map(|p| [p[2], p[1], p[0], p[3]])
+        .collect();
+    let (a, b) = (worst(&no_tonemap), worst(&swapped));
+    println!(
+        "GPU vs CPU tonemap: {real}/255; vs no tonemap {a}/255; vs red and blue swapped {b}/255"
+    );
+    assert!(
+        a > 8 && b > 8,
+        "the comparison cannot tell a missing tonemap ({a}) or swapped channels ({b})"
+    );
 }
 
 #[test]

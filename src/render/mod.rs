@@ -1,4 +1,6 @@
-//! Techniques on top of gpu/: scene upload and the path tracer.
+//! Techniques on gpu/ and graph/: the scene's upload (scene_gpu.rs, textures.rs), the
+//! progressive path tracer (pathtracer.rs, pathtrace_graph.rs) and ray-traced ambient occlusion
+//! (ao/).
 
 pub mod ao;
 pub mod blue_noise;

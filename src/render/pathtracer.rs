@@ -1,4 +1,5 @@
-//! The progressive path tracer (ray query) on the render graph: each submission is one frame
+//! The progressive path tracer on the render graph, tracing with ray queries in compute or with
+//! the ray-tracing pipeline (`Backend`), one integrator for both: each submission is one frame
 //! of graph passes (pathtrace_graph.rs) that traces a batch of dispatches, folds each into the
 //! running mean, tonemaps and reads back. Frames are sized by measured time and kept in flight
 //! two at a time: per-frame command pools, descriptor ring slots, uniform ring memory and
