@@ -78,9 +78,10 @@ fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>)> {
         let glb = gltf::binary::Glb::from_slice(bytes)
             .map_err(|e| parse_fail(format!("not a valid GLB file: {e}")))?;
         let bin = glb.bin.map(|b| b.into_owned());
-        (glb.json.into_owned(), bin, " in the GLB JSON chunk")
+        (glb.json, bin, " in the GLB JSON chunk")
     } else {
-        (bytes.to_vec(), None, "")
+        // Borrowed: a .gltf with embedded data URIs can be hundreds of megabytes.
+        (std::borrow::Cow::Borrowed(bytes), None, "")
     };
     let value: json::Value = json::deserialize::from_slice(&text)
         .map_err(|e| parse_fail(format!("invalid JSON{chunk}: {e}")))?;
