@@ -59,6 +59,57 @@ fn const_name(rel: &str) -> String {
         .collect()
 }
 
+/// The shader that declares the scene's set 0 whole (see `against_scene`).
+const SCENE_SET0: &str = "scene/set0.comp";
+
+/// Set 0 is the scene's: declared whole by scene/set0.comp and imposed on every pipeline that
+/// uses it (src/render/scene_layout.rs). A shader's set-0 bindings must match it (name, type,
+/// count at each binding), and then count as declaring all of it, so the gap rule checks the
+/// scene's numbering rather than the subset a shader happens to use.
+fn against_scene(
+    layout: &shader_reflect::Layout,
+    scene: Option<&shader_reflect::Layout>,
+    shown: &str,
+) -> Result<shader_reflect::Layout, String> {
+    // The reflection tool's own fixtures declare sets of their own.
+    let fixture = shown.starts_with(&format!("{SHADER_DIR}/{TESTS_DIR}reflect/"));
+    let own_set0 = !fixture && layout.bindings.iter().any(|b| b.set == 0);
+    let (Some(scene), true) = (scene, own_set0) else {
+        return Ok(layout.clone());
+    };
+    for b in layout.bindings.iter().filter(|b| b.set == 0) {
+        match scene.binding(0, b.binding) {
+            Some(s) if s.name == b.name && s.kind == b.kind && s.count == b.count => {}
+            other => {
+                return Err(format!(
+                    "{shown}: set 0, binding {} is '{}' ({}), but the scene's set 0 \
+                     ({SHADER_DIR}/{SCENE_SET0}, from lib/scene.glsl) has {} there",
+                    b.binding,
+                    b.name,
+                    b.kind.name(),
+                    other.map_or("nothing".to_string(), |s| format!(
+                        "'{}' ({})",
+                        s.name,
+                        s.kind.name()
+                    ))
+                ))
+            }
+        }
+    }
+    let mut checked = layout.clone();
+    let mut declared = checked.declared.to_vec();
+    for d in scene.declared.iter().filter(|d| d.set == 0) {
+        if !declared
+            .iter()
+            .any(|x| x.set == 0 && x.binding == d.binding)
+        {
+            declared.push(d.clone());
+        }
+    }
+    checked.declared = declared.into();
+    Ok(checked)
+}
+
 // Errors end a build script; their size on the return path does not matter.
 #[allow(clippy::result_large_err)]
 fn main() {
@@ -81,6 +132,10 @@ fn main() {
     let mut groups: std::collections::BTreeMap<String, Vec<(String, shader_reflect::Layout)>> =
         Default::default();
     let mut host_blocks: Vec<shader_reflect::Block> = Vec::new();
+    // The scene's set 0 first: every other shader's set 0 is checked against it.
+    let scene_file = shader_root.join(SCENE_SET0);
+    files.sort_by_key(|f| *f != scene_file);
+    let mut scene: Option<shader_reflect::Layout> = None;
 
     for path in &files {
         if path.starts_with(&lib_root) {
@@ -127,7 +182,13 @@ fn main() {
             match compiler.compile_into_spirv(&source, kind, &file_name, "main", Some(&options)) {
                 Ok(a) => a,
                 Err(e) => {
-                    errors.push(e.to_string());
+                    // glslang's own errors name the file and line; the optimizer's (a
+                    // capability a declaration needs, say) name nothing, so say which file.
+                    let message = e.to_string();
+                    errors.push(match message.contains(&file_name) {
+                        true => message,
+                        false => format!("{SHADER_DIR}/{rel}: {message}"),
+                    });
                     continue;
                 }
             };
@@ -149,9 +210,14 @@ fn main() {
         };
         // A compute shader is a whole pipeline; the other stages are checked as the pipeline
         // their folder and stem make (a miss shader alone may declare only binding 1 of set 0).
+        if rel == SCENE_SET0 {
+            scene = Some(layout.clone());
+        }
         if kind == shaderc::ShaderKind::Compute {
-            if let Err(e) = shader_reflect::check_conventions(&layout, &shown) {
-                errors.push(e.to_string());
+            if let Err(e) = against_scene(&layout, scene.as_ref(), &shown).and_then(|l| {
+                shader_reflect::check_conventions(&l, &shown).map_err(|e| e.to_string())
+            }) {
+                errors.push(e);
                 continue;
             }
         }
@@ -184,7 +250,14 @@ fn main() {
             stages.iter().map(|(f, l)| (f.as_str(), l)).collect();
         let shown = format!("{SHADER_DIR}/{stem}.*");
         let merged = shader_reflect::merge(&modules)
-            .and_then(|m| shader_reflect::check_conventions(&m, &shown).map(|()| m));
+            .map_err(|e| e.to_string())
+            .and_then(|m| {
+                against_scene(&m, scene.as_ref(), &shown).and_then(|checked| {
+                    shader_reflect::check_conventions(&checked, &shown)
+                        .map(|()| m)
+                        .map_err(|e| e.to_string())
+                })
+            });
         if stages.len() < 2 {
             if let Err(e) = merged {
                 errors.push(e.to_string());
@@ -202,7 +275,7 @@ fn main() {
                     shader_reflect::to_rust(&m)
                 );
             }
-            Err(e) => errors.push(e.to_string()),
+            Err(e) => errors.push(e),
         }
     }
     let block_refs: Vec<&shader_reflect::Block> = host_blocks.iter().collect();

@@ -288,7 +288,8 @@ pub fn linear_to_srgb(x: f32) -> f32 {
     }
 }
 
-/// Linear RGBA in [0, 1] (AO, G-buffer views: no tonemap) as 8-bit sRGB, alpha opaque.
+/// Linear RGBA in [0, 1] (AO, G-buffer views: no tonemap) as 8-bit sRGB, alpha opaque: the
+/// reference the GPU display encoding (post/encode_srgb.comp) is tested against.
 pub fn srgb_rgba8(rgba: &[f32]) -> Vec<u8> {
     let e = |v: f32| (linear_to_srgb(v) * 255.0 + 0.5) as u8;
     rgba.chunks_exact(4)

@@ -645,3 +645,56 @@ fn filters_on_a_still_camera_keep_the_mean() {
         );
     }
 }
+
+/// AO's display encoding runs on the GPU (post/encode_srgb.comp, a pass of the AO frame): the
+/// normal view of the Cornell box (every channel different) encoded there matches the CPU's
+/// exact sRGB encoding of the same linear image within one step of 255. Negative controls on
+/// the same bytes: no sRGB curve, and red and blue swapped, are both far outside one step.
+#[test]
+fn ao_display_encoding_on_the_gpu_matches_the_cpu_srgb() {
+    let Some(gpu) = common::gpu("ao_display_encoding_on_the_gpu_matches_the_cpu_srgb") else {
+        return;
+    };
+    let s = vkrt::scene::builtin::cornell_box();
+    let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &s).expect("upload"));
+    let settings = AoSettings {
+        width: 40,
+        height: 32,
+        rays: 1,
+        ..Default::default()
+    };
+    let mut ao = AoRenderer::new(&gpu.ctx, scene_gpu, &s.camera, settings).expect("ao");
+    ao.set_output(vkrt::render::ao::AoOutput::Normal);
+    ao.render(2, |_| {}).expect("render");
+    let rgba = ao.read_rgba().expect("linear");
+    let gpu_bytes = ao.read_display().expect("display");
+    let cpu_bytes = vkrt::output::srgb_rgba8(&rgba);
+    assert_eq!(gpu_bytes.len(), cpu_bytes.len());
+    let worst = |reference: &[u8]| {
+        gpu_bytes
+            .iter()
+            .zip(reference)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap()
+    };
+    let real = worst(&cpu_bytes);
+    let linear: Vec<u8> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| {
+            let e = |v: f32| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+            [e(p[0]), e(p[1]), e(p[2]), 255]
+        })
+        .collect();
+    let swapped: Vec<u8> = cpu_bytes
+        .chunks_exact(4)
+        .flat_map(|p| [p[2], p[1], p[0], p[3]])
+        .collect();
+    let (a, b) = (worst(&linear), worst(&swapped));
+    println!("GPU vs CPU sRGB: {real}/255; vs no curve {a}/255; vs red and blue swapped {b}/255");
+    assert!(real <= 1, "GPU and CPU encodings differ by {real}/255");
+    assert!(
+        a > 8 && b > 8,
+        "the comparison cannot tell a missing curve ({a}) or swapped channels ({b})"
+    );
+}

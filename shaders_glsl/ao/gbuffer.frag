@@ -4,9 +4,12 @@
 // albedo (RGBA8: the material's base colour, factor times texture, for the viewer's debug view).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_nonuniform_qualifier : require
+// scene.glsl declares the TLAS; its type needs a ray-tracing capability even where unused.
+#extension GL_EXT_ray_query : require
 
 #include "ao_view.glsl"
-#include "scene_types.glsl"
+// Materials and textures come from the scene set (set 0), as for every technique.
+#include "scene.glsl"
 
 layout(push_constant) uniform DrawConstants {
     mat4 world_from_object;
@@ -16,8 +19,6 @@ layout(push_constant) uniform DrawConstants {
     uint draw_pad2;
 } draw;
 
-layout(set = SET_PASS, binding = 0, std430) readonly buffer Materials { MaterialData materials[]; };
-layout(set = SET_PASS, binding = 1) uniform sampler2D textures[];
 
 #include "texture_slots.glsl"
 

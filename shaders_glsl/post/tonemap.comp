@@ -7,6 +7,7 @@
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
 #include "post_params.glsl"
+#include "srgb.glsl"
 
 layout(set = SET_PASS, binding = 0, rgba32f) uniform readonly image2D accumulation;
 layout(set = SET_PASS, binding = 1, rgba8) uniform writeonly image2D tonemapped;
@@ -28,12 +29,6 @@ vec3 pbr_neutral(vec3 c) {
     c *= new_peak / peak;
     float g = 1.0 - 1.0 / (DESATURATION * (peak - new_peak) + 1.0);
     return c + (vec3(new_peak) - c) * g;
-}
-
-// IEC 61966-2-1, input clamped to [0, 1].
-float linear_to_srgb(float x) {
-    x = clamp(x, 0.0, 1.0);
-    return x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055;
 }
 
 void main() {

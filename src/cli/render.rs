@@ -167,6 +167,8 @@ fn render_ao(
     let start = Instant::now();
     ao.render(args.spp, |_| {})?;
     let rgba = ao.read_image()?;
+    // The PNG is the display encoding the AO frame made on the GPU, as for the path tracer.
+    let display = ao.read_display()?;
     let secs = start.elapsed().as_secs_f64();
     if let Some(times) = ao.pass_times() {
         println!(
@@ -187,9 +189,7 @@ fn render_ao(
     for (path, format) in outputs {
         match format {
             OutputFormat::Exr => output::write_exr(path, args.width, args.height, &rgba, &meta)?,
-            OutputFormat::Png => {
-                output::write_png_rgba8(path, args.width, args.height, &output::srgb_rgba8(&rgba))?
-            }
+            OutputFormat::Png => output::write_png_rgba8(path, args.width, args.height, &display)?,
         }
     }
     check_validation(ctx)?;

@@ -15,6 +15,39 @@ pub struct Recorder {
     fence: vk::Fence,
 }
 
+/// A command pool that is destroyed when dropped (its owner waits for what it recorded first).
+pub struct CommandPool {
+    ctx: Arc<Context>,
+    pub raw: vk::CommandPool,
+}
+
+impl CommandPool {
+    pub fn new(
+        ctx: &Arc<Context>,
+        flags: vk::CommandPoolCreateFlags,
+        name: &str,
+    ) -> GpuResult<CommandPool> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(ctx.queue_family)
+            .flags(flags);
+        // SAFETY: plain object creation.
+        let raw =
+            unsafe { ctx.device.create_command_pool(&info, None) }.vk("vkCreateCommandPool")?;
+        ctx.set_name(raw, name);
+        Ok(CommandPool {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+}
+
+impl Drop for CommandPool {
+    fn drop(&mut self) {
+        // SAFETY: the owner waited for every command buffer of the pool to complete.
+        unsafe { self.ctx.device.destroy_command_pool(self.raw, None) };
+    }
+}
+
 /// A command pool with one primary command buffer and an unsignalled fence, all named after
 /// `name`. On failure nothing is left behind.
 pub fn command_pool_with_buffer(

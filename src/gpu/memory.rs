@@ -121,6 +121,7 @@ impl Buffer {
     /// Writes `data` at byte `offset` of a host-visible buffer.
     pub fn write<T: bytemuck::Pod>(&mut self, offset: u64, data: &[T]) -> GpuResult<()> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
+        super::traffic::note_written(bytes.len() as u64);
         if self.mapped.is_null() || offset + bytes.len() as u64 > self.size {
             return Err(GpuError::Invalid(format!(
                 "write of {} bytes at {offset} into a {}-byte {} buffer",
@@ -151,6 +152,7 @@ impl Buffer {
     /// Reads `count` values of T from a host-visible buffer (after the GPU finished writing it).
     pub fn read<T: bytemuck::Pod>(&self, offset: u64, count: usize) -> GpuResult<Vec<T>> {
         let len = count * std::mem::size_of::<T>();
+        super::traffic::note_read(len as u64);
         if self.mapped.is_null() || offset + len as u64 > self.size {
             return Err(GpuError::Invalid(format!(
                 "read of {len} bytes at {offset} from a {}-byte buffer",

@@ -12,7 +12,10 @@ pub mod memory;
 pub mod pipeline;
 pub mod rt_pipeline;
 pub mod sampler;
+pub mod surface;
+pub mod swapchain;
 pub mod timestamps;
+pub mod traffic;
 pub mod uniforms;
 mod validation;
 

@@ -121,6 +121,11 @@ impl Graph {
         &self.resources[id.0 as usize]
     }
 
+    /// Keeps `pass` even if nothing reads what it writes.
+    pub fn set_root(&mut self, pass: PassId) {
+        self.passes[pass.0 as usize].root = true;
+    }
+
     pub fn pass_decl(&self, id: PassId) -> &PassDecl {
         &self.passes[id.0 as usize]
     }
@@ -137,6 +142,11 @@ impl PassBuilder<'_> {
             .uses
             .push(Use { resource, access });
         self
+    }
+
+    /// A use of any kind of resource (the frame graph derives `access` from reflection).
+    pub fn resource(self, resource: ResourceId, access: Access) -> Self {
+        self.add(resource, access)
     }
 
     pub fn image(self, image: ImageId, access: Access) -> Self {

@@ -73,6 +73,25 @@ impl Imports {
         self
     }
 
+    /// An image the graph does not own (a swapchain image) with its one view.
+    pub fn external_image(
+        &mut self,
+        id: ImageId,
+        raw: vk::Image,
+        view: vk::ImageView,
+    ) -> &mut Self {
+        let views = [
+            ViewKind::Sampled,
+            ViewKind::Storage,
+            ViewKind::ColorAttachment,
+            ViewKind::DepthAttachment,
+        ]
+        .map(|k| (k, view))
+        .to_vec();
+        self.handles.insert(id.0, Handle::Image { raw, views });
+        self
+    }
+
     pub fn buffer(&mut self, id: BufferId, buffer: &Buffer) -> &mut Self {
         self.handles.insert(
             id.0,

@@ -11,6 +11,7 @@ mod builder;
 mod dot;
 mod error;
 mod executor;
+mod frame_graph;
 mod memory;
 mod pass_context;
 mod pass_timing;
@@ -18,6 +19,7 @@ mod plan;
 mod pool;
 mod resource;
 mod schedule;
+mod shader_pass;
 mod transient;
 
 pub use crate::gpu::descriptors::BoundSet;
@@ -28,6 +30,7 @@ pub use barriers::{BarrierBatch, BufferBarrier, ImageBarrier};
 pub use builder::{imported_image, Graph, PassBuilder, PassDecl, Use};
 pub use error::GraphError;
 pub use executor::{Executor, FrameReport, Handle, Imports};
+pub use frame_graph::{FrameGraph, PassPipeline, Recorder, Recorders, StaticSet};
 pub use memory::{query_requirement, GroupKey};
 pub use pass_context::{Bind, PassContext};
 pub use pass_timing::PassTimes;
@@ -39,6 +42,7 @@ pub use resource::{
     ResourceState, TransientDesc,
 };
 pub use schedule::{Edge, PassUse, Usage};
+pub use shader_pass::{Attachment, Draws, ShaderPass};
 pub use transient::{
     estimate_requirement, CompileOptions, Lifetime, MemoryGroup, MemoryReport, MemoryRequirement,
     Physical,

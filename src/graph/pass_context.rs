@@ -288,6 +288,17 @@ impl PassContext<'_> {
         };
     }
 
+    /// Push constants as bytes (the frame graph keeps them so), checked against the layout's
+    /// reflected size when the pass was declared.
+    pub fn push_bytes(&self, layout: &PipelineLayout, bytes: &[u8]) {
+        // SAFETY: the pipeline layout declares push constants of this size (reflected).
+        unsafe {
+            self.ctx
+                .device
+                .cmd_push_constants(self.cmd, layout.raw, layout.push_stages, 0, bytes)
+        };
+    }
+
     /// `bind_compute` for a graphics pipeline (call inside `begin_rendering`).
     pub fn bind_graphics(
         &mut self,
@@ -480,6 +491,74 @@ impl PassContext<'_> {
                 .device
                 .cmd_clear_color_image(self.cmd, image, layout, &clear, &[color_range()])
         };
+        Ok(())
+    }
+
+    /// Clears colour image `dst` to `background`, then blits all of `src` into the rectangle
+    /// `[x0, y0, x1, y1]` of it with linear filtering (scaling as needed); the pass declares a
+    /// transfer read of `src` and a transfer write of `dst`.
+    pub fn blit_into(
+        &self,
+        src: ImageId,
+        dst: ImageId,
+        rect: [u32; 4],
+        background: [f32; 4],
+    ) -> GpuResult<()> {
+        let (src_raw, src_layout) = (self.image(src)?, self.layout(src)?);
+        let (dst_raw, dst_layout) = (self.image(dst)?, self.layout(dst)?);
+        let src_desc = self.plan.resources[src.0 .0 as usize]
+            .image
+            .ok_or_else(|| self.wrong_type(src.0, "an image of known size"))?;
+        let layers = vk::ImageSubresourceLayers::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .layer_count(1);
+        let corner = |x: u32, y: u32| vk::Offset3D {
+            x: x as i32,
+            y: y as i32,
+            z: 1,
+        };
+        let blit = vk::ImageBlit::default()
+            .src_subresource(layers)
+            .src_offsets([
+                vk::Offset3D::default(),
+                corner(src_desc.width, src_desc.height),
+            ])
+            .dst_subresource(layers)
+            .dst_offsets([
+                vk::Offset3D {
+                    x: rect[0] as i32,
+                    y: rect[1] as i32,
+                    z: 0,
+                },
+                corner(rect[2], rect[3]),
+            ]);
+        let clear = vk::ClearColorValue {
+            float32: background,
+        };
+        // The clear and the blit both write `dst`: within the pass, the blit waits for the clear.
+        let between = [vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::CLEAR)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::BLIT)
+            .dst_access_mask(vk::AccessFlags2::TRANSFER_WRITE)];
+        let device = &self.ctx.device;
+        // SAFETY: the graph put `src` in TRANSFER_SRC and `dst` in TRANSFER_DST for this pass.
+        unsafe {
+            device.cmd_clear_color_image(self.cmd, dst_raw, dst_layout, &clear, &[color_range()]);
+            device.cmd_pipeline_barrier2(
+                self.cmd,
+                &vk::DependencyInfo::default().memory_barriers(&between),
+            );
+            device.cmd_blit_image(
+                self.cmd,
+                src_raw,
+                src_layout,
+                dst_raw,
+                dst_layout,
+                &[blit],
+                vk::Filter::LINEAR,
+            );
+        }
         Ok(())
     }
 

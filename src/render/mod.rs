@@ -1,13 +1,16 @@
-//! Techniques on gpu/ and graph/: the scene's upload (scene_gpu.rs, textures.rs), the
-//! progressive path tracer (pathtracer.rs, pathtrace_graph.rs) and ray-traced ambient occlusion
-//! (ao/).
+//! Techniques on gpu/ and graph/: the scene's upload (scene_gpu.rs, textures.rs), the frame
+//! runtime every front end owns one of (runtime/), and the techniques that add their passes
+//! to its frames: the progressive path tracer (pathtrace.rs; its settings and headless front end
+//! in pathtracer.rs) and ray-traced ambient occlusion (ao/).
 
 pub mod ao;
 pub mod blue_noise;
 pub mod gpu_types;
-pub mod pathtrace_graph;
+pub mod pathtrace;
 pub mod pathtracer;
+pub mod runtime;
 pub mod scene_gpu;
+pub mod scene_layout;
 pub mod textures;
 
 pub use pathtracer::{Backend, PathTracer, PathTracerSettings, RenderStats, Vndf};

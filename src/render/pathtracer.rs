@@ -1,26 +1,21 @@
-//! The progressive path tracer on the render graph, tracing with ray queries in compute or with
-//! the ray-tracing pipeline (`Backend`), one integrator for both: each submission is one frame
-//! of graph passes (pathtrace_graph.rs) that traces a batch of dispatches, folds each into the
-//! running mean, tonemaps and reads back. Frames are sized by measured time and kept in flight
-//! two at a time: per-frame command pools, descriptor ring slots, uniform ring memory and
-//! readback buffers are recycled when the frame's fence signals, never by waiting for the
+//! The progressive path tracer's settings and its headless front end. The technique itself
+//! (pathtrace.rs) traces with ray queries in compute or with the ray-tracing pipeline
+//! (`Backend`), one integrator for both. `PathTracer` composes it with a frame runtime
+//! (runtime/): each submission is one frame that traces a batch of dispatches, folds each
+//! into the running mean, tonemaps and reads back. Frames are sized by measured time and kept
+//! in flight two at a time: per-frame command pools, descriptor ring slots, uniform ring memory
+//! and readback buffers are recycled when the frame's fence signals, never by waiting for the
 //! device to go idle.
 
-use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
-use super::pathtrace_graph::{self, FrameInputs, Job, Recording, TracePipeline};
+use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats};
+use super::pathtrace::{PathTrace, COUNTERS};
+use super::runtime::FrameRuntime;
 use super::scene_gpu::SceneGpu;
-use crate::gpu::alloc::Versioned;
-use crate::gpu::descriptors::{DynamicDescriptors, StaticDescriptors};
-use crate::gpu::frames::{Frames, DEFAULT_FRAMES_IN_FLIGHT};
-use crate::gpu::memory::{Buffer, Image, Location};
-use crate::gpu::pipeline::ComputePipeline;
-use crate::gpu::rt_pipeline::RayTracingPipeline;
-use crate::gpu::uniforms::{DynamicUniforms, StaticUniform, StaticUniforms};
+use crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT;
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
-use crate::graph::{Executor, FrameReport, Imports, PassKind, PassTimes, Plan, ResourceState};
+use crate::graph::{FrameReport, PassTimes, Plan};
 use crate::scene::{Camera, Projection};
 use crate::shaders;
-use ash::vk;
 use std::collections::VecDeque;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -90,85 +85,6 @@ impl Backend {
             Backend::Auto => "auto",
             Backend::Query => "ray query",
             Backend::Pipeline => "ray-tracing pipeline",
-        }
-    }
-}
-
-/// The trace pass's pipeline, of either kind.
-enum Tracer {
-    Query(ComputePipeline),
-    Pipeline(RayTracingPipeline),
-}
-
-impl Tracer {
-    fn layout(&self) -> &crate::gpu::pipeline::PipelineLayout {
-        match self {
-            Tracer::Query(p) => &p.layout,
-            Tracer::Pipeline(p) => &p.layout,
-        }
-    }
-
-    fn new(
-        ctx: &Arc<Context>,
-        backend: Backend,
-        raygen: Option<&shaders::Shader>,
-    ) -> GpuResult<Tracer> {
-        match backend {
-            Backend::Pipeline => {
-                use crate::gpu::rt_pipeline::{RtGroup, RtStage};
-                let stage = |s: &'static shaders::Shader, stage| RtStage {
-                    stage,
-                    spirv: s.spirv,
-                    name: s.path,
-                };
-                let rgen = raygen.unwrap_or(&shaders::PATHTRACE_TRACE_RGEN);
-                let stages = [
-                    RtStage {
-                        stage: vk::ShaderStageFlags::RAYGEN_KHR,
-                        spirv: rgen.spirv,
-                        name: rgen.path,
-                    },
-                    stage(
-                        &shaders::PATHTRACE_TRACE_RMISS,
-                        vk::ShaderStageFlags::MISS_KHR,
-                    ),
-                    stage(
-                        &shaders::PATHTRACE_SHADOW_RMISS,
-                        vk::ShaderStageFlags::MISS_KHR,
-                    ),
-                    stage(
-                        &shaders::PATHTRACE_TRACE_RCHIT,
-                        vk::ShaderStageFlags::CLOSEST_HIT_KHR,
-                    ),
-                    stage(
-                        &shaders::PATHTRACE_TRACE_RAHIT,
-                        vk::ShaderStageFlags::ANY_HIT_KHR,
-                    ),
-                ];
-                // SBT order: raygen, miss (camera/bounce), miss (shadow), one triangle hit group.
-                let groups = [
-                    RtGroup::Raygen(0),
-                    RtGroup::Miss(1),
-                    RtGroup::Miss(2),
-                    RtGroup::TrianglesHit {
-                        closest: Some(3),
-                        any: Some(4),
-                    },
-                ];
-                Ok(Tracer::Pipeline(RayTracingPipeline::new(
-                    ctx,
-                    &stages,
-                    &groups,
-                    &shaders::PATHTRACE_TRACE_PIPELINE,
-                    "pathtrace/trace.rgen",
-                )?))
-            }
-            _ => {
-                let s = &shaders::PATHTRACE_TRACE_COMP;
-                Ok(Tracer::Query(ComputePipeline::new(
-                    ctx, s.spirv, &s.layout, s.path,
-                )?))
-            }
         }
     }
 }
@@ -253,47 +169,28 @@ impl RenderStats {
     }
 }
 
-/// The buffers one frame slot reads back after its fence.
-struct SlotBuffers {
-    stats: Buffer,
-    linear: Buffer,
-    png: Buffer,
-}
-
 /// A submitted frame not yet seen complete.
 struct InFlight {
     frame: u64,
-    slot: usize,
     samples: u32,
     submitted: Instant,
 }
 
+/// Keys of the host buffers the readback pass fills.
+const LINEAR: &str = "linear readback";
+const PNG: &str = "png readback";
+
+/// The headless progressive renderer: a frame runtime of its own (frames in flight, rings,
+/// the scene set) composed with the path-trace technique, reading both images back every
+/// frame. `vkrt render`, `bench` and the tests render through it; the viewer composes the
+/// technique with its own runtime instead.
 pub struct PathTracer {
-    scene: Arc<SceneGpu>,
-    trace: Tracer,
+    runtime: FrameRuntime,
+    technique: PathTrace,
     backend: Backend,
-    accumulate: ComputePipeline,
-    tonemap: ComputePipeline,
-    scene_set: StaticDescriptors,
-    frames: Frames,
-    executor: Executor,
-    descriptors: DynamicDescriptors,
-    uniforms: DynamicUniforms,
-    statics: StaticUniforms,
-    camera: StaticUniform,
-    post: Versioned<PostParams>,
-    accumulation: Image,
-    slots: Vec<SlotBuffers>,
     in_flight: VecDeque<InFlight>,
-    /// Where imported resources were left by the last frame recorded.
-    accumulation_state: ResourceState,
-    scene_state: ResourceState,
-    tlas_state: ResourceState,
-    /// The next frame clears the accumulation first.
-    clear_pending: bool,
-    /// The slot of the last frame submitted: its readback holds the latest image.
-    last_slot: usize,
     last_completion: Option<Instant>,
+    /// The plan and counts of the last frame with trace dispatches (or of the reset frame).
     last_plan: Option<Plan>,
     last_report: FrameReport,
     settings: PathTracerSettings,
@@ -324,97 +221,13 @@ impl PathTracer {
                 settings.samples_per_dispatch, settings.frames_in_flight
             )));
         }
-        let pipeline = |shader: &shaders::Shader| {
-            ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path)
-        };
-        let trace = Tracer::new(ctx, backend, settings.raygen_override)?;
-        let accumulate = pipeline(&shaders::POST_ACCUMULATE_COMP)?;
-        let tonemap = pipeline(&shaders::POST_TONEMAP_COMP)?;
-
-        // Set 0: the scene, a static group written once; its bindless textures are one group,
-        // which must start at element 0 (materials index the array directly).
-        let mut scene_set = StaticDescriptors::new(ctx, trace.layout(), 0, "scene set")?;
-        scene_set.write(&scene.set0_descriptors())?;
-        if !scene.textures.descriptors.is_empty() {
-            let group = scene_set.push_group(&scene.textures.descriptors, None)?;
-            if scene_set.range(group).map(|r| r.start) != Some(0) {
-                return Err(GpuError::Invalid(
-                    "the scene's textures must be the first bindless group".into(),
-                ));
-            }
-        }
-
-        let frames = Frames::new(ctx, settings.frames_in_flight, "path tracer")?;
-        let mut statics = StaticUniforms::new(ctx, 64 * 1024);
-        let camera_uniform =
-            statics.allocate(&camera_constants(camera, w, h), "camera constants")?;
-        let accumulation = Image::new_2d(
-            ctx,
-            w,
-            h,
-            pathtrace_graph::ACCUMULATION_FORMAT,
-            vk::ImageUsageFlags::STORAGE
-                | vk::ImageUsageFlags::TRANSFER_SRC
-                | vk::ImageUsageFlags::TRANSFER_DST,
-            "accumulation",
-        )?;
-        let pixels = w as u64 * h as u64;
-        let mut slots = Vec::with_capacity(settings.frames_in_flight);
-        for i in 0..settings.frames_in_flight {
-            let readback = |size, usage, name: &str| {
-                Buffer::new(
-                    ctx,
-                    size,
-                    usage,
-                    Location::Readback,
-                    &format!("{name} (frame slot {i})"),
-                )
-            };
-            let transfer = vk::BufferUsageFlags::TRANSFER_DST;
-            slots.push(SlotBuffers {
-                stats: readback(
-                    std::mem::size_of::<PathTraceStats>() as u64,
-                    vk::BufferUsageFlags::STORAGE_BUFFER | transfer,
-                    "path-trace counters",
-                )?,
-                linear: readback(pixels * 16, transfer, "linear readback")?,
-                png: readback(pixels * 4, transfer, "png readback")?,
-            });
-        }
-        // Uploads and acceleration-structure builds finished before this (each waited for its
-        // fence); the first frame still orders itself after any device write, as a frame
-        // reading data made elsewhere must.
-        let uploaded = ResourceState::uploaded(vk::ImageLayout::UNDEFINED);
+        let technique = PathTrace::new(ctx, backend, settings.raygen_override, camera, w, h)?;
+        let runtime = FrameRuntime::new(ctx, scene, settings.frames_in_flight, "path tracer")?;
         let mut pt = PathTracer {
-            scene,
-            descriptors: DynamicDescriptors::new(ctx, settings.frames_in_flight, 256),
-            uniforms: DynamicUniforms::new(ctx, 4096),
-            executor: Executor::new(ctx),
-            trace,
+            runtime,
+            technique,
             backend,
-            accumulate,
-            tonemap,
-            scene_set,
-            frames,
-            statics,
-            camera: camera_uniform,
-            post: Versioned::new(
-                0,
-                PostParams {
-                    width: w,
-                    height: h,
-                    exposure: 1.0,
-                    post_pad: 0,
-                },
-            ),
-            accumulation,
-            slots,
             in_flight: VecDeque::new(),
-            accumulation_state: ResourceState::idle(vk::ImageLayout::UNDEFINED),
-            scene_state: uploaded.clone(),
-            tlas_state: uploaded,
-            clear_pending: true,
-            last_slot: 0,
             last_completion: None,
             last_plan: None,
             last_report: FrameReport::default(),
@@ -423,7 +236,6 @@ impl PathTracer {
             batch: 1,
             totals: RenderStats::default(),
         };
-        pt.executor.enable_timestamps(pt.frames.count());
         pt.reset()?;
         Ok(pt)
     }
@@ -452,14 +264,7 @@ impl PathTracer {
 
     /// Looks through `camera` from now on and restarts the accumulation (the viewer moves it).
     pub fn set_camera(&mut self, camera: &Camera) -> GpuResult<()> {
-        let (w, h) = (self.settings.width, self.settings.height);
-        let fresh = self
-            .statics
-            .allocate(&camera_constants(camera, w, h), "camera constants")?;
-        // The old constants stay until the last frame that may read them has completed.
-        let last = self.frames.last_submitted().unwrap_or(0);
-        let old = std::mem::replace(&mut self.camera, fresh);
-        self.statics.free(old, last);
+        self.technique.set_camera(camera);
         self.reset()
     }
 
@@ -478,14 +283,14 @@ impl PathTracer {
     /// GPU time per graph pass of the newest completed frame whose timestamps could be read
     /// without waiting (None where the queue has no timestamps).
     pub fn pass_times(&mut self) -> Option<&PassTimes> {
-        self.executor.poll_pass_times(self.frames.completed())
+        self.runtime.pass_times()
     }
 
     /// Clears the accumulation: the next sample is sample 0 again. The clear is a pass of a
     /// frame submitted now (with no dispatches), so the image reads as black at once.
     pub fn reset(&mut self) -> GpuResult<()> {
         self.drain(&mut RenderStats::default(), &mut |_| {})?;
-        self.clear_pending = true;
+        self.technique.restart();
         self.samples_done = 0;
         self.totals = RenderStats::default();
         self.submit(0, 0)?;
@@ -502,7 +307,7 @@ impl PathTracer {
         let mut call = RenderStats::default();
         let mut submitted = 0;
         while submitted < samples {
-            if self.in_flight.len() >= self.frames.count() {
+            if self.in_flight.len() >= self.runtime.frames_in_flight() {
                 self.complete_oldest(&mut call, &mut progress)?;
             }
             let dispatches = self
@@ -539,7 +344,7 @@ impl PathTracer {
         let Some(f) = self.in_flight.pop_front() else {
             return Ok(());
         };
-        self.frames.wait(f.frame)?;
+        self.runtime.wait(f.frame)?;
         let now = Instant::now();
         // Busy time: from when the GPU could start it (submitted, and the frame before it
         // done) to when it was seen done.
@@ -551,7 +356,7 @@ impl PathTracer {
         if f.samples == 0 {
             return Ok(());
         }
-        let s: Vec<PathTraceStats> = self.slots[f.slot].stats.read(0, 1)?;
+        let s: Vec<PathTraceStats> = self.runtime.read_frame(COUNTERS, f.frame, 1)?;
         call.rays += s[0].rays();
         call.invalid_samples += s[0].invalid_samples as u64;
         call.gpu_time += elapsed;
@@ -588,113 +393,36 @@ impl PathTracer {
             });
             added += n;
         }
-        let frame_graph = pathtrace_graph::declare(&FrameInputs {
-            trace_kind: match self.trace {
-                Tracer::Query(_) => PassKind::Compute,
-                Tracer::Pipeline(_) => PassKind::RayTracing,
-            },
-            width: self.settings.width,
-            height: self.settings.height,
-            dispatches: params,
-            clear: self.clear_pending,
-            accumulation: self.accumulation_state.clone(),
-            scene: self.scene_state.clone(),
-            tlas: self.tlas_state.clone(),
-        });
-        let plan = self
-            .executor
-            .compile(&frame_graph.graph)
-            .map_err(|e| GpuError::Invalid(format!("path-tracer graph: {e}")))?;
-
-        let start = self.frames.begin()?;
-        self.descriptors.begin_frame(start.frame, start.completed)?;
-        self.uniforms.begin_frame(start.frame, start.completed);
-        if let Some(c) = start.completed {
-            self.statics.retire(c);
-            self.scene_set.retire(c);
-        }
-        let recorded = self.record(&plan, &frame_graph, start);
-        // A frame begun is always submitted, so the frame slots stay in step; on a recording
-        // error it is submitted as far as it got and the error returned after.
-        let frame = self.frames.submit()?;
-        let report = recorded?;
-        let ids = frame_graph.ids;
-        let exit = |r: crate::graph::ResourceId| plan.exit_state(r).cloned().unwrap_or_default();
-        self.accumulation_state = exit(ids.accumulation.0);
-        self.scene_state = exit(ids.scene.0);
-        self.tlas_state = exit(ids.tlas.0);
-        self.clear_pending = false;
+        let mut frame = self.runtime.begin()?;
+        let declared = self
+            .technique
+            .add_passes(&mut frame, &params)
+            .and_then(|out| {
+                frame.read_back(
+                    "readback",
+                    &[(LINEAR, out.accumulation), (PNG, out.tonemapped)],
+                )
+            });
+        // A frame begun is always submitted, so the frame slots stay in step.
+        let submitted = frame.submit()?;
+        declared?;
         self.samples_done += added;
-        self.last_slot = start.slot;
         if added > 0 || self.last_plan.is_none() {
-            self.last_report = report;
-            self.last_plan = Some(plan);
+            self.last_report = submitted.report;
+            self.last_plan = self.runtime.last_plan().cloned();
         }
         self.in_flight.push_back(InFlight {
-            frame,
-            slot: start.slot,
+            frame: submitted.frame,
             samples: added,
             submitted: Instant::now(),
         });
         Ok(added)
     }
 
-    fn record(
-        &mut self,
-        plan: &Plan,
-        frame_graph: &pathtrace_graph::FrameGraph,
-        start: crate::gpu::frames::FrameStart,
-    ) -> GpuResult<FrameReport> {
-        self.statics.flush(start.cmd, &mut self.frames)?;
-        let camera = self
-            .statics
-            .binding(self.camera)
-            .ok_or_else(|| GpuError::Invalid("camera constants were freed".into()))?;
-        let slot = &self.slots[start.slot];
-        let ids = frame_graph.ids;
-        let mut imports = Imports::default();
-        imports
-            .accel(ids.tlas, &self.scene.tlas)
-            .logical(ids.scene.0)
-            .buffer(ids.stats, &slot.stats)
-            .image(ids.accumulation, &self.accumulation)
-            .buffer(ids.linear, &slot.linear)
-            .buffer(ids.png, &slot.png);
-        let mut recording = Recording {
-            trace: match &self.trace {
-                Tracer::Query(p) => TracePipeline::Query(p),
-                Tracer::Pipeline(p) => TracePipeline::Pipeline(p),
-            },
-            accumulate: &self.accumulate,
-            tonemap: &self.tonemap,
-            scene_set: self.scene_set.bind(start.frame),
-            camera,
-            uniforms: &mut self.uniforms,
-            post: &self.post,
-            ids,
-            width: self.settings.width,
-            height: self.settings.height,
-        };
-        let jobs: &[Job] = &frame_graph.jobs;
-        self.executor.execute(
-            plan,
-            start.cmd,
-            start.frame,
-            &imports,
-            &mut self.descriptors,
-            &mut self.frames,
-            |pass, pc| recording.record(jobs[pass.0 as usize], pc),
-        )
-    }
-
-    /// Waits for the last frame and reads what its readback pass copied.
-    fn read_slot<T: bytemuck::Pod>(
-        &mut self,
-        which: impl Fn(&SlotBuffers) -> &Buffer,
-        count: usize,
-    ) -> GpuResult<Vec<T>> {
+    /// Waits for the last frame and reads what its readback pass copied into `key`.
+    fn read_latest<T: bytemuck::Pod>(&mut self, key: &str, count: usize) -> GpuResult<Vec<T>> {
         self.drain(&mut RenderStats::default(), &mut |_| {})?;
-        which(&self.slots[self.last_slot]).read(0, count)
+        self.runtime.read_latest(key, count)
     }
 
     /// The image so far as linear RGBA (alpha 1), rows top to bottom.
@@ -720,22 +448,12 @@ impl PathTracer {
     /// RGBA, alpha 255, rows top to bottom (what a PNG holds).
     pub fn read_tonemapped(&mut self) -> GpuResult<Vec<u8>> {
         let n = (self.settings.width * self.settings.height * 4) as usize;
-        self.read_slot(|s| &s.png, n)
+        self.read_latest(PNG, n)
     }
 
     /// The accumulation image as stored: rgb = running mean, a = samples accepted.
     fn read_accumulation(&mut self) -> GpuResult<Vec<f32>> {
         let n = (self.settings.width * self.settings.height * 4) as usize;
-        self.read_slot(|s| &s.linear, n)
-    }
-}
-
-impl Drop for PathTracer {
-    fn drop(&mut self) {
-        // Everything the frames use is released only after their fences (Frames waits for
-        // them when it is dropped, but the fields before it drop first).
-        if let Err(e) = self.frames.wait_all() {
-            log::error!("waiting for the path tracer's frames: {e}");
-        }
+        self.read_latest(LINEAR, n)
     }
 }

@@ -1,12 +1,21 @@
-//! The viewer's state, free of the window: the scene and its GPU copy, the two renderers, the
-//! camera, the settings (each with a script name), the stats. A frame advances the camera,
-//! renders a little (one path-traced sample, or one AO frame) and gives the picture to show.
+//! The viewer's state, free of the window: the scene and its GPU copy, one frame runtime for
+//! it, the two techniques, the camera, the settings (each with a script name), the stats. A
+//! frame advances the camera, lets the shown technique add its passes (one path-traced sample,
+//! or one AO frame) to the runtime's frame, and hands the frame with the technique's display
+//! image to the presenter, which adds its passes and submits: the picture stays on the GPU.
 
 use super::camera_control::CameraControl;
+use super::presenter::{Overlay, Presenter};
 use super::script::{Key, Value, View};
+pub use super::settings::{SceneInfo, Settings, Stats};
+use crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT;
 use crate::gpu::{Context, GpuResult};
-use crate::render::ao::{AoFilter, AoOutput, AoRenderer, AoSettings};
-use crate::render::{PathTracer, PathTracerSettings, SceneGpu};
+use crate::graph::ImageId;
+use crate::render::ao::{Ao, AoOutput};
+use crate::render::gpu_types::{PathTraceParams, PathTraceStats};
+use crate::render::pathtrace::{PathTrace, COUNTERS};
+use crate::render::runtime::{Frame, FrameRuntime};
+use crate::render::{Backend, SceneGpu, Vndf};
 use crate::scene::load::{self, SceneOptions};
 use crate::scene::{Environment, Scene};
 use glam::Vec3;
@@ -14,200 +23,6 @@ use std::collections::VecDeque;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// Settings that change the image. Each has a name (`view`, `pt.max_depth`, `ao.half_res`...)
-/// that scripts, the log and the UI share.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Settings {
-    pub view: View,
-    pub target_spp: u32,
-    pub max_depth: u32,
-    pub clamp: Option<f32>,
-    pub env_strength: f32,
-    pub env_rotation_deg: f32,
-    pub ao_radius: Option<f32>,
-    pub ao_rays: u32,
-    pub ao_half_res: bool,
-    pub ao_interleave: bool,
-    pub ao_filter: AoFilter,
-    pub ao_atrous_iterations: u32,
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Settings {
-            view: View::PathTraced,
-            target_spp: 256,
-            max_depth: 8,
-            clamp: None,
-            env_strength: 1.0,
-            env_rotation_deg: 0.0,
-            ao_radius: None,
-            ao_rays: 1,
-            ao_half_res: false,
-            ao_interleave: false,
-            ao_filter: AoFilter::Full,
-            ao_atrous_iterations: 4,
-        }
-    }
-}
-
-/// Names of the checkbox settings `click` toggles.
-pub const TOGGLES: [&str; 2] = ["ao.half_res", "ao.interleave"];
-
-impl Settings {
-    /// Sets `name` from a script's or the UI's value.
-    pub fn set(&mut self, name: &str, value: &Value) -> Result<(), String> {
-        let number = || match value {
-            Value::Number(n) => Ok(*n),
-            other => Err(format!("{name} takes a number, not {other:?}")),
-        };
-        let flag = || match value {
-            Value::Bool(b) => Ok(*b),
-            other => Err(format!("{name} takes true or false, not {other:?}")),
-        };
-        let count = |lo: f64, hi: f64| -> Result<u32, String> {
-            let n = number()?;
-            if n.fract() != 0.0 || !(lo..=hi).contains(&n) {
-                return Err(format!(
-                    "{name} takes a whole number in {lo}..={hi}, not {n}"
-                ));
-            }
-            Ok(n as u32)
-        };
-        match name {
-            "view" => match value {
-                Value::Word(w) => {
-                    self.view = View::from_name(w).ok_or_else(|| format!("no view {w}"))?
-                }
-                other => return Err(format!("view takes a name, not {other:?}")),
-            },
-            "pt.target_spp" => self.target_spp = count(1.0, 1e6)?,
-            "pt.max_depth" => self.max_depth = count(1.0, 64.0)?,
-            "pt.clamp" => {
-                self.clamp = match value {
-                    Value::Word(w) if w == "off" => None,
-                    _ => {
-                        let c = number()?;
-                        if !(c.is_finite() && c > 0.0) {
-                            return Err(format!(
-                                "pt.clamp takes a positive number or off, not {c}"
-                            ));
-                        }
-                        Some(c as f32)
-                    }
-                }
-            }
-            "pt.env_strength" => {
-                let s = number()?;
-                if !(s.is_finite() && s >= 0.0) {
-                    return Err(format!("pt.env_strength takes a number >= 0, not {s}"));
-                }
-                self.env_strength = s as f32;
-            }
-            "pt.env_rotation" => {
-                let r = number()?;
-                if !r.is_finite() {
-                    return Err("pt.env_rotation takes degrees".into());
-                }
-                self.env_rotation_deg = r as f32;
-            }
-            "ao.radius" => {
-                let r = number()?;
-                self.ao_radius = if r.is_infinite() && r > 0.0 {
-                    None
-                } else if r > 0.0 {
-                    Some(r as f32)
-                } else {
-                    return Err(format!("ao.radius takes a positive length or inf, not {r}"));
-                }
-            }
-            "ao.rays" => self.ao_rays = count(1.0, 64.0)?,
-            "ao.half_res" => self.ao_half_res = flag()?,
-            "ao.interleave" => self.ao_interleave = flag()?,
-            "ao.filter" => match value {
-                Value::Word(w) => self.ao_filter = w.parse()?,
-                other => {
-                    return Err(format!(
-                        "ao.filter takes off, temporal or full, not {other:?}"
-                    ))
-                }
-            },
-            "ao.atrous_iterations" => self.ao_atrous_iterations = count(0.0, 6.0)?,
-            other => return Err(format!("no setting {other}")),
-        }
-        Ok(())
-    }
-
-    pub fn toggle(&mut self, name: &str) -> Result<(), String> {
-        match name {
-            "ao.half_res" => self.ao_half_res = !self.ao_half_res,
-            "ao.interleave" => self.ao_interleave = !self.ao_interleave,
-            other => return Err(format!("{other} is not a checkbox (those are {TOGGLES:?})")),
-        }
-        Ok(())
-    }
-
-    fn ao(&self, width: u32, height: u32) -> AoSettings {
-        AoSettings {
-            width,
-            height,
-            radius: self.ao_radius,
-            rays: self.ao_rays,
-            half_res: self.ao_half_res,
-            interleave: self.ao_interleave,
-            filter: self.ao_filter,
-            atrous_iterations: self.ao_atrous_iterations,
-            ..AoSettings::default()
-        }
-    }
-
-    /// Whether the path tracer's image depends on a difference between `self` and `other`.
-    fn path_traced_differs(&self, other: &Settings) -> bool {
-        (self.max_depth, self.clamp) != (other.max_depth, other.clamp)
-    }
-
-    fn environment_differs(&self, other: &Settings) -> bool {
-        (self.env_strength, self.env_rotation_deg) != (other.env_strength, other.env_rotation_deg)
-    }
-
-    fn ao_differs(&self, other: &Settings) -> bool {
-        self.ao(1, 1) != other.ao(1, 1)
-    }
-}
-
-/// What the stats panel shows; times are smoothed over about half a second.
-#[derive(Clone, Debug, Default)]
-pub struct Stats {
-    pub frame: u64,
-    pub frame_ms: f64,
-    /// CPU time of the last frame's render calls and readback.
-    pub render_ms: f64,
-    /// CPU time of the UI (layout and tessellation), measured by the front end.
-    pub ui_ms: f64,
-    pub spp: u32,
-    pub samples_per_second: f64,
-    pub rays_per_second: f64,
-    pub gpu_memory_mib: f64,
-    pub resets: u64,
-    /// GPU time per graph pass of the shown renderer's newest measured frame, and its total.
-    pub pass_times: Vec<(String, f64)>,
-    pub gpu_frame_ms: f64,
-}
-
-/// Counts for the scene panel.
-#[derive(Clone, Debug, Default)]
-pub struct SceneInfo {
-    pub name: String,
-    pub source: String,
-    pub meshes: usize,
-    pub instances: usize,
-    pub triangles: usize,
-    pub materials: usize,
-    pub textures: usize,
-    pub lights: usize,
-    pub cameras: Vec<String>,
-}
 
 /// Loads a built-in scene or a glTF file, lit the way `vkrt render` lights it (through the
 /// library's one scene loader).
@@ -223,6 +38,9 @@ pub fn load_scene(source: &str, aspect: f32) -> anyhow::Result<Scene> {
     Ok(loaded.scene)
 }
 
+/// The host buffer a screenshot frame copies the linear image into.
+const LINEAR: &str = "linear readback";
+
 pub struct App {
     ctx: Arc<Context>,
     scene: Scene,
@@ -237,10 +55,18 @@ pub struct App {
     size: (u32, u32),
     pub camera: CameraControl,
     keys: [bool; 7],
-    tracer: Option<PathTracer>,
-    ao: Option<AoRenderer>,
-    picture: Vec<u8>,
-    picture_size: (u32, u32),
+    /// Frames in flight, rings, the scene set and the techniques' long-lived images: one per
+    /// scene, shared by both techniques and the presentation.
+    runtime: FrameRuntime,
+    backend: Backend,
+    pt: Option<PathTrace>,
+    /// Samples per pixel the path tracer has submitted since its last restart.
+    pt_samples: u32,
+    ao: Option<Ao>,
+    /// Path-traced frames whose ray counters the stats read once they have completed.
+    counted: VecDeque<u64>,
+    /// The sample count of the linear image the last screenshot frame read back.
+    linear_spp: Option<u32>,
     pub stats: Stats,
     last_frame: Option<Instant>,
     pub messages: VecDeque<String>,
@@ -257,6 +83,9 @@ impl App {
         size: (u32, u32),
     ) -> anyhow::Result<App> {
         let scene_gpu = Arc::new(SceneGpu::upload(ctx, &scene)?);
+        let runtime =
+            FrameRuntime::new(ctx, scene_gpu.clone(), DEFAULT_FRAMES_IN_FLIGHT, "viewer")?;
+        let backend = Backend::Auto.resolve(ctx)?;
         let mut camera = CameraControl::from_camera(&scene.camera, scene.bounds());
         camera.set_viewport(size.0, size.1);
         let info = scene_info(&scene, source);
@@ -272,10 +101,13 @@ impl App {
             size,
             camera,
             keys: [false; 7],
-            tracer: None,
+            runtime,
+            backend,
+            pt: None,
+            pt_samples: 0,
             ao: None,
-            picture: Vec::new(),
-            picture_size: (0, 0),
+            counted: VecDeque::new(),
+            linear_spp: None,
             stats: Stats::default(),
             last_frame: None,
             messages: VecDeque::new(),
@@ -306,8 +138,7 @@ impl App {
             self.size = size;
             self.camera.set_viewport(size.0, size.1);
             // Made again at the new size when next needed.
-            self.tracer = None;
-            self.ao = None;
+            self.retire_techniques();
             self.stats.resets += 1;
         }
     }
@@ -320,18 +151,23 @@ impl App {
         match load_scene(source, aspect).and_then(|mut scene| {
             let base = scene.environment.clone();
             scene.environment = adjusted_environment(&base, strength, rotation);
-            let gpu = SceneGpu::upload(&self.ctx, &scene)?;
-            Ok((scene, base, gpu))
+            let gpu = Arc::new(SceneGpu::upload(&self.ctx, &scene)?);
+            let runtime =
+                FrameRuntime::new(&self.ctx, gpu.clone(), DEFAULT_FRAMES_IN_FLIGHT, "viewer")?;
+            Ok((scene, base, gpu, runtime))
         }) {
-            Ok((scene, base, gpu)) => {
-                self.tracer = None;
-                self.ao = None;
+            Ok((scene, base, gpu, runtime)) => {
+                // The old runtime waits for its frames when it goes, after the techniques.
+                self.retire_techniques();
+                self.counted.clear();
+                self.linear_spp = None;
+                self.runtime = runtime;
                 self.camera = CameraControl::from_camera(&scene.camera, scene.bounds());
                 self.camera.set_viewport(self.size.0, self.size.1);
                 self.info = scene_info(&scene, source);
                 self.base_environment = base;
                 self.scene = scene;
-                self.scene_gpu = Arc::new(gpu);
+                self.scene_gpu = gpu;
                 self.applied.env_strength = strength;
                 self.applied.env_rotation_deg = rotation;
                 self.environment_changed = None;
@@ -388,8 +224,16 @@ impl App {
         self.keys[i] = down;
     }
 
-    /// Renders one frame's worth; `last_picture` is then what to show.
-    pub fn frame(&mut self, dt: f32) -> anyhow::Result<()> {
+    /// One frame: advances the camera, lets the shown technique add its passes, and presents
+    /// through `presenter` with `overlay` (the UI) over the picture. Returns whether a picture
+    /// was presented. An error of the technique still presents the frame (without a picture)
+    /// and is returned after.
+    pub fn frame(
+        &mut self,
+        dt: f32,
+        presenter: &mut Presenter,
+        overlay: Overlay<'_>,
+    ) -> anyhow::Result<bool> {
         let began = Instant::now();
         if let Some(last) = self.last_frame {
             let ms = began.duration_since(last).as_secs_f64() * 1e3;
@@ -404,86 +248,69 @@ impl App {
         self.camera.update(dt);
         let moved = self.camera.take_moved();
         self.apply_environment()?;
-        let camera = self.camera.to_camera();
+        let view = self.settings.view;
+        let prepared = self.prepare(view, moved);
+        let screenshot = overlay.screenshot;
         let (w, h) = self.size;
 
-        let view = self.settings.view;
+        let pt_samples = self.pt_samples;
+        let mut frame = self.runtime.begin()?;
+        // Beginning waited for this slot's last frame: its counters are there to read.
+        let rays = completed_rays(&mut frame, &mut self.counted);
+        let mut traced = false;
+        // (display image, linear image, samples per pixel after this frame)
+        let declared = prepared.and_then(|dispatch| -> anyhow::Result<(ImageId, ImageId, u32)> {
+            Ok(match view {
+                View::PathTraced => {
+                    let pt = self.pt.as_mut().expect("prepared above");
+                    let out = pt.add_passes(&mut frame, dispatch.as_slice())?;
+                    traced = dispatch.is_some();
+                    if traced {
+                        self.counted.push_back(frame.index());
+                    }
+                    (out.tonemapped, out.accumulation, pt_samples + traced as u32)
+                }
+                _ => {
+                    let ao = self.ao.as_mut().expect("prepared above");
+                    // Each frame adds one to the count (add_passes advances it).
+                    let done = ao.frames_done() + 1;
+                    let out = ao.add_passes(&mut frame)?;
+                    (out.display, out.image, done)
+                }
+            })
+        });
+        // The linear image goes into the screenshot's EXR: the screenshot pass reads it back.
+        let (picture, also_read, spp, failed) = match declared {
+            Ok((picture, linear, spp)) => (Some(picture), Some((LINEAR, linear)), spp, None),
+            Err(e) => (None, None, 0, Some(e)),
+        };
+        let present_start = Instant::now();
+        let also_read = also_read.filter(|_| screenshot);
+        let shown = presenter.present(frame, picture, overlay, also_read)?;
+        self.stats.present_ms = present_start.elapsed().as_secs_f64() * 1e3;
+        if let Some(e) = failed {
+            return Err(e);
+        }
         if view == View::PathTraced {
-            let tracer = match self.tracer.take() {
-                Some(mut t) => {
-                    if moved {
-                        t.set_camera(&camera)?;
-                        self.stats.resets += 1;
-                    }
-                    if self.settings.path_traced_differs(&self.applied) {
-                        t.set_quality(self.settings.max_depth, self.settings.clamp)?;
-                        self.stats.resets += 1;
-                    }
-                    t
-                }
-                None => PathTracer::new(
-                    &self.ctx,
-                    self.scene_gpu.clone(),
-                    &camera,
-                    PathTracerSettings {
-                        width: w,
-                        height: h,
-                        max_depth: self.settings.max_depth,
-                        clamp: self.settings.clamp,
-                        ..PathTracerSettings::default()
-                    },
-                )?,
+            self.pt_samples = spp;
+        }
+        if also_read.is_some() {
+            self.linear_spp = Some(spp);
+        }
+        self.stats.spp = spp;
+        // Rates over the interval between frames (none before the second frame).
+        let secs = self.stats.frame_ms / 1e3;
+        if secs <= 0.0 {
+        } else if view == View::PathTraced {
+            self.stats.samples_per_second = if traced {
+                smooth(self.stats.samples_per_second, (w * h) as f64 / secs)
+            } else {
+                0.0
             };
-            self.applied.max_depth = self.settings.max_depth;
-            self.applied.clamp = self.settings.clamp;
-            let tracer = self.tracer.insert(tracer);
-            if tracer.samples_done() < self.settings.target_spp || self.picture_size != (w, h) {
-                let t0 = Instant::now();
-                if tracer.samples_done() < self.settings.target_spp {
-                    let stats = tracer.render(1, |_| {})?;
-                    let secs = t0.elapsed().as_secs_f64().max(1e-9);
-                    self.stats.samples_per_second =
-                        smooth(self.stats.samples_per_second, (w * h) as f64 / secs);
-                    self.stats.rays_per_second =
-                        smooth(self.stats.rays_per_second, stats.rays as f64 / secs);
-                }
-                self.picture = tracer.read_tonemapped()?;
-                self.picture_size = (w, h);
+            if let Some(rays) = rays? {
+                self.stats.rays_per_second = smooth(self.stats.rays_per_second, rays as f64 / secs);
             }
-            self.stats.spp = tracer.samples_done();
-            let times = tracer.pass_times().cloned();
-            self.note_pass_times(times);
-        } else {
-            let output = match view {
-                View::Ao => AoOutput::Ao,
-                View::Normal => AoOutput::Normal,
-                View::Depth => AoOutput::Depth,
-                View::Velocity => AoOutput::Velocity,
-                View::AoRaw => AoOutput::Raw,
-                View::AoTemporal => AoOutput::Temporal,
-                View::AoSpatial => AoOutput::Spatial,
-                View::Albedo => AoOutput::Albedo,
-                View::PathTraced => unreachable!("handled above"),
-            };
-            let wanted = self.settings.ao(w, h);
-            let ao = match self.ao.take() {
-                Some(mut ao) => {
-                    if self.settings.ao_differs(&self.applied) {
-                        ao.set_settings(wanted)?;
-                    }
-                    if moved {
-                        ao.set_camera(&camera)?;
-                    }
-                    ao
-                }
-                None => AoRenderer::new(&self.ctx, self.scene_gpu.clone(), &camera, wanted)?,
-            };
-            let ao = self.ao.insert(ao);
-            ao.set_output(output);
-            let t0 = Instant::now();
-            ao.render(1, |_| {})?;
-            let rgba = ao.read_rgba()?;
-            let secs = t0.elapsed().as_secs_f64().max(1e-9);
+        } else if let Some(ao) = &self.ao {
             let (aw, ah) = ao.settings().ao_size();
             let traced = (aw * ah) as f64 / if ao.settings().interleave { 4.0 } else { 1.0 };
             self.stats.rays_per_second = smooth(
@@ -491,12 +318,9 @@ impl App {
                 traced * ao.settings().rays as f64 / secs,
             );
             self.stats.samples_per_second = 0.0;
-            self.stats.spp = ao.frames_done();
-            let times = ao.pass_times().cloned();
-            self.note_pass_times(times);
-            self.picture = encode_srgb(&rgba);
-            self.picture_size = (w, h);
         }
+        let times = self.runtime.pass_times().cloned();
+        self.note_pass_times(times);
         self.applied = Settings {
             env_strength: self.applied.env_strength,
             env_rotation_deg: self.applied.env_rotation_deg,
@@ -514,17 +338,98 @@ impl App {
             self.stats.frame_ms,
             self.stats.render_ms
         );
-        Ok(())
+        Ok(shown)
     }
 
-    /// The last picture rendered (a grey one before the first): width, height, sRGB RGBA8.
-    pub fn last_picture(&mut self) -> (u32, u32, &[u8]) {
-        if self.picture.is_empty() {
-            let (w, h) = self.size;
-            self.picture = vec![40; (w * h * 4) as usize];
-            self.picture_size = (w, h);
+    /// Makes or updates the shown technique for this frame's camera and settings; for the path
+    /// tracer, returns this frame's dispatch (none once the target is reached).
+    fn prepare(&mut self, view: View, moved: bool) -> anyhow::Result<Option<PathTraceParams>> {
+        let camera = self.camera.to_camera();
+        let (w, h) = self.size;
+        if view == View::PathTraced {
+            match self.pt.as_mut() {
+                Some(pt) => {
+                    if moved {
+                        pt.set_camera(&camera);
+                        self.pt_samples = 0;
+                        self.stats.resets += 1;
+                    }
+                    if self.settings.path_traced_differs(&self.applied) {
+                        pt.restart();
+                        self.pt_samples = 0;
+                        self.stats.resets += 1;
+                    }
+                }
+                None => {
+                    let mut pt = PathTrace::new(&self.ctx, self.backend, None, &camera, w, h)?;
+                    pt.keep_display(true);
+                    self.pt = Some(pt);
+                    self.pt_samples = 0;
+                }
+            }
+            self.applied.max_depth = self.settings.max_depth;
+            self.applied.clamp = self.settings.clamp;
+            if self.pt_samples >= self.settings.target_spp {
+                return Ok(None);
+            }
+            return Ok(Some(PathTraceParams {
+                sample_index: self.pt_samples,
+                samples_per_dispatch: 1,
+                seed: 0,
+                max_depth: self.settings.max_depth,
+                clamp_radiance: self.settings.clamp.unwrap_or(0.0),
+                vndf_variant: Vndf::default().shader_value(),
+            }));
         }
-        (self.picture_size.0, self.picture_size.1, &self.picture)
+        let output = match view {
+            View::Ao => AoOutput::Ao,
+            View::Normal => AoOutput::Normal,
+            View::Depth => AoOutput::Depth,
+            View::Velocity => AoOutput::Velocity,
+            View::AoRaw => AoOutput::Raw,
+            View::AoTemporal => AoOutput::Temporal,
+            View::AoSpatial => AoOutput::Spatial,
+            View::Albedo => AoOutput::Albedo,
+            View::PathTraced => unreachable!("handled above"),
+        };
+        let wanted = self.settings.ao(w, h);
+        match self.ao.as_mut() {
+            Some(ao) => {
+                if self.settings.ao_differs(&self.applied) {
+                    ao.set_settings(wanted)?;
+                }
+                if moved {
+                    ao.set_camera(&camera)?;
+                }
+            }
+            None => {
+                self.ao = Some(Ao::new(&self.ctx, self.scene_gpu.clone(), &camera, wanted)?);
+            }
+        }
+        if let Some(ao) = self.ao.as_mut() {
+            ao.set_output(output);
+        }
+        Ok(None)
+    }
+
+    /// Drops both techniques once the frames that use their pipelines have completed.
+    fn retire_techniques(&mut self) {
+        if let Some(pt) = self.pt.take() {
+            self.runtime.retire(pt);
+        }
+        if let Some(ao) = self.ao.take() {
+            self.runtime.retire(ao);
+        }
+    }
+
+    /// Waits for every frame in flight (before the swapchain or egui's textures change).
+    pub fn wait_all(&mut self) -> GpuResult<()> {
+        self.runtime.wait_all()
+    }
+
+    /// The runtime, for reading what a frame copied back (screenshots).
+    pub fn runtime(&mut self) -> &mut FrameRuntime {
+        &mut self.runtime
     }
 
     fn note_pass_times(&mut self, times: Option<crate::graph::PassTimes>) {
@@ -555,23 +460,35 @@ impl App {
             self.settings.env_strength,
             self.settings.env_rotation_deg,
         );
-        self.tracer = None;
-        self.ao = None;
+        self.retire_techniques();
+        self.counted.clear();
+        self.linear_spp = None;
         self.scene_gpu = Arc::new(SceneGpu::upload(&self.ctx, &self.scene)?);
+        self.runtime = FrameRuntime::new(
+            &self.ctx,
+            self.scene_gpu.clone(),
+            DEFAULT_FRAMES_IN_FLIGHT,
+            "viewer",
+        )?;
         self.applied.env_strength = self.settings.env_strength;
         self.applied.env_rotation_deg = self.settings.env_rotation_deg;
         self.stats.resets += 1;
         Ok(())
     }
 
-    /// EXR of the linear image (the path tracer's accumulation, or the AO).
+    /// EXR of the linear image the last screenshot frame read back (the path tracer's
+    /// accumulation, or the AO's resolved image).
     pub fn save_linear(&mut self, path: &Path) -> anyhow::Result<()> {
         let (w, h) = self.size;
-        let (rgba, spp) = match (self.settings.view, &mut self.tracer, &mut self.ao) {
-            (View::PathTraced, Some(t), _) => (t.read_image()?, t.samples_done()),
-            (_, _, Some(ao)) => (ao.read_rgba()?, ao.frames_done()),
-            _ => anyhow::bail!("nothing has been rendered yet"),
+        let Some(spp) = self.linear_spp else {
+            anyhow::bail!("nothing has been rendered yet");
         };
+        let mut rgba: Vec<f32> = self.runtime.read_latest(LINEAR, (w * h * 4) as usize)?;
+        // The path tracer's alpha is its sample count, the AO's the support: the output is
+        // opaque.
+        for p in rgba.chunks_exact_mut(4) {
+            p[3] = 1.0;
+        }
         let meta = crate::output::ImageMeta {
             spp,
             seed: 0,
@@ -583,7 +500,7 @@ impl App {
     }
 
     pub fn backend_name(&self) -> &'static str {
-        self.tracer.as_ref().map_or("-", |t| t.backend().name())
+        self.backend.name()
     }
 
     /// Uses the scene's camera `index` (the glTF file's cameras).
@@ -594,6 +511,25 @@ impl App {
             self.say(format!("camera {}", c.name));
         }
     }
+}
+
+/// The rays of the path-traced frames in `counted` that have completed, read without waiting
+/// (12 bytes from each one's frame slot); frames whose slot was written over are dropped.
+fn completed_rays(
+    frame: &mut Frame<'_, '_>,
+    counted: &mut VecDeque<u64>,
+) -> GpuResult<Option<u64>> {
+    let mut rays = None;
+    while let Some(&f) = counted.front() {
+        if frame.completed().is_none_or(|c| c < f) {
+            break;
+        }
+        counted.pop_front();
+        if let Some(c) = frame.read_completed::<PathTraceStats>(COUNTERS, f, 1)? {
+            *rays.get_or_insert(0) += c[0].rays();
+        }
+    }
+    Ok(rays)
 }
 
 /// The scene's own environment scaled by `strength` and (a map) turned by `rotation_deg` more.
@@ -644,21 +580,6 @@ fn scene_info(scene: &Scene, source: &str) -> SceneInfo {
         lights: scene.lights.len(),
         cameras: scene.cameras.iter().map(|c| c.name.clone()).collect(),
     }
-}
-
-/// `output::srgb_rgba8` through a 4096-entry table: the exact curve per channel was a large
-/// part of a 1280x720 AO frame. Within one code value of the exact encoding.
-pub fn encode_srgb(rgba: &[f32]) -> Vec<u8> {
-    static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
-    let table = TABLE.get_or_init(|| {
-        (0..4096)
-            .map(|i| (crate::output::linear_to_srgb((i as f32 + 0.5) / 4096.0) * 255.0 + 0.5) as u8)
-            .collect()
-    });
-    let e = |v: f32| table[((v.clamp(0.0, 1.0) * 4096.0) as usize).min(4095)];
-    rgba.chunks_exact(4)
-        .flat_map(|p| [e(p[0]), e(p[1]), e(p[2]), 255])
-        .collect()
 }
 
 fn gpu_memory_mib(ctx: &Context) -> f64 {

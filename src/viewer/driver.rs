@@ -2,7 +2,7 @@
 //! presentation, screenshots. The front ends (window.rs, headless.rs) only feed it input.
 
 use super::app::{smooth, App, Settings};
-use super::presenter::{Picture, Presenter};
+use super::presenter::{Overlay, Presenter};
 use super::script::{Action, Scheduler, View, HEADLESS_FRAME_DT};
 use super::ui::{self, Layout};
 use super::ViewerOptions;
@@ -29,8 +29,9 @@ pub struct Driver {
     pub options: ViewerOptions,
     /// The window's size changed to this at that time: the renderers follow once it is still.
     pub pending_size: Option<((u32, u32), Instant)>,
-    /// Per frame: whole frame, render, UI (layout + tessellation), present (CPU ms).
-    timings: Vec<[f64; 4]>,
+    /// Per frame: whole frame, render, UI (layout + tessellation), present (CPU ms), and the
+    /// bytes the CPU read and wrote through mapped buffers.
+    timings: Vec<[f64; 6]>,
 }
 
 impl Driver {
@@ -169,6 +170,7 @@ impl Driver {
 
     /// A script's resize: the headless surface takes the new size at once.
     pub fn resize(&mut self, width: u32, height: u32) -> anyhow::Result<()> {
+        self.app.wait_all()?;
         self.presenter.resize(vk::Extent2D { width, height })?;
         Ok(())
     }
@@ -180,6 +182,7 @@ impl Driver {
         dt: f32,
     ) -> anyhow::Result<egui::PlatformOutput> {
         let step_start = Instant::now();
+        let (read0, written0) = crate::gpu::traffic::host_bytes();
         self.run_script()?;
         if let Some((size, since)) = self.pending_size {
             if since.elapsed().as_millis() >= 250 {
@@ -229,7 +232,12 @@ impl Driver {
         }
         let platform = output.platform_output;
         let mut delta = output.textures_delta;
-        let applied = self.presenter.update_textures(&delta);
+        // A texture is freed only once no frame in flight draws with it.
+        let applied = match delta.free.is_empty() {
+            true => Ok(()),
+            false => self.app.wait_all(),
+        }
+        .and_then(|()| self.presenter.update_textures(&delta));
         // egui asserts that every delta was handled; a failed upload is reported below.
         delta.clear();
         applied?;
@@ -247,39 +255,36 @@ impl Driver {
         }
 
         let render_start = Instant::now();
-        let rendered = self.app.frame(dt);
-        let render_ms = render_start.elapsed().as_secs_f64() * 1e3;
-        if let Err(e) = rendered {
-            // A view the device cannot show (AO without ray queries, albedo) is reported and
-            // left; anything failing in the path tracer is the end.
-            if self.app.settings.view == View::PathTraced {
-                return Err(e.context("rendering the path-traced view"));
-            }
-            let message = format!("{e:#}");
-            log::error!("{message}");
-            self.app.error = Some(message);
-            self.app.settings.view = View::PathTraced;
-        }
-        let present_start = Instant::now();
         let screenshot = self.screenshot.take();
         let rss = resident_mib();
         log::debug!("frame {}: rss {:.1} MiB", self.frame, rss);
-        let picture = self.app.last_picture();
-        let picture = Picture {
-            width: picture.0,
-            height: picture.1,
-            rgba: picture.2,
-        };
-        let shown = self.presenter.present(
-            &picture,
+        let overlay = Overlay {
             target,
-            &primitives,
-            output.pixels_per_point,
-            screenshot.is_some(),
-        )?;
+            primitives: &primitives,
+            pixels_per_point: output.pixels_per_point,
+            screenshot: screenshot.is_some(),
+        };
+        let rendered = self.app.frame(dt, &mut self.presenter, overlay);
+        let render_ms = render_start.elapsed().as_secs_f64() * 1e3;
+        let shown = match rendered {
+            Ok(shown) => shown,
+            Err(e) => {
+                // A view the device cannot show (AO without ray queries, albedo) is reported
+                // and left; anything failing in the path tracer is the end.
+                if self.app.settings.view == View::PathTraced {
+                    return Err(e.context("rendering the path-traced view"));
+                }
+                let message = format!("{e:#}");
+                log::error!("{message}");
+                self.app.error = Some(message);
+                self.app.settings.view = View::PathTraced;
+                false
+            }
+        };
+        let present_start = Instant::now();
         if self.presenter.needs_recreate() {
             let e = self.presenter.extent();
-            self.presenter.resize(e)?;
+            self.resize(e.width, e.height)?;
         }
         if let Some(path) = screenshot {
             if shown {
@@ -288,12 +293,16 @@ impl Driver {
                 self.screenshot = Some(path);
             }
         }
-        let present_ms = present_start.elapsed().as_secs_f64() * 1e3;
+        // Presenting is part of the app's frame now; its share is the app's measurement of it.
+        let presented = self.app.stats.present_ms;
+        let present_ms = presented + present_start.elapsed().as_secs_f64() * 1e3;
         self.timings.push([
             step_start.elapsed().as_secs_f64() * 1e3,
-            render_ms,
+            render_ms - presented,
             ui_ms,
             present_ms,
+            (crate::gpu::traffic::host_bytes().0 - read0) as f64,
+            (crate::gpu::traffic::host_bytes().1 - written0) as f64,
         ]);
         self.frame += 1;
         Ok(platform)
@@ -301,7 +310,7 @@ impl Driver {
 
     /// PNG of what was shown; next to it an EXR of the linear image.
     fn save_screenshot(&mut self, path: &Path) -> anyhow::Result<()> {
-        let Some((w, h, rgba)) = self.presenter.read_screenshot()? else {
+        let Some((w, h, rgba)) = self.presenter.read_screenshot(self.app.runtime())? else {
             anyhow::bail!("no screenshot was taken");
         };
         crate::output::write_png_rgba8(path, w, h, &rgba)
@@ -322,7 +331,7 @@ impl Driver {
             self.screenshot = Some(path);
             self.step(egui::RawInput::default(), HEADLESS_FRAME_DT as f32)?;
         }
-        self.presenter.wait_idle()?;
+        self.app.wait_all()?;
         let messages = self.ctx.validation_messages();
         if !messages.is_empty() {
             anyhow::bail!(
@@ -354,6 +363,11 @@ impl Driver {
             median(1),
             median(2),
             median(3)
+        );
+        log::info!(
+            "host traffic per frame (median bytes): read {:.0}, written {:.0}",
+            median(4),
+            median(5)
         );
     }
 }

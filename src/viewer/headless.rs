@@ -4,8 +4,8 @@
 use super::driver::Driver;
 use super::presenter::Presenter;
 use super::script::HEADLESS_FRAME_DT;
-use super::surface::{self, Surface, SurfaceTarget};
 use super::{context, make_app, script_scheduler, ViewerOptions};
+use crate::gpu::surface::{self, Surface, SurfaceTarget};
 use ash::vk;
 
 pub fn run(options: ViewerOptions) -> anyhow::Result<()> {

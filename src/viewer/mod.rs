@@ -8,12 +8,11 @@ mod driver;
 mod headless;
 mod presenter;
 pub mod script;
-mod surface;
-mod swapchain;
+mod settings;
 mod ui;
 mod window;
 
-pub use swapchain::PresentMode;
+pub use crate::gpu::swapchain::PresentMode;
 
 use crate::gpu::{Context, ContextOptions};
 use script::{Scheduler, Script, View};

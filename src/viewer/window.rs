@@ -5,8 +5,8 @@
 use super::driver::Driver;
 use super::presenter::Presenter;
 use super::script::Key;
-use super::surface::{self, Surface, SurfaceTarget};
 use super::{context, make_app, script_scheduler, ViewerOptions};
+use crate::gpu::surface::{self, Surface, SurfaceTarget};
 use anyhow::Context as _;
 use ash::vk;
 use std::sync::Arc;
@@ -251,11 +251,7 @@ impl Running {
         }
         // The swapchain follows at once; the renderers follow the picture's area once it is
         // still (Driver::step).
-        self.driver.presenter.resize(vk::Extent2D {
-            width: size.width,
-            height: size.height,
-        })?;
-        Ok(())
+        self.driver.resize(size.width, size.height)
     }
 
     fn redraw(&mut self) -> anyhow::Result<()> {

@@ -29,6 +29,16 @@ impl<T: PartialEq> Versioned<T> {
         }
     }
 
+    /// A value with an id no other `unique` value has, so that techniques sharing one uniform
+    /// ring can never serve each other's data (ids from `new` are below 2^32).
+    pub fn unique(value: T) -> Versioned<T> {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1 << 32);
+        Versioned::new(
+            NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            value,
+        )
+    }
+
     /// Stores `value`; returns whether it differed (and so bumped the version).
     pub fn set(&mut self, value: T) -> bool {
         if self.value == value {

@@ -1,11 +1,7 @@
-//! Formats of the AO images, and the images that live across frames with the state the graph
-//! left them in.
+//! Formats of the AO images.
 
-use crate::gpu::memory::Image;
 use crate::gpu::{Context, GpuError, GpuResult};
-use crate::graph::{ImageDesc, ImportedImage, ResourceState};
 use ash::vk;
-use std::sync::Arc;
 
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -26,6 +22,8 @@ pub const FILTERED_FORMAT: vk::Format = vk::Format::R16G16_SFLOAT;
 pub const ACCUMULATION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// The AO image at G-buffer resolution: r = g = b = AO, a = samples behind it.
 pub const OUTPUT_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// The output encoded for display: sRGB values in a UNORM image (the shader encodes).
+pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 
 /// Every format an AO pass writes as a storage image.
 pub const STORAGE_FORMATS: [vk::Format; 5] = [
@@ -50,38 +48,5 @@ pub fn check_formats(ctx: &Context) -> GpuResult<()> {
             ctx.report.name,
             missing.join(", ")
         )))
-    }
-}
-
-/// An image the graph imports every frame, with the state the last frame left it in.
-pub struct Persistent {
-    pub image: Image,
-    pub state: ResourceState,
-}
-
-impl Persistent {
-    pub fn new(
-        ctx: &Arc<Context>,
-        (width, height): (u32, u32),
-        format: vk::Format,
-        usage: vk::ImageUsageFlags,
-        name: &str,
-    ) -> GpuResult<Persistent> {
-        Ok(Persistent {
-            image: Image::new_2d(ctx, width, height, format, usage, name)?,
-            state: ResourceState::idle(vk::ImageLayout::UNDEFINED),
-        })
-    }
-
-    pub fn import(&self) -> ImportedImage {
-        ImportedImage {
-            desc: ImageDesc::new_2d(
-                self.image.extent.width,
-                self.image.extent.height,
-                self.image.format,
-            ),
-            initial: self.state.clone(),
-            final_state: None,
-        }
     }
 }

@@ -3,6 +3,7 @@
 use crate::gpu::graphics_pipeline::{GraphicsDesc, GraphicsPipeline, VertexAttribute};
 use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::{Context, GpuResult};
+use crate::render::scene_layout::impose;
 use crate::shaders;
 use ash::vk;
 use std::sync::Arc;
@@ -18,6 +19,8 @@ pub struct AoPipelines {
     pub spatial: ComputePipeline,
     pub atrous: ComputePipeline,
     pub resolve: ComputePipeline,
+    /// Display encoding (post/encode_srgb.comp): the resolved image as 8-bit sRGB.
+    pub display: ComputePipeline,
 }
 
 impl AoPipelines {
@@ -44,7 +47,7 @@ impl AoPipelines {
             ctx,
             shaders::AO_GBUFFER_VERT.spirv,
             shaders::AO_GBUFFER_FRAG.spirv,
-            &shaders::AO_GBUFFER_PIPELINE,
+            &impose(&shaders::AO_GBUFFER_PIPELINE, "ao/gbuffer")?,
             &GraphicsDesc {
                 vertex_stride: std::mem::size_of::<crate::render::gpu_types::GpuVertex>() as u32,
                 attributes: &attributes,
@@ -57,7 +60,9 @@ impl AoPipelines {
             },
             "ao/gbuffer",
         )?;
-        let compute = |s: &shaders::Shader| ComputePipeline::new(ctx, s.spirv, &s.layout, s.path);
+        let compute = |s: &shaders::Shader| {
+            ComputePipeline::new(ctx, s.spirv, &impose(&s.layout, s.path)?, s.path)
+        };
         Ok(AoPipelines {
             gbuffer,
             prepare: compute(&shaders::AO_PREPARE_COMP)?,
@@ -67,6 +72,7 @@ impl AoPipelines {
             spatial: compute(&shaders::AO_SPATIAL_COMP)?,
             atrous: compute(&shaders::AO_ATROUS_COMP)?,
             resolve: compute(&shaders::AO_RESOLVE_COMP)?,
+            display: compute(&shaders::POST_ENCODE_SRGB_COMP)?,
         })
     }
 }

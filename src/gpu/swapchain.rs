@@ -2,9 +2,9 @@
 //! headless surface, which offers UNORM only, behave the same), recreated on resize and when
 //! presentation reports it out of date or suboptimal.
 
+use super::error::VkContext;
 use super::surface::Surface;
-use crate::gpu::error::VkContext;
-use crate::gpu::{Context, GpuError, GpuResult};
+use super::{Context, GpuError, GpuResult};
 use ash::{khr, vk};
 use std::sync::Arc;
 
@@ -36,6 +36,9 @@ pub struct Swapchain {
     /// Signalled by the frame that renders into image i, waited for by its presentation: one
     /// per image, because a presentation may still hold the semaphore of an earlier frame.
     pub rendered: Vec<vk::Semaphore>,
+    /// Signalled by acquiring for frame slot s, waited for by that frame: one per frame slot,
+    /// because a slot's semaphore is free again once the slot's previous frame completed.
+    acquired: Vec<vk::Semaphore>,
     pub format: vk::Format,
     pub extent: vk::Extent2D,
     /// The swapchain images can be copied from (screenshots of what is shown).
@@ -56,6 +59,7 @@ impl Swapchain {
         surface: &Surface,
         wanted: vk::Extent2D,
         mode: PresentMode,
+        frame_slots: usize,
         old: Option<&Swapchain>,
     ) -> GpuResult<Swapchain> {
         let physical = ctx.physical;
@@ -145,6 +149,7 @@ impl Swapchain {
             images: Vec::new(),
             views: Vec::new(),
             rendered: Vec::new(),
+            acquired: Vec::new(),
             format: format.format,
             extent,
             readable,
@@ -158,7 +163,7 @@ impl Swapchain {
                 .image(image)
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(format.format)
-                .subresource_range(crate::gpu::memory::color_range());
+                .subresource_range(super::memory::color_range());
             // SAFETY: the image belongs to the swapchain; the view is destroyed before it.
             let view = unsafe { ctx.device.create_image_view(&view_info, None) }
                 .vk("vkCreateImageView")?;
@@ -172,6 +177,16 @@ impl Swapchain {
             ctx.set_name(semaphore, &format!("swapchain image {i} rendered"));
             swapchain.rendered.push(semaphore);
         }
+        for slot in 0..frame_slots.max(1) {
+            // SAFETY: plain object creation.
+            let semaphore = unsafe {
+                ctx.device
+                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+            }
+            .vk("vkCreateSemaphore")?;
+            ctx.set_name(semaphore, &format!("frame slot {slot} image acquired"));
+            swapchain.acquired.push(semaphore);
+        }
         log::info!(
             "swapchain {}x{} {:?} {:?}, {} images",
             extent.width,
@@ -181,6 +196,11 @@ impl Swapchain {
             swapchain.images.len()
         );
         Ok(swapchain)
+    }
+
+    /// The semaphore frame slot `slot` acquires with.
+    pub fn acquire_semaphore(&self, slot: usize) -> vk::Semaphore {
+        self.acquired[slot % self.acquired.len()]
     }
 
     pub fn acquire(&self, signal: vk::Semaphore) -> GpuResult<Acquired> {
@@ -233,7 +253,7 @@ impl Drop for Swapchain {
             for &v in &self.views {
                 self.ctx.device.destroy_image_view(v, None);
             }
-            for &s in &self.rendered {
+            for &s in self.rendered.iter().chain(&self.acquired) {
                 self.ctx.device.destroy_semaphore(s, None);
             }
             self.loader.destroy_swapchain(self.raw, None);

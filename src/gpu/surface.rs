@@ -1,7 +1,7 @@
 //! Where the viewer presents: a window's surface (through ash-window), or with no display a
 //! `VK_EXT_headless_surface`, so headless runs go through the same swapchain code as windows.
 
-use crate::gpu::{Context, GpuError, GpuResult};
+use super::{Context, GpuError, GpuResult};
 use ash::{ext, khr, vk};
 use std::ffi::CStr;
 use std::sync::Arc;

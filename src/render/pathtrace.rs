@@ -1,0 +1,276 @@
+//! The path tracer as a technique: its persistent state (pipelines, camera, the pending clear)
+//! and one function that adds one frame's passes to the frame graph:
+//!
+//! ```text
+//! clear counters -> [clear accumulation] -> trace 0 -> accumulate 0 -> ... -> trace k -> accumulate k -> tonemap
+//!                   (trace k+1 runs beside accumulate k: they share only the counters' chain)
+//! ```
+//!
+//! Each trace writes its dispatch's sample sum and count into a transient image that only the
+//! following accumulate reads, so the sample images of dispatches two apart share one physical
+//! image, and the tonemapped image (alive only at the end of the frame) aliases their memory.
+//! The accumulation is the runtime's persistent image: it lives across frames in the state the
+//! last frame left it. The counters are this frame slot's host buffer. What is read back, and
+//! when, is the front end's choice (`PathTracer` reads both images back every frame).
+
+use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
+use super::pathtracer::{camera_constants, Backend};
+use super::runtime::Frame;
+use super::scene_layout::impose;
+use crate::gpu::alloc::Versioned;
+use crate::gpu::pipeline::{ComputePipeline, PipelineLayout};
+use crate::gpu::rt_pipeline::{RayTracingPipeline, RtGroup, RtStage};
+use crate::gpu::{Context, GpuResult};
+use crate::graph::{BufferId, ImageDesc, ImageId, PassPipeline};
+use crate::scene::Camera;
+use crate::shaders;
+use ash::vk;
+use std::sync::Arc;
+
+/// The format of the running mean (rgb mean, a samples) and of each dispatch's samples.
+pub const ACCUMULATION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// The display-ready image: sRGB-encoded values in a UNORM image (the shader encodes).
+pub const TONEMAPPED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+/// The runtime's name for the per-slot counters buffer.
+pub const COUNTERS: &str = "counters";
+
+/// The trace pass's pipeline, of either kind.
+enum Tracer {
+    Query(ComputePipeline),
+    Pipeline(RayTracingPipeline),
+}
+
+impl Tracer {
+    fn layout(&self) -> &PipelineLayout {
+        match self {
+            Tracer::Query(p) => &p.layout,
+            Tracer::Pipeline(p) => &p.layout,
+        }
+    }
+
+    fn new(
+        ctx: &Arc<Context>,
+        backend: Backend,
+        raygen: Option<&shaders::Shader>,
+    ) -> GpuResult<Tracer> {
+        match backend {
+            Backend::Pipeline => {
+                let stage = |s: &shaders::Shader, stage| RtStage {
+                    stage,
+                    spirv: s.spirv,
+                    name: s.path,
+                };
+                let rgen = raygen.unwrap_or(&shaders::PATHTRACE_TRACE_RGEN);
+                let stages = [
+                    stage(rgen, vk::ShaderStageFlags::RAYGEN_KHR),
+                    stage(
+                        &shaders::PATHTRACE_TRACE_RMISS,
+                        vk::ShaderStageFlags::MISS_KHR,
+                    ),
+                    stage(
+                        &shaders::PATHTRACE_SHADOW_RMISS,
+                        vk::ShaderStageFlags::MISS_KHR,
+                    ),
+                    stage(
+                        &shaders::PATHTRACE_TRACE_RCHIT,
+                        vk::ShaderStageFlags::CLOSEST_HIT_KHR,
+                    ),
+                    stage(
+                        &shaders::PATHTRACE_TRACE_RAHIT,
+                        vk::ShaderStageFlags::ANY_HIT_KHR,
+                    ),
+                ];
+                // SBT order: raygen, miss (camera/bounce), miss (shadow), one triangle hit group.
+                let groups = [
+                    RtGroup::Raygen(0),
+                    RtGroup::Miss(1),
+                    RtGroup::Miss(2),
+                    RtGroup::TrianglesHit {
+                        closest: Some(3),
+                        any: Some(4),
+                    },
+                ];
+                let layout = impose(&shaders::PATHTRACE_TRACE_PIPELINE, "pathtrace/trace")?;
+                Ok(Tracer::Pipeline(RayTracingPipeline::new(
+                    ctx,
+                    &stages,
+                    &groups,
+                    &layout,
+                    "pathtrace/trace.rgen",
+                )?))
+            }
+            _ => {
+                let s = &shaders::PATHTRACE_TRACE_COMP;
+                let layout = impose(&s.layout, s.path)?;
+                Ok(Tracer::Query(ComputePipeline::new(
+                    ctx, s.spirv, &layout, s.path,
+                )?))
+            }
+        }
+    }
+
+    fn pass(&self) -> PassPipeline<'_> {
+        match self {
+            Tracer::Query(p) => PassPipeline::Compute(p),
+            Tracer::Pipeline(p) => PassPipeline::RayTracing(p),
+        }
+    }
+}
+
+/// The ids of what one frame's passes made.
+#[derive(Clone, Copy, Debug)]
+pub struct PathTraceOutputs {
+    /// The running mean (rgb) and per-pixel accepted samples (a), after this frame.
+    pub accumulation: ImageId,
+    /// The accumulation tonemapped and sRGB-encoded (8-bit RGBA).
+    pub tonemapped: ImageId,
+    /// This frame's ray and invalid-sample counters (`PathTraceStats`).
+    pub counters: BufferId,
+}
+
+/// The path tracer's persistent state.
+pub struct PathTrace {
+    trace: Tracer,
+    accumulate: ComputePipeline,
+    tonemap: ComputePipeline,
+    camera: Versioned<CameraConstants>,
+    post: Versioned<PostParams>,
+    width: u32,
+    height: u32,
+    /// The next frame clears the accumulation first.
+    clear_pending: bool,
+    /// Keep the tonemapped image across frames (the runtime's "pt display"), so a frame that
+    /// adds no samples skips the tonemap: the viewer's converged picture costs nothing to show.
+    keep_display: bool,
+    /// The kept display image shows the accumulation as it is.
+    display_current: bool,
+}
+
+impl PathTrace {
+    /// `backend` must be resolved (not `Auto`); `raygen` replaces the pipeline backend's raygen
+    /// shader (tests plant bugs with it).
+    pub fn new(
+        ctx: &Arc<Context>,
+        backend: Backend,
+        raygen: Option<&'static shaders::Shader>,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+    ) -> GpuResult<PathTrace> {
+        let pipeline = |shader: &shaders::Shader| {
+            ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path)
+        };
+        Ok(PathTrace {
+            trace: Tracer::new(ctx, backend, raygen)?,
+            accumulate: pipeline(&shaders::POST_ACCUMULATE_COMP)?,
+            tonemap: pipeline(&shaders::POST_TONEMAP_COMP)?,
+            camera: Versioned::unique(camera_constants(camera, width, height)),
+            post: Versioned::unique(PostParams {
+                width,
+                height,
+                exposure: 1.0,
+                post_pad: 0,
+            }),
+            width,
+            height,
+            clear_pending: true,
+            keep_display: false,
+            display_current: false,
+        })
+    }
+
+    /// Keeps the tonemapped image across frames and tonemaps only when the accumulation
+    /// changed (the viewer); otherwise it is a transient that aliases the sample images.
+    pub fn keep_display(&mut self, keep: bool) {
+        self.keep_display = keep;
+        self.display_current = false;
+    }
+
+    /// Looks through `camera` from the next frame on, and restarts the accumulation.
+    pub fn set_camera(&mut self, camera: &Camera) {
+        self.camera
+            .set(camera_constants(camera, self.width, self.height));
+        self.clear_pending = true;
+    }
+
+    /// The next frame clears the accumulation before it adds samples.
+    pub fn restart(&mut self) {
+        self.clear_pending = true;
+    }
+
+    /// Adds one frame of passes: one trace and one accumulate per entry of `dispatches` (none
+    /// is fine: the frame then only clears, if a clear is pending, and tonemaps).
+    pub fn add_passes<'a>(
+        &'a mut self,
+        frame: &mut Frame<'_, 'a>,
+        dispatches: &[PathTraceParams],
+    ) -> GpuResult<PathTraceOutputs> {
+        let clear = std::mem::take(&mut self.clear_pending);
+        let skip_tonemap =
+            self.keep_display && self.display_current && !clear && dispatches.is_empty();
+        self.display_current = self.keep_display;
+        let this: &'a PathTrace = self;
+        let (w, h) = (this.width, this.height);
+        let desc = ImageDesc::new_2d(w, h, ACCUMULATION_FORMAT);
+        let camera = frame.uniform(&this.camera)?;
+        let post = frame.uniform(&this.post)?;
+        let scene = frame.scene_set(this.trace.layout())?;
+        let counters = frame.host_buffer(
+            COUNTERS,
+            std::mem::size_of::<PathTraceStats>() as u64,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
+        let accumulation = frame.persistent_image(
+            "accumulation",
+            desc,
+            vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::TRANSFER_DST,
+        )?;
+        let display = ImageDesc::new_2d(w, h, TONEMAPPED_FORMAT);
+        let tonemapped = match this.keep_display {
+            true => frame.persistent_image(
+                "pt display",
+                display,
+                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+            )?,
+            false => frame.graph().graph().transient_image("tonemapped", display),
+        };
+        let g = frame.graph();
+        g.fill_buffer("clear counters", counters, 0);
+        if clear {
+            g.clear_image("clear accumulation", accumulation, [0.0; 4]);
+        }
+        for (k, params) in dispatches.iter().enumerate() {
+            let samples = g.graph().transient_image(&format!("samples {k}"), desc);
+            let trace = g
+                .shader(&format!("trace {k}"), this.trace.pass())
+                .static_set(scene)
+                .uniform("camera", camera)
+                .image("samples", samples)
+                .buffer("stats", counters)
+                .push(params);
+            match this.trace {
+                Tracer::Query(_) => trace.dispatch_2d(w, h)?,
+                Tracer::Pipeline(_) => trace.trace_rays(w, h)?,
+            };
+            g.compute(&format!("accumulate {k}"), &this.accumulate)
+                .uniform("post", post)
+                .image("samples", samples)
+                .image("accumulation", accumulation)
+                .dispatch_2d(w, h)?;
+        }
+        if !skip_tonemap {
+            g.compute("tonemap", &this.tonemap)
+                .uniform("post", post)
+                .image("accumulation", accumulation)
+                .image("tonemapped", tonemapped)
+                .dispatch_2d(w, h)?;
+        }
+        Ok(PathTraceOutputs {
+            accumulation,
+            tonemapped,
+            counters,
+        })
+    }
+}

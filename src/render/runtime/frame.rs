@@ -1,0 +1,386 @@
+//! One frame being declared (see the runtime's docs in mod.rs): its frame graph with the scene
+//! imported, and what techniques ask the runtime for while they add passes: uniforms in the
+//! ring, the scene set, persistent and history images, host buffers and read-backs. `submit`
+//! hands it back to the runtime, which compiles, records and submits it.
+
+use super::{FrameRuntime, HistoryPair, HostBuffers, PersistentImage, Submitted};
+use crate::gpu::alloc::Versioned;
+use crate::gpu::frames::FrameStart;
+use crate::gpu::memory::{Buffer, Image, Location};
+use crate::gpu::pipeline::PipelineLayout;
+use crate::gpu::uniforms::UniformBinding;
+use crate::gpu::{Context, GpuError, GpuResult};
+use crate::graph::{
+    AccelId, BufferId, FinalState, FrameGraph, History, HistoryState, ImageDesc, ImageId,
+    ImportedBuffer, ImportedImage, Imports, PassId, ResourceState, StaticSet, Sync,
+};
+use ash::vk;
+use std::sync::Arc;
+
+/// The scene's resources in a frame's graph.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneIds {
+    pub tlas: AccelId,
+    /// Every scene buffer and texture, tracked as one read-only resource.
+    pub buffers: BufferId,
+    pub vertices: BufferId,
+    pub indices: BufferId,
+}
+
+/// One frame being declared: its graph, and the runtime's rings and long-lived images.
+pub struct Frame<'r, 'a> {
+    pub(super) runtime: &'r mut FrameRuntime,
+    pub(super) graph: FrameGraph<'a>,
+    pub(super) start: FrameStart,
+    pub(super) imports: Imports,
+    pub scene: SceneIds,
+    pub(super) persistent: Vec<(String, ImageId)>,
+    pub(super) histories: Vec<(String, History)>,
+    pub(super) host: Vec<String>,
+}
+
+pub(super) struct FrameParts<'a> {
+    pub(super) graph: FrameGraph<'a>,
+    pub(super) start: FrameStart,
+    pub(super) imports: Imports,
+    pub(super) scene: SceneIds,
+    pub(super) persistent: Vec<(String, ImageId)>,
+    pub(super) histories: Vec<(String, History)>,
+    pub(super) host: Vec<String>,
+}
+
+impl<'a> Frame<'_, 'a> {
+    /// Compiles, records and submits the frame; returns what was submitted. On an error while
+    /// recording, the frame is still submitted as far as it got, so the slots stay in step.
+    pub fn submit(self) -> GpuResult<Submitted> {
+        self.submit_with(&[], &[])
+    }
+
+    /// `submit`, waiting for `waits` (semaphore, stages) and signalling `signals` (a frame that
+    /// renders into an acquired swapchain image).
+    pub fn submit_with(
+        self,
+        waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
+        signals: &[vk::Semaphore],
+    ) -> GpuResult<Submitted> {
+        let Frame {
+            runtime,
+            graph,
+            start,
+            imports,
+            scene,
+            persistent,
+            histories,
+            host,
+        } = self;
+        runtime.finish(
+            FrameParts {
+                graph,
+                start,
+                imports,
+                scene,
+                persistent,
+                histories,
+                host,
+            },
+            waits,
+            signals,
+        )
+    }
+
+    /// The frame slot this frame records in (per-slot resources outside the runtime, such as
+    /// the swapchain's acquire semaphores, are indexed by it).
+    pub fn slot(&self) -> usize {
+        self.start.slot
+    }
+
+    /// An image the runtime does not own (an acquired swapchain image), in `initial` when the
+    /// frame begins and left in `final_state`.
+    pub fn import_external_image(
+        &mut self,
+        name: &str,
+        raw: vk::Image,
+        view: vk::ImageView,
+        desc: ImageDesc,
+        initial: ResourceState,
+        final_state: FinalState,
+    ) -> ImageId {
+        let id = self.graph.graph().import_image(
+            name,
+            ImportedImage {
+                desc,
+                initial,
+                final_state: Some(final_state),
+            },
+        );
+        self.imports.external_image(id, raw, view);
+        id
+    }
+
+    /// The newest frame known complete (beginning this one waited for its slot's last frame).
+    pub fn completed(&self) -> Option<u64> {
+        self.runtime.frames.completed()
+    }
+
+    /// `FrameRuntime::read_completed` while this frame is being declared: what an earlier,
+    /// completed frame wrote into host buffer `key`, read without waiting.
+    pub fn read_completed<T: bytemuck::Pod>(
+        &mut self,
+        key: &str,
+        frame: u64,
+        count: usize,
+    ) -> GpuResult<Option<Vec<T>>> {
+        self.runtime.read_completed(key, frame, count)
+    }
+
+    /// The runtime's frames in flight.
+    pub fn frames_in_flight(&self) -> usize {
+        self.runtime.frames.count()
+    }
+    /// The frame's graph: passes are declared on it.
+    pub fn graph(&mut self) -> &mut FrameGraph<'a> {
+        &mut self.graph
+    }
+
+    pub fn index(&self) -> u64 {
+        self.start.frame
+    }
+
+    pub fn ctx(&self) -> &Arc<Context> {
+        &self.runtime.ctx
+    }
+
+    /// `value` in this frame's uniform ring (written once per version).
+    pub fn uniform<T: bytemuck::Pod + PartialEq>(
+        &mut self,
+        value: &Versioned<T>,
+    ) -> GpuResult<UniformBinding> {
+        self.runtime.uniforms.push(value)
+    }
+
+    /// The scene's set 0 for pipelines of `layout` (made with `scene_layout::impose`), standing
+    /// for the TLAS and the scene buffers.
+    pub fn scene_set(&mut self, layout: &PipelineLayout) -> GpuResult<StaticSet> {
+        Ok(StaticSet {
+            bound: self.runtime.scene_set(layout, self.start.frame)?,
+            accel: Some(self.scene.tlas),
+            buffers: Some(self.scene.buffers),
+        })
+    }
+
+    /// The image named `key` that lives across frames, imported in the state the last frame
+    /// left it in (UNDEFINED when new: made on first use and remade when `desc` or `usage`
+    /// changes).
+    pub fn persistent_image(
+        &mut self,
+        key: &str,
+        desc: ImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> GpuResult<ImageId> {
+        self.persistent_image_init(key, desc, usage, |_, _| {
+            Ok(ResourceState::idle(vk::ImageLayout::UNDEFINED))
+        })
+    }
+
+    /// `persistent_image` whose contents `init` writes when the image is made (an upload that
+    /// waits for itself); `init` returns the state it left the image in.
+    pub fn persistent_image_init(
+        &mut self,
+        key: &str,
+        desc: ImageDesc,
+        usage: vk::ImageUsageFlags,
+        init: impl FnOnce(&Arc<Context>, &Image) -> GpuResult<ResourceState>,
+    ) -> GpuResult<ImageId> {
+        let rt = &mut *self.runtime;
+        let stale = rt
+            .persistent
+            .get(key)
+            .is_some_and(|p| p.desc != desc || p.usage != usage);
+        if stale {
+            if let Some(old) = rt.persistent.remove(key) {
+                rt.frames.defer(old.image);
+            }
+        }
+        if !rt.persistent.contains_key(key) {
+            let image = make_image(&rt.ctx, desc, usage, key)?;
+            let state = init(&rt.ctx, &image)?;
+            rt.persistent.insert(
+                key.into(),
+                PersistentImage {
+                    desc,
+                    usage,
+                    image,
+                    state,
+                },
+            );
+        }
+        let p = &rt.persistent[key];
+        let id = self.graph.graph().import_image(
+            key,
+            ImportedImage {
+                desc,
+                initial: p.state.clone(),
+                final_state: None,
+            },
+        );
+        self.imports.image(id, &p.image);
+        self.persistent.push((key.into(), id));
+        Ok(id)
+    }
+
+    /// The history pair named `key`: `previous` holds what last frame wrote to `current`.
+    /// Both are made on first use (and remade when `desc` or `usage` changes); before the
+    /// pair's first frame `previous` holds nothing (`FrameRuntime::history_frames` says 0).
+    pub fn history(
+        &mut self,
+        key: &str,
+        desc: ImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> GpuResult<History> {
+        let rt = &mut *self.runtime;
+        let stale = rt
+            .histories
+            .get(key)
+            .is_some_and(|h| h.desc != desc || h.usage != usage);
+        if stale {
+            if let Some(old) = rt.histories.remove(key) {
+                let [a, b] = old.images;
+                rt.frames.defer(a);
+                rt.frames.defer(b);
+            }
+        }
+        if !rt.histories.contains_key(key) {
+            let images = [
+                make_image(&rt.ctx, desc, usage, &format!("{key} 0"))?,
+                make_image(&rt.ctx, desc, usage, &format!("{key} 1"))?,
+            ];
+            rt.histories.insert(
+                key.into(),
+                HistoryPair {
+                    desc,
+                    usage,
+                    images,
+                    states: Default::default(),
+                    current: 0,
+                    frames: 0,
+                },
+            );
+        }
+        let h = &rt.histories[key];
+        let (cur, prev) = (h.current, 1 - h.current);
+        let pair = self.graph.graph().history(
+            key,
+            desc,
+            &HistoryState {
+                previous: h.states[prev].clone(),
+                current: h.states[cur].clone(),
+            },
+        );
+        self.imports.image(pair.previous, &h.images[prev]);
+        self.imports.image(pair.current, &h.images[cur]);
+        self.histories.push((key.into(), pair));
+        Ok(pair)
+    }
+
+    /// This frame slot's host-visible buffer named `key` of `size` bytes, made visible to the
+    /// host at the end of the frame and read after its fence with `read_frame`/`read_latest`.
+    pub fn host_buffer(
+        &mut self,
+        key: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+    ) -> GpuResult<BufferId> {
+        let rt = &mut *self.runtime;
+        let slots = rt.frames.count();
+        if rt.host.get(key).is_some_and(|b| b.size != size) {
+            if let Some(old) = rt.host.remove(key) {
+                for b in old.per_slot {
+                    rt.frames.defer(b);
+                }
+            }
+        }
+        if !rt.host.contains_key(key) {
+            let mut per_slot = Vec::with_capacity(slots);
+            for i in 0..slots {
+                per_slot.push(Buffer::new(
+                    &rt.ctx,
+                    size,
+                    usage | vk::BufferUsageFlags::TRANSFER_DST,
+                    Location::Readback,
+                    &format!("{key} (frame slot {i})"),
+                )?);
+            }
+            rt.host.insert(
+                key.into(),
+                HostBuffers {
+                    size,
+                    per_slot,
+                    written: vec![None; slots],
+                    latest: None,
+                },
+            );
+        }
+        // Idle when the frame begins: its slot's last frame was waited for (and read).
+        let id = self.graph.graph().import_buffer(
+            key,
+            ImportedBuffer {
+                size,
+                initial: ResourceState::idle(vk::ImageLayout::UNDEFINED),
+                final_state: Some(FinalState {
+                    layout: vk::ImageLayout::UNDEFINED,
+                    sync: Sync::new(vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+                }),
+            },
+        );
+        self.imports
+            .buffer(id, &rt.host[key].per_slot[self.start.slot]);
+        self.host.push(key.into());
+        Ok(id)
+    }
+
+    /// Copies each image into this slot's host buffer of its key, in one pass named `name`.
+    pub fn read_back(&mut self, name: &str, images: &[(&str, ImageId)]) -> GpuResult<PassId> {
+        let mut copies = Vec::with_capacity(images.len());
+        for &(key, image) in images {
+            let desc = self
+                .graph
+                .declared()
+                .resource(image.0)
+                .image_desc()
+                .ok_or_else(|| GpuError::Invalid(format!("'{key}' is not an image")))?;
+            let size = desc.width as u64 * desc.height as u64 * texel_bytes(desc.format)?;
+            let buffer = self.host_buffer(key, size, vk::BufferUsageFlags::empty())?;
+            copies.push((image, buffer));
+        }
+        Ok(self.graph.copy_images_to_buffers(name, &copies))
+    }
+}
+
+fn make_image(
+    ctx: &Arc<Context>,
+    desc: ImageDesc,
+    usage: vk::ImageUsageFlags,
+    name: &str,
+) -> GpuResult<Image> {
+    Image::new_2d(ctx, desc.width, desc.height, desc.format, usage, name)
+}
+
+/// Bytes per texel of the colour formats frames read back.
+fn texel_bytes(format: vk::Format) -> GpuResult<u64> {
+    Ok(match format {
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        vk::Format::R16G16B16A16_SFLOAT | vk::Format::R32G32_SFLOAT => 8,
+        vk::Format::R8G8B8A8_UNORM
+        | vk::Format::R8G8B8A8_SRGB
+        | vk::Format::B8G8R8A8_UNORM
+        | vk::Format::B8G8R8A8_SRGB
+        | vk::Format::R32_SFLOAT
+        | vk::Format::R16G16_UNORM
+        | vk::Format::R16G16_SFLOAT => 4,
+        other => {
+            return Err(GpuError::Invalid(format!(
+                "reading back {other:?} images is not supported"
+            )))
+        }
+    })
+}

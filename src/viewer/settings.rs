@@ -1,0 +1,204 @@
+//! What the viewer shows and how: the settings that change the image (each with the script
+//! name that scripts, the log and the UI share), the stats panel's numbers and the scene panel's
+//! counts.
+
+use super::script::{Value, View};
+use crate::render::ao::{AoFilter, AoSettings};
+
+/// Settings that change the image. Each has a name (`view`, `pt.max_depth`, `ao.half_res`...)
+/// that scripts, the log and the UI share.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    pub view: View,
+    pub target_spp: u32,
+    pub max_depth: u32,
+    pub clamp: Option<f32>,
+    pub env_strength: f32,
+    pub env_rotation_deg: f32,
+    pub ao_radius: Option<f32>,
+    pub ao_rays: u32,
+    pub ao_half_res: bool,
+    pub ao_interleave: bool,
+    pub ao_filter: AoFilter,
+    pub ao_atrous_iterations: u32,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            view: View::PathTraced,
+            target_spp: 256,
+            max_depth: 8,
+            clamp: None,
+            env_strength: 1.0,
+            env_rotation_deg: 0.0,
+            ao_radius: None,
+            ao_rays: 1,
+            ao_half_res: false,
+            ao_interleave: false,
+            ao_filter: AoFilter::Full,
+            ao_atrous_iterations: 4,
+        }
+    }
+}
+
+/// Names of the checkbox settings `click` toggles.
+pub const TOGGLES: [&str; 2] = ["ao.half_res", "ao.interleave"];
+
+impl Settings {
+    /// Sets `name` from a script's or the UI's value.
+    pub fn set(&mut self, name: &str, value: &Value) -> Result<(), String> {
+        let number = || match value {
+            Value::Number(n) => Ok(*n),
+            other => Err(format!("{name} takes a number, not {other:?}")),
+        };
+        let flag = || match value {
+            Value::Bool(b) => Ok(*b),
+            other => Err(format!("{name} takes true or false, not {other:?}")),
+        };
+        let count = |lo: f64, hi: f64| -> Result<u32, String> {
+            let n = number()?;
+            if n.fract() != 0.0 || !(lo..=hi).contains(&n) {
+                return Err(format!(
+                    "{name} takes a whole number in {lo}..={hi}, not {n}"
+                ));
+            }
+            Ok(n as u32)
+        };
+        match name {
+            "view" => match value {
+                Value::Word(w) => {
+                    self.view = View::from_name(w).ok_or_else(|| format!("no view {w}"))?
+                }
+                other => return Err(format!("view takes a name, not {other:?}")),
+            },
+            "pt.target_spp" => self.target_spp = count(1.0, 1e6)?,
+            "pt.max_depth" => self.max_depth = count(1.0, 64.0)?,
+            "pt.clamp" => {
+                self.clamp = match value {
+                    Value::Word(w) if w == "off" => None,
+                    _ => {
+                        let c = number()?;
+                        if !(c.is_finite() && c > 0.0) {
+                            return Err(format!(
+                                "pt.clamp takes a positive number or off, not {c}"
+                            ));
+                        }
+                        Some(c as f32)
+                    }
+                }
+            }
+            "pt.env_strength" => {
+                let s = number()?;
+                if !(s.is_finite() && s >= 0.0) {
+                    return Err(format!("pt.env_strength takes a number >= 0, not {s}"));
+                }
+                self.env_strength = s as f32;
+            }
+            "pt.env_rotation" => {
+                let r = number()?;
+                if !r.is_finite() {
+                    return Err("pt.env_rotation takes degrees".into());
+                }
+                self.env_rotation_deg = r as f32;
+            }
+            "ao.radius" => {
+                let r = number()?;
+                self.ao_radius = if r.is_infinite() && r > 0.0 {
+                    None
+                } else if r > 0.0 {
+                    Some(r as f32)
+                } else {
+                    return Err(format!("ao.radius takes a positive length or inf, not {r}"));
+                }
+            }
+            "ao.rays" => self.ao_rays = count(1.0, 64.0)?,
+            "ao.half_res" => self.ao_half_res = flag()?,
+            "ao.interleave" => self.ao_interleave = flag()?,
+            "ao.filter" => match value {
+                Value::Word(w) => self.ao_filter = w.parse()?,
+                other => {
+                    return Err(format!(
+                        "ao.filter takes off, temporal or full, not {other:?}"
+                    ))
+                }
+            },
+            "ao.atrous_iterations" => self.ao_atrous_iterations = count(0.0, 6.0)?,
+            other => return Err(format!("no setting {other}")),
+        }
+        Ok(())
+    }
+
+    pub fn toggle(&mut self, name: &str) -> Result<(), String> {
+        match name {
+            "ao.half_res" => self.ao_half_res = !self.ao_half_res,
+            "ao.interleave" => self.ao_interleave = !self.ao_interleave,
+            other => return Err(format!("{other} is not a checkbox (those are {TOGGLES:?})")),
+        }
+        Ok(())
+    }
+
+    pub(super) fn ao(&self, width: u32, height: u32) -> AoSettings {
+        AoSettings {
+            width,
+            height,
+            radius: self.ao_radius,
+            rays: self.ao_rays,
+            half_res: self.ao_half_res,
+            interleave: self.ao_interleave,
+            filter: self.ao_filter,
+            atrous_iterations: self.ao_atrous_iterations,
+            ..AoSettings::default()
+        }
+    }
+
+    /// Whether the path tracer's image depends on a difference between `self` and `other`.
+    pub(super) fn path_traced_differs(&self, other: &Settings) -> bool {
+        (self.max_depth, self.clamp) != (other.max_depth, other.clamp)
+    }
+
+    pub(super) fn environment_differs(&self, other: &Settings) -> bool {
+        (self.env_strength, self.env_rotation_deg) != (other.env_strength, other.env_rotation_deg)
+    }
+
+    pub(super) fn ao_differs(&self, other: &Settings) -> bool {
+        self.ao(1, 1) != other.ao(1, 1)
+    }
+}
+
+/// What the stats panel shows; times are smoothed over about half a second.
+#[derive(Clone, Debug, Default)]
+pub struct Stats {
+    pub frame: u64,
+    pub frame_ms: f64,
+    /// CPU time of the last frame's declaration, recording and submission (techniques and
+    /// presentation).
+    pub render_ms: f64,
+    /// CPU time of the last frame's presentation part (acquire, record, submit, present), not
+    /// smoothed.
+    pub present_ms: f64,
+    /// CPU time of the UI (layout and tessellation), measured by the front end.
+    pub ui_ms: f64,
+    pub spp: u32,
+    pub samples_per_second: f64,
+    pub rays_per_second: f64,
+    pub gpu_memory_mib: f64,
+    pub resets: u64,
+    /// GPU time per graph pass of the shown renderer's newest measured frame, and its total.
+    pub pass_times: Vec<(String, f64)>,
+    pub gpu_frame_ms: f64,
+}
+
+/// Counts for the scene panel.
+#[derive(Clone, Debug, Default)]
+pub struct SceneInfo {
+    pub name: String,
+    pub source: String,
+    pub meshes: usize,
+    pub instances: usize,
+    pub triangles: usize,
+    pub materials: usize,
+    pub textures: usize,
+    pub lights: usize,
+    pub cameras: Vec<String>,
+}

@@ -1,0 +1,138 @@
+//! The frame runtime's long-lived images and host buffers (render/runtime.rs): history pairs
+//! swap every frame and `previous` holds exactly what the last frame wrote to `current`; a
+//! persistent image keeps its contents across frames and is remade when its description
+//! changes; a frame's host buffer is read without waiting only once the frame is known done, and
+//! never after a later frame of its slot wrote over it. Frames in flight: 2, under validation
+//! with synchronization validation.
+
+mod common;
+
+use ash::vk;
+use std::sync::Arc;
+use vkrt::graph::ImageDesc;
+use vkrt::render::runtime::FrameRuntime;
+use vkrt::render::SceneGpu;
+
+fn runtime(ctx: &Arc<vkrt::gpu::Context>) -> FrameRuntime {
+    let scene = vkrt::scene::builtin::cornell_box();
+    let gpu = Arc::new(SceneGpu::upload(ctx, &scene).expect("upload"));
+    FrameRuntime::new(ctx, gpu, 2, "test").expect("runtime")
+}
+
+const USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
+    vk::ImageUsageFlags::STORAGE.as_raw()
+        | vk::ImageUsageFlags::TRANSFER_SRC.as_raw()
+        | vk::ImageUsageFlags::TRANSFER_DST.as_raw(),
+);
+
+fn desc(size: u32) -> ImageDesc {
+    ImageDesc::new_2d(size, size, vk::Format::R32G32B32A32_SFLOAT)
+}
+
+#[test]
+fn history_pairs_swap_and_previous_holds_what_the_last_frame_wrote() {
+    let Some(gpu) = common::gpu("history_pairs_swap_and_previous_holds_what_the_last_frame_wrote")
+    else {
+        return;
+    };
+    let mut rt = runtime(&gpu.ctx);
+    let mut seen = Vec::new();
+    for k in 0..5u32 {
+        let mut frame = rt.begin().unwrap();
+        let pair = frame.history("h", desc(4), USAGE).unwrap();
+        frame
+            .graph()
+            .clear_image("write current", pair.current, [k as f32, 0.0, 0.0, 1.0]);
+        frame
+            .read_back("read previous", &[("previous", pair.previous)])
+            .unwrap();
+        frame.submit().unwrap();
+        assert_eq!(rt.history_frames("h"), k as u64 + 1);
+        if k > 0 {
+            let texels: Vec<f32> = rt.read_latest("previous", 4 * 4 * 4).unwrap();
+            assert!(texels.chunks_exact(4).all(|t| t == texels[..4].as_ref()));
+            seen.push(texels[0]);
+        }
+    }
+    // Frame k reads what frame k - 1 wrote: the pair swapped every frame.
+    assert_eq!(seen, [0.0, 1.0, 2.0, 3.0]);
+    gpu.assert_no_validation_messages();
+}
+
+#[test]
+fn a_persistent_image_keeps_its_contents_and_is_remade_when_its_description_changes() {
+    let Some(gpu) = common::gpu(
+        "a_persistent_image_keeps_its_contents_and_is_remade_when_its_description_changes",
+    ) else {
+        return;
+    };
+    let mut rt = runtime(&gpu.ctx);
+    let mut frame = rt.begin().unwrap();
+    let p = frame.persistent_image("p", desc(4), USAGE).unwrap();
+    frame.graph().clear_image("fill", p, [0.25, 0.5, 0.75, 1.0]);
+    frame.submit().unwrap();
+    // Two frames later (the other slot in between), it still holds the clear.
+    for _ in 0..2 {
+        let mut frame = rt.begin().unwrap();
+        let p = frame.persistent_image("p", desc(4), USAGE).unwrap();
+        frame.read_back("read", &[("p", p)]).unwrap();
+        frame.submit().unwrap();
+    }
+    let texels: Vec<f32> = rt.read_latest("p", 64).unwrap();
+    assert!(
+        texels.chunks_exact(4).all(|t| t == [0.25, 0.5, 0.75, 1.0]),
+        "{texels:?}"
+    );
+    // A new size is a new image, which starts undefined and is cleared again.
+    let mut frame = rt.begin().unwrap();
+    let p = frame.persistent_image("p", desc(8), USAGE).unwrap();
+    frame.graph().clear_image("fill", p, [1.0; 4]);
+    frame.read_back("read", &[("p8", p)]).unwrap();
+    frame.submit().unwrap();
+    let texels: Vec<f32> = rt.read_latest("p8", 8 * 8 * 4).unwrap();
+    assert!(texels.iter().all(|&v| v == 1.0));
+    gpu.assert_no_validation_messages();
+}
+
+#[test]
+fn a_host_buffer_is_read_without_waiting_only_when_its_frame_is_done_and_not_overwritten() {
+    let Some(gpu) = common::gpu(
+        "a_host_buffer_is_read_without_waiting_only_when_its_frame_is_done_and_not_overwritten",
+    ) else {
+        return;
+    };
+    let mut rt = runtime(&gpu.ctx);
+    let submit = |rt: &mut FrameRuntime, value: f32| {
+        let mut frame = rt.begin().unwrap();
+        let p = frame.persistent_image("p", desc(2), USAGE).unwrap();
+        frame.graph().clear_image("fill", p, [value; 4]);
+        frame.read_back("read", &[("out", p)]).unwrap();
+        frame.submit().unwrap().frame
+    };
+    let first = submit(&mut rt, 3.0);
+    // Not known complete: nothing waited for it yet.
+    assert!(rt
+        .read_completed::<f32>("out", first, 16)
+        .unwrap()
+        .is_none());
+    rt.wait(first).unwrap();
+    let texels = rt
+        .read_completed::<f32>("out", first, 16)
+        .unwrap()
+        .expect("done");
+    assert!(texels.iter().all(|&v| v == 3.0));
+    // Two frames later the slot's buffer holds the newer frame: the old one is gone.
+    submit(&mut rt, 4.0);
+    let third = submit(&mut rt, 5.0);
+    rt.wait(third).unwrap();
+    assert!(rt
+        .read_completed::<f32>("out", first, 16)
+        .unwrap()
+        .is_none());
+    let texels = rt
+        .read_completed::<f32>("out", third, 16)
+        .unwrap()
+        .expect("done");
+    assert!(texels.iter().all(|&v| v == 5.0));
+    gpu.assert_no_validation_messages();
+}
