@@ -76,6 +76,8 @@ impl OutputFormat {
 /// How an image was made; stored in the EXR header so a file explains itself.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ImageMeta {
+    /// The path tracer's sampler (`vkrt.sampler`); empty for images that have none (AO).
+    pub sampler: String,
     pub spp: u32,
     pub seed: u32,
     pub scene: String,
@@ -180,6 +182,12 @@ pub fn write_exr(
         ("vkrt.version", AttributeValue::Text(text(VERSION))),
     ] {
         attributes.other.insert(text(key), value);
+    }
+    if !meta.sampler.is_empty() {
+        attributes.other.insert(
+            text("vkrt.sampler"),
+            AttributeValue::Text(text(&meta.sampler)),
+        );
     }
     // ZIP is lossless and, unlike PIZ, does well on noisy float data.
     let layer = Layer::new(
@@ -384,6 +392,7 @@ mod tests {
 
     fn meta() -> ImageMeta {
         ImageMeta {
+            sampler: "sobol".into(),
             spp: 1024,
             seed: 0xdead_beef,
             scene: "cornell ü".into(),
@@ -454,6 +463,15 @@ mod tests {
         assert_eq!(attrs["vkrt.maxDepth"], "8");
         assert_eq!(attrs["vkrt.scene"], "cornell ü");
         assert_eq!(attrs["vkrt.version"], VERSION);
+        assert_eq!(attrs["vkrt.sampler"], "sobol");
+        // An image with no sampler (AO) has no such attribute.
+        let plain = dir.0.join("plain.exr");
+        let m = ImageMeta {
+            sampler: String::new(),
+            ..meta()
+        };
+        write_exr(&plain, 1, 1, &[1.0, 2.0, 3.0, 1.0], &m).unwrap();
+        assert!(!read_exr(&plain).unwrap().3.contains_key("vkrt.sampler"));
     }
 
     #[test]

@@ -66,6 +66,11 @@ fn render_writes_exr_and_png_of_the_asked_size() {
     assert_eq!(attrs.get("vkrt.spp").map(String::as_str), Some("4"));
     assert_eq!(attrs.get("vkrt.seed").map(String::as_str), Some("9"));
     assert_eq!(attrs.get("vkrt.scene").map(String::as_str), Some("cornell"));
+    assert_eq!(
+        attrs.get("vkrt.sampler").map(String::as_str),
+        Some("sobol"),
+        "the default"
+    );
     assert!(attrs.contains_key("vkrt.version"));
 
     let img = image::open(&png).expect("decode png").to_rgba8();
@@ -363,6 +368,7 @@ fn gltf_files_render_with_a_default_or_given_environment() {
     let env = dir.join("sky.exr");
     let sky: Vec<f32> = (0..8 * 4).flat_map(|_| [0.25f32, 0.5, 0.75, 1.0]).collect();
     let meta = vkrt::output::ImageMeta {
+        sampler: String::new(),
         spp: 1,
         seed: 0,
         scene: "sky".into(),
@@ -526,5 +532,46 @@ fn a_gltf_file_of_another_version_exits_1_naming_file_and_version() {
         "{err}"
     );
     assert!(!png.exists(), "an output was written for a refused file");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--sampler` picks where paths' random numbers come from, and the EXR records it: the two
+/// samplers give different pictures of the same scene; an unknown sampler is a usage error.
+#[test]
+fn the_sampler_is_chosen_and_recorded() {
+    let Some(_gpu) = common::gpu("the_sampler_is_chosen_and_recorded") else {
+        return;
+    };
+    let dir = temp_dir("sampler");
+    let mut images = Vec::new();
+    for sampler in ["sobol", "independent"] {
+        let exr = dir.join(format!("{sampler}.exr"));
+        let out = vkrt(&[
+            "render",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--spp",
+            "2",
+            "--sampler",
+            sampler,
+            "-o",
+            exr.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "--sampler {sampler}: {}",
+            stderr(&out)
+        );
+        let (_, _, rgba, attrs) = vkrt::output::read_exr(&exr).expect("read exr");
+        assert_eq!(attrs.get("vkrt.sampler").map(String::as_str), Some(sampler));
+        assert!(rgba.iter().all(|v| v.is_finite()));
+        images.push(rgba);
+    }
+    assert_ne!(images[0], images[1], "both samplers gave the same numbers");
+    let out = vkrt(&["render", "--sampler", "halton", "-o", "x.exr"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("halton"), "{}", stderr(&out));
     let _ = std::fs::remove_dir_all(&dir);
 }

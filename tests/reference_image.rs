@@ -39,6 +39,8 @@ fn check(test: &str, scene: Scene, samples_per_dispatch: u32) {
     let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
     let mut s = settings(SIZE, SIZE, DEPTH, SEED);
     s.samples_per_dispatch = samples_per_dispatch;
+    // The references were rendered with independent numbers; that sampler stays bit-exact.
+    s.sampler = vkrt::render::SamplerKind::Independent;
     let mut tracer = PathTracer::new(&gpu.ctx, scene_gpu, &scene.camera, s).expect("tracer");
     tracer.render(SPP, |_| {}).expect("render");
     let rgba = tracer.read_image().expect("read");
@@ -50,6 +52,7 @@ fn check(test: &str, scene: Scene, samples_per_dispatch: u32) {
     let path = reference(&scene.name);
     if mode == golden::Mode::Rewrite {
         let meta = ImageMeta {
+            sampler: "independent".into(),
             spp: SPP,
             seed: SEED,
             scene: scene.name.clone(),

@@ -5,7 +5,7 @@
 
 #include "environment.glsl"
 #include "material.glsl"
-#include "rng.glsl"
+#include "sampler.glsl"
 #include "sampling.glsl"
 
 struct LightSample {
@@ -18,9 +18,12 @@ struct LightSample {
 
 const float DISTANT = 1.0e30;
 
-uint pick_light(inout Rng rng) {
-    uint i = rng_index(rng_next_uint(rng), frame.light_count);
-    return rng_next(rng) < lights[i].p2_alias_prob.w ? i : floatBitsToUint(lights[i].emission_alias.w);
+uint pick_light(inout Sampler smp) {
+    uint bits;
+    float coin;
+    sampler_light_choice(smp, bits, coin);
+    uint i = rng_index(bits, frame.light_count);
+    return coin < lights[i].p2_alias_prob.w ? i : floatBitsToUint(lights[i].emission_alias.w);
 }
 
 // Solid-angle pdf of next-event estimation reaching a point of triangle light `index` from
@@ -48,18 +51,18 @@ float range_window(float distance, float range) {
     return clamp(1.0 - r4, 0.0, 1.0);
 }
 
-LightSample sample_light(vec3 x, inout Rng rng) {
+LightSample sample_light(vec3 x, inout Sampler smp) {
     LightSample ls;
     ls.radiance = vec3(0.0);
     ls.pdf = 0.0;
     ls.delta = false;
     ls.distance = DISTANT;
     ls.direction = vec3(0.0, 0.0, 1.0);
-    uint index = pick_light(rng);
+    uint index = pick_light(smp);
     LightData l = lights[index];
     float pmf = l.p1_pmf.w;
     uint kind = l.info.x;
-    vec4 u = vec4(rng_next2(rng), rng_next2(rng));
+    vec4 u = sampler_light_point(smp);
 
     if (kind == LIGHT_TRIANGLE) {
         // A uniform point on the triangle; the area pdf becomes solid angle by distance^2 / |cos|.
@@ -111,7 +114,7 @@ LightSample sample_light(vec3 x, inout Rng rng) {
         ls.delta = true;
     } else {
         float pdf;
-        ls.direction = env_sample(rng_next_uint(rng), u, pdf);
+        ls.direction = env_sample(sampler_env_bits(smp), u, pdf);
         if (pdf <= 0.0) {
             return ls;
         }

@@ -14,7 +14,7 @@
 #include "material.glsl"
 #include "pathtrace_params.glsl"
 #include "ray_offset.glsl"
-#include "rng.glsl"
+#include "sampler.glsl"
 #include "sampling.glsl"
 #include "surface.glsl"
 
@@ -34,7 +34,7 @@ vec3 to_local(vec3 v, vec3 n) {
     return vec3(dot(v, t), dot(v, b), dot(v, n));
 }
 
-PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
+PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
     PathResult result;
     result.radiance = vec3(0.0);
     result.rays = 0u;
@@ -91,16 +91,17 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
         }
         vec3 wo = to_local(-direction, n);
         vec3 p = offset_ray(s.position, ng);
+        sampler_bounce(smp, depth);
 
 #ifdef VKRT_TEST_NO_LIGHT_SAMPLING
         // BSDF sampling alone: the light sample is drawn (the same random numbers and bindings as
         // the renderer) and dropped.
         if (frame.light_count > 0u) {
-            sample_light(s.position, rng);
+            sample_light(s.position, smp);
         }
 #else
         if (frame.light_count > 0u) {
-            LightSample ls = sample_light(s.position, rng);
+            LightSample ls = sample_light(s.position, smp);
             if (ls.pdf > 0.0 && dot(ls.direction, ng) > 0.0 && any(greaterThan(ls.radiance, vec3(0.0)))) {
                 vec3 wi = to_local(ls.direction, n);
                 vec3 f = bsdf_eval(sp.bsdf, wo, wi);
@@ -118,7 +119,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
 #endif
 
         BsdfSample bs;
-        vec3 u = vec3(rng_next2(rng), rng_next(rng));
+        vec3 u = sampler_bsdf(smp);
         if (!bsdf_sample(sp.bsdf, wo, u, params.vndf_variant, bs)) {
             break;
         }
@@ -135,7 +136,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Rng rng) {
 
         if (depth + 1u >= RR_START_DEPTH) {
             float survive = min(max_component(throughput), 0.95);
-            if (survive <= 0.0 || rng_next(rng) >= survive) {
+            if (survive <= 0.0 || sampler_roulette(smp) >= survive) {
                 break;
             }
             throughput /= survive;

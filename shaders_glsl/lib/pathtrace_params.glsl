@@ -10,6 +10,7 @@ layout(push_constant, std430) uniform PathTraceParams {
     uint max_depth;          // bounces: 0 = emission only, 1 = direct light, ...
     float clamp_radiance;    // firefly clamp on a sample's max component; 0 = off
     uint vndf_variant;       // VNDF_HEITZ or VNDF_CAPS (bsdf.glsl)
+    uint sampler_kind;       // SAMPLER_INDEPENDENT or SAMPLER_SOBOL (sampler.glsl)
 } params;
 
 // Per-pass counters, reset before each submission and read back after it.

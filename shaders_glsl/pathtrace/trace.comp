@@ -64,10 +64,10 @@ void main() {
     uint invalid = 0u;
     uint rays = 0u;
     for (uint i = 0u; i < params.samples_per_dispatch; ++i) {
-        Rng rng = rng_init(pixel_index, params.sample_index + i, params.seed);
+        Sampler smp = sampler_init(pixel_index, params.sample_index + i, params.seed, params.sampler_kind);
         vec3 origin, direction;
-        camera_ray(vec2(pixel), rng_next2(rng), origin, direction);
-        PathResult path = trace_path(origin, direction, rng);
+        camera_ray(vec2(pixel), sampler_camera(smp), origin, direction);
+        PathResult path = trace_path(origin, direction, smp);
         rays += path.rays;
         vec3 c = path.radiance;
         if (any(isnan(c)) || any(isinf(c))) {

@@ -1,10 +1,10 @@
 //! The command line's argument types (clap derive). Enumerated options are the library's own
-//! enums (`Backend`, `Vndf`, `AoFilter`, `PresentMode`); only `--mode` is the command line's.
+//! enums (`Backend`, `Vndf`, `SamplerKind`, `AoFilter`, `PresentMode`); only `--mode` is the command line's.
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use vkrt::render::ao::AoFilter;
-use vkrt::render::{Backend, Vndf};
+use vkrt::render::{Backend, SamplerKind, Vndf};
 
 #[derive(Parser)]
 #[command(
@@ -104,6 +104,10 @@ pub struct RenderArgs {
     /// GGX visible-normal sampler (both draw the same distribution).
     #[arg(long, value_enum, default_value = "caps")]
     pub vndf: Vndf,
+    /// Where each path's random numbers come from: Owen-scrambled Sobol points or independent
+    /// (PCG) numbers; recorded in the EXR as vkrt.sampler.
+    #[arg(long, value_enum, default_value = "sobol")]
+    pub sampler: SamplerKind,
     /// Samples per pixel.
     #[arg(long, default_value_t = 256)]
     pub spp: u32,

@@ -63,6 +63,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         clamp: args.clamp,
         samples_per_dispatch: args.samples_per_dispatch,
         vndf: args.vndf,
+        sampler: args.sampler,
         ..Default::default()
     };
     let mut tracer = PathTracer::new(&ctx, scene_gpu, &scene.camera, settings)?;
@@ -91,6 +92,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let tonemapped = tracer.read_tonemapped()?;
 
     let meta = ImageMeta {
+        sampler: args.sampler.name().into(),
         spp: args.spp,
         seed: args.seed,
         scene: scene.name.clone(),
@@ -181,6 +183,7 @@ fn render_ao(
         std::fs::write(path, dot).with_context(|| format!("writing {}", path.display()))?;
     }
     let meta = ImageMeta {
+        sampler: String::new(),
         spp: args.spp,
         seed: args.seed,
         scene: scene.name.clone(),

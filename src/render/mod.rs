@@ -13,5 +13,5 @@ pub mod scene_gpu;
 pub mod scene_layout;
 pub mod textures;
 
-pub use pathtracer::{Backend, PathTracer, PathTracerSettings, RenderStats, Vndf};
+pub use pathtracer::{Backend, PathTracer, PathTracerSettings, RenderStats, SamplerKind, Vndf};
 pub use scene_gpu::SceneGpu;

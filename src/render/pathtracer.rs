@@ -36,6 +36,8 @@ pub struct PathTracerSettings {
     pub target_submission: Duration,
     /// Which GGX visible-normal sampler draws specular bounces (both give the same estimator).
     pub vndf: Vndf,
+    /// Where each path's random numbers come from.
+    pub sampler: SamplerKind,
     /// Submissions the GPU may have queued while the CPU records the next.
     pub frames_in_flight: usize,
     /// Ray queries in compute or the ray-tracing pipeline; both compute the same estimator.
@@ -111,6 +113,35 @@ impl Vndf {
     }
 }
 
+/// Where a path's random numbers come from. Also the command line's `--sampler`; both are
+/// counter-based on (pixel, sample index, seed) and give the same estimator (unbiased either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum SamplerKind {
+    /// Shuffled, Owen-scrambled Sobol points padded in 4D sets (Burley 2020): lower error at
+    /// the same sample count.
+    #[default]
+    Sobol,
+    /// One PCG hash stream per sample (white noise): the goldens' sampler.
+    Independent,
+}
+
+impl SamplerKind {
+    /// The shader's SAMPLER_SOBOL / SAMPLER_INDEPENDENT (lib/sampler.glsl).
+    pub fn shader_value(self) -> u32 {
+        match self {
+            SamplerKind::Independent => 0,
+            SamplerKind::Sobol => 1,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerKind::Sobol => "sobol",
+            SamplerKind::Independent => "independent",
+        }
+    }
+}
+
 /// Camera constants for an image of `width` x `height`; the image's aspect wins over glTF's
 /// aspectRatio. Ray-cone terms: a perspective pixel subtends 2 tan(yfov/2) / height radians; an
 /// orthographic one is 2 ymag / height metres wide and does not spread.
@@ -147,6 +178,7 @@ impl Default for PathTracerSettings {
             samples_per_dispatch: 1,
             target_submission: Duration::from_millis(100),
             vndf: Vndf::default(),
+            sampler: SamplerKind::default(),
             frames_in_flight: DEFAULT_FRAMES_IN_FLIGHT,
             backend: Backend::Auto,
             raygen_override: None,
@@ -390,6 +422,7 @@ impl PathTracer {
                 max_depth: self.settings.max_depth,
                 clamp_radiance: self.settings.clamp.unwrap_or(0.0),
                 vndf_variant: self.settings.vndf.shader_value(),
+                sampler_kind: self.settings.sampler.shader_value(),
             });
             added += n;
         }

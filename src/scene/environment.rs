@@ -236,6 +236,7 @@ mod tests {
         let exr = temp("sky.exr");
         let rgba: Vec<f32> = texels.iter().flat_map(|t| [t.x, t.y, t.z, 1.0]).collect();
         let meta = crate::output::ImageMeta {
+            sampler: String::new(),
             spp: 1,
             seed: 0,
             scene: "sky".into(),

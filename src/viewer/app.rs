@@ -15,7 +15,7 @@ use crate::render::ao::{Ao, AoOutput};
 use crate::render::gpu_types::{PathTraceParams, PathTraceStats};
 use crate::render::pathtrace::{PathTrace, COUNTERS};
 use crate::render::runtime::{Frame, FrameRuntime};
-use crate::render::{Backend, SceneGpu, Vndf};
+use crate::render::{Backend, SamplerKind, SceneGpu, Vndf};
 use crate::scene::load::{self, SceneOptions};
 use crate::scene::{Environment, Scene};
 use glam::Vec3;
@@ -379,6 +379,7 @@ impl App {
                 max_depth: self.settings.max_depth,
                 clamp_radiance: self.settings.clamp.unwrap_or(0.0),
                 vndf_variant: Vndf::default().shader_value(),
+                sampler_kind: SamplerKind::default().shader_value(),
             }));
         }
         let output = match view {
@@ -490,6 +491,10 @@ impl App {
             p[3] = 1.0;
         }
         let meta = crate::output::ImageMeta {
+            sampler: match self.settings.view {
+                View::PathTraced => SamplerKind::default().name().into(),
+                _ => String::new(),
+            },
             spp,
             seed: 0,
             scene: self.info.name.clone(),
