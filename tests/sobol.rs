@@ -2,8 +2,10 @@
 //! - they match the sobol_burley crate (0.5) bit for bit, including the reseeded blocks past 2^16;
 //! - the first two dimensions form a (0,2)-net at every power-of-two prefix (white noise does not);
 //! - each dimension pair is uniform (chi-square) across pixels, and pixels are uncorrelated;
-//! - 4D sets of one pixel are independent (chi-square of their joint histogram and correlation),
-//!   and a planted shared scramble seed (tests/sobol_shared_seed.comp) fails both.
+//! - 4D sets are independent across pixels (chi-square of a joint histogram, correlation) and
+//!   uncorrelated within one pixel; a planted shared scramble seed (tests/sobol_shared_seed.comp)
+//!   fails every one of these.
+//!
 //! Significance 0.01 with a Sidak correction over the statistical cases of this file.
 
 mod common;
