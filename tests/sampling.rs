@@ -4,13 +4,8 @@
 
 mod common;
 
-use ash::vk;
 use std::f64::consts::PI;
 use std::sync::Arc;
-use vkrt::gpu::commands::{memory_barrier, one_shot, Access};
-use vkrt::gpu::descriptors::DescriptorSet;
-use vkrt::gpu::memory::{Buffer, Location};
-use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::Context;
 use vkrt::shaders::TESTS_SAMPLING_COMP;
 use vkrt::stats::chi_square_p;
@@ -24,43 +19,7 @@ fn alpha() -> f64 {
 }
 
 fn draw(ctx: &Arc<Context>, routine: u32, seed: u32) -> Vec<[f32; 4]> {
-    let shader = &TESTS_SAMPLING_COMP;
-    let pipeline = ComputePipeline::new(ctx, shader.spirv, &shader.layout, "tests/sampling.comp")
-        .expect("pipeline");
-    let buffer = Buffer::new(
-        ctx,
-        N as u64 * 16,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        Location::Readback,
-        "samples",
-    )
-    .expect("buffer");
-    let set = DescriptorSet::new(ctx, &pipeline.layout, 2, "sampling set").expect("set");
-    set.write_buffer(0, &buffer).expect("write");
-    let params = [routine, N, seed];
-    one_shot(ctx, |cmd| unsafe {
-        ctx.device
-            .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
-        ctx.device.cmd_bind_descriptor_sets(
-            cmd,
-            vk::PipelineBindPoint::COMPUTE,
-            pipeline.layout.raw,
-            2,
-            &[set.raw],
-            &[],
-        );
-        ctx.device.cmd_push_constants(
-            cmd,
-            pipeline.layout.raw,
-            pipeline.layout.push_stages,
-            0,
-            bytemuck::cast_slice(&params),
-        );
-        ctx.device.cmd_dispatch(cmd, N.div_ceil(64), 1, 1);
-        memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
-    })
-    .expect("dispatch");
-    buffer.read(0, N as usize).expect("read")
+    common::compute::draw_vec4s(ctx, &TESTS_SAMPLING_COMP, &[routine, N, seed], N)
 }
 
 const THETA_BINS: usize = 16;

@@ -10,12 +10,7 @@
 
 mod common;
 
-use ash::vk;
 use std::sync::Arc;
-use vkrt::gpu::commands::{memory_barrier, one_shot, Access};
-use vkrt::gpu::descriptors::DescriptorSet;
-use vkrt::gpu::memory::{Buffer, Location};
-use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::Context;
 use vkrt::shaders::{Shader, TESTS_SOBOL_COMP, TESTS_SOBOL_SHARED_SEED_COMP};
 use vkrt::stats::{chi_square_p, sidak};
@@ -43,42 +38,8 @@ fn draw(
     seed: u32,
     set: u32,
 ) -> Vec<[f32; 4]> {
-    let pipeline =
-        ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path).expect("pipeline");
-    let buffer = Buffer::new(
-        ctx,
-        count as u64 * 16,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        Location::Readback,
-        "points",
-    )
-    .expect("buffer");
-    let descriptors = DescriptorSet::new(ctx, &pipeline.layout, 2, "sobol set").expect("set");
-    descriptors.write_buffer(0, &buffer).expect("write");
     let params = [mode as u32, first, count, seed, set];
-    one_shot(ctx, |cmd| unsafe {
-        ctx.device
-            .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
-        ctx.device.cmd_bind_descriptor_sets(
-            cmd,
-            vk::PipelineBindPoint::COMPUTE,
-            pipeline.layout.raw,
-            2,
-            &[descriptors.raw],
-            &[],
-        );
-        ctx.device.cmd_push_constants(
-            cmd,
-            pipeline.layout.raw,
-            pipeline.layout.push_stages,
-            0,
-            bytemuck::cast_slice(&params),
-        );
-        ctx.device.cmd_dispatch(cmd, count.div_ceil(64), 1, 1);
-        memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
-    })
-    .expect("dispatch");
-    buffer.read(0, count as usize).expect("read")
+    common::compute::draw_vec4s(ctx, shader, &params, count)
 }
 
 #[test]

@@ -30,13 +30,9 @@ pub struct SceneIds {
 /// One frame being declared: its graph, and the runtime's rings and long-lived images.
 pub struct Frame<'r, 'a> {
     pub(super) runtime: &'r mut FrameRuntime,
-    pub(super) graph: FrameGraph<'a>,
-    pub(super) start: FrameStart,
-    pub(super) imports: Imports,
+    pub(super) parts: FrameParts<'a>,
+    /// The scene's resources in this frame's graph.
     pub scene: SceneIds,
-    pub(super) persistent: Vec<(String, ImageId)>,
-    pub(super) histories: Vec<(String, History)>,
-    pub(super) host: Vec<String>,
 }
 
 pub(super) struct FrameParts<'a> {
@@ -63,35 +59,14 @@ impl<'a> Frame<'_, 'a> {
         waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
         signals: &[vk::Semaphore],
     ) -> GpuResult<Submitted> {
-        let Frame {
-            runtime,
-            graph,
-            start,
-            imports,
-            scene,
-            persistent,
-            histories,
-            host,
-        } = self;
-        runtime.finish(
-            FrameParts {
-                graph,
-                start,
-                imports,
-                scene,
-                persistent,
-                histories,
-                host,
-            },
-            waits,
-            signals,
-        )
+        let Frame { runtime, parts, .. } = self;
+        runtime.finish(parts, waits, signals)
     }
 
     /// The frame slot this frame records in (per-slot resources outside the runtime, such as
     /// the swapchain's acquire semaphores, are indexed by it).
     pub fn slot(&self) -> usize {
-        self.start.slot
+        self.parts.start.slot
     }
 
     /// An image the runtime does not own (an acquired swapchain image), in `initial` when the
@@ -105,7 +80,7 @@ impl<'a> Frame<'_, 'a> {
         initial: ResourceState,
         final_state: FinalState,
     ) -> ImageId {
-        let id = self.graph.graph().import_image(
+        let id = self.parts.graph.graph().import_image(
             name,
             ImportedImage {
                 desc,
@@ -113,7 +88,7 @@ impl<'a> Frame<'_, 'a> {
                 final_state: Some(final_state),
             },
         );
-        self.imports.external_image(id, raw, view);
+        self.parts.imports.external_image(id, raw, view);
         id
     }
 
@@ -139,11 +114,11 @@ impl<'a> Frame<'_, 'a> {
     }
     /// The frame's graph: passes are declared on it.
     pub fn graph(&mut self) -> &mut FrameGraph<'a> {
-        &mut self.graph
+        &mut self.parts.graph
     }
 
     pub fn index(&self) -> u64 {
-        self.start.frame
+        self.parts.start.frame
     }
 
     pub fn ctx(&self) -> &Arc<Context> {
@@ -162,7 +137,7 @@ impl<'a> Frame<'_, 'a> {
     /// for the TLAS and the scene buffers.
     pub fn scene_set(&mut self, layout: &PipelineLayout) -> GpuResult<StaticSet> {
         Ok(StaticSet {
-            bound: self.runtime.scene_set(layout, self.start.frame)?,
+            bound: self.runtime.scene_set(layout, self.parts.start.frame)?,
             accel: Some(self.scene.tlas),
             buffers: Some(self.scene.buffers),
         })
@@ -215,7 +190,7 @@ impl<'a> Frame<'_, 'a> {
             );
         }
         let p = &rt.persistent[key];
-        let id = self.graph.graph().import_image(
+        let id = self.parts.graph.graph().import_image(
             key,
             ImportedImage {
                 desc,
@@ -223,8 +198,8 @@ impl<'a> Frame<'_, 'a> {
                 final_state: None,
             },
         );
-        self.imports.image(id, &p.image);
-        self.persistent.push((key.into(), id));
+        self.parts.imports.image(id, &p.image);
+        self.parts.persistent.push((key.into(), id));
         Ok(id)
     }
 
@@ -268,7 +243,7 @@ impl<'a> Frame<'_, 'a> {
         }
         let h = &rt.histories[key];
         let (cur, prev) = (h.current, 1 - h.current);
-        let pair = self.graph.graph().history(
+        let pair = self.parts.graph.graph().history(
             key,
             desc,
             &HistoryState {
@@ -276,9 +251,9 @@ impl<'a> Frame<'_, 'a> {
                 current: h.states[cur].clone(),
             },
         );
-        self.imports.image(pair.previous, &h.images[prev]);
-        self.imports.image(pair.current, &h.images[cur]);
-        self.histories.push((key.into(), pair));
+        self.parts.imports.image(pair.previous, &h.images[prev]);
+        self.parts.imports.image(pair.current, &h.images[cur]);
+        self.parts.histories.push((key.into(), pair));
         Ok(pair)
     }
 
@@ -321,7 +296,7 @@ impl<'a> Frame<'_, 'a> {
             );
         }
         // Idle when the frame begins: its slot's last frame was waited for (and read).
-        let id = self.graph.graph().import_buffer(
+        let id = self.parts.graph.graph().import_buffer(
             key,
             ImportedBuffer {
                 size,
@@ -332,9 +307,10 @@ impl<'a> Frame<'_, 'a> {
                 }),
             },
         );
-        self.imports
-            .buffer(id, &rt.host[key].per_slot[self.start.slot]);
-        self.host.push(key.into());
+        self.parts
+            .imports
+            .buffer(id, &rt.host[key].per_slot[self.parts.start.slot]);
+        self.parts.host.push(key.into());
         Ok(id)
     }
 
@@ -343,6 +319,7 @@ impl<'a> Frame<'_, 'a> {
         let mut copies = Vec::with_capacity(images.len());
         for &(key, image) in images {
             let desc = self
+                .parts
                 .graph
                 .declared()
                 .resource(image.0)
@@ -352,7 +329,7 @@ impl<'a> Frame<'_, 'a> {
             let buffer = self.host_buffer(key, size, vk::BufferUsageFlags::empty())?;
             copies.push((image, buffer));
         }
-        Ok(self.graph.copy_images_to_buffers(name, &copies))
+        Ok(self.parts.graph.copy_images_to_buffers(name, &copies))
     }
 }
 

@@ -219,20 +219,24 @@ impl FrameRuntime {
             .logical(buffers.0)
             .buffer(vertices, &self.scene.vertices)
             .buffer(indices, &self.scene.indices);
+        let scene = SceneIds {
+            tlas,
+            buffers,
+            vertices,
+            indices,
+        };
         Ok(Frame {
             runtime: self,
-            graph,
-            start,
-            imports,
-            scene: SceneIds {
-                tlas,
-                buffers,
-                vertices,
-                indices,
+            parts: FrameParts {
+                graph,
+                start,
+                imports,
+                scene,
+                persistent: Vec::new(),
+                histories: Vec::new(),
+                host: Vec::new(),
             },
-            persistent: Vec::new(),
-            histories: Vec::new(),
-            host: Vec::new(),
+            scene,
         })
     }
 
