@@ -670,14 +670,7 @@ fn ao_display_encoding_on_the_gpu_matches_the_cpu_srgb() {
     let gpu_bytes = ao.read_display().expect("display");
     let cpu_bytes = vkrt::output::srgb_rgba8(&rgba);
     assert_eq!(gpu_bytes.len(), cpu_bytes.len());
-    let worst = |reference: &[u8]| {
-        gpu_bytes
-            .iter()
-            .zip(reference)
-            .map(|(a, b)| a.abs_diff(*b))
-            .max()
-            .unwrap()
-    };
+    let worst = |reference: &[u8]| common::worst_byte_difference(&gpu_bytes, reference);
     let real = worst(&cpu_bytes);
     let linear: Vec<u8> = rgba
         .chunks_exact(4)

@@ -169,14 +169,7 @@ fn gpu_tonemap_matches_the_cpu_one_within_one_step() {
     let gpu_bytes = tracer.read_tonemapped().unwrap();
     let cpu_bytes = vkrt::output::tonemap_to_rgba8(&rgba);
     assert_eq!(gpu_bytes.len(), cpu_bytes.len());
-    let worst = |reference: &[u8]| {
-        gpu_bytes
-            .iter()
-            .zip(reference)
-            .map(|(a, b)| a.abs_diff(*b))
-            .max()
-            .unwrap()
-    };
+    let worst = |reference: &[u8]| common::worst_byte_difference(&gpu_bytes, reference);
     // Both round to the nearest of 255 steps from pow() results a few ulps apart.
     let real = worst(&cpu_bytes);
     assert!(real <= 1, "GPU and CPU tonemaps differ by {real}/255");

@@ -207,3 +207,14 @@ pub fn assert_converges_to(rgba: &[f32], expected: [f64; 3], z: f64, what: &str)
         }
     }
 }
+
+/// The largest per-byte difference between two 8-bit images of the same size (GPU encodings
+/// against their CPU references).
+pub fn worst_byte_difference(a: &[u8], b: &[u8]) -> u8 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| x.abs_diff(*y))
+        .max()
+        .unwrap_or(0)
+}

@@ -39,8 +39,8 @@ impl Ao {
         let sampler = this.sampler.raw;
         let camera = frame.uniform(&this.camera)?;
         let view = frame.uniform(&this.view)?;
+        // One scene set for the trace and the G-buffer: both have the scene's set-0 layout.
         let scene = frame.scene_set(&p.trace.layout)?;
-        let gbuffer_scene = frame.scene_set(&p.gbuffer.layout)?;
         let storage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED;
         let ao_desc = |format| ImageDesc::new_2d(aw, ah, format);
         let full_desc = |format| ImageDesc::new_2d(w, h, format);
@@ -88,7 +88,7 @@ impl Ao {
 
         let draws = &this.scene.draws;
         g.raster("gbuffer", &p.gbuffer)
-            .static_set(gbuffer_scene)
+            .static_set(scene)
             .uniform("camera", camera)
             .uniform("ao_view", view)
             .vertex_input(scene_ids.vertices, scene_ids.indices)
