@@ -77,6 +77,19 @@ fn a_persistent_image_keeps_its_contents_and_is_remade_when_its_description_chan
         let p = frame.persistent_image("p", desc(4), USAGE).unwrap();
         frame.read_back("read", &[("p", p)]).unwrap();
         frame.submit().unwrap();
+        // Imported in the state the last frame left it in: no barrier treats it as UNDEFINED
+        // (which would let the driver discard the contents; lavapipe happens to keep them).
+        let plan = rt.last_plan().expect("a plan");
+        let from_undefined = plan
+            .batches
+            .iter()
+            .flat_map(|b| &b.images)
+            .filter(|b| plan.resources[b.resource.0 as usize].name == "p")
+            .any(|b| b.old_layout == vk::ImageLayout::UNDEFINED);
+        assert!(
+            !from_undefined,
+            "the persistent image lost its state between frames"
+        );
     }
     let texels: Vec<f32> = rt.read_latest("p", 64).unwrap();
     assert!(
