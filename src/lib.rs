@@ -6,6 +6,7 @@
 
 pub mod gpu;
 pub mod graph;
+pub mod image_error;
 pub mod output;
 pub mod render;
 pub mod scene;

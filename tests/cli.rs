@@ -143,6 +143,87 @@ fn bench_reports_per_frame_graph_counts() {
     );
 }
 
+/// A Markdown table's rows whose first cell is `first`, as cells.
+fn table_rows<'t>(text: &'t str, first: &str) -> Vec<Vec<&'t str>> {
+    text.lines()
+        .filter(|l| l.starts_with(&format!("| {first} |")))
+        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+        .collect()
+}
+
+/// `--raw-rays` adds the traversal ceiling per backend: every logged ray replayed, and the path
+/// tracer slower than the bare rays. `--samplers` gives relMSE at 16, 64 and 256 spp per
+/// sampler, falling as samples grow, and the efficiency ratio.
+#[test]
+fn bench_measures_the_traversal_ceiling_and_the_samplers() {
+    let Some(_gpu) = common::gpu("bench_measures_the_traversal_ceiling_and_the_samplers") else {
+        return;
+    };
+    let out = vkrt(&[
+        "bench",
+        "--width",
+        "12",
+        "--height",
+        "12",
+        "--spp",
+        "2",
+        "--raw-rays",
+    ]);
+    assert!(
+        out.status.success(),
+        "vkrt bench --raw-rays failed: {}",
+        stderr(&out)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // | scene | backend | size | path Mrays/s | bare Mrays/s | path / bare | replayed | hits |
+    let ceiling = text.split("traversal ceiling").nth(1).unwrap_or_default();
+    let rows = table_rows(ceiling, "cornell");
+    assert_eq!(rows.len(), 2, "one ceiling row per backend: {text}");
+    for r in &rows {
+        let ratio: f64 = r[5].parse().expect("path / bare");
+        assert!(ratio > 0.0 && ratio < 1.5, "{r:?}");
+        assert_eq!(r[6], "1.0000", "every ray replayed: {r:?}");
+    }
+
+    let out = vkrt(&[
+        "bench",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "--samplers",
+        "--reference-spp",
+        "512",
+    ]);
+    assert!(
+        out.status.success(),
+        "vkrt bench --samplers failed: {}",
+        stderr(&out)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // | scene | size | sampler | spp | time | relMSE | efficiency |
+    let rows = table_rows(&text, "cornell");
+    assert_eq!(rows.len(), 6, "{text}");
+    for (sampler, rows) in [("independent", &rows[..3]), ("sobol", &rows[3..])] {
+        let spp: Vec<&str> = rows.iter().map(|r| r[3]).collect();
+        assert_eq!(spp, ["16", "64", "256"], "{text}");
+        assert!(rows.iter().all(|r| r[2] == sampler), "{text}");
+        let relmse: Vec<f64> = rows.iter().map(|r| r[5].parse().expect("relMSE")).collect();
+        assert!(
+            relmse[0] > relmse[2] && relmse[2] > 0.0,
+            "{sampler}: {relmse:?}"
+        );
+    }
+    assert!(rows[..3].iter().all(|r| r[6] == "1.000"), "{text}");
+    let out = vkrt(&["bench", "--samplers", "--reference-spp", "1"]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("--reference-spp must be at least 2"),
+        "{}",
+        stderr(&out)
+    );
+}
+
 /// `--mode ao` writes AO in [0, 1] with R = G = B, partly occluded on average in the Cornell box.
 #[test]
 fn render_mode_ao_writes_grey_ao() {

@@ -13,6 +13,7 @@
 #include "lights.glsl"
 #include "material.glsl"
 #include "pathtrace_params.glsl"
+#include "ray_log.glsl"
 #include "ray_offset.glsl"
 #include "sampler.glsl"
 #include "sampling.glsl"
@@ -45,6 +46,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
     float cone_spread = camera.pixel_spread;
 
     for (uint depth = 0u;; ++depth) {
+        log_ray(origin, direction, T_MAX, RAY_CLOSEST);
         Hit hit = trace_closest(origin, direction, T_MAX);
         result.rays += 1u;
         if (!hit.valid) {
@@ -109,6 +111,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
                     // Stop just short of an area light so the light itself does not occlude.
                     float t_max = ls.distance >= DISTANT ? T_MAX : ls.distance * (1.0 - 1.0e-4);
                     result.rays += 1u;
+                    log_ray(p, ls.direction, t_max, RAY_SHADOW);
                     if (trace_visible(p, ls.direction, t_max)) {
                         float weight = ls.delta ? 1.0 : power_heuristic(ls.pdf, bsdf_pdf(sp.bsdf, wo, wi));
                         result.radiance += throughput * f * ls.radiance * (weight / ls.pdf);

@@ -37,47 +37,10 @@ bool trace_visible(vec3 origin, vec3 direction, float t_max) {
     return shadow_payload != 0u;
 }
 
-#include "pathtrace.glsl"
+#include "pathtrace_pixel.glsl"
 
 void main() {
-    uvec2 pixel = gl_LaunchIDEXT.xy;
-    if (pixel.x >= camera.width || pixel.y >= camera.height) {
-        return;
-    }
-    uint pixel_index = pixel.y * camera.width + pixel.x;
-    vec3 sum = vec3(0.0);
-    uint accepted = 0u;
-    uint invalid = 0u;
-    uint rays = 0u;
-    for (uint i = 0u; i < params.samples_per_dispatch; ++i) {
-        Sampler smp = sampler_init(pixel_index, params.sample_index + i, params.seed, params.sampler_kind);
-        vec3 origin, direction;
-        camera_ray(vec2(pixel), sampler_camera(smp), origin, direction);
-        PathResult path = trace_path(origin, direction, smp);
-        rays += path.rays;
-        vec3 c = path.radiance;
-        if (any(isnan(c)) || any(isinf(c))) {
-            invalid += 1u;
-            continue;
-        }
-        if (params.clamp_radiance > 0.0) {
-            float m = max_component(c);
-            if (m > params.clamp_radiance) {
-                c *= params.clamp_radiance / m;
-            }
-        }
-        sum += c;
-        accepted += 1u;
-    }
-    uint before = atomicAdd(stats.rays_lo, rays);
-    if (before + rays < before) {
-        atomicAdd(stats.rays_hi, 1u);
-    }
-    if (invalid > 0u) {
-        atomicAdd(stats.invalid_samples, invalid);
-    }
-    // The render graph's accumulate pass folds this dispatch into the running mean.
-    imageStore(samples, ivec2(pixel), vec4(sum, float(accepted)));
+    trace_pixel(gl_LaunchIDEXT.xy);
 }
 
 #endif

@@ -4,7 +4,7 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use vkrt::render::ao::AoFilter;
-use vkrt::render::{Backend, SamplerKind, Vndf};
+use vkrt::render::{Backend, InstanceOrder, SamplerKind, Vndf};
 
 #[derive(Parser)]
 #[command(
@@ -72,8 +72,8 @@ pub struct DeviceArgs {
 
 #[derive(Args)]
 pub struct SceneArgs {
-    /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name (cornell, furnace, lit_plane);
-    /// the Cornell box when omitted.
+    /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name (cornell, furnace, lit_plane,
+    /// instances); the Cornell box when omitted.
     pub scene: Option<String>,
     /// The glTF camera to render through, by name or index; the file's first camera by default
     /// (with none, the scene is framed automatically).
@@ -199,6 +199,22 @@ pub struct BenchArgs {
     /// The AO filter to time with `--mode ao`.
     #[arg(long, value_enum, default_value = "full")]
     pub ao_filter: AoFilter,
+    /// Also trace the path tracer's own rays again with a bare shader (no hit fetch, shading
+    /// or sampling), one sample per frame, and give the path tracer's ray rate as a share of
+    /// that traversal ceiling.
+    #[arg(long)]
+    pub raw_rays: bool,
+    /// Compare the samplers instead: relMSE at 16, 64 and 256 spp of each against a reference
+    /// of `--reference-spp` samples (two independent halves, whose own noise is taken away),
+    /// and the efficiency ratio sobol / independent.
+    #[arg(long)]
+    pub samplers: bool,
+    #[arg(long, default_value_t = 4096)]
+    pub reference_spp: u32,
+    /// The order of the TLAS build's instances: along a Morton curve (what every front end
+    /// builds), or as the scene lists them (to measure what the sort gains).
+    #[arg(long, value_enum, default_value = "morton")]
+    pub instance_order: InstanceOrder,
     #[command(flatten)]
     pub device: DeviceArgs,
 }

@@ -3,11 +3,14 @@
 
 use super::args::{BenchArgs, ModeArg};
 use super::report::{frame_summary, mega_rate};
-use super::{check_image, check_validation, context, load_scene, resolve_backend, upload};
+use super::{
+    check_image, check_validation, context, load_scene, resolve_backend, upload, upload_with,
+};
 use std::sync::Arc;
 use std::time::Instant;
 use vkrt::gpu::Context;
 use vkrt::render::ao::{AoRenderer, AoSettings};
+use vkrt::render::raw_rays::RawRayBench;
 use vkrt::render::{Backend, PathTracer, PathTracerSettings};
 use vkrt::scene::Scene;
 
@@ -29,7 +32,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             .filter(|b| b.resolve(&ctx).is_ok())
             .collect(),
     };
-    let scene_gpu = upload(&ctx, &scene)?;
+    let scene_gpu = upload_with(&ctx, &scene, args.instance_order)?;
+    if args.samplers {
+        super::bench_samplers::run(&args, &ctx, &scene, &scene_gpu)?;
+        return check_validation(&ctx);
+    }
     let pixels = args.width as f64 * args.height as f64;
     println!("device: {} ({})", ctx.report.name, ctx.report.driver);
     println!("| scene | backend | size | spp | time (s) | Msamples/s | Mrays/s | rays/sample |");
@@ -81,7 +88,48 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             frame_summary(&report)
         );
     }
+    if args.raw_rays {
+        bench_raw_rays(&args, &ctx, &scene, &scene_gpu, &times)?;
+    }
     check_validation(&ctx)
+}
+
+/// `--raw-rays`: per backend, the path tracer's trace pass against the bare replay of its own
+/// rays, both timed on the device in the same frames (render/raw_rays.rs).
+fn bench_raw_rays(
+    args: &BenchArgs,
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    scene_gpu: &Arc<vkrt::render::SceneGpu>,
+    backends: &[(Backend, f64)],
+) -> anyhow::Result<()> {
+    println!();
+    println!("traversal ceiling: the path tracer's rays traced again bare, {} frames of 1 spp (device time per pass)", args.spp);
+    println!("| scene | backend | size | path tracer Mrays/s | bare Mrays/s | path / bare | rays replayed | bare hits |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for &(backend, _) in backends {
+        let settings = PathTracerSettings {
+            backend,
+            width: args.width,
+            height: args.height,
+            ..Default::default()
+        };
+        let mut bench = RawRayBench::new(ctx, scene_gpu.clone(), &scene.camera, settings)?;
+        let r = bench.measure(args.spp)?;
+        println!(
+            "| {} | {} | {}x{} | {:.3} | {:.3} | {:.3} | {:.4} | {:.3} |",
+            scene.name,
+            backend.name(),
+            args.width,
+            args.height,
+            r.path_rate() * 1e-6,
+            r.raw_rate() * 1e-6,
+            r.ratio(),
+            r.kept(),
+            r.raw_hits as f64 / r.raw_rays.max(1) as f64
+        );
+    }
+    Ok(())
 }
 
 /// `vkrt bench --mode ao`: the real-time AO frame (G-buffer, rays, filters, resolve; no

@@ -6,6 +6,7 @@
 
 pub mod args;
 pub mod bench;
+mod bench_samplers;
 pub mod info;
 pub mod render;
 mod report;
@@ -15,7 +16,7 @@ use anyhow::Context as _;
 use args::{DeviceArgs, SceneArgs};
 use std::sync::Arc;
 use vkrt::gpu::{Context, ContextOptions};
-use vkrt::render::{Backend, SceneGpu};
+use vkrt::render::{Backend, InstanceOrder, SceneGpu};
 use vkrt::scene::load::{self, SceneOptions};
 use vkrt::scene::Scene;
 
@@ -88,7 +89,15 @@ fn check_image(width: u32, height: u32, spp: u32) -> anyhow::Result<()> {
 }
 
 fn upload(ctx: &Arc<Context>, scene: &Scene) -> anyhow::Result<Arc<SceneGpu>> {
-    let scene_gpu = SceneGpu::upload(ctx, scene)
+    upload_with(ctx, scene, InstanceOrder::Morton)
+}
+
+fn upload_with(
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    order: InstanceOrder,
+) -> anyhow::Result<Arc<SceneGpu>> {
+    let scene_gpu = SceneGpu::upload_with(ctx, scene, order)
         .with_context(|| format!("uploading scene '{}'", scene.name))?;
     Ok(Arc::new(scene_gpu))
 }

@@ -108,6 +108,24 @@ impl PathTraceStats {
     }
 }
 
+/// `RawRayStats` (set 2, binding 0 of pathtrace/raw_rays.*): the bare replay's counters.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct RawRayStats {
+    pub rays_lo: u32,
+    pub rays_hi: u32,
+    pub hits: u32,
+}
+
+impl RawRayStats {
+    pub fn rays(&self) -> u64 {
+        ((self.rays_hi as u64) << 32) | self.rays_lo as u64
+    }
+}
+
+/// One logged ray (lib/ray_log.glsl's `LoggedRay`): origin and t_max, direction and kind.
+pub const LOGGED_RAY_SIZE: u64 = 32;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -288,6 +306,27 @@ mod tests {
             ]
         );
         assert_eq!(b.size as usize, size_of::<PathTraceStats>());
+    }
+
+    #[test]
+    fn raw_ray_stats_and_the_ray_log_match_the_shader() {
+        let layout = &crate::shaders::PATHTRACE_RAW_RAYS_COMP.layout;
+        let b = layout.block(2, 0).expect("set 2 binding 0");
+        let reflected: Vec<_> = b
+            .members
+            .iter()
+            .map(|m| (&*m.name, m.offset as usize))
+            .collect();
+        assert_eq!(
+            reflected,
+            [
+                ("rays_lo", offset_of!(RawRayStats, rays_lo)),
+                ("rays_hi", offset_of!(RawRayStats, rays_hi)),
+                ("hits", offset_of!(RawRayStats, hits)),
+            ]
+        );
+        let rays = &layout.block(2, 1).expect("set 2 binding 1").members[0];
+        assert_eq!(rays.array_stride as u64, LOGGED_RAY_SIZE, "{rays:?}");
     }
 
     #[test]

@@ -1,17 +1,20 @@
 //! Techniques on gpu/ and graph/: the scene's upload (scene_gpu.rs, textures.rs), the frame
 //! runtime every front end owns one of (runtime/), and the techniques that add their passes
-//! to its frames: the progressive path tracer (pathtrace.rs; its settings and headless front end
-//! in pathtracer.rs) and ray-traced ambient occlusion (ao/).
+//! to its frames: the progressive path tracer (pathtrace.rs, tracing with tracer.rs; its settings
+//! and headless front end in pathtracer.rs; its traversal ceiling in raw_rays.rs) and ray-traced
+//! ambient occlusion (ao/).
 
 pub mod ao;
 pub mod blue_noise;
 pub mod gpu_types;
 pub mod pathtrace;
 pub mod pathtracer;
+pub mod raw_rays;
 pub mod runtime;
 pub mod scene_gpu;
 pub mod scene_layout;
 pub mod textures;
+pub mod tracer;
 
 pub use pathtracer::{Backend, PathTracer, PathTracerSettings, RenderStats, SamplerKind, Vndf};
-pub use scene_gpu::SceneGpu;
+pub use scene_gpu::{InstanceOrder, SceneGpu};

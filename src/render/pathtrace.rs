@@ -16,12 +16,11 @@
 use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
 use super::pathtracer::{camera_constants, Backend};
 use super::runtime::Frame;
-use super::scene_layout::impose;
+use super::tracer::Tracer;
 use crate::gpu::alloc::Versioned;
-use crate::gpu::pipeline::{ComputePipeline, PipelineLayout};
-use crate::gpu::rt_pipeline::{RayTracingPipeline, RtGroup, RtStage};
+use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::{Context, GpuResult};
-use crate::graph::{BufferId, ImageDesc, ImageId, PassPipeline};
+use crate::graph::{BufferId, ImageDesc, ImageId};
 use crate::scene::Camera;
 use crate::shaders;
 use ash::vk;
@@ -33,89 +32,6 @@ pub const ACCUMULATION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const TONEMAPPED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 /// The runtime's name for the per-slot counters buffer.
 pub const COUNTERS: &str = "counters";
-
-/// The trace pass's pipeline, of either kind.
-enum Tracer {
-    Query(ComputePipeline),
-    Pipeline(RayTracingPipeline),
-}
-
-impl Tracer {
-    fn layout(&self) -> &PipelineLayout {
-        match self {
-            Tracer::Query(p) => &p.layout,
-            Tracer::Pipeline(p) => &p.layout,
-        }
-    }
-
-    fn new(
-        ctx: &Arc<Context>,
-        backend: Backend,
-        raygen: Option<&shaders::Shader>,
-    ) -> GpuResult<Tracer> {
-        match backend {
-            Backend::Pipeline => {
-                let stage = |s: &shaders::Shader, stage| RtStage {
-                    stage,
-                    spirv: s.spirv,
-                    name: s.path,
-                };
-                let rgen = raygen.unwrap_or(&shaders::PATHTRACE_TRACE_RGEN);
-                let stages = [
-                    stage(rgen, vk::ShaderStageFlags::RAYGEN_KHR),
-                    stage(
-                        &shaders::PATHTRACE_TRACE_RMISS,
-                        vk::ShaderStageFlags::MISS_KHR,
-                    ),
-                    stage(
-                        &shaders::PATHTRACE_SHADOW_RMISS,
-                        vk::ShaderStageFlags::MISS_KHR,
-                    ),
-                    stage(
-                        &shaders::PATHTRACE_TRACE_RCHIT,
-                        vk::ShaderStageFlags::CLOSEST_HIT_KHR,
-                    ),
-                    stage(
-                        &shaders::PATHTRACE_TRACE_RAHIT,
-                        vk::ShaderStageFlags::ANY_HIT_KHR,
-                    ),
-                ];
-                // SBT order: raygen, miss (camera/bounce), miss (shadow), one triangle hit group.
-                let groups = [
-                    RtGroup::Raygen(0),
-                    RtGroup::Miss(1),
-                    RtGroup::Miss(2),
-                    RtGroup::TrianglesHit {
-                        closest: Some(3),
-                        any: Some(4),
-                    },
-                ];
-                let layout = impose(&shaders::PATHTRACE_TRACE_PIPELINE, "pathtrace/trace")?;
-                Ok(Tracer::Pipeline(RayTracingPipeline::new(
-                    ctx,
-                    &stages,
-                    &groups,
-                    &layout,
-                    "pathtrace/trace.rgen",
-                )?))
-            }
-            _ => {
-                let s = &shaders::PATHTRACE_TRACE_COMP;
-                let layout = impose(&s.layout, s.path)?;
-                Ok(Tracer::Query(ComputePipeline::new(
-                    ctx, s.spirv, &layout, s.path,
-                )?))
-            }
-        }
-    }
-
-    fn pass(&self) -> PassPipeline<'_> {
-        match self {
-            Tracer::Query(p) => PassPipeline::Compute(p),
-            Tracer::Pipeline(p) => PassPipeline::RayTracing(p),
-        }
-    }
-}
 
 /// The ids of what one frame's passes made.
 #[derive(Clone, Copy, Debug)]
@@ -161,7 +77,7 @@ impl PathTrace {
             ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path)
         };
         Ok(PathTrace {
-            trace: Tracer::new(ctx, backend, raygen)?,
+            trace: Tracer::path_trace(ctx, backend, raygen)?,
             accumulate: pipeline(&shaders::POST_ACCUMULATE_COMP)?,
             tonemap: pipeline(&shaders::POST_TONEMAP_COMP)?,
             camera: Versioned::unique(camera_constants(camera, width, height)),
@@ -250,10 +166,7 @@ impl PathTrace {
                 .image("samples", samples)
                 .buffer("stats", counters)
                 .push(params);
-            match this.trace {
-                Tracer::Query(_) => trace.dispatch_2d(w, h)?,
-                Tracer::Pipeline(_) => trace.trace_rays(w, h)?,
-            };
+            this.trace.launch(trace, w, h)?;
             g.compute(&format!("accumulate {k}"), &this.accumulate)
                 .uniform("post", post)
                 .image("samples", samples)

@@ -14,9 +14,31 @@ use crate::gpu::sampler::{Sampler, SamplerDesc};
 use crate::gpu::uniforms::UniformBinding;
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::scene::lights::{LightKind, LightSet};
+use crate::scene::morton;
 use crate::scene::{AlphaMode, Environment, Material, PunctualKind, Scene, TextureRef};
 use ash::vk;
 use std::sync::Arc;
+
+/// The scene's instances in the order the TLAS build takes them: element k is the index in
+/// `scene.instances` of the k-th instance built.
+pub fn tlas_order(scene: &Scene, order: InstanceOrder) -> Vec<usize> {
+    match order {
+        InstanceOrder::Morton => morton::morton_order(&scene.instance_centres()),
+        InstanceOrder::Input => (0..scene.instances.len()).collect(),
+    }
+}
+
+/// The order of the TLAS build's instances. Lavapipe builds a TLAS in input order, as it does a
+/// BLAS (scene/morton.rs): 10^5 scattered instances in scene order traced about 20 times slower
+/// than the same instances along a Morton curve.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum InstanceOrder {
+    /// Along a Morton curve of each instance's world-bounds centre.
+    #[default]
+    Morton,
+    /// As the scene lists them.
+    Input,
+}
 
 pub struct SceneGpu {
     pub vertices: Buffer,
@@ -237,6 +259,15 @@ impl SceneGpu {
     }
 
     pub fn upload(ctx: &Arc<Context>, scene: &Scene) -> GpuResult<SceneGpu> {
+        SceneGpu::upload_with(ctx, scene, InstanceOrder::Morton)
+    }
+
+    /// `upload` with the TLAS's instances in the order given (tests and benchmarks compare).
+    pub fn upload_with(
+        ctx: &Arc<Context>,
+        scene: &Scene,
+        order: InstanceOrder,
+    ) -> GpuResult<SceneGpu> {
         scene
             .validate()
             .map_err(|e| GpuError::Invalid(format!("scene '{}': {e}", scene.name)))?;
@@ -307,7 +338,7 @@ impl SceneGpu {
             .collect();
         let blases = accel::build_blases(ctx, &geometries, &names)?;
 
-        let mut tlas_instances = Vec::with_capacity(scene.instances.len());
+        let mut tlas_instances: Vec<accel::Instance> = Vec::with_capacity(scene.instances.len());
         let mut geometry_rows = Vec::new();
         let mut draws = Vec::new();
         for inst in &scene.instances {
@@ -344,6 +375,12 @@ impl SceneGpu {
                 blas_address: blases[inst.mesh as usize].address,
             });
         }
+        // Each instance keeps its custom index (its first geometry row): only the build's input
+        // order changes, never what the shaders look up.
+        let tlas_instances: Vec<accel::Instance> = tlas_order(&scene, order)
+            .into_iter()
+            .map(|i| tlas_instances[i])
+            .collect();
         let tlas = accel::build_tlas(ctx, &tlas_instances, "scene tlas")?;
 
         let textures = TextureSet::upload(ctx, &scene)?;

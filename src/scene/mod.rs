@@ -68,6 +68,15 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// Object-space bounds of every vertex, or None for a mesh without any.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let (lo, hi) = self.primitives.iter().flat_map(|p| &p.positions).fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        (lo.x <= hi.x).then_some((lo, hi))
+    }
+
     pub fn single(name: &str, primitive: Primitive) -> Mesh {
         Mesh {
             name: name.into(),
@@ -160,6 +169,33 @@ impl Scene {
             .iter()
             .map(|i| self.meshes[i.mesh as usize].triangle_count())
             .sum()
+    }
+
+    /// Per instance, the centre of its world-space bounds: the object-space box of its mesh
+    /// with the instance's transform applied to its corners (the origin for an empty mesh).
+    pub fn instance_centres(&self) -> Vec<Vec3> {
+        let boxes: Vec<Option<(Vec3, Vec3)>> = self.meshes.iter().map(Mesh::bounds).collect();
+        self.instances
+            .iter()
+            .map(|inst| {
+                let Some((lo, hi)) = boxes[inst.mesh as usize] else {
+                    return inst.transform.transform_point3(Vec3::ZERO);
+                };
+                let (mut wlo, mut whi) =
+                    (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+                for corner in 0..8 {
+                    let c = Vec3::select(
+                        glam::BVec3::new(corner & 1 != 0, corner & 2 != 0, corner & 4 != 0),
+                        hi,
+                        lo,
+                    );
+                    let w = inst.transform.transform_point3(c);
+                    wlo = wlo.min(w);
+                    whi = whi.max(w);
+                }
+                (wlo + whi) * 0.5
+            })
+            .collect()
     }
 
     /// World-space bounds of every placed triangle, or None for an empty scene.

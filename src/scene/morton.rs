@@ -1,8 +1,10 @@
-//! Morton (Z-order) sorting of a mesh's triangles by centroid.
+//! Morton (Z-order) sorting: a mesh's triangles by centroid, and a TLAS's instances by the
+//! centre of their world bounds.
 //!
-//! Lavapipe's BVH builder keeps the triangle order it is given, so a badly ordered mesh traces
-//! hundreds of times slower there. Sorting along a space-filling curve puts neighbours next to each
-//! other, which is all a build that splits the input in order needs.
+//! Lavapipe's BVH builder keeps the order it is given, for triangles in a BLAS and for
+//! instances in a TLAS, so a badly ordered input traces hundreds of times slower there. Sorting
+//! along a space-filling curve puts neighbours next to each other, which is all a build that
+//! splits the input in order needs.
 
 use glam::Vec3;
 
@@ -37,9 +39,29 @@ pub fn morton_code(p: Vec3) -> u64 {
     interleave(quantise(p.x), quantise(p.y), quantise(p.z))
 }
 
+/// The order that sorts `points` by Morton code, quantised to their bounding box: element k is
+/// the index of the k-th point along the curve. The sort is stable, so points in the same cell
+/// keep their relative order and the result is deterministic. Non-finite coordinates clamp to
+/// the ends of their axis.
+pub fn morton_order(points: &[Vec3]) -> Vec<usize> {
+    let (lo, hi) = points.iter().filter(|p| p.is_finite()).fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &c| (lo.min(c), hi.max(c)),
+    );
+    let extent = hi - lo;
+    // A flat axis (a planar mesh) has zero extent: map it to cell 0 instead of dividing by zero.
+    let inv = Vec3::select(extent.cmpgt(Vec3::ZERO), extent.recip(), Vec3::ZERO);
+    let mut order: Vec<(u64, usize)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| (morton_code((c - lo) * inv), i))
+        .collect();
+    order.sort_by_key(|&(code, _)| code);
+    order.into_iter().map(|(_, i)| i).collect()
+}
+
 /// Reorders the triangles (index triples, each kept intact so winding is preserved) by the Morton
-/// code of their centroids, quantised to the centroids' bounding box. The sort is stable, so
-/// triangles in the same cell keep their relative order and the result is deterministic.
+/// code of their centroids (`morton_order`).
 pub fn sort_triangles(positions: &[Vec3], indices: &mut [u32]) {
     let triangles = indices.len() / 3;
     if triangles < 2 {
@@ -51,24 +73,8 @@ pub fn sort_triangles(positions: &[Vec3], indices: &mut [u32]) {
             (positions[t[0] as usize] + positions[t[1] as usize] + positions[t[2] as usize]) / 3.0
         })
         .collect();
-    let (lo, hi) = centroids.iter().fold(
-        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-        |(lo, hi), &c| (lo.min(c), hi.max(c)),
-    );
-    let extent = hi - lo;
-    // A flat axis (a planar mesh) has zero extent: map it to cell 0 instead of dividing by zero.
-    let inv = Vec3::select(extent.cmpgt(Vec3::ZERO), extent.recip(), Vec3::ZERO);
-
-    let mut order: Vec<(u64, u32)> = centroids
-        .iter()
-        .enumerate()
-        .map(|(t, &c)| (morton_code((c - lo) * inv), t as u32))
-        .collect();
-    order.sort_by_key(|&(code, _)| code);
-
     let original = indices[..3 * triangles].to_vec();
-    for (dst, &(_, src)) in order.iter().enumerate() {
-        let src = src as usize;
+    for (dst, src) in morton_order(&centroids).into_iter().enumerate() {
         indices[3 * dst..3 * dst + 3].copy_from_slice(&original[3 * src..3 * src + 3]);
     }
 }
@@ -192,6 +198,42 @@ mod tests {
         let mut one = vec![2, 0, 1];
         sort_triangles(&positions, &mut one);
         assert_eq!(one, [2, 0, 1]);
+    }
+
+    #[test]
+    fn points_are_ordered_along_the_curve() {
+        let mut s = 0x9e37_79b9u64;
+        let points: Vec<Vec3> = (0..300)
+            .map(|_| Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * 50.0 - 7.0)
+            .collect();
+        let order = morton_order(&points);
+        let mut seen = order.clone();
+        seen.sort();
+        assert_eq!(seen, (0..300).collect::<Vec<_>>(), "a permutation");
+        let lo = points
+            .iter()
+            .fold(Vec3::splat(f32::INFINITY), |a, &b| a.min(b));
+        let hi = points
+            .iter()
+            .fold(Vec3::splat(-f32::INFINITY), |a, &b| a.max(b));
+        let codes: Vec<u64> = order
+            .iter()
+            .map(|&i| morton_code((points[i] - lo) / (hi - lo)))
+            .collect();
+        assert!(codes.windows(2).all(|w| w[0] <= w[1]));
+        // A non-finite point neither panics nor moves the others' box.
+        let mut with_nan = points.clone();
+        with_nan.push(Vec3::NAN);
+        let order_nan = morton_order(&with_nan);
+        assert_eq!(order_nan.len(), 301);
+        assert_eq!(
+            order_nan
+                .iter()
+                .filter(|&&i| i != 300)
+                .copied()
+                .collect::<Vec<_>>(),
+            order
+        );
     }
 
     #[test]

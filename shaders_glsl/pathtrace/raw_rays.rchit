@@ -1,0 +1,9 @@
+#version 460
+// Bare replay (raw_rays.rgen): the ray hit something.
+#extension GL_EXT_ray_tracing : require
+
+layout(location = 0) rayPayloadInEXT uint hit;
+
+void main() {
+    hit = 1u;
+}

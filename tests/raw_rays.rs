@@ -1,0 +1,45 @@
+//! `vkrt bench --raw-rays` (render/raw_rays.rs): the bare replay traces exactly the rays the
+//! path tracer traced. On each backend, over a few samples of the Cornell box: the replay's ray
+//! count equals the path tracer's (a log that missed the shadow rays, or a replay that stopped
+//! early, would not), some of them hit and some miss (the box is open towards the camera), and
+//! both passes were timed.
+
+mod common;
+
+use common::{gpu, settings};
+use std::sync::Arc;
+use vkrt::render::raw_rays::RawRayBench;
+use vkrt::render::{Backend, SceneGpu};
+use vkrt::scene::builtin::cornell_box;
+
+#[test]
+fn the_replay_traces_the_path_tracers_own_rays() {
+    let Some(t) = gpu("the_replay_traces_the_path_tracers_own_rays") else {
+        return;
+    };
+    let scene = cornell_box();
+    let scene_gpu = Arc::new(SceneGpu::upload(&t.ctx, &scene).expect("scene upload"));
+    for backend in [Backend::Query, Backend::Pipeline] {
+        if backend.resolve(&t.ctx).is_err() {
+            println!("{}: not on this device", backend.name());
+            continue;
+        }
+        let mut s = settings(24, 20, 32, 5);
+        s.backend = backend;
+        let mut bench =
+            RawRayBench::new(&t.ctx, scene_gpu.clone(), &scene.camera, s).expect("raw-ray bench");
+        let r = bench.measure(3).expect("measure");
+        println!("{}: {r:?}", backend.name());
+        assert_eq!(r.samples, 3);
+        // Camera rays alone are one per pixel and sample; NEE and bounces add more.
+        assert!(r.path_rays > 2 * 24 * 20 * 3, "{r:?}");
+        assert_eq!(
+            r.raw_rays,
+            r.path_rays,
+            "{}: the replay traced other rays",
+            backend.name()
+        );
+        assert!(r.raw_hits > 0 && r.raw_hits < r.raw_rays, "{r:?}");
+        assert!(r.path_seconds > 0.0 && r.raw_seconds > 0.0, "{r:?}");
+    }
+}
