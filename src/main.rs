@@ -20,6 +20,7 @@ fn main() -> ExitCode {
         Command::Info => cli::info::run(),
         Command::Bench(args) => cli::bench::run(args),
         Command::View(args) => cli::view::run(args),
+        Command::Export(args) => cli::export::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

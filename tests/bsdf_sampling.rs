@@ -247,6 +247,7 @@ impl Harness {
                 eval: [r[0][0], r[0][1], r[0][2]],
                 pdf: r[0][3],
                 p_spec: r[1][0],
+                fused: r[2],
             })
             .collect()
     }
@@ -1065,10 +1066,13 @@ impl EvalPoint {
     }
 }
 
+#[derive(Debug)]
 struct EvalResult {
     eval: [f32; 3],
     pdf: f32,
     p_spec: f32,
+    /// bsdf_eval_pdf_lobes's (eval, pdf): the integrator's one call for both.
+    fused: [f32; 4],
 }
 
 /// splitmix64: the points must not depend on the code under test's random numbers.
@@ -1270,6 +1274,36 @@ fn bsdf_eval_and_pdf_match_the_independent_model() {
         c.failures, 0,
         "bsdf_eval/bsdf_pdf differ from the f64 model at {} of {EVAL_POINTS} points; worst {}",
         c.failures, c.worst
+    );
+}
+
+/// The integrator evaluates a light sample's BSDF value and pdf in one call that shares the
+/// half vector and D(h): it must give what bsdf_eval and bsdf_pdf give (checked against the
+/// model above), bit for bit, at every point.
+#[test]
+fn the_fused_eval_and_pdf_equal_the_separate_ones() {
+    let Some(gpu) = common::gpu("the_fused_eval_and_pdf_equal_the_separate_ones") else {
+        return;
+    };
+    let points = eval_points(0x5eed_0013);
+    let mut h = Harness::with_points(&gpu.ctx, EVAL_POINTS as u32, EVAL_POINTS as u32);
+    let results = h.eval_points(&points);
+    let differ: Vec<_> = results
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| {
+            let separate = [r.eval[0], r.eval[1], r.eval[2], r.pdf];
+            separate
+                .iter()
+                .zip(&r.fused)
+                .any(|(a, b)| a.to_bits() != b.to_bits())
+        })
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "{} of {EVAL_POINTS} points differ; first: {:?}",
+        differ.len(),
+        differ.first()
     );
 }
 

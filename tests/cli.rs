@@ -224,6 +224,60 @@ fn bench_measures_the_traversal_ceiling_and_the_samplers() {
     );
 }
 
+/// `vkrt export` writes the Cornell box for another renderer (no device needed); a scene it
+/// cannot write exactly (the textured helmet) is exit 2 naming the material, with nothing
+/// written.
+#[test]
+fn export_writes_a_scene_for_another_renderer_or_says_why_not() {
+    let dir = temp_dir("export");
+    let out = dir.join("cornell");
+    let run = vkrt(&[
+        "export",
+        "cornell",
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let json = std::fs::read_to_string(out.join("scene.json")).expect("scene.json");
+    assert!(
+        json.contains("\"width\": 32") && json.contains("\"shapes\""),
+        "{json}"
+    );
+    let objs = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "obj")
+        })
+        .count();
+    assert_eq!(objs, 4, "one OBJ per placed primitive");
+
+    let helmet = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/assets/DamagedHelmet/DamagedHelmet.glb"
+    );
+    if std::path::Path::new(helmet).exists() {
+        let refused = dir.join("helmet");
+        let run = vkrt(&["export", helmet, "-o", refused.to_str().unwrap()]);
+        assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+        assert!(
+            stderr(&run)
+                .contains("material 0 ('Material_MR') cannot be exported exactly: it is textured"),
+            "{}",
+            stderr(&run)
+        );
+        assert!(!refused.exists(), "nothing written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `--mode ao` writes AO in [0, 1] with R = G = B, partly occluded on average in the Cornell box.
 #[test]
 fn render_mode_ao_writes_grey_ao() {

@@ -116,16 +116,32 @@ float bsdf_specular_probability(BsdfMaterial m, vec3 wo) {
     return bsdf_lobes(m, wo).p_spec;
 }
 
-bool bsdf_sample(BsdfMaterial m, vec3 wo, vec3 u, uint vndf_variant, out BsdfSample s) {
+// eval and pdf of one direction together, sharing the half vector and D(h): the same values as
+// bsdf_eval_lobes and bsdf_pdf_lobes, bit for bit.
+vec3 bsdf_eval_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
+    pdf = 0.0;
+    if (wo.z <= 0.0 || wi.z <= 0.0) {
+        return vec3(0.0);
+    }
+    vec3 f = l.diffuse * (INV_PI * wi.z);
+    vec3 h = normalize(wo + wi);
+    float d = ggx_d_vec(h, l.alpha);
+    vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
+    f += fresnel * (d * smith_g2(wo, wi, l.alpha) / (4.0 * wo.z));
+    float spec = smith_g1(wo, l.alpha) * d / (4.0 * wo.z);
+    pdf = l.p_spec * spec + (1.0 - l.p_spec) * (wi.z * INV_PI);
+    return f;
+}
+
+// Samples wi from the lobes seen from wo (bsdf_lobes(m, wo), computed once per bounce by the
+// integrator and shared with next-event estimation).
+bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out BsdfSample s) {
     s.wi = vec3(0.0, 0.0, 1.0);
     s.pdf = 0.0;
     s.weight = vec3(0.0);
     if (wo.z <= 0.0) {
         return false;
     }
-    BsdfLobes l = bsdf_lobes(m, wo);
-    vec3 wi;
-    float spec_pdf;
     if (u.x < l.p_spec) {
         vec3 mn = vndf_variant == VNDF_CAPS ? sample_vndf_caps(wo, l.alpha, u.yz)
                                             : sample_vndf_heitz(wo, l.alpha, u.yz);
@@ -133,23 +149,37 @@ bool bsdf_sample(BsdfMaterial m, vec3 wo, vec3 u, uint vndf_variant, out BsdfSam
         if (wo_m <= 0.0) {
             return false;
         }
-        wi = normalize(2.0 * wo_m * mn - wo);
+        vec3 wi = normalize(2.0 * wo_m * mn - wo);
+        if (wi.z <= 0.0) {
+            return false; // reflected below the surface: the single-scattering energy loss
+        }
         // From the sampled normal, not the recomputed half vector: the tests compare the two.
-        spec_pdf = vndf_pdf(wo, mn, l.alpha) / (4.0 * wo_m);
-    } else {
-        wi = sample_cosine_hemisphere(u.yz);
-        spec_pdf = wi.z > 0.0 ? bsdf_specular_pdf(wo, normalize(wo + wi), l.alpha) : 0.0;
+        float spec_pdf = vndf_pdf(wo, mn, l.alpha) / (4.0 * wo_m);
+        s.wi = wi;
+        s.pdf = l.p_spec * spec_pdf + (1.0 - l.p_spec) * (wi.z * INV_PI);
+        if (!(s.pdf > 0.0)) {
+            return false;
+        }
+        s.weight = bsdf_eval_lobes(l, wo, wi) / s.pdf;
+        return true;
     }
+    vec3 wi = sample_cosine_hemisphere(u.yz);
     if (wi.z <= 0.0) {
-        return false; // reflected below the surface: the single-scattering energy loss
+        return false;
     }
+    float pdf;
+    vec3 f = bsdf_eval_pdf_lobes(l, wo, wi, pdf);
     s.wi = wi;
-    s.pdf = l.p_spec * spec_pdf + (1.0 - l.p_spec) * (wi.z * INV_PI);
+    s.pdf = pdf;
     if (!(s.pdf > 0.0)) {
         return false;
     }
-    s.weight = bsdf_eval_lobes(l, wo, wi) / s.pdf;
+    s.weight = f / s.pdf;
     return true;
+}
+
+bool bsdf_sample(BsdfMaterial m, vec3 wo, vec3 u, uint vndf_variant, out BsdfSample s) {
+    return bsdf_sample_lobes(bsdf_lobes(m, wo), wo, u, vndf_variant, s);
 }
 
 #endif

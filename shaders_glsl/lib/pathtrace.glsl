@@ -28,11 +28,26 @@ struct PathResult {
     uint rays;
 };
 
-// Local shading frame around n.
-vec3 to_local(vec3 v, vec3 n) {
-    vec3 t, b;
-    onb(n, t, b);
-    return vec3(dot(v, t), dot(v, b), dot(v, n));
+// The shading frame at a vertex, built once and used for every direction there.
+struct ShadingFrame {
+    vec3 t;
+    vec3 b;
+    vec3 n;
+};
+
+ShadingFrame frame_around(vec3 n) {
+    ShadingFrame f;
+    onb(n, f.t, f.b);
+    f.n = n;
+    return f;
+}
+
+vec3 to_local(ShadingFrame f, vec3 v) {
+    return vec3(dot(v, f.t), dot(v, f.b), dot(v, f.n));
+}
+
+vec3 from_local(ShadingFrame f, vec3 v) {
+    return v.x * f.t + v.y * f.b + v.z * f.n;
 }
 
 PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
@@ -91,7 +106,10 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
         if (dot(-direction, n) <= 1e-6) {
             n = ng;
         }
-        vec3 wo = to_local(-direction, n);
+        ShadingFrame shading = frame_around(n);
+        vec3 wo = to_local(shading, -direction);
+        // What the lobes look like from wo: shared by next-event estimation and the bounce.
+        BsdfLobes lobes = bsdf_lobes(sp.bsdf, wo);
         vec3 p = offset_ray(s.position, ng);
         sampler_bounce(smp, depth);
 
@@ -105,15 +123,16 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
         if (frame.light_count > 0u) {
             LightSample ls = sample_light(s.position, smp);
             if (ls.pdf > 0.0 && dot(ls.direction, ng) > 0.0 && any(greaterThan(ls.radiance, vec3(0.0)))) {
-                vec3 wi = to_local(ls.direction, n);
-                vec3 f = bsdf_eval(sp.bsdf, wo, wi);
+                vec3 wi = to_local(shading, ls.direction);
+                float pdf_bsdf;
+                vec3 f = bsdf_eval_pdf_lobes(lobes, wo, wi, pdf_bsdf);
                 if (any(greaterThan(f, vec3(0.0)))) {
                     // Stop just short of an area light so the light itself does not occlude.
                     float t_max = ls.distance >= DISTANT ? T_MAX : ls.distance * (1.0 - 1.0e-4);
                     result.rays += 1u;
                     log_ray(p, ls.direction, t_max, RAY_SHADOW);
                     if (trace_visible(p, ls.direction, t_max)) {
-                        float weight = ls.delta ? 1.0 : power_heuristic(ls.pdf, bsdf_pdf(sp.bsdf, wo, wi));
+                        float weight = ls.delta ? 1.0 : power_heuristic(ls.pdf, pdf_bsdf);
                         result.radiance += throughput * f * ls.radiance * (weight / ls.pdf);
                     }
                 }
@@ -123,10 +142,10 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
 
         BsdfSample bs;
         vec3 u = sampler_bsdf(smp);
-        if (!bsdf_sample(sp.bsdf, wo, u, params.vndf_variant, bs)) {
+        if (!bsdf_sample_lobes(lobes, wo, u, params.vndf_variant, bs)) {
             break;
         }
-        direction = to_world(bs.wi, n);
+        direction = from_local(shading, bs.wi);
         if (dot(direction, ng) <= 0.0) {
             break; // below the geometric surface: a shading-normal artefact, not light transport
         }

@@ -16,7 +16,8 @@ const uint MODE_BSDF = 1u;    // r0 = (wi, ok), r1 = (weight, pdf), r2 = (eval, 
                               // r3 = (Lambert eval, p_spec)
 const uint MODE_FURNACE = 2u; // r0 = (mean weight over FURNACE_SAMPLES, fraction rejected)
 const uint MODE_EVAL = 3u;    // point i = points[4i .. 4i+3] (see Points): r0 = (bsdf_eval, bsdf_pdf),
-                              // r1.x = bsdf_specular_probability
+                              // r1.x = bsdf_specular_probability, r2 = both from
+                              // bsdf_eval_pdf_lobes (what the integrator calls)
 
 // The planted bug for the VNDF mode: samples D(m) cos(theta_m), forgetting G1 and wo.m.
 const uint VNDF_PLANTED_NO_G1 = 2u;
@@ -113,6 +114,9 @@ void main() {
         m.ior = p1.w;
         r0 = vec4(bsdf_eval(m, p0.xyz, p1.xyz), bsdf_pdf(m, p0.xyz, p1.xyz));
         r1.x = bsdf_specular_probability(m, p0.xyz);
+        float fused_pdf;
+        vec3 fused = bsdf_eval_pdf_lobes(bsdf_lobes(m, p0.xyz), p0.xyz, p1.xyz, fused_pdf);
+        r2 = vec4(fused, fused_pdf);
     } else {
         uint cell = i % (FURNACE_ROUGHNESS * FURNACE_ANGLES);
         BsdfMaterial m = material(furnace_roughness[cell % FURNACE_ROUGHNESS]);

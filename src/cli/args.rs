@@ -27,6 +27,23 @@ pub enum Command {
     Bench(BenchArgs),
     /// Open the desktop viewer (a window; headless with no display or with --headless).
     View(ViewArgs),
+    /// Write a scene for another renderer: world-space OBJ files and scene.json (camera,
+    /// environment, materials), for the Mitsuba 3 comparison (scripts/mitsuba/).
+    Export(ExportArgs),
+}
+
+#[derive(Args)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// The image size the camera is framed for (its aspect), recorded in scene.json.
+    #[arg(long, default_value_t = 256)]
+    pub width: u32,
+    #[arg(long, default_value_t = 256)]
+    pub height: u32,
+    /// The folder to write (made if missing).
+    #[arg(long, short = 'o', value_name = "DIR")]
+    pub out: PathBuf,
 }
 
 #[derive(Args)]

@@ -7,6 +7,7 @@
 pub mod args;
 pub mod bench;
 mod bench_samplers;
+pub mod export;
 pub mod info;
 pub mod render;
 mod report;

@@ -5,6 +5,7 @@
 pub mod builtin;
 pub mod camera;
 pub mod environment;
+pub mod export;
 pub mod gltf;
 pub mod lights;
 pub mod load;
