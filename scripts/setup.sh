@@ -39,6 +39,9 @@ fi
 pkgs="ca-certificates libvulkan-dev libshaderc-dev glslang-dev glslang-tools spirv-tools vulkan-validationlayers vulkan-tools pkg-config build-essential"
 pkgs="$pkgs libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0 xvfb xdotool x11-utils imagemagick"
 pkgs="$pkgs graphviz"
+# OpenImageIO's oiiotool: tests/aov_exr.rs reads the AOV layers back with it, an EXR reader
+# independent of the exr crate that writes them (and, like `dot`, required in CI).
+pkgs="$pkgs openimageio-tools"
 
 installed() {
   [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]

@@ -9,9 +9,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use exr::prelude::{
-    AttributeValue, Encoding, Image, Layer, LayerAttributes, SmallVec, SpecificChannels, Text,
-};
+use exr::prelude::{AttributeValue, Encoding, Image, Layer, LayerAttributes, SmallVec, Text};
 use exr::prelude::{ReadChannels, ReadLayers, WritableImage};
 
 /// The crate version, written into every EXR.
@@ -155,6 +153,41 @@ fn int_attribute(v: u32) -> AttributeValue {
     }
 }
 
+/// Channels written beside the beauty's RGBA in the same part: OpenEXR's layer convention, where
+/// `albedo.R` is channel R of layer albedo (what oiiotool, Nuke and Blender group as layers).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExrLayer {
+    /// The channels' prefix; empty for top-level channels, such as OpenEXR's standard depth `Z`.
+    pub name: String,
+    /// Channel names within the layer and their values, one per pixel, rows top to bottom.
+    pub channels: Vec<(String, Vec<f32>)>,
+    /// What the layer holds, as the text attribute `vkrt.layer.<name>` (`vkrt.layer.Z` for `Z`).
+    pub about: String,
+}
+
+impl ExrLayer {
+    /// The layer's full channel names (`albedo.R`, ..., or `Z`).
+    pub fn channel_names(&self) -> Vec<String> {
+        self.channels
+            .iter()
+            .map(|(c, _)| match self.name.is_empty() {
+                true => c.clone(),
+                false => format!("{}.{c}", self.name),
+            })
+            .collect()
+    }
+
+    fn key(&self) -> String {
+        match self.name.is_empty() {
+            true => self
+                .channels
+                .first()
+                .map_or(String::new(), |(c, _)| c.clone()),
+            false => self.name.clone(),
+        }
+    }
+}
+
 /// Writes linear float32 RGBA with vkrt.* header attributes (spp, seed and maxDepth as integers
 /// where they fit in an i32, scene and version as text). Rows are top to bottom.
 pub fn write_exr(
@@ -164,16 +197,59 @@ pub fn write_exr(
     rgba: &[f32],
     meta: &ImageMeta,
 ) -> Result<(), OutputError> {
+    write_exr_layers(path, width, height, rgba, &[], meta)
+}
+
+/// `write_exr` with `layers` beside the RGBA, in one part (single-part files open everywhere).
+pub fn write_exr_layers(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgba: &[f32],
+    layers: &[ExrLayer],
+    meta: &ImageMeta,
+) -> Result<(), OutputError> {
+    use exr::prelude::{AnyChannel, AnyChannels, FlatSamples};
     check_size(path, width, height, rgba)?;
-    let w = width as usize;
-    let pixels = SpecificChannels::rgba(|p: exr::math::Vec2<usize>| {
-        let i = 4 * (p.y() * w + p.x());
-        (rgba[i], rgba[i + 1], rgba[i + 2], rgba[i + 3])
-    });
+    let (w, area) = (width as usize, width as usize * height as usize);
+    let mut channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = ["R", "G", "B", "A"]
+        .iter()
+        .enumerate()
+        .map(|(c, name)| {
+            let values = rgba.iter().skip(c).step_by(4).copied().collect();
+            AnyChannel::new(*name, FlatSamples::F32(values))
+        })
+        .collect();
     let mut attributes = LayerAttributes {
         software_name: Some(text(&format!("vkrt {VERSION}"))),
         ..Default::default()
     };
+    for layer in layers {
+        for (name, (_, values)) in layer.channel_names().into_iter().zip(&layer.channels) {
+            if values.len() != area {
+                return Err(OutputError::BadSize {
+                    path: path.to_owned(),
+                    width,
+                    height,
+                    len: values.len(),
+                });
+            }
+            if channels.iter().any(|c| c.name.to_string() == name) {
+                return Err(OutputError::Encode {
+                    path: path.to_owned(),
+                    source: format!("channel {name} appears twice").into(),
+                });
+            }
+            channels.push(AnyChannel::new(
+                name.as_str(),
+                FlatSamples::F32(values.clone()),
+            ));
+        }
+        attributes.other.insert(
+            text(&format!("vkrt.layer.{}", layer.key())),
+            AttributeValue::Text(text(&layer.about)),
+        );
+    }
     for (key, value) in [
         ("vkrt.spp", int_attribute(meta.spp)),
         ("vkrt.seed", int_attribute(meta.seed)),
@@ -194,7 +270,7 @@ pub fn write_exr(
         (w, height as usize),
         attributes,
         Encoding::SMALL_LOSSLESS,
-        pixels,
+        AnyChannels::sort(channels),
     );
     let image = Image::from_layer(layer);
     write_atomically(path, |out| {
@@ -202,6 +278,44 @@ pub fn write_exr(
             .write()
             .to_buffered(out)
             .map_err(|e| exr_error(path, "writing", e))
+    })
+}
+
+/// Every channel of an EXR's first part by full name (values as f32, rows top to bottom), with
+/// its width, height and `vkrt.*` attributes.
+pub struct ExrChannels {
+    pub width: u32,
+    pub height: u32,
+    pub channels: std::collections::BTreeMap<String, Vec<f32>>,
+    pub attributes: HashMap<String, String>,
+}
+
+pub fn read_exr_channels(path: &Path) -> Result<ExrChannels, OutputError> {
+    let image = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| exr_error(path, "reading", e))?;
+    let layer = &image.layer_data;
+    let channels = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| {
+            (
+                String::from_utf8_lossy(c.name.bytes()).into_owned(),
+                c.sample_data.values_as_f32().collect(),
+            )
+        })
+        .collect();
+    Ok(ExrChannels {
+        width: layer.size.width() as u32,
+        height: layer.size.height() as u32,
+        channels,
+        attributes: vkrt_attributes(image.attributes.other.iter().chain(&layer.attributes.other)),
     })
 }
 
@@ -244,9 +358,18 @@ pub fn read_exr(path: &Path) -> Result<ExrImage, OutputError> {
         .from_file(path)
         .map_err(|e| exr_error(path, "reading", e))?;
     let layer = &image.layer_data;
+    let attributes = vkrt_attributes(image.attributes.other.iter().chain(&layer.attributes.other));
+    let (w, h) = (layer.size.width() as u32, layer.size.height() as u32);
+    Ok((w, h, layer.channel_data.pixels.1.clone(), attributes))
+}
+
+/// The `vkrt.*` attributes as strings. Custom attributes of a single-part file may be filed as
+/// image- or layer-level, so callers pass both.
+fn vkrt_attributes<'a>(
+    all: impl Iterator<Item = (&'a Text, &'a AttributeValue)>,
+) -> HashMap<String, String> {
     let mut attributes = HashMap::new();
-    // Custom attributes of a single-part file may be filed as image- or layer-level; take both.
-    for (key, value) in image.attributes.other.iter().chain(&layer.attributes.other) {
+    for (key, value) in all {
         let key = String::from_utf8_lossy(key.bytes()).into_owned();
         if !key.starts_with("vkrt.") {
             continue;
@@ -258,8 +381,7 @@ pub fn read_exr(path: &Path) -> Result<ExrImage, OutputError> {
         };
         attributes.insert(key, value);
     }
-    let (w, h) = (layer.size.width() as u32, layer.size.height() as u32);
-    Ok((w, h, layer.channel_data.pixels.1.clone(), attributes))
+    attributes
 }
 
 /// The Khronos PBR Neutral tone mapper (KhronosGroup/ToneMapping, PBR_Neutral): keeps base colours
@@ -634,5 +756,57 @@ mod tests {
             Err(OutputError::BadSize { .. })
         ));
         assert!(dir.entries().is_empty());
+    }
+
+    #[test]
+    fn layers_round_trip_by_channel_name_in_place() {
+        let dir = TempDir::new("layers");
+        let path = dir.0.join("layers.exr");
+        let (w, h) = (5u32, 3u32);
+        let n = (w * h) as usize;
+        // Every value says where it came from: channel c, pixel i.
+        let value = |c: usize, i: usize| (100 * c + i) as f32;
+        let rgba: Vec<f32> = (0..4 * n).map(|k| value(k % 4, k / 4)).collect();
+        let albedo = ExrLayer {
+            name: "albedo".into(),
+            channels: ["R", "G", "B"]
+                .iter()
+                .enumerate()
+                .map(|(c, name)| (name.to_string(), (0..n).map(|i| value(4 + c, i)).collect()))
+                .collect(),
+            about: "what albedo is".into(),
+        };
+        let depth = ExrLayer {
+            name: String::new(),
+            channels: vec![("Z".into(), (0..n).map(|i| value(7, i)).collect())],
+            about: "depth".into(),
+        };
+        write_exr_layers(&path, w, h, &rgba, &[albedo, depth.clone()], &meta()).unwrap();
+        let back = read_exr_channels(&path).unwrap();
+        assert_eq!((back.width, back.height), (w, h));
+        let names = ["R", "G", "B", "A", "albedo.R", "albedo.G", "albedo.B", "Z"];
+        assert_eq!(back.channels.len(), names.len());
+        for (c, name) in names.iter().enumerate() {
+            let want: Vec<f32> = (0..n).map(|i| value(c, i)).collect();
+            assert_eq!(back.channels[*name], want, "channel {name}");
+        }
+        assert_eq!(back.attributes["vkrt.layer.albedo"], "what albedo is");
+        assert_eq!(back.attributes["vkrt.layer.Z"], "depth");
+        // The RGBA reader still reads the beauty of a layered file.
+        let (_, _, beauty, _) = read_exr(&path).unwrap();
+        assert_eq!(beauty, rgba);
+
+        // A layer of the wrong size or a channel named twice is refused, and nothing is left.
+        let short = ExrLayer {
+            channels: vec![("Z".into(), vec![0.0; n - 1])],
+            ..depth.clone()
+        };
+        let other = dir.0.join("other.exr");
+        let e = write_exr_layers(&other, w, h, &rgba, &[short], &meta()).unwrap_err();
+        assert!(matches!(e, OutputError::BadSize { .. }), "{e}");
+        let e =
+            write_exr_layers(&other, w, h, &rgba, &[depth.clone(), depth], &meta()).unwrap_err();
+        assert!(e.to_string().contains("other.exr"), "{e}");
+        assert_eq!(dir.entries(), ["layers.exr"]);
     }
 }

@@ -12,6 +12,7 @@
 #include "environment.glsl"
 #include "lights.glsl"
 #include "material.glsl"
+#include "path_aov.glsl"
 #include "pathtrace_params.glsl"
 #include "ray_log.glsl"
 #include "ray_offset.glsl"
@@ -67,6 +68,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
         if (!hit.valid) {
             // Escaped: the environment, weighted against next-event estimation finding it.
             vec3 le = env_radiance(direction);
+            AOV_MISS(le);
             if (any(greaterThan(le, vec3(0.0)))) {
 #ifdef VKRT_TEST_NO_LIGHT_SAMPLING
                 float weight = 1.0; // BSDF sampling alone (tests/environment_sampling.rs)
@@ -95,9 +97,6 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
 #endif
             result.radiance += throughput * sp.emission * weight;
         }
-        if (depth >= params.max_depth) {
-            break;
-        }
 
         vec3 ng = s.geometric_normal;
         vec3 n = sp.normal;
@@ -110,6 +109,10 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
         vec3 wo = to_local(shading, -direction);
         // What the lobes look like from wo: shared by next-event estimation and the bounce.
         BsdfLobes lobes = bsdf_lobes(sp.bsdf, wo);
+        AOV_VERTEX(depth, hit.t, s.position, direction, n, sp.bsdf, lobes, wo);
+        if (depth >= params.max_depth) {
+            break;
+        }
         vec3 p = offset_ray(s.position, ng);
         sampler_bounce(smp, depth);
 

@@ -7,6 +7,15 @@
 
 #include "pathtrace.glsl"
 
+#ifdef VKRT_AOV
+// This dispatch's AOV sums over its accepted samples (lib/path_aov.glsl says what each holds);
+// post/accumulate_aov.comp folds them into the running means beside the beauty's.
+layout(set = SET_VIEW, binding = 2, rgba32f) uniform writeonly image2D aov_albedo_depth; // albedo sum, depth sum over hits
+layout(set = SET_VIEW, binding = 3, rgba32f) uniform writeonly image2D aov_normal_hits;  // normal sum, camera-ray hits
+layout(set = SET_VIEW, binding = 4, rgba32f) uniform writeonly image2D aov_position;     // position sum over hits
+layout(set = SET_VIEW, binding = 5, rgba32f) uniform writeonly image2D aov_moments;      // sum of squared deviations (Welford)
+#endif
+
 void trace_pixel(uvec2 pixel) {
     if (pixel.x >= camera.width || pixel.y >= camera.height) {
         return;
@@ -17,10 +26,16 @@ void trace_pixel(uvec2 pixel) {
     uint accepted = 0u;
     uint invalid = 0u;
     uint rays = 0u;
+#ifdef VKRT_AOV
+    vec3 albedo = vec3(0.0), normal = vec3(0.0), position = vec3(0.0);
+    float depth = 0.0, hits = 0.0;
+    vec3 welford_mean = vec3(0.0), welford_m2 = vec3(0.0);
+#endif
     for (uint i = 0u; i < params.samples_per_dispatch; ++i) {
         Sampler smp = sampler_init(pixel_index, params.sample_index + i, params.seed, params.sampler_kind);
         vec3 origin, direction;
         camera_ray(vec2(pixel), sampler_camera(smp), origin, direction);
+        AOV_BEGIN();
         PathResult path = trace_path(origin, direction, smp);
         rays += path.rays;
         vec3 c = path.radiance;
@@ -36,6 +51,18 @@ void trace_pixel(uvec2 pixel) {
         }
         sum += c;
         accepted += 1u;
+#ifdef VKRT_AOV
+        albedo += path_aov.albedo;
+        normal += path_aov.normal;
+        if (path_aov.hit) {
+            depth += path_aov.depth;
+            position += path_aov.position;
+            hits += 1.0;
+        }
+        vec3 delta = c - welford_mean;
+        welford_mean += delta / float(accepted);
+        welford_m2 += delta * (c - welford_mean);
+#endif
     }
     ray_log_end();
     uint before = atomicAdd(stats.rays_lo, rays);
@@ -46,6 +73,12 @@ void trace_pixel(uvec2 pixel) {
         atomicAdd(stats.invalid_samples, invalid);
     }
     imageStore(samples, ivec2(pixel), vec4(sum, float(accepted)));
+#ifdef VKRT_AOV
+    imageStore(aov_albedo_depth, ivec2(pixel), vec4(albedo, depth));
+    imageStore(aov_normal_hits, ivec2(pixel), vec4(normal, hits));
+    imageStore(aov_position, ivec2(pixel), vec4(position, 0.0));
+    imageStore(aov_moments, ivec2(pixel), vec4(welford_m2, 0.0));
+#endif
 }
 
 #endif

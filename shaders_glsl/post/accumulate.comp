@@ -6,6 +6,7 @@
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
+#include "accumulate.glsl"
 #include "post_params.glsl"
 
 layout(set = SET_PASS, binding = 0, rgba32f) uniform readonly image2D samples;
@@ -22,7 +23,7 @@ void main() {
         float accepted = s.w;
         vec4 acc = imageLoad(accumulation, pixel);
         float n = acc.w + accepted;
-        vec3 mean = acc.rgb + (sum - accepted * acc.rgb) / n;
+        vec3 mean = fold_mean(acc.rgb, sum, accepted, n);
         imageStore(accumulation, pixel, vec4(mean, n));
     }
 }

@@ -4,6 +4,7 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use vkrt::render::ao::AoFilter;
+use vkrt::render::aov::Aov;
 use vkrt::render::{Backend, InstanceOrder, SamplerKind, Vndf};
 
 #[derive(Parser)]
@@ -128,6 +129,10 @@ pub struct RenderArgs {
     /// Samples per pixel.
     #[arg(long, default_value_t = 256)]
     pub spp: u32,
+    /// AOVs to write as layers of the EXR, any of albedo,normal,depth,position,variance
+    /// (comma-separated): channels albedo.RGB, normal.XYZ, Z, position.XYZ, variance.RGB.
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "AOV,...")]
+    pub aov: Vec<Aov>,
     #[arg(long, default_value_t = 512)]
     pub width: u32,
     #[arg(long, default_value_t = 512)]

@@ -9,8 +9,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use vkrt::gpu::Context;
-use vkrt::output::{self, ImageMeta, OutputFormat};
+use vkrt::output::{self, ExrLayer, ImageMeta, OutputFormat};
 use vkrt::render::ao::{AoRenderer, AoSettings};
+use vkrt::render::aov::Aov;
 use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu};
 use vkrt::scene::Scene;
 
@@ -33,6 +34,23 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         args.outputs.clone()
     };
     let outputs = check_outputs(&outputs)?;
+    // In the order given, each once.
+    let aovs: Vec<Aov> = (args.aov.iter().enumerate())
+        .filter(|(i, a)| !args.aov[..*i].contains(a))
+        .map(|(_, a)| *a)
+        .collect();
+    if !aovs.is_empty() {
+        if args.mode == ModeArg::Ao {
+            return Err(usage(
+                "--aov: AOVs come with the path tracer, not --mode ao",
+            ));
+        }
+        if !outputs.iter().any(|(_, f)| *f == OutputFormat::Exr) {
+            return Err(usage(
+                "--aov: the AOVs are layers of an .exr output; give -o FILE.exr",
+            ));
+        }
+    }
     if let Some(dot) = &args.dump_graph {
         check_dump_path(dot)?;
     }
@@ -64,6 +82,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         samples_per_dispatch: args.samples_per_dispatch,
         vndf: args.vndf,
         sampler: args.sampler,
+        aov: !aovs.is_empty(),
         ..Default::default()
     };
     let mut tracer = PathTracer::new(&ctx, scene_gpu, &scene.camera, settings)?;
@@ -90,6 +109,13 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let elapsed = start.elapsed();
     let rgba = tracer.read_image()?;
     let tonemapped = tracer.read_tonemapped()?;
+    let layers: Vec<ExrLayer> = match aovs.is_empty() {
+        true => Vec::new(),
+        false => {
+            let images = tracer.read_aovs()?;
+            aovs.iter().map(|&a| images.layer(a)).collect()
+        }
+    };
 
     let meta = ImageMeta {
         sampler: args.sampler.name().into(),
@@ -100,7 +126,9 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     };
     for (path, format) in &outputs {
         match format {
-            OutputFormat::Exr => output::write_exr(path, args.width, args.height, &rgba, &meta)?,
+            OutputFormat::Exr => {
+                output::write_exr_layers(path, args.width, args.height, &rgba, &layers, &meta)?
+            }
             OutputFormat::Png => {
                 output::write_png_rgba8(path, args.width, args.height, &tonemapped)?
             }

@@ -1,10 +1,12 @@
 //! Techniques on gpu/ and graph/: the scene's upload (scene_gpu.rs, textures.rs), the frame
 //! runtime every front end owns one of (runtime/), and the techniques that add their passes
 //! to its frames: the progressive path tracer (pathtrace.rs, tracing with tracer.rs; its settings
-//! and headless front end in pathtracer.rs; its traversal ceiling in raw_rays.rs) and ray-traced
+//! and headless front end in pathtracer.rs; its traversal ceiling in raw_rays.rs; its AOVs in
+//! aov.rs) and ray-traced
 //! ambient occlusion (ao/).
 
 pub mod ao;
+pub mod aov;
 pub mod blue_noise;
 pub mod gpu_types;
 pub mod pathtrace;

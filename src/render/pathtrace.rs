@@ -12,6 +12,11 @@
 //! The accumulation is the runtime's persistent image: it lives across frames in the state the
 //! last frame left it. The counters are this frame slot's host buffer. What is read back, and
 //! when, is the front end's choice (`PathTracer` reads both images back every frame).
+//!
+//! With AOVs on, the trace and accumulate passes are their AOV twins (pathtrace/trace_aov.*,
+//! post/accumulate_aov.comp): each dispatch also writes four transient AOV sums, and each
+//! accumulate folds them into four more persistent images (`AOV_IMAGES`); the beauty's arithmetic
+//! is the same.
 
 use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
 use super::pathtracer::{camera_constants, Backend};
@@ -33,6 +38,16 @@ pub const TONEMAPPED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 /// The runtime's name for the per-slot counters buffer.
 pub const COUNTERS: &str = "counters";
 
+/// The AOVs' running state (post/accumulate_aov.comp), as the runtime's persistent images: for
+/// each, its name there, its binding in the trace shader (that dispatch's sums) and its binding
+/// in the accumulate shader (the running state).
+pub const AOV_IMAGES: [(&str, &str, &str); 4] = [
+    ("aov albedo depth", "aov_albedo_depth", "albedo_depth_mean"),
+    ("aov normal hits", "aov_normal_hits", "normal_mean_hits"),
+    ("aov position", "aov_position", "position_mean"),
+    ("aov moments", "aov_moments", "moments"),
+];
+
 /// The ids of what one frame's passes made.
 #[derive(Clone, Copy, Debug)]
 pub struct PathTraceOutputs {
@@ -42,6 +57,8 @@ pub struct PathTraceOutputs {
     pub tonemapped: ImageId,
     /// This frame's ray and invalid-sample counters (`PathTraceStats`).
     pub counters: BufferId,
+    /// The AOVs' running state in `AOV_IMAGES` order, when the technique makes them.
+    pub aovs: Option<[ImageId; 4]>,
 }
 
 /// The path tracer's persistent state.
@@ -60,15 +77,18 @@ pub struct PathTrace {
     keep_display: bool,
     /// The kept display image shows the accumulation as it is.
     display_current: bool,
+    /// Trace and fold the AOVs beside the beauty.
+    aov: bool,
 }
 
 impl PathTrace {
     /// `backend` must be resolved (not `Auto`); `raygen` replaces the pipeline backend's raygen
-    /// shader (tests plant bugs with it).
+    /// shader (tests plant bugs with it); `aov` adds the AOVs (the beauty is the same either way).
     pub fn new(
         ctx: &Arc<Context>,
         backend: Backend,
         raygen: Option<&'static shaders::Shader>,
+        aov: bool,
         camera: &Camera,
         width: u32,
         height: u32,
@@ -77,8 +97,11 @@ impl PathTrace {
             ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path)
         };
         Ok(PathTrace {
-            trace: Tracer::path_trace(ctx, backend, raygen)?,
-            accumulate: pipeline(&shaders::POST_ACCUMULATE_COMP)?,
+            trace: Tracer::path_trace(ctx, backend, raygen, aov)?,
+            accumulate: pipeline(match aov {
+                false => &shaders::POST_ACCUMULATE_COMP,
+                true => &shaders::POST_ACCUMULATE_AOV_COMP,
+            })?,
             tonemap: pipeline(&shaders::POST_TONEMAP_COMP)?,
             camera: Versioned::unique(camera_constants(camera, width, height)),
             post: Versioned::unique(PostParams {
@@ -92,6 +115,7 @@ impl PathTrace {
             clear_pending: true,
             keep_display: false,
             display_current: false,
+            aov,
         })
     }
 
@@ -143,6 +167,22 @@ impl PathTrace {
                 | vk::ImageUsageFlags::TRANSFER_SRC
                 | vk::ImageUsageFlags::TRANSFER_DST,
         )?;
+        let aovs = match this.aov {
+            false => None,
+            true => {
+                let mut ids = Vec::with_capacity(AOV_IMAGES.len());
+                for (name, _, _) in AOV_IMAGES {
+                    ids.push(frame.persistent_image(
+                        name,
+                        desc,
+                        vk::ImageUsageFlags::STORAGE
+                            | vk::ImageUsageFlags::TRANSFER_SRC
+                            | vk::ImageUsageFlags::TRANSFER_DST,
+                    )?);
+                }
+                Some([ids[0], ids[1], ids[2], ids[3]])
+            }
+        };
         let display = ImageDesc::new_2d(w, h, TONEMAPPED_FORMAT);
         let tonemapped = match this.keep_display {
             true => frame.persistent_image(
@@ -156,22 +196,39 @@ impl PathTrace {
         g.fill_buffer("clear counters", counters, 0);
         if clear {
             g.clear_image("clear accumulation", accumulation, [0.0; 4]);
+            for (id, (name, _, _)) in aovs.iter().flatten().zip(AOV_IMAGES) {
+                g.clear_image(&format!("clear {name}"), *id, [0.0; 4]);
+            }
         }
         for (k, params) in dispatches.iter().enumerate() {
             let samples = g.graph().transient_image(&format!("samples {k}"), desc);
-            let trace = g
+            let sums = aovs.map(|_| {
+                AOV_IMAGES.map(|(_, sum, _)| g.graph().transient_image(&format!("{sum} {k}"), desc))
+            });
+            let mut trace = g
                 .shader(&format!("trace {k}"), this.trace.pass())
                 .static_set(scene)
                 .uniform("camera", camera)
                 .image("samples", samples)
                 .buffer("stats", counters)
                 .push(params);
+            for (id, (_, sum, _)) in sums.iter().flatten().zip(AOV_IMAGES) {
+                trace = trace.image(sum, *id);
+            }
             this.trace.launch(trace, w, h)?;
-            g.compute(&format!("accumulate {k}"), &this.accumulate)
+            let mut accumulate = g
+                .compute(&format!("accumulate {k}"), &this.accumulate)
                 .uniform("post", post)
                 .image("samples", samples)
-                .image("accumulation", accumulation)
-                .dispatch_2d(w, h)?;
+                .image("accumulation", accumulation);
+            if let (Some(sums), Some(state)) = (sums, aovs) {
+                for ((sum, state), (_, sum_name, state_name)) in
+                    sums.iter().zip(state).zip(AOV_IMAGES)
+                {
+                    accumulate = accumulate.image(sum_name, *sum).image(state_name, state);
+                }
+            }
+            accumulate.dispatch_2d(w, h)?;
         }
         if !skip_tonemap {
             g.compute("tonemap", &this.tonemap)
@@ -184,6 +241,7 @@ impl PathTrace {
             accumulation,
             tonemapped,
             counters,
+            aovs,
         })
     }
 }

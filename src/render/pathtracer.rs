@@ -7,8 +7,9 @@
 //! and readback buffers are recycled when the frame's fence signals, never by waiting for the
 //! device to go idle.
 
+use super::aov::{AovImages, AovState};
 use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats};
-use super::pathtrace::{PathTrace, COUNTERS};
+use super::pathtrace::{PathTrace, AOV_IMAGES, COUNTERS};
 use super::runtime::FrameRuntime;
 use super::scene_gpu::SceneGpu;
 use crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT;
@@ -42,6 +43,8 @@ pub struct PathTracerSettings {
     pub frames_in_flight: usize,
     /// Ray queries in compute or the ray-tracing pipeline; both compute the same estimator.
     pub backend: Backend,
+    /// Trace the AOVs beside the beauty (`read_aovs`); the beauty is the same either way.
+    pub aov: bool,
     /// Tests only: a different raygen shader for the pipeline backend (a planted bug).
     #[doc(hidden)]
     pub raygen_override: Option<&'static shaders::Shader>,
@@ -181,6 +184,7 @@ impl Default for PathTracerSettings {
             sampler: SamplerKind::default(),
             frames_in_flight: DEFAULT_FRAMES_IN_FLIGHT,
             backend: Backend::Auto,
+            aov: false,
             raygen_override: None,
         }
     }
@@ -253,7 +257,15 @@ impl PathTracer {
                 settings.samples_per_dispatch, settings.frames_in_flight
             )));
         }
-        let technique = PathTrace::new(ctx, backend, settings.raygen_override, camera, w, h)?;
+        let technique = PathTrace::new(
+            ctx,
+            backend,
+            settings.raygen_override,
+            settings.aov,
+            camera,
+            w,
+            h,
+        )?;
         let runtime = FrameRuntime::new(ctx, scene, settings.frames_in_flight, "path tracer")?;
         let mut pt = PathTracer {
             runtime,
@@ -408,6 +420,11 @@ impl PathTracer {
     /// Records and submits one frame of `dispatches` dispatches (at most `limit` samples);
     /// returns the samples per pixel it adds.
     fn submit(&mut self, dispatches: u32, limit: u32) -> GpuResult<u32> {
+        self.submit_reading(dispatches, limit, false)
+    }
+
+    /// `submit`, also reading the AOVs' state back when `aovs`.
+    fn submit_reading(&mut self, dispatches: u32, limit: u32, aovs: bool) -> GpuResult<u32> {
         let mut params = Vec::with_capacity(dispatches as usize);
         let mut added = 0;
         for _ in 0..dispatches {
@@ -431,10 +448,11 @@ impl PathTracer {
             .technique
             .add_passes(&mut frame, &params)
             .and_then(|out| {
-                frame.read_back(
-                    "readback",
-                    &[(LINEAR, out.accumulation), (PNG, out.tonemapped)],
-                )
+                let mut images = vec![(LINEAR, out.accumulation), (PNG, out.tonemapped)];
+                if let (true, Some(ids)) = (aovs, out.aovs) {
+                    images.extend(AOV_IMAGES.iter().map(|(key, _, _)| *key).zip(ids));
+                }
+                frame.read_back("readback", &images)
             });
         // A frame begun is always submitted, so the frame slots stay in step.
         let submitted = frame.submit()?;
@@ -482,6 +500,34 @@ impl PathTracer {
     pub fn read_tonemapped(&mut self) -> GpuResult<Vec<u8>> {
         let n = (self.settings.width * self.settings.height * 4) as usize;
         self.read_latest(PNG, n)
+    }
+
+    /// The AOVs of the image so far (`settings.aov` must be on): one frame with no samples
+    /// reads their state back with the accumulation, and `AovImages` finishes them.
+    pub fn read_aovs(&mut self) -> GpuResult<AovImages> {
+        if !self.settings.aov {
+            return Err(GpuError::Invalid(
+                "the path tracer was made without AOVs".into(),
+            ));
+        }
+        self.drain(&mut RenderStats::default(), &mut |_| {})?;
+        self.submit_reading(0, 0, true)?;
+        let accumulation = self.read_accumulation()?;
+        let n = accumulation.len();
+        let mut state = Vec::with_capacity(AOV_IMAGES.len());
+        for (key, _, _) in AOV_IMAGES {
+            state.push(self.runtime.read_latest::<f32>(key, n)?);
+        }
+        let [albedo_depth, normal_hits, position, moments]: [Vec<f32>; 4] = state
+            .try_into()
+            .map_err(|_| GpuError::Invalid("AOV readback".into()))?;
+        Ok(AovImages::from_state(&AovState {
+            accumulation: &accumulation,
+            albedo_depth: &albedo_depth,
+            normal_hits: &normal_hits,
+            position: &position,
+            moments: &moments,
+        }))
     }
 
     /// The accumulation image as stored: rgb = running mean, a = samples accepted.

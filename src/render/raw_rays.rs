@@ -96,7 +96,7 @@ impl RawRayBench {
         }
         Ok(RawRayBench {
             runtime: FrameRuntime::new(ctx, scene, 1, "raw rays")?,
-            trace: Tracer::path_trace(ctx, backend, None)?,
+            trace: Tracer::path_trace(ctx, backend, None, false)?,
             record: Tracer::record(ctx, backend)?,
             replay: Tracer::raw_rays(ctx, backend)?,
             camera: Versioned::unique(camera_constants(camera, w, h)),

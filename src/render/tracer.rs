@@ -28,22 +28,34 @@ struct RtProgram<'s> {
 }
 
 impl Tracer {
-    /// The path tracer; `raygen` replaces the pipeline backend's raygen shader (tests plant
-    /// bugs with it). `backend` must be resolved (not `Auto`).
+    /// The path tracer, with the AOVs written beside the samples when `aov` (the same paths);
+    /// `raygen` replaces the pipeline backend's raygen shader (tests plant bugs with it).
+    /// `backend` must be resolved (not `Auto`).
     pub fn path_trace(
         ctx: &Arc<Context>,
         backend: Backend,
         raygen: Option<&Shader>,
+        aov: bool,
     ) -> GpuResult<Tracer> {
+        let (rgen, comp) = match aov {
+            false => (
+                &shaders::PATHTRACE_TRACE_RGEN,
+                &shaders::PATHTRACE_TRACE_COMP,
+            ),
+            true => (
+                &shaders::PATHTRACE_TRACE_AOV_RGEN,
+                &shaders::PATHTRACE_TRACE_AOV_COMP,
+            ),
+        };
         match backend {
             Backend::Pipeline => Tracer::pipeline(
                 ctx,
                 &RtProgram {
-                    raygen: raygen.unwrap_or(&shaders::PATHTRACE_TRACE_RGEN),
+                    raygen: raygen.unwrap_or(rgen),
                     ..PATH_TRACE_STAGES
                 },
             ),
-            _ => Tracer::query(ctx, &shaders::PATHTRACE_TRACE_COMP),
+            _ => Tracer::query(ctx, comp),
         }
     }
 

@@ -361,7 +361,8 @@ impl App {
                     }
                 }
                 None => {
-                    let mut pt = PathTrace::new(&self.ctx, self.backend, None, &camera, w, h)?;
+                    let mut pt =
+                        PathTrace::new(&self.ctx, self.backend, None, false, &camera, w, h)?;
                     pt.keep_display(true);
                     self.pt = Some(pt);
                     self.pt_samples = 0;
