@@ -112,7 +112,28 @@ fn against_scene(
 
 // Errors end a build script; their size on the return path does not matter.
 #[allow(clippy::result_large_err)]
+/// With the `denoise` feature, Open Image Denoise must be where OIDN_DIR says (the oidn crate links
+/// it from there), and its lib/ goes on the rpath of every binary and test, so that it is found
+/// at run time without LD_LIBRARY_PATH.
+fn link_oidn() {
+    println!("cargo:rerun-if-env-changed=OIDN_DIR");
+    if std::env::var_os("CARGO_FEATURE_DENOISE").is_none() {
+        return;
+    }
+    let dir = std::env::var("OIDN_DIR").unwrap_or_default();
+    let lib = PathBuf::from(&dir).join("lib");
+    if dir.is_empty() || !lib.join("libOpenImageDenoise.so").exists() {
+        panic!(
+            "Open Image Denoise is not in OIDN_DIR={dir:?} (no lib/libOpenImageDenoise.so): run \
+             scripts/setup.sh or scripts/oidn.sh, point OIDN_DIR at an OIDN 2.x install, or build \
+             with --no-default-features (then --denoise exits 2)"
+        );
+    }
+    println!("cargo:rustc-link-arg=-Wl,-rpath,{}", lib.display());
+}
+
 fn main() {
+    link_oidn();
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
     let shader_root = root.join(SHADER_DIR);
     let lib_root = shader_root.join(LIB_DIR);

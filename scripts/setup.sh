@@ -67,4 +67,5 @@ if ! command -v cargo >/dev/null 2>&1; then
   echo "setup.sh: cargo not found; install a Rust toolchain (1.95+) first" >&2
   exit 1
 fi
-echo "setup.sh: system packages ready (mesa-vulkan-drivers $mesa)"
+bash "$(dirname "$0")/oidn.sh"
+echo "setup.sh: system packages ready (mesa-vulkan-drivers $mesa), Open Image Denoise in .oidn"

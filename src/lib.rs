@@ -4,6 +4,7 @@
 //! (`render::PathTracer`) -> an image -> `output` (EXR/PNG). `gpu` never imports `scene` or
 //! `render`; `scene` never imports `gpu`.
 
+pub mod denoise;
 pub mod gpu;
 pub mod graph;
 pub mod image_error;

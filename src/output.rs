@@ -80,6 +80,9 @@ pub struct ImageMeta {
     pub seed: u32,
     pub scene: String,
     pub max_depth: u32,
+    /// The denoiser that made RGB (`vkrt.denoiser`; the noisy image is then the layer `noisy`);
+    /// empty for an image as rendered.
+    pub denoiser: String,
 }
 
 fn check_size(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(), OutputError> {
@@ -259,11 +262,15 @@ pub fn write_exr_layers(
     ] {
         attributes.other.insert(text(key), value);
     }
-    if !meta.sampler.is_empty() {
-        attributes.other.insert(
-            text("vkrt.sampler"),
-            AttributeValue::Text(text(&meta.sampler)),
-        );
+    for (key, value) in [
+        ("vkrt.sampler", &meta.sampler),
+        ("vkrt.denoiser", &meta.denoiser),
+    ] {
+        if !value.is_empty() {
+            attributes
+                .other
+                .insert(text(key), AttributeValue::Text(text(value)));
+        }
     }
     // ZIP is lossless and, unlike PIZ, does well on noisy float data.
     let layer = Layer::new(
@@ -519,6 +526,7 @@ mod tests {
             seed: 0xdead_beef,
             scene: "cornell ü".into(),
             max_depth: 8,
+            denoiser: String::new(),
         }
     }
 

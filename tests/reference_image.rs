@@ -57,6 +57,7 @@ fn check(test: &str, scene: Scene, samples_per_dispatch: u32) {
             seed: SEED,
             scene: scene.name.clone(),
             max_depth: DEPTH,
+            denoiser: String::new(),
         };
         // The EXR header's attribute order varies from run to run (the exr crate keeps them in
         // a HashMap), so the file is only rewritten when its pixels would change: an identical

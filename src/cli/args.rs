@@ -133,6 +133,10 @@ pub struct RenderArgs {
     /// (comma-separated): channels albedo.RGB, normal.XYZ, Z, position.XYZ, variance.RGB.
     #[arg(long, value_enum, value_delimiter = ',', value_name = "AOV,...")]
     pub aov: Vec<Aov>,
+    /// Denoise the final image with Open Image Denoise (guided by the albedo and normal AOVs):
+    /// RGB becomes the denoised image, the noisy one is kept as the EXR layer `noisy`.
+    #[arg(long)]
+    pub denoise: bool,
     #[arg(long, default_value_t = 512)]
     pub width: u32,
     #[arg(long, default_value_t = 512)]

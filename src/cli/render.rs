@@ -39,6 +39,14 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         .filter(|(i, a)| !args.aov[..*i].contains(a))
         .map(|(_, a)| *a)
         .collect();
+    if args.denoise {
+        if args.mode == ModeArg::Ao {
+            return Err(usage(
+                "--denoise: the denoiser is for the path tracer, not --mode ao",
+            ));
+        }
+        vkrt::denoise::available().map_err(|e| usage(format!("--denoise: {e}")))?;
+    }
     if !aovs.is_empty() {
         if args.mode == ModeArg::Ao {
             return Err(usage(
@@ -82,7 +90,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         samples_per_dispatch: args.samples_per_dispatch,
         vndf: args.vndf,
         sampler: args.sampler,
-        aov: !aovs.is_empty(),
+        aov: !aovs.is_empty() || args.denoise,
         ..Default::default()
     };
     let mut tracer = PathTracer::new(&ctx, scene_gpu, &scene.camera, settings)?;
@@ -107,15 +115,55 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     })?;
     bar.finish_and_clear();
     let elapsed = start.elapsed();
-    let rgba = tracer.read_image()?;
-    let tonemapped = tracer.read_tonemapped()?;
-    let layers: Vec<ExrLayer> = match aovs.is_empty() {
-        true => Vec::new(),
-        false => {
-            let images = tracer.read_aovs()?;
-            aovs.iter().map(|&a| images.layer(a)).collect()
-        }
+    let mut rgba = tracer.read_image()?;
+    let mut tonemapped = tracer.read_tonemapped()?;
+    let images = match tracer.settings().aov {
+        true => Some(tracer.read_aovs()?),
+        false => None,
     };
+    let mut layers: Vec<ExrLayer> = match &images {
+        Some(images) => aovs.iter().map(|&a| images.layer(a)).collect(),
+        None => Vec::new(),
+    };
+    let mut denoiser = String::new();
+    if let (true, Some(images)) = (args.denoise, &images) {
+        let start = Instant::now();
+        let noisy: Vec<f32> = rgba
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
+        let flat = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
+        let clean = vkrt::denoise::denoise(
+            args.width,
+            args.height,
+            &noisy,
+            &flat(&images.albedo),
+            &flat(&images.normal),
+        )?;
+        println!(
+            "vkrt: denoised in {:.2} s ({})",
+            start.elapsed().as_secs_f64(),
+            vkrt::denoise::DENOISER
+        );
+        layers.push(ExrLayer {
+            name: "noisy".into(),
+            channels: (0..3)
+                .map(|c| {
+                    let name = ["R", "G", "B"][c].to_string();
+                    (name, noisy.iter().skip(c).step_by(3).copied().collect())
+                })
+                .collect(),
+            about: "the beauty as rendered, before denoising (R, G, B are the denoised image)"
+                .into(),
+        });
+        rgba = clean
+            .chunks_exact(3)
+            .flat_map(|p| [p[0], p[1], p[2], 1.0])
+            .collect();
+        // The PNG is tonemapped from the denoised image on the CPU (the GPU pass's reference).
+        tonemapped = output::tonemap_to_rgba8(&rgba);
+        denoiser = vkrt::denoise::DENOISER.into();
+    }
 
     let meta = ImageMeta {
         sampler: args.sampler.name().into(),
@@ -123,6 +171,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         seed: args.seed,
         scene: scene.name.clone(),
         max_depth: args.max_depth,
+        denoiser,
     };
     for (path, format) in &outputs {
         match format {
@@ -216,6 +265,7 @@ fn render_ao(
         seed: args.seed,
         scene: scene.name.clone(),
         max_depth: 0,
+        denoiser: String::new(),
     };
     for (path, format) in outputs {
         match format {

@@ -241,6 +241,7 @@ mod tests {
             seed: 0,
             scene: "sky".into(),
             max_depth: 0,
+            denoiser: String::new(),
         };
         crate::output::write_exr(&exr, w, h, &rgba, &meta).expect("write exr");
         let map = EnvironmentMap::load(&exr).expect("load exr");

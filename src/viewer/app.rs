@@ -500,6 +500,7 @@ impl App {
             seed: 0,
             scene: self.info.name.clone(),
             max_depth: self.settings.max_depth,
+            denoiser: String::new(),
         };
         crate::output::write_exr(path, w, h, &rgba, &meta)?;
         Ok(())

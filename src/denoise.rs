@@ -1,0 +1,87 @@
+//! Final-frame denoising with Intel Open Image Denoise 2.x (the `denoise` feature, crate `oidn`):
+//! its `RT` filter on the beauty, guided by the albedo and normal AOVs of the same samples
+//! (render/aov.rs gives them as OIDN asks: first non-mirror hit, same pixel filter). It runs on the
+//! CPU device, so it is the same on every machine vkrt runs on.
+
+/// What the denoiser is called in the EXR's `vkrt.denoiser`.
+pub const DENOISER: &str = "Open Image Denoise 2.5 RT filter (hdr, albedo and normal)";
+
+#[derive(Debug, thiserror::Error)]
+pub enum DenoiseError {
+    #[error(
+        "this vkrt was built without Open Image Denoise (cargo feature `denoise`): run \
+         scripts/setup.sh, which installs it into .oidn, and build with the default features"
+    )]
+    NotBuilt,
+    #[error("Open Image Denoise: {0}")]
+    Oidn(String),
+    #[error("denoise: {what} has {len} values, not {want} ({width}x{height} RGB)")]
+    BadSize {
+        what: &'static str,
+        len: usize,
+        want: usize,
+        width: u32,
+        height: u32,
+    },
+}
+
+/// Whether `denoise` can run in this build.
+pub fn available() -> Result<(), DenoiseError> {
+    match cfg!(feature = "denoise") {
+        true => Ok(()),
+        false => Err(DenoiseError::NotBuilt),
+    }
+}
+
+/// The denoised beauty. Every image is RGB f32 per pixel, rows top to bottom: `color` linear HDR
+/// radiance, `albedo` in [0, 1], `normal` in [-1, 1] (any space, need not be unit length).
+pub fn denoise(
+    width: u32,
+    height: u32,
+    color: &[f32],
+    albedo: &[f32],
+    normal: &[f32],
+) -> Result<Vec<f32>, DenoiseError> {
+    let want = width as usize * height as usize * 3;
+    for (what, image) in [("color", color), ("albedo", albedo), ("normal", normal)] {
+        if image.len() != want {
+            return Err(DenoiseError::BadSize {
+                what,
+                len: image.len(),
+                want,
+                width,
+                height,
+            });
+        }
+    }
+    run(width, height, color, albedo, normal)
+}
+
+#[cfg(feature = "denoise")]
+fn run(
+    width: u32,
+    height: u32,
+    color: &[f32],
+    albedo: &[f32],
+    normal: &[f32],
+) -> Result<Vec<f32>, DenoiseError> {
+    let fail = |e: oidn::Error| DenoiseError::Oidn(e.to_string());
+    let device = oidn::Device::cpu().map_err(fail)?;
+    let mut output = vec![0.0f32; color.len()];
+    oidn::RayTracing::try_new(&device)
+        .map_err(fail)?
+        .hdr(true)
+        .srgb(false)
+        .filter_quality(oidn::Quality::High)
+        .image_dimensions(width as usize, height as usize)
+        .albedo_normal(albedo, normal)
+        .filter(color, &mut output)
+        .map_err(fail)?;
+    device.get_error().map_err(fail)?;
+    Ok(output)
+}
+
+#[cfg(not(feature = "denoise"))]
+fn run(_: u32, _: u32, _: &[f32], _: &[f32], _: &[f32]) -> Result<Vec<f32>, DenoiseError> {
+    Err(DenoiseError::NotBuilt)
+}
