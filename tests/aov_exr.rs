@@ -6,25 +6,10 @@ mod common;
 #[path = "support/strict.rs"]
 mod strict;
 
+use common::cli::{temp_dir, vkrt};
 use std::collections::BTreeSet;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn vkrt(args: &[&str]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
-    cmd.args(args);
-    if vkrt::gpu::context::validation_layer_available() {
-        cmd.env("VKRT_VALIDATION", "1");
-    }
-    cmd.output().expect("run vkrt")
-}
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("vkrt-aov-exr-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+use std::process::Command;
 
 /// oiiotool's mean over the finite values of one channel of `file`, and its count of infinities.
 fn oiio_stats(file: &Path, channel: &str) -> (f64, usize) {

@@ -5,28 +5,8 @@ mod common;
 #[path = "common/gltf_writer.rs"]
 mod gltf_writer;
 
+use common::cli::{stderr, temp_dir, vkrt};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn vkrt(args: &[&str]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
-    cmd.args(args);
-    if vkrt::gpu::context::validation_layer_available() {
-        cmd.env("VKRT_VALIDATION", "1");
-    }
-    cmd.output().expect("run vkrt")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("vkrt-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
 
 #[test]
 fn render_writes_exr_and_png_of_the_asked_size() {

@@ -7,23 +7,7 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
-fn vkrt(args: &[&str]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
-    cmd.args(args);
-    if vkrt::gpu::context::validation_layer_available() {
-        cmd.env("VKRT_VALIDATION", "1");
-    }
-    cmd.output().expect("run vkrt")
-}
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("vkrt-denoise-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+use common::cli::{temp_dir, vkrt};
 
 #[cfg(feature = "denoise")]
 mod with_oidn {

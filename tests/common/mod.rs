@@ -2,6 +2,7 @@
 //! skip-or-fail rule of VKRT_REQUIRE_GPU, and image statistics.
 #![allow(dead_code)]
 
+pub mod cli;
 pub mod compute;
 pub mod dot;
 
