@@ -137,6 +137,45 @@ mod with_oidn {
         assert!(file.channels["R"].iter().all(|v| v.is_finite()));
         assert!(png.exists());
     }
+
+    #[test]
+    fn bench_denoise_reports_noisy_and_denoised_errors_and_the_matching_spp() {
+        let Some(_gpu) =
+            common::gpu("bench_denoise_reports_noisy_and_denoised_errors_and_the_matching_spp")
+        else {
+            return;
+        };
+        let out = vkrt(&[
+            "bench",
+            "--denoise",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--reference-spp",
+            "64",
+        ]);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "vkrt bench --denoise failed: {text}");
+        // | scene | size | spp | render (s) | relMSE noisy | relMSE denoised | denoise (s) |
+        let rows: Vec<Vec<&str>> = text
+            .lines()
+            .filter(|l| l.starts_with("| cornell |"))
+            .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+            .collect();
+        let spp: Vec<&str> = rows.iter().map(|r| r[2]).collect();
+        assert_eq!(spp, ["4", "16", "64", "256"], "{text}");
+        for r in &rows {
+            assert!(r[4].parse::<f64>().is_ok_and(f64::is_finite), "{r:?}");
+            let denoised = r[2] != "256";
+            assert_eq!(r[5].parse::<f64>().is_ok(), denoised, "{r:?}");
+            assert_eq!(r[6].parse::<f64>().is_ok(), denoised, "{r:?}");
+        }
+        assert!(
+            text.contains("the noisy image reaches the denoised 16-spp relMSE"),
+            "{text}"
+        );
+    }
 }
 
 #[test]

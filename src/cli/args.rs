@@ -235,6 +235,11 @@ pub struct BenchArgs {
     /// and the efficiency ratio sobol / independent.
     #[arg(long)]
     pub samplers: bool,
+    /// Measure Open Image Denoise instead: relMSE of the noisy image at 4, 16, 64 and 256 spp
+    /// and of the denoised one at 4, 16 and 64, against the same reference, the time the
+    /// denoise takes, and the spp at which the noisy image matches the denoised one at 16.
+    #[arg(long, conflicts_with = "samplers")]
+    pub denoise: bool,
     #[arg(long, default_value_t = 4096)]
     pub reference_spp: u32,
     /// The order of the TLAS build's instances: along a Morton curve (what every front end

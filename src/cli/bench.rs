@@ -4,7 +4,7 @@
 use super::args::{BenchArgs, ModeArg};
 use super::report::{frame_summary, mega_rate};
 use super::{
-    check_image, check_validation, context, load_scene, resolve_backend, upload, upload_with,
+    check_image, check_validation, context, load_scene, resolve_backend, upload, upload_with, usage,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -21,6 +21,14 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         args.width as f32 / args.height as f32,
         args.mode == ModeArg::Pt,
     )?;
+    if args.denoise {
+        if args.mode == ModeArg::Ao {
+            return Err(usage(
+                "--denoise: the denoiser is for the path tracer, not --mode ao",
+            ));
+        }
+        vkrt::denoise::available().map_err(|e| usage(format!("--denoise: {e}")))?;
+    }
     let ctx = context(&args.device)?;
     if args.mode == ModeArg::Ao {
         return bench_ao(&args, &ctx, &scene);
@@ -35,6 +43,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let scene_gpu = upload_with(&ctx, &scene, args.instance_order)?;
     if args.samplers {
         super::bench_samplers::run(&args, &ctx, &scene, &scene_gpu)?;
+        return check_validation(&ctx);
+    }
+    if args.denoise {
+        super::bench_denoise::run(&args, &ctx, &scene, &scene_gpu)?;
         return check_validation(&ctx);
     }
     let pixels = args.width as f64 * args.height as f64;

@@ -13,24 +13,29 @@ use vkrt::scene::Scene;
 /// The sample counts the error is read at.
 pub const CHECKPOINTS: [u32; 3] = [16, 64, 256];
 
-pub fn run(
-    args: &BenchArgs,
-    ctx: &Arc<Context>,
-    scene: &Scene,
-    scene_gpu: &Arc<SceneGpu>,
-) -> anyhow::Result<()> {
-    if args.reference_spp < 2 {
-        anyhow::bail!("--reference-spp must be at least 2 (two independent halves)");
-    }
-    let settings = |sampler, seed| PathTracerSettings {
+/// What `args` renders with `sampler` and `seed`.
+pub fn settings(args: &BenchArgs, sampler: SamplerKind, seed: u32) -> PathTracerSettings {
+    PathTracerSettings {
         width: args.width,
         height: args.height,
         sampler,
         seed,
         backend: args.backend.unwrap_or_default(),
         ..Default::default()
-    };
-    // Two halves with seeds of their own (independent of the measured renders' seed 0).
+    }
+}
+
+/// The `--reference-spp` reference: two independent halves with seeds of their own (independent
+/// of the measured renders' seed 0), whose own noise `Reference` takes away.
+pub fn reference(
+    args: &BenchArgs,
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    scene_gpu: &Arc<SceneGpu>,
+) -> anyhow::Result<Reference> {
+    if args.reference_spp < 2 {
+        anyhow::bail!("--reference-spp must be at least 2 (two independent halves)");
+    }
     let half = args.reference_spp / 2;
     let mut halves = Vec::new();
     for seed in [0x5eed_0001, 0x5eed_0002] {
@@ -38,7 +43,7 @@ pub fn run(
             ctx,
             scene_gpu.clone(),
             &scene.camera,
-            settings(SamplerKind::Independent, seed),
+            settings(args, SamplerKind::Independent, seed),
         )?;
         t.render(half, |_| {})?;
         halves.push(t.read_image()?);
@@ -49,11 +54,26 @@ pub fn run(
         2 * half,
         reference.own_relmse()
     );
+    Ok(reference)
+}
+
+pub fn run(
+    args: &BenchArgs,
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    scene_gpu: &Arc<SceneGpu>,
+) -> anyhow::Result<()> {
+    let reference = reference(args, ctx, scene, scene_gpu)?;
     println!("| scene | size | sampler | spp | time (s) | relMSE | efficiency / independent |");
     println!("|---|---|---|---|---|---|---|");
     let mut independent = Vec::new();
     for sampler in [SamplerKind::Independent, SamplerKind::Sobol] {
-        let mut t = PathTracer::new(ctx, scene_gpu.clone(), &scene.camera, settings(sampler, 0))?;
+        let mut t = PathTracer::new(
+            ctx,
+            scene_gpu.clone(),
+            &scene.camera,
+            settings(args, sampler, 0),
+        )?;
         let mut time = Duration::ZERO;
         let mut done = 0;
         for (i, &spp) in CHECKPOINTS.iter().enumerate() {

@@ -6,6 +6,7 @@
 
 pub mod args;
 pub mod bench;
+mod bench_denoise;
 mod bench_samplers;
 pub mod export;
 pub mod info;
