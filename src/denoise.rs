@@ -3,6 +3,8 @@
 //! (render/aov.rs gives them as OIDN asks: first non-mirror hit, same pixel filter). It runs on the
 //! CPU device, so it is the same on every machine vkrt runs on.
 
+use crate::render::aov::AovImages;
+
 /// What the denoiser is called in the EXR's `vkrt.denoiser`.
 pub const DENOISER: &str = "Open Image Denoise 2.5 RT filter (hdr, albedo and normal)";
 
@@ -15,7 +17,7 @@ pub enum DenoiseError {
     NotBuilt,
     #[error("Open Image Denoise: {0}")]
     Oidn(String),
-    #[error("denoise: {what} has {len} values, not {want} ({width}x{height} RGB)")]
+    #[error("denoise: {what} has {len} pixels, not {want} ({width}x{height})")]
     BadSize {
         what: &'static str,
         len: usize,
@@ -33,28 +35,46 @@ pub fn available() -> Result<(), DenoiseError> {
     }
 }
 
-/// The denoised beauty. Every image is RGB f32 per pixel, rows top to bottom: `color` linear HDR
-/// radiance, `albedo` in [0, 1], `normal` in [-1, 1] (any space, need not be unit length).
+/// The denoised beauty, guided by `aov`'s albedo and normal. `rgba` is linear HDR radiance
+/// (rows top to bottom, alpha ignored); so is the result, with alpha 1.
 pub fn denoise(
     width: u32,
     height: u32,
-    color: &[f32],
-    albedo: &[f32],
-    normal: &[f32],
+    rgba: &[f32],
+    aov: &AovImages,
 ) -> Result<Vec<f32>, DenoiseError> {
-    let want = width as usize * height as usize * 3;
-    for (what, image) in [("color", color), ("albedo", albedo), ("normal", normal)] {
-        if image.len() != want {
+    let pixels = width as usize * height as usize;
+    for (what, len) in [
+        ("color", rgba.len() / 4),
+        ("albedo", aov.albedo.len()),
+        ("normal", aov.normal.len()),
+    ] {
+        if len != pixels {
             return Err(DenoiseError::BadSize {
                 what,
-                len: image.len(),
-                want,
+                len,
+                want: pixels,
                 width,
                 height,
             });
         }
     }
-    run(width, height, color, albedo, normal)
+    let color: Vec<f32> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let flat = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
+    let clean = run(
+        width,
+        height,
+        &color,
+        &flat(&aov.albedo),
+        &flat(&aov.normal),
+    )?;
+    Ok(clean
+        .chunks_exact(3)
+        .flat_map(|p| [p[0], p[1], p[2], 1.0])
+        .collect())
 }
 
 #[cfg(feature = "denoise")]

@@ -19,18 +19,6 @@ mod with_oidn {
     const W: u32 = 48;
     const H: u32 = 32;
 
-    fn rgb(rgba: &[f32]) -> Vec<f32> {
-        rgba.chunks_exact(4)
-            .flat_map(|p| [p[0], p[1], p[2]])
-            .collect()
-    }
-
-    fn rgba(rgb: &[f32]) -> Vec<f32> {
-        rgb.chunks_exact(3)
-            .flat_map(|p| [p[0], p[1], p[2], 1.0])
-            .collect()
-    }
-
     #[test]
     fn the_denoised_cornell_box_is_closer_to_the_reference_than_the_noisy_one() {
         let Some(gpu) =
@@ -56,11 +44,7 @@ mod with_oidn {
         tracer.render(4, |_| {}).expect("render");
         let noisy = tracer.read_image().expect("image");
         let aov = tracer.read_aovs().expect("aovs");
-        let albedo: Vec<f32> = aov.albedo.iter().flatten().copied().collect();
-        let normal: Vec<f32> = aov.normal.iter().flatten().copied().collect();
-        let denoise = |w: u32, h: u32| {
-            rgba(&vkrt::denoise::denoise(w, h, &rgb(&noisy), &albedo, &normal).expect("denoise"))
-        };
+        let denoise = |w: u32, h: u32| vkrt::denoise::denoise(w, h, &noisy, &aov).expect("denoise");
         let clean = denoise(W, H);
 
         let e_noisy = reference.relmse_against(&noisy);

@@ -79,12 +79,16 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     path_aov.open = false;
 }
 
+// The vertex at `depth` has something to give the AOVs: the camera ray's hit, or the first
+// vertex that is not a mirror.
+#define AOV_WANTS_VERTEX(depth) ((depth) == 0u || path_aov.open)
 #define AOV_BEGIN() aov_begin()
 #define AOV_MISS(le) aov_miss(le)
 #define AOV_VERTEX(depth, t, p, d, n, m, lobes, wo) aov_vertex(depth, t, p, d, n, m, lobes, wo)
 
 #else
 
+#define AOV_WANTS_VERTEX(depth) false
 #define AOV_BEGIN()
 #define AOV_MISS(le)
 #define AOV_VERTEX(depth, t, p, d, n, m, lobes, wo)

@@ -97,6 +97,12 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
 #endif
             result.radiance += throughput * sp.emission * weight;
         }
+        // The last vertex is not shaded, unless the AOVs still want it (AOV_WANTS_VERTEX is false
+        // without them, so the renderer's loop ends here as it always did).
+        bool last = depth >= params.max_depth;
+        if (last && !AOV_WANTS_VERTEX(depth)) {
+            break;
+        }
 
         vec3 ng = s.geometric_normal;
         vec3 n = sp.normal;
@@ -110,7 +116,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
         // What the lobes look like from wo: shared by next-event estimation and the bounce.
         BsdfLobes lobes = bsdf_lobes(sp.bsdf, wo);
         AOV_VERTEX(depth, hit.t, s.position, direction, n, sp.bsdf, lobes, wo);
-        if (depth >= params.max_depth) {
+        if (last) {
             break;
         }
         vec3 p = offset_ray(s.position, ng);

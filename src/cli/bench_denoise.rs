@@ -46,18 +46,9 @@ pub fn run(
         let (mut denoised, mut seconds) = (String::from("-"), String::from("-"));
         if DENOISED.contains(&spp) {
             let aov = t.read_aovs()?;
-            let rgb: Vec<f32> = image
-                .chunks_exact(4)
-                .flat_map(|p| [p[0], p[1], p[2]])
-                .collect();
-            let flat = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
             let start = Instant::now();
-            let clean = vkrt::denoise::denoise(w, h, &rgb, &flat(&aov.albedo), &flat(&aov.normal))?;
+            let rgba = vkrt::denoise::denoise(w, h, &image, &aov)?;
             let secs = start.elapsed().as_secs_f64();
-            let rgba: Vec<f32> = clean
-                .chunks_exact(3)
-                .flat_map(|p| [p[0], p[1], p[2], 1.0])
-                .collect();
             let e = reference.relmse_against(&rgba);
             if spp == MATCH {
                 matched = Some(e);

@@ -128,18 +128,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let mut denoiser = String::new();
     if let (true, Some(images)) = (args.denoise, &images) {
         let start = Instant::now();
-        let noisy: Vec<f32> = rgba
-            .chunks_exact(4)
-            .flat_map(|p| [p[0], p[1], p[2]])
-            .collect();
-        let flat = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
-        let clean = vkrt::denoise::denoise(
-            args.width,
-            args.height,
-            &noisy,
-            &flat(&images.albedo),
-            &flat(&images.normal),
-        )?;
+        let clean = vkrt::denoise::denoise(args.width, args.height, &rgba, images)?;
         println!(
             "vkrt: denoised in {:.2} s ({})",
             start.elapsed().as_secs_f64(),
@@ -150,16 +139,13 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             channels: (0..3)
                 .map(|c| {
                     let name = ["R", "G", "B"][c].to_string();
-                    (name, noisy.iter().skip(c).step_by(3).copied().collect())
+                    (name, rgba.iter().skip(c).step_by(4).copied().collect())
                 })
                 .collect(),
             about: "the beauty as rendered, before denoising (R, G, B are the denoised image)"
                 .into(),
         });
-        rgba = clean
-            .chunks_exact(3)
-            .flat_map(|p| [p[0], p[1], p[2], 1.0])
-            .collect();
+        rgba = clean;
         // The PNG is tonemapped from the denoised image on the CPU (the GPU pass's reference).
         tonemapped = output::tonemap_to_rgba8(&rgba);
         denoiser = vkrt::denoise::DENOISER.into();
