@@ -50,6 +50,21 @@ pub struct PathTracerSettings {
     pub raygen_override: Option<&'static shaders::Shader>,
 }
 
+impl PathTracerSettings {
+    /// The push constants of a dispatch of `samples` samples per pixel from `sample_index` on.
+    pub fn params(&self, sample_index: u32, samples: u32) -> PathTraceParams {
+        PathTraceParams {
+            sample_index,
+            samples_per_dispatch: samples,
+            seed: self.seed,
+            max_depth: self.max_depth,
+            clamp_radiance: self.clamp.unwrap_or(0.0),
+            vndf_variant: self.vndf.shader_value(),
+            sampler_kind: self.sampler.shader_value(),
+        }
+    }
+}
+
 /// How rays are traced. Also the command line's `--backend auto|query|pipeline`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
@@ -432,15 +447,7 @@ impl PathTracer {
             if n == 0 {
                 break;
             }
-            params.push(PathTraceParams {
-                sample_index: self.samples_done + added,
-                samples_per_dispatch: n,
-                seed: self.settings.seed,
-                max_depth: self.settings.max_depth,
-                clamp_radiance: self.settings.clamp.unwrap_or(0.0),
-                vndf_variant: self.settings.vndf.shader_value(),
-                sampler_kind: self.settings.sampler.shader_value(),
-            });
+            params.push(self.settings.params(self.samples_done + added, n));
             added += n;
         }
         let mut frame = self.runtime.begin()?;

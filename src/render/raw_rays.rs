@@ -12,9 +12,7 @@
 //! run in one frame, so the ratio of their ray rates compares like with like: same rays, same
 //! device state, same backend.
 
-use super::gpu_types::{
-    CameraConstants, PathTraceParams, PathTraceStats, RawRayStats, LOGGED_RAY_SIZE,
-};
+use super::gpu_types::{CameraConstants, PathTraceStats, RawRayStats, LOGGED_RAY_SIZE};
 use super::pathtrace::ACCUMULATION_FORMAT;
 use super::pathtracer::{camera_constants, Backend, PathTracerSettings};
 use super::runtime::FrameRuntime;
@@ -130,15 +128,7 @@ impl RawRayBench {
     fn frame(&mut self, index: u32) -> GpuResult<RawRayReport> {
         let s = &self.settings;
         let (w, h) = (s.width, s.height);
-        let params = PathTraceParams {
-            sample_index: index,
-            samples_per_dispatch: 1,
-            seed: s.seed,
-            max_depth: s.max_depth,
-            clamp_radiance: s.clamp.unwrap_or(0.0),
-            vndf_variant: s.vndf.shader_value(),
-            sampler_kind: s.sampler.shader_value(),
-        };
+        let params = s.params(index, 1);
         let pixels = w as u64 * h as u64;
         let stats_size = std::mem::size_of::<PathTraceStats>() as u64;
         let mut frame = self.runtime.begin()?;

@@ -172,30 +172,17 @@ impl Scene {
             .sum()
     }
 
-    /// Per instance, the centre of its world-space bounds: the object-space box of its mesh
-    /// with the instance's transform applied to its corners (the origin for an empty mesh).
+    /// Per instance, the centre of its world-space bounds: the centre of its mesh's object-space
+    /// box, transformed (an affine map takes a box to a parallelepiped symmetric about the image
+    /// of the box's centre, so that is also the centre of the world-space box around it), or the
+    /// instance's origin for an empty mesh.
     pub fn instance_centres(&self) -> Vec<Vec3> {
-        let boxes: Vec<Option<(Vec3, Vec3)>> = self.meshes.iter().map(Mesh::bounds).collect();
+        let centres: Vec<Vec3> = (self.meshes.iter())
+            .map(|m| m.bounds().map_or(Vec3::ZERO, |(lo, hi)| (lo + hi) * 0.5))
+            .collect();
         self.instances
             .iter()
-            .map(|inst| {
-                let Some((lo, hi)) = boxes[inst.mesh as usize] else {
-                    return inst.transform.transform_point3(Vec3::ZERO);
-                };
-                let (mut wlo, mut whi) =
-                    (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-                for corner in 0..8 {
-                    let c = Vec3::select(
-                        glam::BVec3::new(corner & 1 != 0, corner & 2 != 0, corner & 4 != 0),
-                        hi,
-                        lo,
-                    );
-                    let w = inst.transform.transform_point3(c);
-                    wlo = wlo.min(w);
-                    whi = whi.max(w);
-                }
-                (wlo + whi) * 0.5
-            })
+            .map(|inst| inst.transform.transform_point3(centres[inst.mesh as usize]))
             .collect()
     }
 
