@@ -3,6 +3,7 @@
 //! (render/aov.rs gives them as OIDN asks: first non-mirror hit, same pixel filter). It runs on the
 //! CPU device, so it is the same on every machine vkrt runs on.
 
+use crate::output::ExrLayer;
 use crate::render::aov::AovImages;
 
 /// What the denoiser is called in the EXR's `vkrt.denoiser`.
@@ -25,6 +26,20 @@ pub enum DenoiseError {
         width: u32,
         height: u32,
     },
+}
+
+/// The beauty as rendered, as the EXR layer `noisy` beside the denoised R, G, B.
+pub fn noisy_layer(rgba: &[f32]) -> ExrLayer {
+    ExrLayer {
+        name: "noisy".into(),
+        channels: (0..3)
+            .map(|c| {
+                let name = ["R", "G", "B"][c].to_string();
+                (name, rgba.iter().skip(c).step_by(4).copied().collect())
+            })
+            .collect(),
+        about: "the beauty as rendered, before denoising (R, G, B are the denoised image)".into(),
+    }
 }
 
 /// Whether `denoise` can run in this build.

@@ -39,6 +39,14 @@ impl Reference {
         self.mean.len()
     }
 
+    /// The mean of the halves as linear RGBA (alpha 1).
+    pub fn mean_rgba(&self) -> Vec<f32> {
+        self.mean
+            .iter()
+            .flat_map(|m| [m[0] as f32, m[1] as f32, m[2] as f32, 1.0])
+            .collect()
+    }
+
     /// relMSE of `image` (linear RGBA) against the reference's mean, less the reference's own
     /// estimated noise. Panics if the sizes differ.
     pub fn relmse_against(&self, image: &[f32]) -> f64 {

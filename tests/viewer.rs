@@ -336,3 +336,52 @@ fn the_viewer_warns_when_it_adds_the_default_environment() {
         "a warning for the lit Cornell box:\n{log}"
     );
 }
+
+/// The path-traced view's SVGF: its debug views (variance, history length) and SVGF on and off
+/// run through a script under validation, and a screenshot with `screenshot.denoise` on saves an
+/// EXR denoised by Open Image Denoise, with the noisy image and the guides as layers.
+#[cfg(feature = "denoise")]
+#[test]
+fn svgf_views_and_a_denoised_screenshot() {
+    let Some(_gpu) = common::gpu("svgf_views_and_a_denoised_screenshot") else {
+        return;
+    };
+    let dir = temp_dir("svgf");
+    let script = write_script(
+        &dir,
+        "0 view pt-variance\n2 view pt-history\n4 orbit 20 0\n5 view pt\n6 set pt.svgf false\n\
+         7 set pt.svgf true\n8 set screenshot.denoise true\n",
+    );
+    let shot = dir.join("svgf.png");
+    let out = view(&[
+        "--width",
+        "360",
+        "--height",
+        "120",
+        "--frames",
+        "10",
+        "--script",
+        script.to_str().unwrap(),
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "vkrt view failed:\n{log}");
+    for view in ["pt-variance", "pt-history", "pt"] {
+        assert!(log.contains(&format!("setting view = {view}")), "{log}");
+    }
+    let file = vkrt::output::read_exr_channels(&shot.with_extension("exr")).expect("the EXR");
+    for name in ["R", "noisy.R", "albedo.R", "normal.X"] {
+        assert!(
+            file.channels.contains_key(name),
+            "no channel {name}: {:?}",
+            file.channels.keys()
+        );
+    }
+    assert!(file
+        .attributes
+        .get("vkrt.denoiser")
+        .is_some_and(|d| d.contains("Open Image Denoise")));
+    assert!(file.channels["R"].iter().all(|v| v.is_finite()));
+    let _ = std::fs::remove_dir_all(&dir);
+}

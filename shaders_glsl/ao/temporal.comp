@@ -13,6 +13,7 @@
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
 #include "ao_view.glsl"
+#include "ao_surface.glsl"
 
 layout(set = SET_PASS, binding = 0) uniform sampler2D raw;
 layout(set = SET_PASS, binding = 1) uniform sampler2D ao_geometry;
@@ -22,9 +23,6 @@ layout(set = SET_PASS, binding = 4) uniform sampler2D velocity;
 layout(set = SET_PASS, binding = 5, rg16) uniform writeonly image2D history;
 
 const float COUNT_SCALE = 255.0;
-// Same surface: within 1% of the view depth of the previous pixel's plane, normals within ~25°.
-const float PLANE_TOLERANCE = 0.01;
-const float NORMAL_TOLERANCE = 0.9;
 // A depth change beyond this fraction of the view depth fades the history.
 const float DEPTH_CHANGE = 0.01;
 
@@ -37,17 +35,10 @@ bool same_surface(vec3 p, vec3 n, float z, ivec2 q) {
     if (prev_z <= 0.0) {
         return false;
     }
-    vec3 nq = g.xyz;
     vec3 pq = ao_world_position(vec2(ao_source_pixel(q)), ao_view.prev_jitter, prev_z,
                                 ao_view.prev_world_from_camera);
-    // The same point, give or take the jitter: inside a pixel's footprint (a crease, where the
-    // jitter lands on one face or the other, keeps its own history, as the box filter does;
-    // taking a neighbour's would pull it towards the brighter faces).
     float footprint = camera.pixel_spread * z * float(ao_view.trace_scale);
-    if (distance(p, pq) <= 1.5 * footprint) {
-        return true;
-    }
-    return abs(dot(p - pq, nq)) <= PLANE_TOLERANCE * z && dot(n, nq) >= NORMAL_TOLERANCE;
+    return ao_same_surface(p, n, z, pq, g.xyz, footprint);
 }
 
 void main() {

@@ -9,7 +9,8 @@
 //   reflectance on the way. A path that escapes while still looking takes the environment,
 //   clamped to 1; one that ends at a mirror keeps the mirror's own reflectance and normal.
 // - Depth (distance along the camera's view axis) and world position belong to the camera ray's
-//   hit, and count only samples whose camera ray hit something.
+//   hit, and count only samples whose camera ray hit something; so does whether that hit is the
+//   front of an emitter (SVGF keeps what a light shows out of its filter).
 #ifndef VKRT_PATH_AOV_GLSL
 #define VKRT_PATH_AOV_GLSL
 
@@ -29,6 +30,7 @@ struct PathAov {
     vec3 weight;   // the mirrors' reflectance so far
     bool open;     // still looking for the first vertex that is not a mirror
     bool hit;      // the camera ray hit something
+    bool emitter;  // ... the front of an emitter
     float depth;
     vec3 position;
 };
@@ -41,6 +43,7 @@ void aov_begin() {
     path_aov.weight = vec3(1.0);
     path_aov.open = true;
     path_aov.hit = false;
+    path_aov.emitter = false;
     path_aov.depth = 0.0;
     path_aov.position = vec3(0.0);
 }
@@ -79,11 +82,18 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     path_aov.open = false;
 }
 
+void aov_emission(uint depth) {
+    if (depth == 0u) {
+        path_aov.emitter = true;
+    }
+}
+
 // The vertex at `depth` has something to give the AOVs: the camera ray's hit, or the first
 // vertex that is not a mirror.
 #define AOV_WANTS_VERTEX(depth) ((depth) == 0u || path_aov.open)
 #define AOV_BEGIN() aov_begin()
 #define AOV_MISS(le) aov_miss(le)
+#define AOV_EMISSION(depth) aov_emission(depth)
 #define AOV_VERTEX(depth, t, p, d, n, m, lobes, wo) aov_vertex(depth, t, p, d, n, m, lobes, wo)
 
 #else
@@ -91,6 +101,7 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
 #define AOV_WANTS_VERTEX(depth) false
 #define AOV_BEGIN()
 #define AOV_MISS(le)
+#define AOV_EMISSION(depth)
 #define AOV_VERTEX(depth, t, p, d, n, m, lobes, wo)
 
 #endif

@@ -12,7 +12,7 @@
 // post/accumulate_aov.comp folds them into the running means beside the beauty's.
 layout(set = SET_VIEW, binding = 2, rgba32f) uniform writeonly image2D aov_albedo_depth; // albedo sum, depth sum over hits
 layout(set = SET_VIEW, binding = 3, rgba32f) uniform writeonly image2D aov_normal_hits;  // normal sum, camera-ray hits
-layout(set = SET_VIEW, binding = 4, rgba32f) uniform writeonly image2D aov_position;     // position sum over hits
+layout(set = SET_VIEW, binding = 4, rgba32f) uniform writeonly image2D aov_position;     // position sum, hits on emitters
 layout(set = SET_VIEW, binding = 5, rgba32f) uniform writeonly image2D aov_moments;      // sum of squared deviations (Welford)
 #endif
 
@@ -28,7 +28,7 @@ void trace_pixel(uvec2 pixel) {
     uint rays = 0u;
 #ifdef VKRT_AOV
     vec3 albedo = vec3(0.0), normal = vec3(0.0), position = vec3(0.0);
-    float depth = 0.0, hits = 0.0;
+    float depth = 0.0, hits = 0.0, emitters = 0.0;
     vec3 welford_mean = vec3(0.0), welford_m2 = vec3(0.0);
 #endif
     for (uint i = 0u; i < params.samples_per_dispatch; ++i) {
@@ -58,6 +58,7 @@ void trace_pixel(uvec2 pixel) {
             depth += path_aov.depth;
             position += path_aov.position;
             hits += 1.0;
+            emitters += path_aov.emitter ? 1.0 : 0.0;
         }
         vec3 delta = c - welford_mean;
         welford_mean += delta / float(accepted);
@@ -76,7 +77,7 @@ void trace_pixel(uvec2 pixel) {
 #ifdef VKRT_AOV
     imageStore(aov_albedo_depth, ivec2(pixel), vec4(albedo, depth));
     imageStore(aov_normal_hits, ivec2(pixel), vec4(normal, hits));
-    imageStore(aov_position, ivec2(pixel), vec4(position, 0.0));
+    imageStore(aov_position, ivec2(pixel), vec4(position, emitters));
     imageStore(aov_moments, ivec2(pixel), vec4(welford_m2, 0.0));
 #endif
 }

@@ -134,17 +134,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             start.elapsed().as_secs_f64(),
             vkrt::denoise::DENOISER
         );
-        layers.push(ExrLayer {
-            name: "noisy".into(),
-            channels: (0..3)
-                .map(|c| {
-                    let name = ["R", "G", "B"][c].to_string();
-                    (name, rgba.iter().skip(c).step_by(4).copied().collect())
-                })
-                .collect(),
-            about: "the beauty as rendered, before denoising (R, G, B are the denoised image)"
-                .into(),
-        });
+        layers.push(vkrt::denoise::noisy_layer(&rgba));
         rgba = clean;
         // The PNG is tonemapped from the denoised image on the CPU (the GPU pass's reference).
         tonemapped = output::tonemap_to_rgba8(&rgba);

@@ -15,6 +15,7 @@ pub mod raw_rays;
 pub mod runtime;
 pub mod scene_gpu;
 pub mod scene_layout;
+pub mod svgf;
 pub mod textures;
 pub mod tracer;
 

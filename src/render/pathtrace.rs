@@ -59,6 +59,17 @@ pub struct PathTraceOutputs {
     pub counters: BufferId,
     /// The AOVs' running state in `AOV_IMAGES` order, when the technique makes them.
     pub aovs: Option<[ImageId; 4]>,
+    /// The last dispatch's own samples, when the frame traced any (the viewer's SVGF reads
+    /// them): transients alive as long as a later pass reads them.
+    pub last_dispatch: Option<DispatchImages>,
+}
+
+/// One dispatch's samples: colour sum and accepted samples (a), and with AOVs on, their sums in
+/// `AOV_IMAGES` order (albedo and depth, normal and hits, position, moments).
+#[derive(Clone, Copy, Debug)]
+pub struct DispatchImages {
+    pub samples: ImageId,
+    pub aov_sums: Option<[ImageId; 4]>,
 }
 
 /// The path tracer's persistent state.
@@ -200,10 +211,15 @@ impl PathTrace {
                 g.clear_image(&format!("clear {name}"), *id, [0.0; 4]);
             }
         }
+        let mut last_dispatch = None;
         for (k, params) in dispatches.iter().enumerate() {
             let samples = g.graph().transient_image(&format!("samples {k}"), desc);
             let sums = aovs.map(|_| {
                 AOV_IMAGES.map(|(_, sum, _)| g.graph().transient_image(&format!("{sum} {k}"), desc))
+            });
+            last_dispatch = Some(DispatchImages {
+                samples,
+                aov_sums: sums,
             });
             let mut trace = g
                 .shader(&format!("trace {k}"), this.trace.pass())
@@ -242,6 +258,7 @@ impl PathTrace {
             tonemapped,
             counters,
             aovs,
+            last_dispatch,
         })
     }
 }

@@ -1,8 +1,9 @@
 //! The viewer's state, free of the window: the scene and its GPU copy, one frame runtime for
-//! it, the two techniques, the camera, the settings (each with a script name), the stats. A
-//! frame advances the camera, lets the shown technique add its passes (one path-traced sample,
-//! or one AO frame) to the runtime's frame, and hands the frame with the technique's display
-//! image to the presenter, which adds its passes and submits: the picture stays on the GPU.
+//! it, the techniques, the camera, the settings (each with a script name), the stats. A frame
+//! advances the camera, lets the shown technique add its passes (one path-traced sample, through
+//! SVGF when it is on, or one AO frame) to the runtime's frame, and hands the frame with the
+//! technique's display image to the presenter, which adds its passes and submits: the picture
+//! stays on the GPU.
 
 use super::camera_control::CameraControl;
 use super::presenter::{Overlay, Presenter};
@@ -12,9 +13,11 @@ use crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT;
 use crate::gpu::{Context, GpuResult};
 use crate::graph::ImageId;
 use crate::render::ao::{Ao, AoOutput};
+use crate::render::aov::{Aov, AovImages, AovState};
 use crate::render::gpu_types::{PathTraceParams, PathTraceStats};
-use crate::render::pathtrace::{PathTrace, COUNTERS};
+use crate::render::pathtrace::{PathTrace, AOV_IMAGES, COUNTERS};
 use crate::render::runtime::{Frame, FrameRuntime};
+use crate::render::svgf::{Svgf, SvgfInput, SvgfOutput, SvgfSettings};
 use crate::render::{Backend, SamplerKind, SceneGpu, Vndf};
 use crate::scene::load::{self, SceneOptions};
 use crate::scene::{Environment, Scene};
@@ -62,6 +65,13 @@ pub struct App {
     pt: Option<PathTrace>,
     /// Samples per pixel the path tracer has submitted since its last restart.
     pt_samples: u32,
+    /// The path tracer's restarts: each takes a new seed, so SVGF's frames in motion do not
+    /// draw the same random numbers in a pixel every frame.
+    restarts: u32,
+    /// The path-traced view's real-time denoiser, made when first shown.
+    svgf: Option<Svgf>,
+    /// SVGF filtered the last path-traced frame (else its history is stale).
+    svgf_current: bool,
     ao: Option<Ao>,
     /// Path-traced frames whose ray counters the stats read once they have completed.
     counted: VecDeque<u64>,
@@ -105,6 +115,9 @@ impl App {
             backend,
             pt: None,
             pt_samples: 0,
+            restarts: 0,
+            svgf: None,
+            svgf_current: false,
             ao: None,
             counted: VecDeque::new(),
             linear_spp: None,
@@ -193,6 +206,8 @@ impl App {
         self.settings.toggle(name)?;
         let now = match name {
             "ao.half_res" => self.settings.ao_half_res,
+            "pt.svgf" => self.settings.svgf,
+            "screenshot.denoise" => self.settings.screenshot_denoise,
             _ => self.settings.ao_interleave,
         };
         log::info!("setting {name} = {now}");
@@ -251,6 +266,8 @@ impl App {
         let view = self.settings.view;
         let prepared = self.prepare(view, moved);
         let screenshot = overlay.screenshot;
+        let show_svgf = self.settings.svgf_shown();
+        let read_aovs = screenshot && view.path_traced() && self.settings.screenshot_denoise;
         let (w, h) = self.size;
 
         let pt_samples = self.pt_samples;
@@ -261,14 +278,33 @@ impl App {
         // (display image, linear image, samples per pixel after this frame)
         let declared = prepared.and_then(|dispatch| -> anyhow::Result<(ImageId, ImageId, u32)> {
             Ok(match view {
-                View::PathTraced => {
+                v if v.path_traced() => {
                     let pt = self.pt.as_mut().expect("prepared above");
                     let out = pt.add_passes(&mut frame, dispatch.as_slice())?;
                     traced = dispatch.is_some();
                     if traced {
                         self.counted.push_back(frame.index());
                     }
-                    (out.tonemapped, out.accumulation, pt_samples + traced as u32)
+                    let picture = match self.svgf.as_mut().filter(|_| show_svgf) {
+                        Some(svgf) => {
+                            let input = out
+                                .last_dispatch
+                                .as_ref()
+                                .and_then(SvgfInput::from_dispatch);
+                            match input {
+                                Some(input) => svgf.add_passes(&mut frame, input)?.display,
+                                // The target is reached: the last filtered picture stays.
+                                None => svgf.kept_display(&mut frame)?,
+                            }
+                        }
+                        None => out.tonemapped,
+                    };
+                    if let (true, Some(aovs)) = (read_aovs, out.aovs) {
+                        let images: Vec<(&str, ImageId)> =
+                            AOV_IMAGES.iter().map(|a| a.0).zip(aovs).collect();
+                        frame.read_back("aov readback", &images)?;
+                    }
+                    (picture, out.accumulation, pt_samples + traced as u32)
                 }
                 _ => {
                     let ao = self.ao.as_mut().expect("prepared above");
@@ -291,8 +327,9 @@ impl App {
         if let Some(e) = failed {
             return Err(e);
         }
-        if view == View::PathTraced {
+        if view.path_traced() {
             self.pt_samples = spp;
+            self.svgf_current = show_svgf && (traced || self.svgf_current);
         }
         if also_read.is_some() {
             self.linear_spp = Some(spp);
@@ -301,7 +338,7 @@ impl App {
         // Rates over the interval between frames (none before the second frame).
         let secs = self.stats.frame_ms / 1e3;
         if secs <= 0.0 {
-        } else if view == View::PathTraced {
+        } else if view.path_traced() {
             self.stats.samples_per_second = if traced {
                 smooth(self.stats.samples_per_second, (w * h) as f64 / secs)
             } else {
@@ -346,27 +383,65 @@ impl App {
     fn prepare(&mut self, view: View, moved: bool) -> anyhow::Result<Option<PathTraceParams>> {
         let camera = self.camera.to_camera();
         let (w, h) = self.size;
-        if view == View::PathTraced {
+        if view.path_traced() {
             match self.pt.as_mut() {
                 Some(pt) => {
                     if moved {
                         pt.set_camera(&camera);
                         self.pt_samples = 0;
+                        self.restarts += 1;
                         self.stats.resets += 1;
                     }
                     if self.settings.path_traced_differs(&self.applied) {
                         pt.restart();
                         self.pt_samples = 0;
+                        self.restarts += 1;
                         self.stats.resets += 1;
+                        self.svgf_current = false;
                     }
                 }
                 None => {
+                    // AOVs on: SVGF filters with them, and screenshots denoise with them.
                     let mut pt =
-                        PathTrace::new(&self.ctx, self.backend, None, false, &camera, w, h)?;
+                        PathTrace::new(&self.ctx, self.backend, None, true, &camera, w, h)?;
                     pt.keep_display(true);
                     self.pt = Some(pt);
                     self.pt_samples = 0;
+                    self.svgf_current = false;
                 }
+            }
+            if self.settings.svgf_shown() {
+                let svgf = match self.svgf.as_mut() {
+                    Some(svgf) => {
+                        if moved {
+                            svgf.set_camera(&camera);
+                        }
+                        svgf
+                    }
+                    None => self.svgf.insert(Svgf::new(
+                        &self.ctx,
+                        &camera,
+                        SvgfSettings {
+                            width: w,
+                            height: h,
+                            ..SvgfSettings::default()
+                        },
+                        None,
+                    )?),
+                };
+                // A history SVGF did not keep up (another view, SVGF off, new settings) is
+                // stale: it starts again from this frame's sample.
+                if !self.svgf_current {
+                    svgf.set_camera(&camera);
+                    svgf.reset();
+                }
+                svgf.set_output(match view {
+                    View::SvgfVariance => SvgfOutput::Variance,
+                    View::SvgfHistory => SvgfOutput::History,
+                    _ => SvgfOutput::Image,
+                });
+            } else {
+                self.svgf_current = false;
             }
             self.applied.max_depth = self.settings.max_depth;
             self.applied.clamp = self.settings.clamp;
@@ -376,7 +451,7 @@ impl App {
             return Ok(Some(PathTraceParams {
                 sample_index: self.pt_samples,
                 samples_per_dispatch: 1,
-                seed: 0,
+                seed: self.seed(),
                 max_depth: self.settings.max_depth,
                 clamp_radiance: self.settings.clamp.unwrap_or(0.0),
                 vndf_variant: Vndf::default().shader_value(),
@@ -392,7 +467,9 @@ impl App {
             View::AoTemporal => AoOutput::Temporal,
             View::AoSpatial => AoOutput::Spatial,
             View::Albedo => AoOutput::Albedo,
-            View::PathTraced => unreachable!("handled above"),
+            View::PathTraced | View::SvgfVariance | View::SvgfHistory => {
+                unreachable!("handled above")
+            }
         };
         let wanted = self.settings.ao(w, h);
         match self.ao.as_mut() {
@@ -414,11 +491,20 @@ impl App {
         Ok(None)
     }
 
-    /// Drops both techniques once the frames that use their pipelines have completed.
+    /// The path tracer's seed since its last restart (0 until the first).
+    fn seed(&self) -> u32 {
+        self.restarts.wrapping_mul(0x9e37_79b9)
+    }
+
+    /// Drops the techniques once the frames that use their pipelines have completed.
     fn retire_techniques(&mut self) {
         if let Some(pt) = self.pt.take() {
             self.runtime.retire(pt);
         }
+        if let Some(svgf) = self.svgf.take() {
+            self.runtime.retire(svgf);
+        }
+        self.svgf_current = false;
         if let Some(ao) = self.ao.take() {
             self.runtime.retire(ao);
         }
@@ -479,30 +565,55 @@ impl App {
     }
 
     /// EXR of the linear image the last screenshot frame read back (the path tracer's
-    /// accumulation, or the AO's resolved image).
+    /// accumulation, or the AO's resolved image). With `screenshot.denoise` on, the path tracer's
+    /// is denoised with Open Image Denoise, as `vkrt render --denoise` does: the noisy image, the
+    /// albedo and the normal it was guided by are layers beside it.
     pub fn save_linear(&mut self, path: &Path) -> anyhow::Result<()> {
         let (w, h) = self.size;
         let Some(spp) = self.linear_spp else {
             anyhow::bail!("nothing has been rendered yet");
         };
         let mut rgba: Vec<f32> = self.runtime.read_latest(LINEAR, (w * h * 4) as usize)?;
+        let path_traced = self.settings.view.path_traced();
+        let mut layers = Vec::new();
+        let mut denoiser = String::new();
+        if path_traced && self.settings.screenshot_denoise {
+            let n = rgba.len();
+            let mut state = Vec::with_capacity(AOV_IMAGES.len());
+            for (key, _, _) in AOV_IMAGES {
+                state.push(self.runtime.read_latest::<f32>(key, n)?);
+            }
+            let images = AovImages::from_state(&AovState {
+                accumulation: &rgba,
+                albedo_depth: &state[0],
+                normal_hits: &state[1],
+                position: &state[2],
+                moments: &state[3],
+            });
+            let clean = crate::denoise::denoise(w, h, &rgba, &images)?;
+            layers.push(crate::denoise::noisy_layer(&rgba));
+            layers.push(images.layer(Aov::Albedo));
+            layers.push(images.layer(Aov::Normal));
+            rgba = clean;
+            denoiser = crate::denoise::DENOISER.into();
+        }
         // The path tracer's alpha is its sample count, the AO's the support: the output is
         // opaque.
         for p in rgba.chunks_exact_mut(4) {
             p[3] = 1.0;
         }
         let meta = crate::output::ImageMeta {
-            sampler: match self.settings.view {
-                View::PathTraced => SamplerKind::default().name().into(),
-                _ => String::new(),
+            sampler: match path_traced {
+                true => SamplerKind::default().name().into(),
+                false => String::new(),
             },
             spp,
-            seed: 0,
+            seed: if path_traced { self.seed() } else { 0 },
             scene: self.info.name.clone(),
             max_depth: self.settings.max_depth,
-            denoiser: String::new(),
+            denoiser,
         };
-        crate::output::write_exr(path, w, h, &rgba, &meta)?;
+        crate::output::write_exr_layers(path, w, h, &rgba, &layers, &meta)?;
         Ok(())
     }
 

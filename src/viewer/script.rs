@@ -165,6 +165,9 @@ impl Key {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum View {
     PathTraced,
+    /// The path tracer's SVGF state: the variance its filter starts from, the history length.
+    SvgfVariance,
+    SvgfHistory,
     Ao,
     Normal,
     Depth,
@@ -176,8 +179,10 @@ pub enum View {
 }
 
 impl View {
-    pub const ALL: [View; 9] = [
+    pub const ALL: [View; 11] = [
         View::PathTraced,
+        View::SvgfVariance,
+        View::SvgfHistory,
         View::Ao,
         View::Normal,
         View::Depth,
@@ -192,6 +197,8 @@ impl View {
     pub fn name(self) -> &'static str {
         match self {
             View::PathTraced => "pt",
+            View::SvgfVariance => "pt-variance",
+            View::SvgfHistory => "pt-history",
             View::Ao => "ao",
             View::Normal => "normal",
             View::Depth => "depth",
@@ -201,6 +208,14 @@ impl View {
             View::AoTemporal => "ao-temporal",
             View::AoSpatial => "ao-spatial",
         }
+    }
+
+    /// Whether the path tracer renders this view (else the AO technique does).
+    pub fn path_traced(self) -> bool {
+        matches!(
+            self,
+            View::PathTraced | View::SvgfVariance | View::SvgfHistory
+        )
     }
 
     pub fn from_name(name: &str) -> Option<View> {

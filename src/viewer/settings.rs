@@ -21,6 +21,10 @@ pub struct Settings {
     pub ao_interleave: bool,
     pub ao_filter: AoFilter,
     pub ao_atrous_iterations: u32,
+    /// The path-traced view through SVGF (the picture; the accumulation is the same either way).
+    pub svgf: bool,
+    /// Screenshots of the path-traced view denoise their EXR with Open Image Denoise.
+    pub screenshot_denoise: bool,
 }
 
 impl Default for Settings {
@@ -38,12 +42,19 @@ impl Default for Settings {
             ao_interleave: false,
             ao_filter: AoFilter::Full,
             ao_atrous_iterations: 4,
+            svgf: true,
+            screenshot_denoise: false,
         }
     }
 }
 
 /// Names of the checkbox settings `click` toggles.
-pub const TOGGLES: [&str; 2] = ["ao.half_res", "ao.interleave"];
+pub const TOGGLES: [&str; 4] = [
+    "ao.half_res",
+    "ao.interleave",
+    "pt.svgf",
+    "screenshot.denoise",
+];
 
 impl Settings {
     /// Sets `name` from a script's or the UI's value.
@@ -114,6 +125,8 @@ impl Settings {
             }
             "ao.rays" => self.ao_rays = count(1.0, 64.0)?,
             "ao.half_res" => self.ao_half_res = flag()?,
+            "pt.svgf" => self.svgf = flag()?,
+            "screenshot.denoise" => self.screenshot_denoise = flag()?,
             "ao.interleave" => self.ao_interleave = flag()?,
             "ao.filter" => match value {
                 Value::Word(w) => self.ao_filter = w.parse()?,
@@ -133,6 +146,8 @@ impl Settings {
         match name {
             "ao.half_res" => self.ao_half_res = !self.ao_half_res,
             "ao.interleave" => self.ao_interleave = !self.ao_interleave,
+            "pt.svgf" => self.svgf = !self.svgf,
+            "screenshot.denoise" => self.screenshot_denoise = !self.screenshot_denoise,
             other => return Err(format!("{other} is not a checkbox (those are {TOGGLES:?})")),
         }
         Ok(())
@@ -155,6 +170,15 @@ impl Settings {
     /// Whether the path tracer's image depends on a difference between `self` and `other`.
     pub(super) fn path_traced_differs(&self, other: &Settings) -> bool {
         (self.max_depth, self.clamp) != (other.max_depth, other.clamp)
+    }
+
+    /// Whether SVGF filters this frame's picture.
+    pub(super) fn svgf_shown(&self) -> bool {
+        match self.view {
+            View::SvgfVariance | View::SvgfHistory => true,
+            View::PathTraced => self.svgf,
+            _ => false,
+        }
     }
 
     pub(super) fn environment_differs(&self, other: &Settings) -> bool {

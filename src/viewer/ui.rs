@@ -75,6 +75,8 @@ fn render_section(ui: &mut egui::Ui, app: &mut App, note: &mut Note<'_>) {
                     .text("target spp"),
             );
             note("pt.target_spp", &r);
+            let r = ui.checkbox(&mut s.svgf, "SVGF denoiser");
+            note("pt.svgf", &r);
             let r = ui.add(egui::Slider::new(&mut s.max_depth, 1..=32).text("max depth"));
             note("pt.max_depth", &r);
             let mut clamp = s.clamp.is_some();
@@ -196,6 +198,11 @@ fn scene_section(ui: &mut egui::Ui, app: &mut App, requests: &mut UiRequests, no
             }
             ui.separator();
             ui.label("screenshot (PNG of the view, EXR of the linear image)");
+            let r = ui.checkbox(
+                &mut app.settings.screenshot_denoise,
+                "denoise the EXR (Open Image Denoise)",
+            );
+            note("screenshot.denoise", &r);
             let r = ui.text_edit_singleline(&mut app.screenshot_path);
             note("screenshot.path", &r);
             let b = ui.button("Save screenshot");
@@ -212,6 +219,8 @@ fn scene_section(ui: &mut egui::Ui, app: &mut App, requests: &mut UiRequests, no
 pub fn view_label(v: View) -> &'static str {
     match v {
         View::PathTraced => "path tracer",
+        View::SvgfVariance => "path tracer: SVGF variance",
+        View::SvgfHistory => "path tracer: SVGF history length",
         View::Ao => "ambient occlusion",
         View::Normal => "G-buffer normal",
         View::Depth => "G-buffer depth",

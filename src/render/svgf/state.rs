@@ -1,0 +1,136 @@
+//! SVGF's state across frames: its pipelines, the camera of this frame and the last, whether the
+//! history holds anything, what it shows. The history images are the frame runtime's, asked for
+//! by name each frame (graph.rs); a resize remakes them there.
+
+use super::{SvgfOutput, SvgfSettings, SvgfView, TemporalShader};
+use crate::gpu::alloc::Versioned;
+use crate::gpu::pipeline::ComputePipeline;
+use crate::gpu::sampler::{Sampler, SamplerDesc};
+use crate::gpu::{Context, GpuError, GpuResult};
+use crate::render::gpu_types::{CameraConstants, PostParams};
+use crate::render::pathtracer::camera_constants;
+use crate::scene::Camera;
+use crate::shaders;
+use ash::vk;
+use std::sync::Arc;
+
+pub(super) struct SvgfPipelines {
+    pub temporal: ComputePipeline,
+    pub variance: ComputePipeline,
+    pub atrous: ComputePipeline,
+    pub remodulate: ComputePipeline,
+    pub tonemap: ComputePipeline,
+}
+
+pub struct Svgf {
+    pub(super) pipelines: SvgfPipelines,
+    pub(super) sampler: Sampler,
+    pub(super) camera: Versioned<CameraConstants>,
+    pub(super) view: Versioned<SvgfView>,
+    pub(super) post: Versioned<PostParams>,
+    scene_camera: Camera,
+    camera_transform: glam::Mat4,
+    prev_transform: glam::Mat4,
+    history_valid: bool,
+    output: SvgfOutput,
+    pub(super) settings: SvgfSettings,
+    frames_done: u32,
+}
+
+impl Svgf {
+    /// `temporal` replaces the temporal stage's shader (tests plant defects with it).
+    pub fn new(
+        ctx: &Arc<Context>,
+        camera: &Camera,
+        settings: SvgfSettings,
+        temporal: Option<TemporalShader>,
+    ) -> GpuResult<Svgf> {
+        settings.check().map_err(GpuError::Invalid)?;
+        let pipeline = |s: &shaders::Shader| ComputePipeline::new(ctx, s.spirv, &s.layout, s.path);
+        let pipelines = SvgfPipelines {
+            temporal: pipeline(temporal.unwrap_or(&shaders::SVGF_TEMPORAL_COMP))?,
+            variance: pipeline(&shaders::SVGF_VARIANCE_COMP)?,
+            atrous: pipeline(&shaders::SVGF_ATROUS_COMP)?,
+            remodulate: pipeline(&shaders::SVGF_REMODULATE_COMP)?,
+            tonemap: pipeline(&shaders::POST_TONEMAP_COMP)?,
+        };
+        let sampler = Sampler::new(
+            ctx,
+            &SamplerDesc {
+                mag_filter: vk::Filter::NEAREST,
+                min_filter: vk::Filter::NEAREST,
+                mipmap_mode: vk::SamplerMipmapMode::NEAREST,
+                use_mips: false,
+                address_u: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            },
+            "svgf sampler",
+        )?;
+        let (w, h) = (settings.width, settings.height);
+        Ok(Svgf {
+            pipelines,
+            sampler,
+            camera: Versioned::unique(camera_constants(camera, w, h)),
+            view: Versioned::unique(bytemuck::Zeroable::zeroed()),
+            post: Versioned::unique(PostParams {
+                width: w,
+                height: h,
+                exposure: 1.0,
+                post_pad: 0,
+            }),
+            scene_camera: camera.clone(),
+            camera_transform: camera.transform,
+            prev_transform: camera.transform,
+            history_valid: false,
+            output: SvgfOutput::Image,
+            settings,
+            frames_done: 0,
+        })
+    }
+
+    pub fn settings(&self) -> &SvgfSettings {
+        &self.settings
+    }
+
+    /// Frames filtered since the last reset.
+    pub fn frames_done(&self) -> u32 {
+        self.frames_done
+    }
+
+    /// Looks through `camera` from the next frame on; the history is reprojected, not dropped.
+    pub fn set_camera(&mut self, camera: &Camera) {
+        let (w, h) = (self.settings.width, self.settings.height);
+        self.camera.set(camera_constants(camera, w, h));
+        self.camera_transform = camera.transform;
+        self.scene_camera = camera.clone();
+    }
+
+    pub fn set_output(&mut self, output: SvgfOutput) {
+        self.output = output;
+    }
+
+    /// Forgets the history: the next frame starts from its own sample.
+    pub fn reset(&mut self) {
+        self.history_valid = false;
+        self.frames_done = 0;
+    }
+
+    /// This frame's view constants; advances past the frame (its constants are set).
+    pub(super) fn begin_frame(&mut self) {
+        let s = &self.settings;
+        self.view.set(SvgfView {
+            prev_camera_from_world: self.prev_transform.inverse().to_cols_array_2d(),
+            history_valid: self.history_valid as u32,
+            camera_still: (self.prev_transform == self.camera_transform) as u32,
+            max_history: s.max_history,
+            still_max_history: s.still_max_history,
+            phi_luminance: s.phi_luminance,
+            atrous_full_count: s.atrous_full_count,
+            output_view: self.output.shader_value(),
+            ..bytemuck::Zeroable::zeroed()
+        });
+        self.history_valid = true;
+        self.prev_transform = self.camera_transform;
+        self.frames_done += 1;
+    }
+}
