@@ -83,6 +83,26 @@ pub fn efficiency(seconds: f64, relmse: f64) -> f64 {
     1.0 / (seconds * relmse).max(1e-300)
 }
 
+/// Mean LDR-FLIP (Andersson et al. 2020; NVIDIA's implementation) between the reference and
+/// `image` (linear RGBA, `width` x `height`) as they are displayed: tonemapped (Khronos PBR
+/// Neutral) to 8-bit sRGB, seen at FLIP's default 67 pixels per degree. 0 is identical, 1 the
+/// largest perceived difference.
+pub fn flip(reference: &[f32], image: &[f32], width: u32, height: u32) -> f64 {
+    let rgb8 = |rgba: &[f32]| -> nv_flip::FlipImageRgb8 {
+        let bytes: Vec<u8> = crate::output::tonemap_to_rgba8(rgba)
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
+        nv_flip::FlipImageRgb8::with_data(width, height, &bytes)
+    };
+    let map = nv_flip::flip(
+        rgb8(reference),
+        rgb8(image),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    nv_flip::FlipPool::from_image(&map).mean() as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,5 +182,49 @@ mod tests {
     fn efficiency_is_inverse_time_times_error() {
         assert_eq!(efficiency(2.0, 0.25), 2.0);
         assert!(efficiency(0.0, 0.0).is_finite());
+    }
+
+    /// FLIP is 0 for identical images and grows with the difference: the wrapper hands the
+    /// reference implementation the images it means (sizes, channel order, tonemapping).
+    #[test]
+    fn flip_is_zero_for_the_same_image_and_grows_with_noise() {
+        let (w, h) = (32u32, 24u32);
+        let mut state = 0x9e37_79b9u32;
+        let mut u = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32
+        };
+        let base: Vec<f32> = (0..w * h)
+            .flat_map(|i| {
+                let x = (i % w) as f32 / w as f32;
+                [x, 0.5 * x, 0.25, 1.0]
+            })
+            .collect();
+        let noise: Vec<f32> = (0..base.len()).map(|_| u() - 0.5).collect();
+        let noisy = |amount: f32| -> Vec<f32> {
+            base.iter()
+                .zip(&noise)
+                .enumerate()
+                .map(|(i, (b, n))| {
+                    if i % 4 == 3 {
+                        1.0
+                    } else {
+                        (b + amount * n).max(0.0)
+                    }
+                })
+                .collect()
+        };
+        assert_eq!(flip(&base, &base, w, h), 0.0);
+        let errors: Vec<f64> = [0.05, 0.2, 0.8]
+            .iter()
+            .map(|&a| flip(&base, &noisy(a), w, h))
+            .collect();
+        assert!(
+            errors[0] > 0.0 && errors[0] < errors[1] && errors[1] < errors[2],
+            "{errors:?}"
+        );
+        assert!(errors[2] < 1.0, "{errors:?}");
     }
 }

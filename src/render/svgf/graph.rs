@@ -1,5 +1,5 @@
-//! SVGF's passes of one frame, each declared once on the frame graph. The geometry and the
-//! history (illumination, moments, albedo, colour) are the runtime's history pairs: this frame writes
+//! SVGF's passes of one frame, each declared once on the frame graph. The geometry and the history
+//! (illumination, moments, albedo, colour) are the runtime's history pairs: this frame writes
 //! `current` and reads `previous`. The display is a persistent image, so a frame that traces
 //! nothing shows the last one without running the filter.
 

@@ -21,9 +21,10 @@
 //! (lib/ao_surface.glsl), and the frame runtime's history pairs.
 //!
 //! With a still camera the history is each pixel's running mean and the variance that stops the
-//! filter is the mean's, so the picture converges to the path tracer's accumulation; in motion the history is an exponential average over
-//! `max_history` frames. The history is kept unfiltered (the paper feeds the first A-Trous
-//! iteration back), so the filter's blur never accumulates into the converged mean.
+//! filter is the mean's, so the picture converges to the path tracer's accumulation; in motion the
+//! history is an exponential average over `max_history` frames. The history is kept unfiltered (the
+//! paper feeds the first A-Trous iteration back), so the filter's blur never accumulates into the
+//! converged mean.
 
 mod graph;
 mod renderer;
