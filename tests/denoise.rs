@@ -141,19 +141,42 @@ mod with_oidn {
         ]);
         let text = String::from_utf8_lossy(&out.stdout);
         assert!(out.status.success(), "vkrt bench --denoise failed: {text}");
-        // | scene | size | spp | render (s) | relMSE noisy | relMSE denoised | denoise (s) |
+        // | scene | size | spp | render (s) | relMSE noisy | FLIP noisy | relMSE OIDN | FLIP OIDN
+        // | denoise (s) |, then
+        // | scene | size | SVGF | frames | relMSE accumulated | FLIP accumulated | relMSE SVGF
+        // | FLIP SVGF | ms a frame |
         let rows: Vec<Vec<&str>> = text
             .lines()
             .filter(|l| l.starts_with("| cornell |"))
             .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
             .collect();
-        let spp: Vec<&str> = rows.iter().map(|r| r[2]).collect();
+        let (oidn, svgf): (Vec<_>, Vec<_>) = rows.iter().partition(|r| r[2].parse::<u32>().is_ok());
+        let spp: Vec<&str> = oidn.iter().map(|r| r[2]).collect();
         assert_eq!(spp, ["4", "16", "64", "256"], "{text}");
-        for r in &rows {
-            assert!(r[4].parse::<f64>().is_ok_and(f64::is_finite), "{r:?}");
+        let number = |v: &str| v.parse::<f64>().is_ok_and(f64::is_finite);
+        for r in &oidn {
+            assert!(number(r[4]) && number(r[5]), "{r:?}");
+            let flip: f64 = r[5].parse().unwrap();
+            assert!((0.0..=1.0).contains(&flip), "{r:?}");
             let denoised = r[2] != "256";
-            assert_eq!(r[5].parse::<f64>().is_ok(), denoised, "{r:?}");
-            assert_eq!(r[6].parse::<f64>().is_ok(), denoised, "{r:?}");
+            for c in 6..9 {
+                assert_eq!(number(r[c]), denoised, "{r:?}");
+            }
+        }
+        let kinds: Vec<(&str, &str)> = svgf.iter().map(|r| (r[2], r[3])).collect();
+        assert_eq!(
+            kinds,
+            [
+                ("still", "1"),
+                ("still", "4"),
+                ("still", "16"),
+                ("still", "64"),
+                ("orbit, 1 deg a frame", "16")
+            ],
+            "{text}"
+        );
+        for r in &svgf {
+            assert!((4..9).all(|c| number(r[c])), "{r:?}");
         }
         assert!(
             text.contains("the noisy image reaches the denoised 16-spp relMSE"),

@@ -267,6 +267,7 @@ impl App {
         let prepared = self.prepare(view, moved);
         let screenshot = overlay.screenshot;
         let show_svgf = self.settings.svgf_shown();
+        let svgf_current = self.svgf_current;
         let read_aovs = screenshot && view.path_traced() && self.settings.screenshot_denoise;
         let (w, h) = self.size;
 
@@ -285,19 +286,17 @@ impl App {
                     if traced {
                         self.counted.push_back(frame.index());
                     }
-                    let picture = match self.svgf.as_mut().filter(|_| show_svgf) {
-                        Some(svgf) => {
-                            let input = out
-                                .last_dispatch
-                                .as_ref()
-                                .and_then(SvgfInput::from_dispatch);
-                            match input {
-                                Some(input) => svgf.add_passes(&mut frame, input)?.display,
-                                // The target is reached: the last filtered picture stays.
-                                None => svgf.kept_display(&mut frame)?,
-                            }
-                        }
-                        None => out.tonemapped,
+                    let input = out
+                        .last_dispatch
+                        .as_ref()
+                        .and_then(SvgfInput::from_dispatch);
+                    let picture = match (self.svgf.as_mut().filter(|_| show_svgf), input) {
+                        (Some(svgf), Some(input)) => svgf.add_passes(&mut frame, input)?.display,
+                        // The target is reached: the last filtered picture stays.
+                        (Some(svgf), None) if svgf_current => svgf.kept_display(&mut frame)?,
+                        // SVGF was turned on at the target: it has nothing to filter, and the
+                        // accumulation is what it would converge to.
+                        _ => out.tonemapped,
                     };
                     if let (true, Some(aovs)) = (read_aovs, out.aovs) {
                         let images: Vec<(&str, ImageId)> =
