@@ -18,6 +18,19 @@ pub struct SamplerDesc {
     pub address_v: vk::SamplerAddressMode,
 }
 
+impl SamplerDesc {
+    /// Nearest texels, level 0, clamped at the edges: what passes that read images texel by
+    /// texel (`texelFetch`) bind them with.
+    pub const NEAREST_CLAMP: SamplerDesc = SamplerDesc {
+        mag_filter: vk::Filter::NEAREST,
+        min_filter: vk::Filter::NEAREST,
+        mipmap_mode: vk::SamplerMipmapMode::NEAREST,
+        use_mips: false,
+        address_u: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    };
+}
+
 pub struct Sampler {
     ctx: Arc<Context>,
     pub raw: vk::Sampler,

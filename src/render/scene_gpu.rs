@@ -404,12 +404,8 @@ impl SceneGpu {
         let environment_sampler = Sampler::new(
             ctx,
             &SamplerDesc {
-                mag_filter: vk::Filter::NEAREST,
-                min_filter: vk::Filter::NEAREST,
-                mipmap_mode: vk::SamplerMipmapMode::NEAREST,
-                use_mips: false,
                 address_u: vk::SamplerAddressMode::REPEAT,
-                address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                ..SamplerDesc::NEAREST_CLAMP
             },
             "environment sampler",
         )?;

@@ -23,7 +23,6 @@ use crate::render::blue_noise;
 use crate::render::pathtracer::camera_constants;
 use crate::render::scene_gpu::SceneGpu;
 use crate::scene::{Camera, Projection};
-use ash::vk;
 use std::sync::Arc;
 
 impl Ao {
@@ -45,14 +44,7 @@ impl Ao {
         check_formats(ctx)?;
         let sampler = Sampler::new(
             ctx,
-            &SamplerDesc {
-                mag_filter: vk::Filter::NEAREST,
-                min_filter: vk::Filter::NEAREST,
-                mipmap_mode: vk::SamplerMipmapMode::NEAREST,
-                use_mips: false,
-                address_u: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-                address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-            },
+            &SamplerDesc::NEAREST_CLAMP,
             "ao g-buffer sampler",
         )?;
         let (w, h) = (settings.width, settings.height);

@@ -11,7 +11,6 @@ use crate::render::gpu_types::{CameraConstants, PostParams};
 use crate::render::pathtracer::camera_constants;
 use crate::scene::Camera;
 use crate::shaders;
-use ash::vk;
 use std::sync::Arc;
 
 pub(super) struct SvgfPipelines {
@@ -56,14 +55,7 @@ impl Svgf {
         };
         let sampler = Sampler::new(
             ctx,
-            &SamplerDesc {
-                mag_filter: vk::Filter::NEAREST,
-                min_filter: vk::Filter::NEAREST,
-                mipmap_mode: vk::SamplerMipmapMode::NEAREST,
-                use_mips: false,
-                address_u: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-                address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-            },
+            &SamplerDesc::NEAREST_CLAMP,
             "svgf sampler",
         )?;
         let (w, h) = (settings.width, settings.height);
