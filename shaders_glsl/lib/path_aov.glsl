@@ -9,8 +9,8 @@
 //   reflectance on the way. A path that escapes while still looking takes the environment,
 //   clamped to 1; one that ends at a mirror keeps the mirror's own reflectance and normal.
 // - Depth (distance along the camera's view axis) and world position belong to the camera ray's
-//   hit, and count only samples whose camera ray hit something; so does whether that hit is the
-//   front of an emitter (SVGF keeps what a light shows out of its filter).
+//   hit, and count only samples whose camera ray hit something; so does the luminance that hit
+//   emits (SVGF keeps what a light shows out of its filter).
 #ifndef VKRT_PATH_AOV_GLSL
 #define VKRT_PATH_AOV_GLSL
 
@@ -30,7 +30,7 @@ struct PathAov {
     vec3 weight;   // the mirrors' reflectance so far
     bool open;     // still looking for the first vertex that is not a mirror
     bool hit;      // the camera ray hit something
-    bool emitter;  // ... the front of an emitter
+    float emitted; // ... the luminance it emits towards the camera
     float depth;
     vec3 position;
 };
@@ -43,7 +43,7 @@ void aov_begin() {
     path_aov.weight = vec3(1.0);
     path_aov.open = true;
     path_aov.hit = false;
-    path_aov.emitter = false;
+    path_aov.emitted = 0.0;
     path_aov.depth = 0.0;
     path_aov.position = vec3(0.0);
 }
@@ -82,9 +82,9 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     path_aov.open = false;
 }
 
-void aov_emission(uint depth) {
+void aov_emission(uint depth, vec3 le) {
     if (depth == 0u) {
-        path_aov.emitter = true;
+        path_aov.emitted = dot(le, vec3(0.2126, 0.7152, 0.0722));
     }
 }
 
@@ -93,7 +93,7 @@ void aov_emission(uint depth) {
 #define AOV_WANTS_VERTEX(depth) ((depth) == 0u || path_aov.open)
 #define AOV_BEGIN() aov_begin()
 #define AOV_MISS(le) aov_miss(le)
-#define AOV_EMISSION(depth) aov_emission(depth)
+#define AOV_EMISSION(depth, le) aov_emission(depth, le)
 #define AOV_VERTEX(depth, t, p, d, n, m, lobes, wo) aov_vertex(depth, t, p, d, n, m, lobes, wo)
 
 #else
@@ -101,7 +101,7 @@ void aov_emission(uint depth) {
 #define AOV_WANTS_VERTEX(depth) false
 #define AOV_BEGIN()
 #define AOV_MISS(le)
-#define AOV_EMISSION(depth)
+#define AOV_EMISSION(depth, le)
 #define AOV_VERTEX(depth, t, p, d, n, m, lobes, wo)
 
 #endif

@@ -96,7 +96,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
             }
 #endif
             result.radiance += throughput * sp.emission * weight;
-            AOV_EMISSION(depth);
+            AOV_EMISSION(depth, sp.emission);
         }
         // The last vertex is not shaded, unless the AOVs still want it (AOV_WANTS_VERTEX is false
         // without them, so the renderer's loop ends here as it always did).

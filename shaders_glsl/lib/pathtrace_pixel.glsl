@@ -12,7 +12,7 @@
 // post/accumulate_aov.comp folds them into the running means beside the beauty's.
 layout(set = SET_VIEW, binding = 2, rgba32f) uniform writeonly image2D aov_albedo_depth; // albedo sum, depth sum over hits
 layout(set = SET_VIEW, binding = 3, rgba32f) uniform writeonly image2D aov_normal_hits;  // normal sum, camera-ray hits
-layout(set = SET_VIEW, binding = 4, rgba32f) uniform writeonly image2D aov_position;     // position sum, hits on emitters
+layout(set = SET_VIEW, binding = 4, rgba32f) uniform writeonly image2D aov_position;     // position sum, hits that are mostly emission
 layout(set = SET_VIEW, binding = 5, rgba32f) uniform writeonly image2D aov_moments;      // sum of squared deviations (Welford)
 #endif
 
@@ -58,7 +58,10 @@ void trace_pixel(uvec2 pixel) {
             depth += path_aov.depth;
             position += path_aov.position;
             hits += 1.0;
-            emitters += path_aov.emitter ? 1.0 : 0.0;
+            // A sample whose radiance is mostly the hit's own emission (a light, not an
+            // emissive texture's black texels) counts as seeing an emitter.
+            float y = dot(c, vec3(0.2126, 0.7152, 0.0722));
+            emitters += path_aov.emitted > 0.0 && path_aov.emitted >= 0.5 * y ? 1.0 : 0.0;
         }
         vec3 delta = c - welford_mean;
         welford_mean += delta / float(accepted);

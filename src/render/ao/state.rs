@@ -42,11 +42,7 @@ impl Ao {
         }
         check_perspective(camera)?;
         check_formats(ctx)?;
-        let sampler = Sampler::new(
-            ctx,
-            &SamplerDesc::NEAREST_CLAMP,
-            "ao g-buffer sampler",
-        )?;
+        let sampler = Sampler::new(ctx, &SamplerDesc::NEAREST_CLAMP, "ao g-buffer sampler")?;
         let (w, h) = (settings.width, settings.height);
         Ok(Ao {
             scene,

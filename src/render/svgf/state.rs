@@ -53,11 +53,7 @@ impl Svgf {
             remodulate: pipeline(&shaders::SVGF_REMODULATE_COMP)?,
             tonemap: pipeline(&shaders::POST_TONEMAP_COMP)?,
         };
-        let sampler = Sampler::new(
-            ctx,
-            &SamplerDesc::NEAREST_CLAMP,
-            "svgf sampler",
-        )?;
+        let sampler = Sampler::new(ctx, &SamplerDesc::NEAREST_CLAMP, "svgf sampler")?;
         let (w, h) = (settings.width, settings.height);
         Ok(Svgf {
             pipelines,
