@@ -16,6 +16,7 @@
 
 #include "bsdf.glsl"
 #include "camera.glsl"
+#include "colour.glsl"
 
 #ifdef VKRT_AOV
 
@@ -84,7 +85,7 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
 
 void aov_emission(uint depth, vec3 le) {
     if (depth == 0u) {
-        path_aov.emitted = dot(le, vec3(0.2126, 0.7152, 0.0722));
+        path_aov.emitted = luminance(le);
     }
 }
 

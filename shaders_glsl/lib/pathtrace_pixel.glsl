@@ -60,8 +60,7 @@ void trace_pixel(uvec2 pixel) {
             hits += 1.0;
             // A sample whose radiance is mostly the hit's own emission (a light, not an
             // emissive texture's black texels) counts as seeing an emitter.
-            float y = dot(c, vec3(0.2126, 0.7152, 0.0722));
-            emitters += path_aov.emitted > 0.0 && path_aov.emitted >= 0.5 * y ? 1.0 : 0.0;
+            emitters += path_aov.emitted > 0.0 && path_aov.emitted >= 0.5 * luminance(c) ? 1.0 : 0.0;
         }
         vec3 delta = c - welford_mean;
         welford_mean += delta / float(accepted);
