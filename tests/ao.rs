@@ -28,6 +28,7 @@ fn quad(o: Vec3, u: Vec3, v: Vec3) -> Primitive {
         tangents: Vec::new(),
         uv0: Vec::new(),
         uv1: Vec::new(),
+        colors: Vec::new(),
         indices: vec![0, 1, 2, 0, 2, 3],
         material: 0,
     }
@@ -690,4 +691,51 @@ fn ao_display_encoding_on_the_gpu_matches_the_cpu_srgb() {
         a > 8 && b > 8,
         "the comparison cannot tell a missing curve ({a}) or swapped channels ({b})"
     );
+}
+
+#[test]
+fn glass_lets_ambient_light_through() {
+    let Some(gpu) = common::gpu("glass_lets_ambient_light_through") else {
+        return;
+    };
+    // The camera sits between a floor and a roof 0.3 above it and sees only the floor; with an
+    // unlimited radius every AO ray meets the roof. Opaque, it occludes all; glass
+    // (transmission 1) nothing; half-transmissive, half the rays (coverage hashed per ray).
+    let camera = Camera::look_at(
+        Vec3::new(0.0, 0.2, 0.0),
+        Vec3::new(0.0, 0.0, -0.1),
+        60f32.to_radians(),
+    );
+    let roof = quad(
+        Vec3::new(-1000.0, 0.3, 1000.0),
+        Vec3::new(2000.0, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, -2000.0),
+    );
+    for (transmission, want, tolerance) in
+        [(0.0f32, 0.0f64, 0.0f64), (1.0, 1.0, 0.0), (0.5, 0.5, 0.03)]
+    {
+        let mut s = scene("roof", vec![floor(1000.0), roof.clone()], camera.clone());
+        s.materials.push(Material {
+            transmission,
+            ..Material::diffuse("roof", Vec3::splat(0.5))
+        });
+        s.meshes[1].primitives[0].material = 1;
+        let settings = AoSettings {
+            width: 48,
+            height: 32,
+            radius: None,
+            rays: 4,
+            seed: 5,
+            filter: AoFilter::Off,
+            ..Default::default()
+        };
+        let image = render_ao(&gpu.ctx, &s, settings, 4);
+        let ao: Vec<f64> = image.chunks_exact(4).map(|p| p[0] as f64).collect();
+        let mean = ao.iter().sum::<f64>() / ao.len() as f64;
+        println!("roof transmission {transmission}: mean AO {mean:.4}");
+        assert!(
+            (mean - want).abs() <= tolerance,
+            "transmission {transmission}: mean AO {mean}, want {want}"
+        );
+    }
 }

@@ -1163,7 +1163,7 @@ fn unsupported_required_extension_fails_unknown_used_one_warns() {
     assert_eq!(
         load_err(&path),
         format!(
-            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_texture_transform, KHR_mesh_quantization)",
+            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_texture_transform, KHR_mesh_quantization)",
             path.display()
         )
     );
@@ -1477,4 +1477,212 @@ fn emitters_brighter_than_one_are_lights_and_glows_get_the_default_environment()
         ..Default::default()
     });
     assert!(scene.default_environment_reason(true).is_some());
+}
+
+// ---------------------------------------------------------------------------------------------
+// KHR_materials_transmission and KHR_materials_volume
+
+/// One triangle per material in `materials`, each its own mesh and node.
+fn materials_file(path: &Path, materials: &[serde_json::Value]) {
+    let mut w = GltfWriter::new();
+    w.use_extension("KHR_materials_transmission", false);
+    w.use_extension("KHR_materials_volume", false);
+    w.use_extension("KHR_materials_ior", false);
+    w.add(
+        "images",
+        json!({ "uri": format!("data:image/png;base64,{}", {
+        use base64::Engine as _;
+        base64::engine::general_purpose::STANDARD.encode(png(1, 1, [255, 128, 0, 255]))
+    }) }),
+    );
+    w.add("textures", json!({ "source": 0 }));
+    let mut nodes = Vec::new();
+    for (i, m) in materials.iter().enumerate() {
+        let mat = w.add("materials", m.clone());
+        let mesh = w.simple_mesh(&TRI, None, Some(mat));
+        nodes.push(w.node(json!({ "mesh": mesh, "name": format!("n{i}") })));
+    }
+    w.scene(&nodes);
+    w.write_embedded(path);
+}
+
+#[test]
+fn transmission_and_volume_values_and_defaults() {
+    let dir = tmp("transmission");
+    let path = dir.join("t.gltf");
+    materials_file(
+        &path,
+        &[
+            json!({ "name": "plain" }),
+            json!({ "name": "thin glass", "extensions": {
+                "KHR_materials_transmission": { "transmissionFactor": 0.75, "transmissionTexture": { "index": 0, "texCoord": 1 } },
+            } }),
+            json!({ "name": "transmission defaults", "extensions": { "KHR_materials_transmission": {} } }),
+            json!({ "name": "thick glass", "extensions": {
+                "KHR_materials_transmission": { "transmissionFactor": 1.0 },
+                "KHR_materials_ior": { "ior": 1.33 },
+                "KHR_materials_volume": {
+                    "thicknessFactor": 0.25, "thicknessTexture": { "index": 0 },
+                    "attenuationColor": [0.5, 0.25, 1.0], "attenuationDistance": 2.0,
+                },
+            } }),
+            json!({ "name": "volume defaults", "extensions": { "KHR_materials_volume": { "thicknessFactor": 1.0 } } }),
+            json!({ "name": "zero thickness is thin-walled", "extensions": { "KHR_materials_volume": {
+                "attenuationColor": [0.5, 0.5, 0.5], "attenuationDistance": 1.0,
+            } } }),
+        ],
+    );
+    let scene = load_ok(&path);
+    let by_name = |n: &str| {
+        scene
+            .materials
+            .iter()
+            .find(|m| m.name == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let plain = by_name("plain");
+    assert_eq!(
+        (plain.transmission, plain.transmission_texture, plain.volume),
+        (0.0, None, None)
+    );
+    let thin = by_name("thin glass");
+    assert_eq!(thin.transmission, 0.75);
+    let t = thin.transmission_texture.expect("transmissionTexture");
+    assert_eq!((t.texture, t.tex_coord), (0, 1));
+    assert_eq!(thin.volume, None);
+    assert_eq!(by_name("transmission defaults").transmission, 0.0);
+    let thick = by_name("thick glass");
+    assert_eq!((thick.transmission, thick.ior), (1.0, 1.33));
+    let v = thick.volume.expect("volume");
+    assert_eq!(v.thickness, 0.25);
+    assert_eq!(v.thickness_texture.map(|t| t.texture), Some(0));
+    assert_eq!(v.attenuation_color, Vec3::new(0.5, 0.25, 1.0));
+    assert_eq!(v.attenuation_distance, 2.0);
+    // Beer-Lambert: colour^(d / distance), so sigma = -ln(colour) / distance.
+    let sigma = v.sigma_a();
+    assert!(
+        close(
+            sigma,
+            Vec3::new(0.5f32.ln() / -2.0, 0.25f32.ln() / -2.0, 0.0),
+            1e-6
+        ),
+        "{sigma}"
+    );
+    let d = by_name("volume defaults").volume.expect("volume");
+    assert_eq!(
+        (d.attenuation_color, d.attenuation_distance),
+        (Vec3::ONE, f32::INFINITY)
+    );
+    assert_eq!(
+        d.sigma_a(),
+        Vec3::ZERO,
+        "the default volume does not absorb"
+    );
+    assert_eq!(by_name("zero thickness is thin-walled").volume, None);
+}
+
+#[test]
+fn bad_transmission_and_volume_values_are_errors() {
+    let dir = tmp("bad_transmission");
+    for (what, ext, message) in [
+        (
+            "factor",
+            json!({ "KHR_materials_transmission": { "transmissionFactor": 1.5 } }),
+            "KHR_materials_transmission: transmissionFactor 1.5 is outside [0, 1]",
+        ),
+        (
+            "distance",
+            json!({ "KHR_materials_volume": { "thicknessFactor": 1.0, "attenuationDistance": 0.0 } }),
+            "KHR_materials_volume: attenuationDistance 0 is not positive",
+        ),
+        (
+            "colour",
+            json!({ "KHR_materials_volume": { "thicknessFactor": 1.0, "attenuationColor": [1.0, 2.0, 0.0] } }),
+            "KHR_materials_volume: attenuationColor [1, 2, 0] is outside [0, 1]",
+        ),
+        (
+            "thickness",
+            json!({ "KHR_materials_volume": { "thicknessFactor": -1.0 } }),
+            "KHR_materials_volume: thicknessFactor -1 is negative",
+        ),
+    ] {
+        let path = dir.join(format!("{what}.gltf"));
+        materials_file(&path, &[json!({ "name": "bad", "extensions": ext })]);
+        let e = load_err(&path);
+        assert!(
+            e.contains(&path.display().to_string()) && e.contains("'bad'") && e.contains(message),
+            "{what}: {e}"
+        );
+    }
+}
+
+#[test]
+fn vertex_colours_in_every_encoding() {
+    let dir = tmp("colours");
+    let path = dir.join("c.gltf");
+    // (componentType, type, normalized, bytes, expected RGBA of vertex 1)
+    let f32s: Vec<f32> = vec![0.0, 0.25, 0.5, 0.5, 0.75, 1.0, 1.0, 1.0, 1.0];
+    let u8s: Vec<u8> = vec![0, 0, 0, 0, 255, 128, 64, 32, 255, 255, 255, 255];
+    let u16s: Vec<u16> = vec![0, 0, 0, 65535, 32768, 16384, 65535, 65535, 65535];
+    let cases: Vec<(u32, &str, Vec<u8>, Vec4)> = vec![
+        (
+            5126,
+            "VEC3",
+            bytemuck::cast_slice(&f32s).to_vec(),
+            Vec4::new(0.5, 0.75, 1.0, 1.0),
+        ),
+        (
+            5121,
+            "VEC4",
+            u8s.clone(),
+            Vec4::new(1.0, 128.0 / 255.0, 64.0 / 255.0, 32.0 / 255.0),
+        ),
+        (
+            5123,
+            "VEC3",
+            bytemuck::cast_slice(&u16s).to_vec(),
+            Vec4::new(1.0, 32768.0 / 65535.0, 16384.0 / 65535.0, 1.0),
+        ),
+    ];
+    for (component, ty, bytes, want) in &cases {
+        let mut w = GltfWriter::new();
+        let pos = w.positions(&TRI);
+        let color = w.data(bytes, *component, ty, 3, *component != 5126);
+        let mesh = w.add(
+            "meshes",
+            json!({ "primitives": [{ "attributes": { "POSITION": pos, "COLOR_0": color } }] }),
+        );
+        let n = w.node(json!({ "mesh": mesh }));
+        w.scene(&[n]);
+        w.write_embedded(&path);
+        let scene = load_ok(&path);
+        let prim = &scene.meshes[0].primitives[0];
+        assert_eq!(prim.colors.len(), 3, "{component} {ty}");
+        let v1 = prim
+            .positions
+            .iter()
+            .position(|p| *p == TRI[1])
+            .expect("vertex 1");
+        let got = prim.colors[v1];
+        assert!(
+            (got - *want).abs().max_element() < 1e-6,
+            "{component} {ty}: {got} != {want}"
+        );
+    }
+    // Integers that are not normalized are not colours.
+    let mut w = GltfWriter::new();
+    let pos = w.positions(&TRI);
+    let color = w.data(&u8s, 5121, "VEC4", 3, false);
+    let mesh = w.add(
+        "meshes",
+        json!({ "primitives": [{ "attributes": { "POSITION": pos, "COLOR_0": color } }] }),
+    );
+    let n = w.node(json!({ "mesh": mesh }));
+    w.scene(&[n]);
+    w.write_embedded(&path);
+    let e = load_err(&path);
+    assert!(
+        e.contains("COLOR_0") && e.contains("a colour is float or normalized"),
+        "{e}"
+    );
 }

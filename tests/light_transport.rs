@@ -77,3 +77,24 @@ fn emitters_are_one_sided() {
     let rgba = render(&gpu.ctx, &scene, settings(16, 16, 4, 3), 4);
     assert!(rgba.chunks_exact(4).all(|p| p[0] > 0.0));
 }
+
+#[test]
+fn vertex_colours_multiply_the_albedo() {
+    let Some(gpu) = gpu("vertex_colours_multiply_the_albedo") else {
+        return;
+    };
+    // The furnace with a white base and COLOR_0 = c on every vertex: albedo c per channel, so
+    // each channel converges to its own series (the emission is not tinted). c is what the GPU
+    // sees: 16-bit unorm.
+    let c = [0.9f32, 0.5, 0.2];
+    let mut scene = builtin::furnace_sphere(1.0, 1.0);
+    let prim = &mut scene.meshes[0].primitives[0];
+    prim.colors = vec![glam::Vec4::new(c[0], c[1], c[2], 1.0); prim.positions.len()];
+    let depth = 8;
+    let rgba = render(&gpu.ctx, &scene, settings(32, 32, depth, 3), 64);
+    let want = c.map(|x| {
+        let q = (x as f64 * 65535.0).round() / 65535.0;
+        furnace_expected(1.0, q, depth)
+    });
+    assert_converges_to(&rgba, want, Z, "furnace with vertex colours");
+}

@@ -13,6 +13,7 @@ layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 #include "scene.glsl"
 #include "ao_view.glsl"
 #include "ao_noise.glsl"
+#include "material.glsl"
 #include "sampling.glsl"
 #include "ray_offset.glsl"
 
@@ -20,11 +21,26 @@ layout(set = SET_PASS, binding = 0) uniform sampler2D ao_geometry;
 layout(set = SET_PASS, binding = 1) uniform sampler2D blue_noise;
 layout(set = SET_PASS, binding = 2, r16f) uniform writeonly image2D raw;
 
+// Transmissive surfaces (KHR_materials_transmission) let ambient light through: an AO ray passes
+// one with probability its transmission factor (built non-opaque, they yield candidates). Every
+// other surface occludes, alpha cutouts included, as before.
+bool ao_occludes(uint row, uint primitive, vec3 origin, vec3 direction) {
+    float transmission = materials[geometries[row].material].transmission_sigma_a.x;
+    return transmission <= 0.0 || coverage_hash(origin, direction, row, primitive) >= transmission;
+}
+
 bool visible(vec3 origin, vec3 direction, float t_max) {
     rayQueryEXT rq;
-    rayQueryInitializeEXT(rq, tlas, gl_RayFlagsTerminateOnFirstHitEXT | gl_RayFlagsOpaqueEXT,
-                          0xFF, origin, 0.0, direction, t_max);
+    rayQueryInitializeEXT(rq, tlas, gl_RayFlagsTerminateOnFirstHitEXT, 0xFF, origin, 0.0, direction, t_max);
     while (rayQueryProceedEXT(rq)) {
+        if (rayQueryGetIntersectionTypeEXT(rq, false) == gl_RayQueryCandidateIntersectionTriangleEXT) {
+            uint row = uint(rayQueryGetIntersectionInstanceCustomIndexEXT(rq, false)) +
+                       uint(rayQueryGetIntersectionGeometryIndexEXT(rq, false));
+            uint primitive = uint(rayQueryGetIntersectionPrimitiveIndexEXT(rq, false));
+            if (ao_occludes(row, primitive, origin, direction)) {
+                rayQueryConfirmIntersectionEXT(rq);
+            }
+        }
     }
     return rayQueryGetIntersectionTypeEXT(rq, true) == gl_RayQueryCommittedIntersectionNoneEXT;
 }

@@ -17,6 +17,15 @@
 // roughness, so rough dielectrics lose diffuse towards grazing that their specular lobe does not
 // reflect (F0 0.04, roughness 0.5: diffuse weight 0.59 at 80 degrees where 0.86 would conserve
 // energy). A roughness-aware bound would tighten this; it must stay an upper bound.
+//
+// Transmission (KHR_materials_transmission). The dielectric base becomes
+//   (1 - transmission) (diffuse + specular, as above) + transmission glass
+// with glass the rough dielectric of bsdf_dielectric.glsl (exact Fresnel, transmission tinted by
+// the base colour, thin-walled or refracting by eta). A convex mix of lobes that each reflect
+// and transmit at most 1 conserves energy. glTF's reference layers one specular reflection over
+// mix(diffuse, btdf, transmission); the mix differs from it only in using the exact Fresnel for
+// the transmissive share's reflection, which keeps the glass lobe's reflection and
+// transmission one dielectric (R + T = 1 for a smooth interface, as Mitsuba's and pbrt's).
 #ifndef VKRT_BSDF_GLSL
 #define VKRT_BSDF_GLSL
 
@@ -30,15 +39,21 @@ struct BsdfMaterial {
     float specular;      // specularFactor x texture alpha (1 = default)
     float roughness;     // perceptual glTF roughness; alpha = roughness^2
     float ior;           // 1.5 = default
+    float transmission;  // KHR_materials_transmission factor x texture (0 = opaque)
+    bool thin_walled;    // no KHR_materials_volume: transmission does not bend
+    float eta;           // the far side's IOR over wo's side, for the glass lobe (the integrator's)
 };
 
 const uint VNDF_HEITZ = 0u;
 const uint VNDF_CAPS = 1u;
 
+#include "bsdf_dielectric.glsl"
+
 struct BsdfSample {
     vec3 wi;
-    float pdf;   // == bsdf_pdf(m, wo, wi)
-    vec3 weight; // bsdf_eval(m, wo, wi) / pdf
+    float pdf;        // == bsdf_pdf(m, wo, wi); BSDF_DELTA_PDF for an index-matched pass
+    vec3 weight;      // bsdf_eval(m, wo, wi) / pdf
+    bool transmitted; // wi is on the far side (wi.z < 0)
 };
 
 // Everything about a material seen from wo that eval, pdf and sample share.
@@ -48,6 +63,9 @@ struct BsdfLobes {
     vec3 diffuse;  // albedo of the Lambert lobe: (1 - metallic) base (1 - dielectric E_spec bound)
     float alpha;
     float p_spec;  // probability of sampling the specular lobe
+    float p_glass; // ... the glass lobe (the diffuse lobe has the rest)
+    float glass_weight; // (1 - metallic) transmission
+    Glass glass;
 };
 
 vec3 fresnel_schlick(vec3 f0, vec3 f90, float cos_vh) {
@@ -62,18 +80,33 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     float r = (m.ior - 1.0) / max(m.ior + 1.0, 1.0e-6);
     vec3 f0_dielectric = min(vec3(r * r) * m.specular_color, vec3(1.0)) * m.specular;
     vec3 f90_dielectric = vec3(m.specular);
-    // Schlick is linear in (F0, F90), so mix(dielectric, metal, metallic) of the two specular
-    // lobes is one lobe with mixed F0 and F90 (glTF's conductor Fresnel has F0 = base, F90 = 1).
-    l.f0 = mix(f0_dielectric, m.base_color, m.metallic);
-    l.f90 = mix(f90_dielectric, vec3(1.0), m.metallic);
+    float transmission = clamp(m.transmission, 0.0, 1.0);
+    float opaque = (1.0 - m.metallic) * (1.0 - transmission);
+    // Schlick is linear in (F0, F90), so the weighted sum of the opaque dielectric's and the
+    // metal's specular lobes is one lobe with summed F0 and F90 (glTF's conductor Fresnel has
+    // F0 = base, F90 = 1).
+    l.f0 = opaque * f0_dielectric + m.metallic * m.base_color;
+    l.f90 = opaque * f90_dielectric + vec3(m.metallic);
     vec2 bound = ggx_albedo_bound(wo.z, m.roughness);
     vec3 e_dielectric = f0_dielectric * bound.x + (f90_dielectric - f0_dielectric) * bound.y;
-    l.diffuse = (1.0 - m.metallic) * m.base_color * max(vec3(0.0), 1.0 - e_dielectric);
-    // Lobe choice by estimated albedo: the same bound for the specular lobe's reflectance.
+    l.diffuse = opaque * m.base_color * max(vec3(0.0), 1.0 - e_dielectric);
+    l.glass_weight = (1.0 - m.metallic) * transmission;
+    l.glass.tint = m.base_color;
+    l.glass.eta = m.eta;
+    l.glass.fresnel_scale = m.specular;
+    l.glass.alpha = l.alpha;
+    l.glass.thin = m.thin_walled;
+    // Lobe choice by estimated albedo: the same bound for the specular lobe's reflectance, and
+    // the glass's reflectance at the normal plus the tinted rest.
     vec3 e_spec = l.f0 * bound.x + (l.f90 - l.f0) * bound.y;
     float w_spec = max(0.0, e_spec.x + e_spec.y + e_spec.z);
     float w_diffuse = max(0.0, l.diffuse.x + l.diffuse.y + l.diffuse.z);
-    l.p_spec = w_spec + w_diffuse > 0.0 ? w_spec / (w_spec + w_diffuse) : 0.0;
+    float fr = glass_reflectance(l.glass, wo.z);
+    vec3 e_glass = l.glass_weight * (fr + (1.0 - fr) * l.glass.tint);
+    float w_glass = max(0.0, e_glass.x + e_glass.y + e_glass.z);
+    float w_sum = w_spec + w_diffuse + w_glass;
+    l.p_spec = w_sum > 0.0 ? w_spec / w_sum : 0.0;
+    l.p_glass = w_sum > 0.0 ? w_glass / w_sum : 0.0;
     return l;
 }
 
@@ -84,10 +117,18 @@ float bsdf_specular_pdf(vec3 wo, vec3 m, float alpha) {
 }
 
 vec3 bsdf_eval_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
-    if (wo.z <= 0.0 || wi.z <= 0.0) {
+    if (wo.z <= 0.0 || wi.z == 0.0) {
         return vec3(0.0);
     }
-    vec3 f = l.diffuse * (INV_PI * wi.z);
+    vec3 f = vec3(0.0);
+    if (l.glass_weight > 0.0) {
+        float glass_pdf;
+        f = l.glass_weight * glass_eval_pdf(l.glass, wo, wi, glass_pdf);
+    }
+    if (wi.z < 0.0) {
+        return f;
+    }
+    f += l.diffuse * (INV_PI * wi.z);
     vec3 h = normalize(wo + wi); // wo.z, wi.z > 0: never zero
     vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
     // f_spec cos = F D G2 / (4 wo.z wi.z) * wi.z
@@ -96,11 +137,19 @@ vec3 bsdf_eval_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
 }
 
 float bsdf_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
-    if (wo.z <= 0.0 || wi.z <= 0.0) {
+    if (wo.z <= 0.0 || wi.z == 0.0) {
         return 0.0;
     }
+    float pdf = 0.0;
+    if (l.p_glass > 0.0) {
+        glass_eval_pdf(l.glass, wo, wi, pdf);
+        pdf *= l.p_glass;
+    }
+    if (wi.z < 0.0) {
+        return pdf;
+    }
     float spec = bsdf_specular_pdf(wo, normalize(wo + wi), l.alpha);
-    return l.p_spec * spec + (1.0 - l.p_spec) * (wi.z * INV_PI);
+    return pdf + l.p_spec * spec + (1.0 - l.p_spec - l.p_glass) * (wi.z * INV_PI);
 }
 
 vec3 bsdf_eval(BsdfMaterial m, vec3 wo, vec3 wi) {
@@ -120,16 +169,25 @@ float bsdf_specular_probability(BsdfMaterial m, vec3 wo) {
 // bsdf_eval_lobes and bsdf_pdf_lobes, bit for bit.
 vec3 bsdf_eval_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
     pdf = 0.0;
-    if (wo.z <= 0.0 || wi.z <= 0.0) {
+    if (wo.z <= 0.0 || wi.z == 0.0) {
         return vec3(0.0);
     }
-    vec3 f = l.diffuse * (INV_PI * wi.z);
+    vec3 f = vec3(0.0);
+    if (l.glass_weight > 0.0 || l.p_glass > 0.0) {
+        float glass_pdf;
+        f = l.glass_weight * glass_eval_pdf(l.glass, wo, wi, glass_pdf);
+        pdf = l.p_glass * glass_pdf;
+    }
+    if (wi.z < 0.0) {
+        return f;
+    }
+    f += l.diffuse * (INV_PI * wi.z);
     vec3 h = normalize(wo + wi);
     float d = ggx_d_vec(h, l.alpha);
     vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
     f += fresnel * (d * smith_g2(wo, wi, l.alpha) / (4.0 * wo.z));
     float spec = smith_g1(wo, l.alpha) * d / (4.0 * wo.z);
-    pdf = l.p_spec * spec + (1.0 - l.p_spec) * (wi.z * INV_PI);
+    pdf += l.p_spec * spec + (1.0 - l.p_spec - l.p_glass) * (wi.z * INV_PI);
     return f;
 }
 
@@ -139,8 +197,33 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
     s.wi = vec3(0.0, 0.0, 1.0);
     s.pdf = 0.0;
     s.weight = vec3(0.0);
+    s.transmitted = false;
     if (wo.z <= 0.0) {
         return false;
+    }
+    if (u.x >= 1.0 - l.p_glass) {
+        // The glass lobe, with u.x stretched back to [0, 1) to choose its event.
+        GlassSample g;
+        float ug = clamp((u.x - (1.0 - l.p_glass)) / l.p_glass, 0.0, 0.99999994);
+        if (!glass_sample(l.glass, wo, vec3(ug, u.yz), vndf_variant, g)) {
+            return false;
+        }
+        s.wi = g.wi;
+        s.transmitted = g.transmitted;
+        if (g.transmitted) {
+            // Only the glass lobe reaches the far side: its own weight is the whole one.
+            s.pdf = g.pdf >= BSDF_DELTA_PDF ? BSDF_DELTA_PDF : l.p_glass * g.pdf;
+            s.weight = g.weight * (l.glass_weight / l.p_glass);
+            return s.pdf > 0.0;
+        }
+        float pdf;
+        vec3 f = bsdf_eval_pdf_lobes(l, wo, g.wi, pdf);
+        s.pdf = pdf;
+        if (!(s.pdf > 0.0)) {
+            return false;
+        }
+        s.weight = f / s.pdf;
+        return true;
     }
     if (u.x < l.p_spec) {
         vec3 mn = vndf_variant == VNDF_CAPS ? sample_vndf_caps(wo, l.alpha, u.yz)
@@ -156,7 +239,12 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
         // From the sampled normal, not the recomputed half vector: the tests compare the two.
         float spec_pdf = vndf_pdf(wo, mn, l.alpha) / (4.0 * wo_m);
         s.wi = wi;
-        s.pdf = l.p_spec * spec_pdf + (1.0 - l.p_spec) * (wi.z * INV_PI);
+        s.pdf = l.p_spec * spec_pdf + (1.0 - l.p_spec - l.p_glass) * (wi.z * INV_PI);
+        if (l.p_glass > 0.0) {
+            float glass_pdf;
+            glass_eval_pdf(l.glass, wo, wi, glass_pdf);
+            s.pdf += l.p_glass * glass_pdf;
+        }
         if (!(s.pdf > 0.0)) {
             return false;
         }

@@ -18,12 +18,14 @@ bool alpha_covers(uint row, uint primitive, vec2 bary, float threshold) {
         return true;
     }
     float alpha = m.base_color.a;
+    uint base = geo.first_index + 3u * primitive;
+    Vertex v0 = vertices[indices[base + 0u] + geo.vertex_offset];
+    Vertex v1 = vertices[indices[base + 1u] + geo.vertex_offset];
+    Vertex v2 = vertices[indices[base + 2u] + geo.vertex_offset];
+    vec3 w = vec3(1.0 - bary.x - bary.y, bary.x, bary.y);
+    // COLOR_0's alpha multiplies the base colour's, as its RGB does.
+    alpha *= interpolate_color(v0, v1, v2, bary).a;
     if (has_texture(m.base_color_tex)) {
-        uint base = geo.first_index + 3u * primitive;
-        Vertex v0 = vertices[indices[base + 0u] + geo.vertex_offset];
-        Vertex v1 = vertices[indices[base + 1u] + geo.vertex_offset];
-        Vertex v2 = vertices[indices[base + 2u] + geo.vertex_offset];
-        vec3 w = vec3(1.0 - bary.x - bary.y, bary.x, bary.y);
         vec2 uv0 = w.x * vec2(v0.position_u.w, v0.normal_v.w) + w.y * vec2(v1.position_u.w, v1.normal_v.w) +
                    w.z * vec2(v2.position_u.w, v2.normal_v.w);
         vec2 uv1 = w.x * v0.uv1.xy + w.y * v1.uv1.xy + w.z * v2.uv1.xy;
@@ -69,7 +71,7 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     vec2 uv_lod = s.uv_density + log2(max(cone_width, 1e-12) / cos_hit);
 
     ShadingPoint sp;
-    vec4 base = m.base_color;
+    vec4 base = m.base_color * s.color;
     if (has_texture(m.base_color_tex)) {
         base *= sample_slot(m.base_color_tex, s.uv0, s.uv1, uv_lod);
     }
@@ -116,6 +118,15 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     sp.bsdf.specular = clamp(specular, 0.0, 1.0);
     sp.bsdf.specular_color = specular_color;
     sp.bsdf.ior = m.metallic_roughness_specular_ior.w;
+    float transmission = m.transmission_sigma_a.x;
+    if (transmission > 0.0 && has_texture(m.transmission_tex)) {
+        transmission *= sample_slot(m.transmission_tex, s.uv0, s.uv1, uv_lod).r;
+    }
+    sp.bsdf.transmission = clamp(transmission, 0.0, 1.0);
+    sp.bsdf.thin_walled = m.flags.y == 0u;
+    // Entering from air on the front face, leaving into air from behind; the integrator's
+    // medium stack (media.glsl) replaces this with the media actually on either side.
+    sp.bsdf.eta = sp.bsdf.thin_walled || s.front_face ? sp.bsdf.ior : 1.0 / sp.bsdf.ior;
     return sp;
 }
 

@@ -66,20 +66,24 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     if (!path_aov.open) {
         return;
     }
-    bool mirror = lobes.alpha <= AOV_MIRROR_ALPHA && lobes.p_spec >= AOV_MIRROR_P_SPEC;
+    // Smooth glass is a mirror here too: what it shows, through it or in it, is what to keep.
+    bool mirror = lobes.alpha <= AOV_MIRROR_ALPHA && lobes.p_spec + lobes.p_glass >= AOV_MIRROR_P_SPEC;
 #ifdef VKRT_PLANTED_AOV_NO_MIRROR_CHAIN
     mirror = false;
 #endif
     path_aov.normal = n;
+    // The glass lobe's reflectance plus transmittance at the normal.
+    float fr = glass_reflectance(lobes.glass, wo.z);
+    vec3 e_glass = lobes.glass_weight * (fr + (1.0 - fr) * lobes.glass.tint);
     if (mirror) {
         // A smooth mirror's reflectance is Fresnel at its normal; kept in case the path ends here.
-        path_aov.weight *= fresnel_schlick(lobes.f0, lobes.f90, wo.z);
+        path_aov.weight *= fresnel_schlick(lobes.f0, lobes.f90, wo.z) + e_glass;
         path_aov.albedo = path_aov.weight;
         return;
     }
     vec2 bound = ggx_albedo_bound(wo.z, m.roughness);
     vec3 e_spec = lobes.f0 * bound.x + (lobes.f90 - lobes.f0) * bound.y;
-    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec);
+    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec + e_glass);
     path_aov.open = false;
 }
 

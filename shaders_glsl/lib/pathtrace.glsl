@@ -12,6 +12,7 @@
 #include "environment.glsl"
 #include "lights.glsl"
 #include "material.glsl"
+#include "media.glsl"
 #include "path_aov.glsl"
 #include "pathtrace_params.glsl"
 #include "ray_log.glsl"
@@ -51,6 +52,12 @@ vec3 from_local(ShadingFrame f, vec3 v) {
     return v.x * f.t + v.y * f.b + v.z * f.n;
 }
 
+// The MIS weight of a direction BSDF sampling found against light sampling's pdf for it; a
+// sampled delta (an index-matched pass) is the only way to find what lies beyond it.
+float mis_bsdf_weight(float pdf_bsdf, float pdf_light) {
+    return pdf_bsdf >= BSDF_DELTA_PDF ? 1.0 : power_heuristic(pdf_bsdf, pdf_light);
+}
+
 PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
     PathResult result;
     result.radiance = vec3(0.0);
@@ -60,11 +67,19 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
     // Ray cone (texture level of detail): width at the origin and spread angle.
     float cone_width = camera.pixel_width;
     float cone_spread = camera.pixel_spread;
+    Media media = media_air();
 
     for (uint depth = 0u;; ++depth) {
         log_ray(origin, direction, T_MAX, RAY_CLOSEST);
         Hit hit = trace_closest(origin, direction, T_MAX);
         result.rays += 1u;
+        if (media.count > 0u) {
+            // Beer-Lambert along the segment (an absorbing medium that never ends absorbs all).
+            // (VKRT_PLANTED_NO_ABSORPTION: tests/glass_mitsuba.rs shows that forgetting it is seen.)
+#ifndef VKRT_PLANTED_NO_ABSORPTION
+            throughput *= medium_transmittance(media_top(media), hit.valid ? hit.t : T_MAX);
+#endif
+        }
         if (!hit.valid) {
             // Escaped: the environment, weighted against next-event estimation finding it.
             vec3 le = env_radiance(direction);
@@ -73,7 +88,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
 #ifdef VKRT_TEST_NO_LIGHT_SAMPLING
                 float weight = 1.0; // BSDF sampling alone (tests/environment_sampling.rs)
 #else
-                float weight = depth == 0u ? 1.0 : power_heuristic(bsdf_pdf_prev, env_light_pdf(direction));
+                float weight = depth == 0u ? 1.0 : mis_bsdf_weight(bsdf_pdf_prev, env_light_pdf(direction));
 #endif
                 result.radiance += throughput * le * weight;
             }
@@ -82,6 +97,9 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
         Surface s = surface_from_hit(hit, direction);
         cone_width += cone_spread * hit.t;
         ShadingPoint sp = shade(s, direction, cone_width);
+        if (sp.bsdf.transmission > 0.0) {
+            sp.bsdf.eta = media_eta(media, s.material, s.front_face);
+        }
 
         // Emission found by BSDF sampling, weighted against NEE's chance of finding the same point.
         if (s.front_face && s.light_index != NO_LIGHT) {
@@ -92,7 +110,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
                 float cos_light = -dot(direction, s.geometric_normal);
                 // With no light table (every emitter weighs 0) NEE never samples it: weight 1.
                 float pdf_light = frame.light_count > 0u ? triangle_light_pdf(s.light_index, hit.t, cos_light) : 0.0;
-                weight = power_heuristic(bsdf_pdf_prev, pdf_light);
+                weight = mis_bsdf_weight(bsdf_pdf_prev, pdf_light);
             }
 #endif
             result.radiance += throughput * sp.emission * weight;
@@ -130,20 +148,33 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
             sample_light(s.position, smp);
         }
 #else
+        // A transmissive surface sees lights on both sides; a shadow ray to the far side starts
+        // there and crosses the medium beyond (shadow rays stop at every surface, glass too, so
+        // what glass focuses, caustics, comes from BSDF sampling alone).
+        bool transmissive = lobes.glass_weight > 0.0;
         if (frame.light_count > 0u) {
             LightSample ls = sample_light(s.position, smp);
-            if (ls.pdf > 0.0 && dot(ls.direction, ng) > 0.0 && any(greaterThan(ls.radiance, vec3(0.0)))) {
-                vec3 wi = to_local(shading, ls.direction);
+            float side = dot(ls.direction, ng);
+            vec3 wi = to_local(shading, ls.direction);
+            bool far = side < 0.0;
+            if (ls.pdf > 0.0 && (side > 0.0 || transmissive) && (wi.z < 0.0) == far &&
+                any(greaterThan(ls.radiance, vec3(0.0)))) {
                 float pdf_bsdf;
                 vec3 f = bsdf_eval_pdf_lobes(lobes, wo, wi, pdf_bsdf);
                 if (any(greaterThan(f, vec3(0.0)))) {
                     // Stop just short of an area light so the light itself does not occlude.
                     float t_max = ls.distance >= DISTANT ? T_MAX : ls.distance * (1.0 - 1.0e-4);
+                    vec3 origin_light = far ? offset_ray(s.position, -ng) : p;
                     result.rays += 1u;
-                    log_ray(p, ls.direction, t_max, RAY_SHADOW);
-                    if (trace_visible(p, ls.direction, t_max)) {
+                    log_ray(origin_light, ls.direction, t_max, RAY_SHADOW);
+                    if (trace_visible(origin_light, ls.direction, t_max)) {
                         float weight = ls.delta ? 1.0 : power_heuristic(ls.pdf, pdf_bsdf);
-                        result.radiance += throughput * f * ls.radiance * (weight / ls.pdf);
+                        vec3 contribution = throughput * f * ls.radiance * (weight / ls.pdf);
+                        uint medium = far ? media_beyond(media, s.material, s.front_face) : media_top(media);
+                        if (medium != NO_MEDIUM) {
+                            contribution *= medium_transmittance(medium, ls.distance);
+                        }
+                        result.radiance += contribution;
                     }
                 }
             }
@@ -156,12 +187,18 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
             break;
         }
         direction = from_local(shading, bs.wi);
-        if (dot(direction, ng) <= 0.0) {
-            break; // below the geometric surface: a shading-normal artefact, not light transport
+        // On the other side of the geometric surface than the lobe meant: a shading-normal
+        // artefact, not light transport.
+        if (bs.transmitted ? dot(direction, ng) >= 0.0 : dot(direction, ng) <= 0.0) {
+            break;
         }
         bsdf_pdf_prev = bs.pdf;
         throughput *= bs.weight;
         origin = p;
+        if (bs.transmitted) {
+            origin = offset_ray(s.position, -ng);
+            media_cross(media, s.material, s.front_face);
+        }
         // Past a bounce the cone spreads like the lobe (about 1 / sqrt(pdf) radians): a rough
         // bounce sees textures blurred, a mirror keeps the camera's footprint.
         cone_spread = max(cone_spread, min(inversesqrt(max(bs.pdf, 1e-8)), 1.0));

@@ -11,8 +11,20 @@ struct Vertex {
     vec4 position_u; // object-space position, texture set 0 u
     vec4 normal_v;   // object-space normal (zero: flat shading), texture set 0 v
     vec4 tangent;    // object-space tangent, w = bitangent sign (zero: none)
-    vec4 uv1;        // texture set 1 in xy
+    vec4 uv1;        // texture set 1 in xy; COLOR_0 in zw (packUnorm2x16 of rg and ba, uint bits)
 };
+
+// A vertex's COLOR_0 (white when the primitive has none).
+vec4 vertex_color(Vertex v) {
+    return vec4(unpackUnorm2x16(floatBitsToUint(v.uv1.z)), unpackUnorm2x16(floatBitsToUint(v.uv1.w)));
+}
+
+// COLOR_0 at barycentrics (b1, b2), as c0 + b1 (c1 - c0) + b2 (c2 - c0): a constant colour (white,
+// without COLOR_0) comes out exactly, where the weighted sum would round.
+vec4 interpolate_color(Vertex v0, Vertex v1, Vertex v2, vec2 bary) {
+    vec4 c0 = vertex_color(v0);
+    return c0 + bary.x * (vertex_color(v1) - c0) + bary.y * (vertex_color(v2) - c0);
+}
 
 // One row per (instance, primitive): the TLAS instance custom index is the row of the instance's
 // first primitive, and the BLAS geometry index selects the primitive.
@@ -38,13 +50,15 @@ struct MaterialData {
     vec4 emission_normal_scale;           // rgb radiance (one-sided), w normal-map scale
     vec4 metallic_roughness_specular_ior;
     vec4 specular_color_alpha_cutoff;
-    uvec4 flags;                          // x alpha mode, y-w unused
+    vec4 transmission_sigma_a;            // x transmission factor, yzw absorption per metre
+    uvec4 flags;                          // x alpha mode, y 1 = encloses a volume, z-w unused
     TextureSlot base_color_tex;
     TextureSlot metallic_roughness_tex;
     TextureSlot normal_tex;
     TextureSlot emissive_tex;
     TextureSlot specular_tex;
     TextureSlot specular_color_tex;
+    TextureSlot transmission_tex;
 };
 
 const uint LIGHT_TRIANGLE = 0u;

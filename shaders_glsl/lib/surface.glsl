@@ -27,6 +27,7 @@ struct Surface {
     float area;            // world-space triangle area
     vec2 uv0;
     vec2 uv1;
+    vec4 color;            // COLOR_0, interpolated (white without one)
     // Ray-cone texture LOD without the texture's own size: 0.5 log2(uv area / world area), for
     // UV sets 0 and 1.
     vec2 uv_density;
@@ -84,6 +85,7 @@ Surface surface_from_hit(Hit hit, vec3 ray_dir) {
     vec2 t2 = vec2(v2.position_u.w, v2.normal_v.w);
     s.uv0 = w.x * t0 + w.y * t1 + w.z * t2;
     s.uv1 = w.x * v0.uv1.xy + w.y * v1.uv1.xy + w.z * v2.uv1.xy;
+    s.color = interpolate_color(v0, v1, v2, hit.bary);
     vec2 u0 = v0.uv1.xy, u1 = v1.uv1.xy, u2 = v2.uv1.xy;
     float uv_area0 = 0.5 * abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
     float uv_area1 = 0.5 * abs((u1.x - u0.x) * (u2.y - u0.y) - (u2.x - u0.x) * (u1.y - u0.y));

@@ -12,6 +12,7 @@ pub struct GpuVertex {
     pub position_u: [f32; 4],
     pub normal_v: [f32; 4],
     pub tangent: [f32; 4],
+    /// Texture set 1 in xy; COLOR_0 in zw as two packUnorm2x16 words (u32 bits).
     pub uv1: [f32; 4],
 }
 
@@ -54,7 +55,10 @@ pub struct GpuMaterial {
     pub emission_normal_scale: [f32; 4],
     pub metallic_roughness_specular_ior: [f32; 4],
     pub specular_color_alpha_cutoff: [f32; 4],
-    /// x: alpha mode (0 opaque, 1 mask, 2 blend); y, z, w unused.
+    /// x: KHR_materials_transmission's factor; yzw: the volume's absorption per metre.
+    pub transmission_sigma_a: [f32; 4],
+    /// x: alpha mode (0 opaque, 1 mask, 2 blend); y: 1 when the mesh encloses a volume
+    /// (KHR_materials_volume), 0 thin-walled; z, w unused.
     pub flags: [u32; 4],
     pub base_color_tex: GpuTextureSlot,
     pub metallic_roughness_tex: GpuTextureSlot,
@@ -62,6 +66,7 @@ pub struct GpuMaterial {
     pub emissive_tex: GpuTextureSlot,
     pub specular_tex: GpuTextureSlot,
     pub specular_color_tex: GpuTextureSlot,
+    pub transmission_tex: GpuTextureSlot,
 }
 
 /// `LightData` in scene.glsl: an emissive triangle, a punctual light or the environment.
@@ -222,6 +227,10 @@ mod tests {
                     "specular_color_alpha_cutoff",
                     offset_of!(GpuMaterial, specular_color_alpha_cutoff),
                 ),
+                (
+                    "transmission_sigma_a",
+                    offset_of!(GpuMaterial, transmission_sigma_a),
+                ),
                 ("flags", offset_of!(GpuMaterial, flags)),
                 ("base_color_tex", offset_of!(GpuMaterial, base_color_tex)),
                 (
@@ -235,9 +244,13 @@ mod tests {
                     "specular_color_tex",
                     offset_of!(GpuMaterial, specular_color_tex),
                 ),
+                (
+                    "transmission_tex",
+                    offset_of!(GpuMaterial, transmission_tex),
+                ),
             ],
         );
-        let slot = &members[5];
+        let slot = &members[6];
         assert_eq!(slot.ty, "struct TextureSlot");
         let slot_members: Vec<_> = slot.members.iter().map(|m| (&*m.name, m.offset)).collect();
         assert_eq!(
@@ -335,7 +348,7 @@ mod tests {
         assert_eq!(size_of::<GpuVertex>(), 64);
         assert_eq!(size_of::<GpuGeometry>(), 16);
         assert_eq!(size_of::<GpuTextureSlot>(), 32);
-        assert_eq!(size_of::<GpuMaterial>(), 80 + 6 * 32);
+        assert_eq!(size_of::<GpuMaterial>(), 96 + 7 * 32);
         assert_eq!(size_of::<GpuLight>(), 80);
         assert_eq!(size_of::<GpuEnvTexel>(), 16);
         assert_eq!(size_of::<PathTraceStats>(), 12);

@@ -137,6 +137,14 @@ fn light_table(set: &LightSet, scene: &Scene) -> Vec<GpuLight> {
     rows
 }
 
+/// A vertex colour as GLSL's packUnorm2x16 of (r, g) and (b, a), to ride in the vertex's unused
+/// uv1.zw: 16 bits a channel, as fine as glTF's finest integer colours, and the vertex stays
+/// 64 bytes (the BLAS stride).
+pub fn pack_color(c: glam::Vec4) -> [u32; 2] {
+    let q = |x: f32| (x.clamp(0.0, 1.0) * 65535.0).round() as u32;
+    [q(c.x) | (q(c.y) << 16), q(c.z) | (q(c.w) << 16)]
+}
+
 fn texture_slot(r: &Option<TextureRef>, textures: &TextureSet, srgb: bool) -> GpuTextureSlot {
     let Some(r) = r else {
         return GpuTextureSlot::none();
@@ -172,13 +180,18 @@ fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
             m.specular_color.z,
             cutoff,
         ],
-        flags: [alpha_mode, 0, 0, 0],
+        transmission_sigma_a: {
+            let sigma = m.volume.map_or(glam::Vec3::ZERO, |v| v.sigma_a());
+            [m.transmission, sigma.x, sigma.y, sigma.z]
+        },
+        flags: [alpha_mode, m.volume.is_some() as u32, 0, 0],
         base_color_tex: texture_slot(&m.base_color_texture, textures, true),
         metallic_roughness_tex: texture_slot(&m.metallic_roughness_texture, textures, false),
         normal_tex: texture_slot(&m.normal_texture, textures, false),
         emissive_tex: texture_slot(&m.emissive_texture, textures, true),
         specular_tex: texture_slot(&m.specular_texture, textures, false),
         specular_color_tex: texture_slot(&m.specular_color_texture, textures, true),
+        transmission_tex: texture_slot(&m.transmission_texture, textures, false),
     }
 }
 
@@ -290,11 +303,13 @@ impl SceneGpu {
                     let t = prim.tangents.get(i).copied().unwrap_or_default();
                     let uv = prim.uv0.get(i).copied().unwrap_or_default();
                     let uv1 = prim.uv1.get(i).copied().unwrap_or_default();
+                    let [rg, ba] =
+                        pack_color(prim.colors.get(i).copied().unwrap_or(glam::Vec4::ONE));
                     vertices.push(GpuVertex {
                         position_u: [p.x, p.y, p.z, uv.x],
                         normal_v: [n.x, n.y, n.z, uv.y],
                         tangent: t.to_array(),
-                        uv1: [uv1.x, uv1.y, 0.0, 0.0],
+                        uv1: [uv1.x, uv1.y, f32::from_bits(rg), f32::from_bits(ba)],
                     });
                 }
                 indices.extend_from_slice(&prim.indices);
@@ -326,7 +341,12 @@ impl SceneGpu {
                         vertex_count: prim.positions.len() as u32,
                         index_address: index_buffer.address + first_index as u64 * 4,
                         triangle_count: prim.triangle_count() as u32,
-                        opaque: !scene.materials[prim.material as usize].is_cutout(),
+                        // Cutouts and transmissive surfaces yield candidates: alpha decides for
+                        // every ray, transmission for AO's (ao/trace.comp).
+                        opaque: {
+                            let m = &scene.materials[prim.material as usize];
+                            !(m.is_cutout() || m.is_transmissive())
+                        },
                     })
                     .collect()
             })

@@ -126,6 +126,7 @@ impl TextureSet {
                 (&m.emissive_texture, true),
                 (&m.specular_texture, false),
                 (&m.specular_color_texture, true),
+                (&m.transmission_texture, false),
             ];
             for (r, srgb) in srgb {
                 if let Some(r) = r {

@@ -90,6 +90,12 @@ pub fn export(
         if m.is_cutout() {
             return Err(unsupported(what(), "it is alpha-masked"));
         }
+        if m.transmission != 0.0 {
+            return Err(unsupported(
+                what(),
+                "it transmits (tests/data/glass/ has the glass comparison)",
+            ));
+        }
     }
     let mut files = Vec::new();
     let mut shapes = Vec::new();
@@ -187,6 +193,13 @@ mod tests {
         let e = export(&scene, 8, 8).unwrap_err().to_string();
         assert!(
             e.contains("material 1 ('red')") && e.contains("specular"),
+            "{e}"
+        );
+        let mut scene = builtin::cornell_box();
+        scene.materials[1].transmission = 1.0;
+        let e = export(&scene, 8, 8).unwrap_err().to_string();
+        assert!(
+            e.contains("material 1 ('red')") && e.contains("transmits"),
             "{e}"
         );
     }

@@ -1,5 +1,6 @@
 //! glTF metallic-roughness materials with the extensions vkrt reads (KHR_materials_emissive_strength,
-//! KHR_materials_specular, KHR_texture_transform).
+//! KHR_materials_specular, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume,
+//! KHR_texture_transform).
 
 use glam::{Vec2, Vec3, Vec4};
 
@@ -91,7 +92,51 @@ pub struct Material {
     pub specular_color_texture: Option<TextureRef>,
     /// KHR_materials_ior; glTF's default 1.5 otherwise.
     pub ior: f32,
+    /// KHR_materials_transmission: the fraction of the dielectric base that is a rough
+    /// dielectric BTDF instead of the diffuse lobe (factor x texture red).
+    pub transmission: f32,
+    pub transmission_texture: Option<TextureRef>,
+    /// KHR_materials_volume; `None` is thin-walled (no extension, or thicknessFactor 0).
+    pub volume: Option<Volume>,
     pub alpha_mode: AlphaMode,
+}
+
+/// KHR_materials_volume: the mesh encloses a homogeneous absorbing medium behind the surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Volume {
+    /// thicknessFactor (x texture green): a rasterizer's stand-in for the distance a refracted
+    /// ray travels inside. The path tracer measures that distance on the mesh itself, as the
+    /// extension advises, so it reads neither; they are kept for `vkrt info` and the viewer.
+    pub thickness: f32,
+    pub thickness_texture: Option<TextureRef>,
+    /// Light that travels attenuation_distance inside is attenuation_color of what it was.
+    pub attenuation_color: Vec3,
+    /// Metres; infinite (the extension's default) is no absorption.
+    pub attenuation_distance: f32,
+}
+
+impl Default for Volume {
+    fn default() -> Self {
+        Self {
+            thickness: 0.0,
+            thickness_texture: None,
+            attenuation_color: Vec3::ONE,
+            attenuation_distance: f32::INFINITY,
+        }
+    }
+}
+
+impl Volume {
+    /// Beer-Lambert's absorption coefficient per metre, -ln(colour) / distance (0: none). A
+    /// colour channel of 0 absorbs everything: a finite coefficient large enough that nothing
+    /// survives a micrometre, so the shader never multiplies infinity by zero.
+    pub fn sigma_a(&self) -> Vec3 {
+        if !(self.attenuation_distance.is_finite() && self.attenuation_distance > 0.0) {
+            return Vec3::ZERO;
+        }
+        let c = self.attenuation_color.clamp(Vec3::splat(1e-30), Vec3::ONE);
+        Vec3::new(-c.x.ln(), -c.y.ln(), -c.z.ln()) / self.attenuation_distance
+    }
 }
 
 impl Default for Material {
@@ -114,6 +159,9 @@ impl Default for Material {
             specular_color: Vec3::ONE,
             specular_color_texture: None,
             ior: 1.5,
+            transmission: 0.0,
+            transmission_texture: None,
+            volume: None,
             alpha_mode: AlphaMode::Opaque,
         }
     }
@@ -149,14 +197,23 @@ impl Material {
         !matches!(self.alpha_mode, AlphaMode::Opaque)
     }
 
+    /// True when some light passes through the surface (KHR_materials_transmission).
+    pub fn is_transmissive(&self) -> bool {
+        self.transmission > 0.0
+    }
+
     pub fn texture_refs(&self) -> impl Iterator<Item = &TextureRef> {
         [
-            &self.base_color_texture,
-            &self.metallic_roughness_texture,
-            &self.normal_texture,
-            &self.emissive_texture,
-            &self.specular_texture,
-            &self.specular_color_texture,
+            self.base_color_texture.as_ref(),
+            self.metallic_roughness_texture.as_ref(),
+            self.normal_texture.as_ref(),
+            self.emissive_texture.as_ref(),
+            self.specular_texture.as_ref(),
+            self.specular_color_texture.as_ref(),
+            self.transmission_texture.as_ref(),
+            self.volume
+                .as_ref()
+                .and_then(|v| v.thickness_texture.as_ref()),
         ]
         .into_iter()
         .flatten()

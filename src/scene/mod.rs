@@ -15,7 +15,7 @@ pub mod texture;
 
 pub use camera::{Camera, NamedCamera, Projection};
 pub use environment::Environment;
-pub use material::{AlphaMode, Material, TextureRef, TextureTransform};
+pub use material::{AlphaMode, Material, TextureRef, TextureTransform, Volume};
 pub use texture::{Filter, Image, Sampler, Texture, Wrap};
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -33,6 +33,9 @@ pub struct Primitive {
     /// Texture coordinate sets 0 and 1 (glTF TEXCOORD_0/1; origin top-left, v down).
     pub uv0: Vec<Vec2>,
     pub uv1: Vec<Vec2>,
+    /// glTF COLOR_0 as linear RGBA (RGB colours get alpha 1), multiplying the base colour;
+    /// empty is white.
+    pub colors: Vec<Vec4>,
     /// Three indices a triangle, counter-clockwise seen from the front face.
     pub indices: Vec<u32>,
     pub material: u32,
@@ -139,6 +142,9 @@ pub struct Scene {
     /// The camera that renders.
     pub camera: Camera,
     pub environment: Environment,
+    /// The glTF file's extensionsUsed (empty for built-in scenes), for the viewer's panel and
+    /// `vkrt info`; `gltf::SUPPORTED_EXTENSIONS` tells which vkrt reads.
+    pub extensions_used: Vec<String>,
 }
 
 impl Scene {
@@ -162,6 +168,7 @@ impl Scene {
             cameras: Vec::new(),
             camera,
             environment: Environment::None,
+            extensions_used: Vec::new(),
         }
     }
 
@@ -322,6 +329,7 @@ impl Scene {
                     ("tangents", prim.tangents.len()),
                     ("uv0", prim.uv0.len()),
                     ("uv1", prim.uv1.len()),
+                    ("colors", prim.colors.len()),
                 ] {
                     if len != 0 && len != n {
                         return Err(format!("{}: {len} {name} for {n} positions", what()));

@@ -696,6 +696,14 @@ fn scene_info(scene: &Scene, source: &str) -> SceneInfo {
         textures: scene.textures.len(),
         lights: scene.lights.len(),
         cameras: scene.cameras.iter().map(|c| c.name.clone()).collect(),
+        extensions: scene
+            .extensions_used
+            .iter()
+            .map(|e| {
+                let read = crate::scene::gltf::SUPPORTED_EXTENSIONS.contains(&e.as_str());
+                (e.clone(), read)
+            })
+            .collect(),
     }
 }
 
@@ -710,5 +718,38 @@ fn gpu_memory_mib(ctx: &Context) -> f64 {
                 / (1024.0 * 1024.0)
         }
         Err(_) => 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scene_panel_lists_the_files_extensions_and_which_are_read() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/glass/glass.gltf");
+        let mut scene = crate::scene::gltf::load(&path, &Default::default()).expect("glass.gltf");
+        scene.extensions_used.push("EXT_not_a_real_one".into());
+        let info = scene_info(&scene, "file");
+        for e in [
+            "KHR_materials_transmission",
+            "KHR_materials_volume",
+            "KHR_materials_ior",
+        ] {
+            assert!(
+                info.extensions.contains(&(e.to_string(), true)),
+                "{e}: {:?}",
+                info.extensions
+            );
+        }
+        assert!(info
+            .extensions
+            .contains(&("EXT_not_a_real_one".to_string(), false)));
+        assert!(
+            scene_info(&crate::scene::builtin::cornell_box(), "built-in")
+                .extensions
+                .is_empty()
+        );
     }
 }

@@ -225,4 +225,6 @@ pub struct SceneInfo {
     pub textures: usize,
     pub lights: usize,
     pub cameras: Vec<String>,
+    /// The file's extensionsUsed, each with whether vkrt reads it.
+    pub extensions: Vec<(String, bool)>,
 }

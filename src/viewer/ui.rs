@@ -180,6 +180,18 @@ fn scene_section(ui: &mut egui::Ui, app: &mut App, requests: &mut UiRequests, no
                 "{} materials, {} textures, {} lights",
                 i.materials, i.textures, i.lights
             ));
+            if !i.extensions.is_empty() {
+                // What the file asks for and what vkrt ignores: a glass exported from Blender
+                // that renders as plastic should say why.
+                ui.label("glTF extensions used:");
+                for (name, read) in &i.extensions {
+                    ui.label(if *read {
+                        format!("  {name}")
+                    } else {
+                        format!("  {name} (not supported: ignored)")
+                    });
+                }
+            }
             let cameras = i.cameras.clone();
             for (k, name) in cameras.iter().enumerate() {
                 if ui.button(format!("camera: {name}")).clicked() {

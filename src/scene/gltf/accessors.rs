@@ -2,6 +2,7 @@
 //! (normalized or not, KHR_mesh_quantization), sparse substitution. Every read is checked
 //! against the view and the buffer first, so malformed files give errors, never panics.
 
+use glam::Vec4;
 use gltf::json;
 use gltf::json::accessor::{ComponentType, Type};
 use gltf::json::validation::Checked;
@@ -242,6 +243,41 @@ impl AccessorReader<'_> {
             out.push(v);
         }
         Ok(out)
+    }
+
+    /// COLOR_n: RGB or RGBA of floats or of normalized unsigned bytes or shorts (the spec's
+    /// three encodings), as RGBA with alpha 1 for RGB.
+    pub fn colors(&self, a: usize, semantic: &str) -> Result<Vec<Vec4>> {
+        let p = self.packed(a, semantic)?;
+        let encoding_ok = match p.component {
+            ComponentType::F32 => true,
+            ComponentType::U8 | ComponentType::U16 => p.normalized,
+            _ => false,
+        };
+        if !encoding_ok {
+            return Err(self.fail(format!(
+                "accessor {a} ({semantic}) is {}{}; a colour is float or normalized unsigned byte or short",
+                if p.normalized { "normalized " } else { "" },
+                component_name(p.component)
+            )));
+        }
+        Ok(match p.components {
+            3 => self
+                .floats::<3>(a, semantic)?
+                .into_iter()
+                .map(|c| Vec4::new(c[0], c[1], c[2], 1.0))
+                .collect(),
+            4 => self
+                .floats::<4>(a, semantic)?
+                .into_iter()
+                .map(Vec4::from)
+                .collect(),
+            n => {
+                return Err(self.fail(format!(
+                    "accessor {a} ({semantic}) has {n} components an element; a colour has 3 or 4"
+                )))
+            }
+        })
     }
 
     /// Vertex indices: unsigned byte, short or int scalars.

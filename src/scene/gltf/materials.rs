@@ -1,5 +1,6 @@
 //! Materials (spec Appendix B with KHR_materials_emissive_strength, KHR_materials_specular,
-//! KHR_materials_ior and KHR_texture_transform on every slot), samplers and textures.
+//! KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume and KHR_texture_transform
+//! on every slot), samplers and textures.
 
 use glam::{Vec2, Vec3, Vec4};
 use gltf::json;
@@ -8,7 +9,7 @@ use gltf::json::Value;
 
 use super::error::{object_name, Fault, GltfErrorKind, Result};
 use crate::scene::{
-    AlphaMode, Filter, Material, Sampler, Texture, TextureRef, TextureTransform, Wrap,
+    AlphaMode, Filter, Material, Sampler, Texture, TextureRef, TextureTransform, Volume, Wrap,
 };
 
 /// The extension's members, read from JSON where the gltf crate does not parse it (the normal
@@ -112,6 +113,21 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
             .and_then(|e| e.emissive_strength.as_ref())
             .map_or(1.0, |s| s.emissive_strength.0);
         let specular = ext.and_then(|e| e.specular.as_ref());
+        let transmission = ext.and_then(|e| e.transmission.as_ref());
+        if let Some(t) = transmission {
+            let f = t.transmission_factor.0;
+            if !(0.0..=1.0).contains(&f) {
+                return Err(Fault::new(
+                    GltfErrorKind::Invalid,
+                    object,
+                    format!("KHR_materials_transmission: transmissionFactor {f} is outside [0, 1]"),
+                ));
+            }
+        }
+        let volume = match ext.and_then(|e| e.volume.as_ref()) {
+            Some(v) => load_volume(&slots, v)?,
+            None => None,
+        };
         let normal_texture = match &m.normal_texture {
             Some(n) => {
                 let transform = n
@@ -163,10 +179,53 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
                 None => None,
             },
             ior: ext.and_then(|e| e.ior.as_ref()).map_or(1.5, |i| i.ior.0),
+            transmission: transmission.map_or(0.0, |t| t.transmission_factor.0),
+            transmission_texture: match transmission {
+                Some(t) => slots.info("transmissionTexture", &t.transmission_texture)?,
+                None => None,
+            },
+            volume,
             alpha_mode,
         });
     }
     Ok(out)
+}
+
+/// KHR_materials_volume; thicknessFactor 0 (its default) declares the material thin-walled.
+fn load_volume(slots: &Slots, v: &json::extensions::material::Volume) -> Result<Option<Volume>> {
+    let distance = v.attenuation_distance.0;
+    if distance.is_nan() || distance <= 0.0 {
+        return Err(Fault::new(
+            GltfErrorKind::Invalid,
+            slots.object.clone(),
+            format!("KHR_materials_volume: attenuationDistance {distance} is not positive"),
+        ));
+    }
+    let color = Vec3::from(v.attenuation_color.0);
+    if !(color.min_element() >= 0.0 && color.max_element() <= 1.0) {
+        return Err(Fault::new(
+            GltfErrorKind::Invalid,
+            slots.object.clone(),
+            format!("KHR_materials_volume: attenuationColor {color} is outside [0, 1]"),
+        ));
+    }
+    let thickness = v.thickness_factor.0;
+    if thickness.is_nan() || thickness < 0.0 {
+        return Err(Fault::new(
+            GltfErrorKind::Invalid,
+            slots.object.clone(),
+            format!("KHR_materials_volume: thicknessFactor {thickness} is negative"),
+        ));
+    }
+    if thickness == 0.0 {
+        return Ok(None);
+    }
+    Ok(Some(Volume {
+        thickness,
+        thickness_texture: slots.info("thicknessTexture", &v.thickness_texture)?,
+        attenuation_color: color,
+        attenuation_distance: distance,
+    }))
 }
 
 fn wrap(w: &Checked<json::texture::WrappingMode>) -> Wrap {

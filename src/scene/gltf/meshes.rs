@@ -146,6 +146,11 @@ fn load_primitive(
         }
     }
     let [uv0, uv1] = uv;
+    let mut colors: Vec<Vec4> = Vec::new();
+    if let Some(a) = attribute(Semantic::Colors(0)) {
+        colors = reader.colors(a, "COLOR_0")?;
+        same_count("COLOR_0", a, colors.len())?;
+    }
 
     let raw_indices = match prim.indices {
         Some(a) => reader.indices(a.value())?,
@@ -184,6 +189,7 @@ fn load_primitive(
         tangents,
         uv0,
         uv1,
+        colors,
         indices,
         material,
     };
@@ -259,6 +265,11 @@ fn unweld_flat(p: &mut Primitive) {
     };
     let uv0 = expand(&p.uv0);
     let uv1 = expand(&p.uv1);
+    let colors: Vec<Vec4> = if p.colors.is_empty() {
+        Vec::new()
+    } else {
+        p.indices.iter().map(|&i| p.colors[i as usize]).collect()
+    };
     let positions: Vec<Vec3> = p.indices.iter().map(|&i| p.positions[i as usize]).collect();
     let normals = positions
         .chunks_exact(3)
@@ -272,6 +283,7 @@ fn unweld_flat(p: &mut Primitive) {
     p.normals = normals;
     p.uv0 = uv0;
     p.uv1 = uv1;
+    p.colors = colors;
     p.tangents.clear();
 }
 
@@ -368,6 +380,9 @@ fn generate_tangents(p: &mut Primitive, tex: &TextureRef, object: &str) {
         }
         if !p.uv1.is_empty() {
             p.uv1.push(p.uv1[v]);
+        }
+        if !p.colors.is_empty() {
+            p.colors.push(p.colors[v]);
         }
         tangents.push(t);
     }

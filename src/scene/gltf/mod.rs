@@ -2,14 +2,15 @@
 //!
 //! Supported: the default scene's node hierarchy (matrix or T x R x S), meshes shared by every
 //! node that places them, triangle lists, strips and fans, indexed or not, with POSITION, NORMAL,
-//! TANGENT, TEXCOORD_0/1 through any accessor layout (byteStride, normalized and quantized
+//! TANGENT, TEXCOORD_0/1, COLOR_0 through any accessor layout (byteStride, normalized and quantized
 //! components, sparse); metallic-roughness materials with KHR_materials_emissive_strength,
-//! KHR_materials_specular, KHR_materials_ior and KHR_texture_transform; PNG and JPEG images;
+//! KHR_materials_specular, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume
+//! and KHR_texture_transform; PNG and JPEG images;
 //! samplers; perspective and orthographic cameras; KHR_lights_punctual. Missing normals give flat
 //! shading; missing tangents under a normal texture are generated with MikkTSpace.
 //!
 //! Not supported: animation, skinning and morph targets (the static base pose is imported),
-//! vertex colours, occlusion textures (a path tracer computes occlusion), texture sets beyond
+//! COLOR_1 and beyond, occlusion textures (a path tracer computes occlusion), texture sets beyond
 //! TEXCOORD_1, compressed geometry or textures (Draco, meshopt, KTX2/Basis, WebP), and other
 //! material extensions.
 
@@ -38,6 +39,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_specular",
     "KHR_materials_emissive_strength",
     "KHR_materials_ior",
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
     "KHR_texture_transform",
     "KHR_mesh_quantization",
 ];
@@ -295,6 +298,7 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
         cameras: placed.cameras,
         camera: Camera::look_at(glam::Vec3::Z, glam::Vec3::ZERO, 45f32.to_radians()),
         environment: Environment::None,
+        extensions_used: root.extensions_used.clone(),
     };
     scene.camera = choose_camera(&scene, options)?;
     scene

@@ -1,0 +1,120 @@
+// Runs the renderer's glass (lib/bsdf.glsl's transmission through lib/bsdf_dielectric.glsl) for
+// tests/glass_bsdf.rs. One vec4 an invocation; a sample or a pair spans several invocations,
+// which redraw the same numbers (the generator is seeded by the sample's index).
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+#include "bindings.glsl"
+#include "bsdf.glsl"
+#include "rng.glsl"
+
+const uint MODE_SAMPLE = 0u;  // sample k = i / 3: (wi, flags: 0 failed, 1 reflected, 2 transmitted),
+                              // (weight, pdf), (bsdf_eval(wi), bsdf_pdf(wi))
+const uint MODE_PAIRS = 1u;   // pair k = i / 4 of random directions wo (z > 0), wi (anywhere):
+                              // (wo, 0), (wi, 0), (f(wo, wi) |wi.z|, pdf), and the same seen
+                              // from the other side: wo' = mirror(wi), wi' = mirror(wo), eta' = 1/eta
+const uint MODE_FURNACE = 2u; // (mean weight.r, mean weight.r x eta^2 where transmitted,
+                              //  fraction transmitted, fraction failed) over FURNACE_SAMPLES
+
+const uint FURNACE_SAMPLES = 256u;
+
+layout(push_constant, std430) uniform GlassTestParams {
+    vec4 wo_roughness;      // view direction (MODE_SAMPLE, MODE_FURNACE), roughness
+    vec4 base_metallic;
+    vec4 ior_eta_transmission_specular;
+    uint mode;
+    uint variant;           // VNDF_HEITZ, VNDF_CAPS
+    uint thin;              // 1: thin-walled
+    uint seed;
+} params;
+
+layout(set = SET_PASS, binding = 0, std430) writeonly buffer Records { vec4 records[]; };
+
+BsdfMaterial material(float eta) {
+    BsdfMaterial m;
+    m.base_color = params.base_metallic.rgb;
+    m.metallic = params.base_metallic.w;
+    m.specular_color = vec3(1.0);
+    m.specular = params.ior_eta_transmission_specular.w;
+    m.roughness = params.wo_roughness.w;
+    m.ior = params.ior_eta_transmission_specular.x;
+    m.transmission = params.ior_eta_transmission_specular.z;
+    m.thin_walled = params.thin != 0u;
+    m.eta = eta;
+    return m;
+}
+
+vec3 rng_next3(inout Rng rng) {
+    vec2 a = rng_next2(rng);
+    return vec3(a, rng_next(rng));
+}
+
+vec3 uniform_sphere(vec2 u) {
+    float z = 1.0 - 2.0 * u.x;
+    float r = sqrt(max(0.0, 1.0 - z * z));
+    float phi = 2.0 * PI * u.y;
+    return vec3(r * cos(phi), r * sin(phi), z);
+}
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    float eta = params.ior_eta_transmission_specular.y;
+    vec4 r = vec4(0.0);
+    if (params.mode == MODE_SAMPLE) {
+        uint k = i / 3u;
+        Rng rng = rng_init(k, 0u, params.seed);
+        BsdfMaterial m = material(eta);
+        vec3 wo = params.wo_roughness.xyz;
+        BsdfSample s;
+        bool ok = bsdf_sample(m, wo, rng_next3(rng), params.variant, s);
+        uint part = i % 3u;
+        if (part == 0u) {
+            r = vec4(s.wi, ok ? (s.transmitted ? 2.0 : 1.0) : 0.0);
+        } else if (part == 1u) {
+            r = vec4(s.weight, s.pdf);
+        } else {
+            r = vec4(bsdf_eval(m, wo, s.wi), bsdf_pdf(m, wo, s.wi));
+        }
+    } else if (params.mode == MODE_PAIRS) {
+        uint k = i / 4u;
+        Rng rng = rng_init(k, 1u, params.seed);
+        vec3 wo = uniform_sphere(rng_next2(rng));
+        wo.z = abs(wo.z);
+        vec3 wi = uniform_sphere(rng_next2(rng));
+        uint part = i % 4u;
+        if (part == 0u) {
+            r = vec4(wo, 0.0);
+        } else if (part == 1u) {
+            r = vec4(wi, 0.0);
+        } else if (part == 2u) {
+            BsdfMaterial m = material(eta);
+            r = vec4(bsdf_eval(m, wo, wi), bsdf_pdf(m, wo, wi));
+        } else {
+            // The reverse path seen from wi's side: that side's frame has z turned around when wi
+            // is on the far side, and the far side is then wo's.
+            bool far = wi.z < 0.0;
+            vec3 wo2 = far ? vec3(wi.xy, -wi.z) : wi;
+            vec3 wi2 = far ? vec3(wo.xy, -wo.z) : wo;
+            BsdfMaterial m = material(far && params.thin == 0u ? 1.0 / eta : eta);
+            r = vec4(bsdf_eval(m, wo2, wi2), bsdf_pdf(m, wo2, wi2));
+        }
+    } else {
+        Rng rng = rng_init(i, 2u, params.seed);
+        BsdfMaterial m = material(eta);
+        vec3 wo = params.wo_roughness.xyz;
+        float sum = 0.0, unscaled = 0.0, transmitted = 0.0, failed = 0.0;
+        for (uint k = 0u; k < FURNACE_SAMPLES; ++k) {
+            BsdfSample s;
+            if (bsdf_sample(m, wo, rng_next3(rng), params.variant, s)) {
+                sum += s.weight.r;
+                float scale = s.transmitted && params.thin == 0u ? eta * eta : 1.0;
+                unscaled += s.weight.r * scale;
+                transmitted += s.transmitted ? 1.0 : 0.0;
+            } else {
+                failed += 1.0;
+            }
+        }
+        r = vec4(sum, unscaled, transmitted, failed) / float(FURNACE_SAMPLES);
+    }
+    records[i] = r;
+}
