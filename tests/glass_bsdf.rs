@@ -1,5 +1,5 @@
 //! The glass of KHR_materials_transmission (shaders_glsl/lib/bsdf_dielectric.glsl through
-//! lib/bsdf.glsl), tested through the GLSL itself (shaders_glsl/tests/glass_sampling_body.glsl)
+//! lib/bsdf.glsl), tested through the GLSL itself (shaders_glsl/tests/material_sampling_body.glsl)
 //! against an f64 model written from Walter et al. 2007 in pbrt-v4's form:
 //! - chi-square fits of bsdf_sample(): each sample's event (reflected or transmitted) and the
 //!   microfacet normal recovered from (wo, wi) (the half vector, Walter's generalised half vector
@@ -19,14 +19,17 @@
 //!   without 1/eta^2 fails it.
 
 mod common;
+#[path = "support/ggx_f64.rs"]
+mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
 mod lobe_bins;
 
+use ggx_f64::{add, dot, ggx_d, lambda, normalize, reflect, scale, v64, vndf, V3};
 use lobe_bins::{bin_integrals, integrate, LobeMap, PHI_BINS, V_BINS};
 use std::f64::consts::PI;
 use vkrt::shaders::{
-    Shader, TESTS_GLASS_SAMPLING_COMP, TESTS_GLASS_SAMPLING_NO_ETA2_COMP,
-    TESTS_GLASS_SAMPLING_SNELL_INVERTED_COMP,
+    Shader, TESTS_GLASS_SAMPLING_NO_ETA2_COMP, TESTS_GLASS_SAMPLING_SNELL_INVERTED_COMP,
+    TESTS_MATERIAL_SAMPLING_COMP,
 };
 use vkrt::stats::{chi_square_p, sidak};
 
@@ -69,6 +72,7 @@ struct Params {
     wo_roughness: [f32; 4],
     base_metallic: [f32; 4],
     ior_eta_transmission_specular: [f32; 4],
+    coat: [f32; 4],
     mode: u32,
     variant: u32,
     thin: u32,
@@ -80,6 +84,7 @@ fn params(mode: u32, wo: [f32; 3], roughness: f32, side: Side, seed: u32) -> Par
         wo_roughness: [wo[0], wo[1], wo[2], roughness],
         base_metallic: [TINT[0], TINT[1], TINT[2], 0.0],
         ior_eta_transmission_specular: [IOR, side.eta(), 1.0, 1.0],
+        coat: [0.0; 4],
         mode,
         variant: VNDF_HEITZ,
         thin: (side == Side::Thin) as u32,
@@ -94,29 +99,6 @@ fn view(degrees: f32) -> [f32; 3] {
 
 // ---------------------------------------------------------------------------------------------
 // The model, from Walter et al. 2007 and pbrt-v4's dielectric (f64)
-
-type V3 = [f64; 3];
-
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn normalize(a: V3) -> V3 {
-    let l = dot(a, a).sqrt();
-    [a[0] / l, a[1] / l, a[2] / l]
-}
-
-fn add(a: V3, b: V3) -> V3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-fn scale(a: V3, s: f64) -> V3 {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-
-fn v64(a: [f32; 3]) -> V3 {
-    [a[0] as f64, a[1] as f64, a[2] as f64]
-}
 
 fn unfold(w: V3) -> V3 {
     [w[0], w[1], -w[2]]
@@ -134,24 +116,6 @@ fn fresnel(cos_i: f64, eta: f64) -> f64 {
     0.5 * (rs * rs + rp * rp)
 }
 
-fn lambda(v: V3, a: f64) -> f64 {
-    let t2 = (v[0] * v[0] + v[1] * v[1]) / (v[2] * v[2]);
-    0.5 * ((1.0 + a * a * t2).sqrt() - 1.0)
-}
-
-fn ggx_d(m: V3, a: f64) -> f64 {
-    if m[2] <= 0.0 {
-        return 0.0;
-    }
-    let c2 = m[2] * m[2];
-    let t2 = (1.0 - c2) / c2;
-    1.0 / (PI * a * a * c2 * c2 * (1.0 + t2 / (a * a)).powi(2))
-}
-
-fn vndf(wo: V3, m: V3, a: f64) -> f64 {
-    dot(wo, m).max(0.0) * ggx_d(m, a) / (wo[2] * (1.0 + lambda(wo, a)))
-}
-
 /// Refraction of wo through m by eta = eta_t / eta_i; None on total internal reflection.
 fn refract(wo: V3, m: V3, eta: f64) -> Option<V3> {
     let c = dot(wo, m);
@@ -164,10 +128,6 @@ fn refract(wo: V3, m: V3, eta: f64) -> Option<V3> {
         scale(m, c / eta - (1.0 - sin2_t).sqrt()),
     );
     Some(t)
-}
-
-fn reflect(wo: V3, m: V3) -> V3 {
-    add(scale(m, 2.0 * dot(wo, m)), scale(wo, -1.0))
 }
 
 struct Glass {
@@ -392,7 +352,7 @@ fn glass_sampling_fits_the_walter_model() {
         let variant = if k % 2 == 0 { VNDF_HEITZ } else { VNDF_CAPS };
         let f = fit(
             &gpu.ctx,
-            &TESTS_GLASS_SAMPLING_COMP,
+            &TESTS_MATERIAL_SAMPLING_COMP,
             (roughness, degrees, side),
             variant,
             11 + k as u32,
@@ -518,7 +478,7 @@ fn a_smooth_dielectric_reflects_plus_transmits_one() {
     for side in [Side::Entering, Side::Leaving, Side::Thin] {
         for degrees in [0.0f32, 30.0, 60.0, 80.0] {
             let [_, unscaled, transmitted, failed] =
-                furnace(&gpu.ctx, &TESTS_GLASS_SAMPLING_COMP, 0.0, degrees, side);
+                furnace(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP, 0.0, degrees, side);
             let eta = side.eta() as f64;
             let r = fresnel((degrees as f64).to_radians().cos(), eta);
             let sigma = (r * (1.0 - r) / samples).sqrt().max(1e-6);
@@ -553,7 +513,7 @@ fn rough_glass_loses_energy_but_never_gains_it() {
             for degrees in [0.0f32, 45.0, 80.0, 89.0] {
                 let [_, unscaled, _, failed] = furnace(
                     &gpu.ctx,
-                    &TESTS_GLASS_SAMPLING_COMP,
+                    &TESTS_MATERIAL_SAMPLING_COMP,
                     roughness,
                     degrees,
                     side,
@@ -641,7 +601,7 @@ fn glass_is_reciprocal_up_to_eta_squared() {
         return;
     };
     for side in SIDES {
-        let (worst, checked) = reciprocity(&gpu.ctx, &TESTS_GLASS_SAMPLING_COMP, side);
+        let (worst, checked) = reciprocity(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP, side);
         println!("{side:?}: worst {worst:.2e} over {checked} pairs");
         assert!(checked > 1000, "{side:?}: only {checked} pairs had a value");
         // f32: the two directions' half vectors are computed from different sums (1.8e-3 seen).

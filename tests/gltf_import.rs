@@ -1163,7 +1163,7 @@ fn unsupported_required_extension_fails_unknown_used_one_warns() {
     assert_eq!(
         load_err(&path),
         format!(
-            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_texture_transform, KHR_mesh_quantization)",
+            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_texture_transform, KHR_mesh_quantization)",
             path.display()
         )
     );
@@ -1685,4 +1685,78 @@ fn vertex_colours_in_every_encoding() {
         e.contains("COLOR_0") && e.contains("a colour is float or normalized"),
         "{e}"
     );
+}
+
+#[test]
+fn clearcoat_values_defaults_and_errors() {
+    let dir = tmp("clearcoat");
+    let path = dir.join("c.gltf");
+    materials_file(
+        &path,
+        &[
+            json!({ "name": "none" }),
+            json!({ "name": "zero factor", "extensions": { "KHR_materials_clearcoat": { "clearcoatRoughnessFactor": 0.5 } } }),
+            json!({ "name": "car paint", "extensions": { "KHR_materials_clearcoat": {
+                "clearcoatFactor": 0.8, "clearcoatTexture": { "index": 0 },
+                "clearcoatRoughnessFactor": 0.25, "clearcoatRoughnessTexture": { "index": 0, "texCoord": 1 },
+                "clearcoatNormalTexture": { "index": 0, "scale": 0.5,
+                    "extensions": { "KHR_texture_transform": { "scale": [2.0, 2.0] } } },
+            } } }),
+            json!({ "name": "defaults", "extensions": { "KHR_materials_clearcoat": { "clearcoatFactor": 1.0 } } }),
+        ],
+    );
+    let scene = load_ok(&path);
+    let by_name = |n: &str| {
+        scene
+            .materials
+            .iter()
+            .find(|m| m.name == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    assert_eq!(by_name("none").clearcoat, None);
+    assert_eq!(
+        by_name("zero factor").clearcoat,
+        None,
+        "clearcoatFactor 0 is no coat"
+    );
+    let c = by_name("car paint").clearcoat.expect("coat");
+    assert_eq!((c.factor, c.roughness, c.normal_scale), (0.8, 0.25, 0.5));
+    assert_eq!(c.texture.map(|t| t.texture), Some(0));
+    assert_eq!(c.roughness_texture.map(|t| t.tex_coord), Some(1));
+    assert_eq!(
+        c.normal_texture.map(|t| t.transform.scale),
+        Some(Vec2::new(2.0, 2.0))
+    );
+    let d = by_name("defaults").clearcoat.expect("coat");
+    assert_eq!((d.factor, d.roughness, d.normal_scale), (1.0, 0.0, 1.0));
+    assert_eq!(
+        (d.texture, d.roughness_texture, d.normal_texture),
+        (None, None, None)
+    );
+
+    for (what, ext, message) in [
+        (
+            "factor",
+            json!({ "clearcoatFactor": 2.0 }),
+            "clearcoatFactor 2.0 is not a number in [0, 1]",
+        ),
+        (
+            "roughness",
+            json!({ "clearcoatFactor": 1.0, "clearcoatRoughnessFactor": "rough" }),
+            "clearcoatRoughnessFactor \"rough\" is not a number",
+        ),
+        (
+            "texture",
+            json!({ "clearcoatFactor": 1.0, "clearcoatTexture": { "index": 7 } }),
+            "clearcoatTexture: texture 7 does not exist",
+        ),
+    ] {
+        let path = dir.join(format!("{what}.gltf"));
+        materials_file(
+            &path,
+            &[json!({ "name": "bad", "extensions": { "KHR_materials_clearcoat": ext } })],
+        );
+        let e = load_err(&path);
+        assert!(e.contains("'bad'") && e.contains(message), "{what}: {e}");
+    }
 }

@@ -26,6 +26,15 @@
 // mix(diffuse, btdf, transmission); the mix differs from it only in using the exact Fresnel for
 // the transmissive share's reflection, which keeps the glass lobe's reflection and
 // transmission one dielectric (R + T = 1 for a smooth interface, as Mitsuba's and pbrt's).
+//
+// Clearcoat (KHR_materials_clearcoat): a GGX lobe of the coat's roughness about the coat's own
+// normal, with Schlick's Fresnel of IOR 1.5 (F0 0.04, as the extension fixes), weighted by the
+// factor, over everything above scaled by 1 - factor E_coat(wo). E_coat is the same upper bound
+// of the coat lobe's albedo (ggx_albedo_bound at the coat normal) that layers the diffuse, so
+// the coated total stays at most 1 for any wo; the extension's own blend, 1 - factor F(n.v), is
+// the smooth-coat limit of the same bound. Like the diffuse's, the bound ignores roughness, so a
+// rough coat at grazing angles takes more from below than it reflects (white base, coat
+// roughness 1: 0.40 in all at 85 degrees).
 #ifndef VKRT_BSDF_GLSL
 #define VKRT_BSDF_GLSL
 
@@ -42,6 +51,9 @@ struct BsdfMaterial {
     float transmission;  // KHR_materials_transmission factor x texture (0 = opaque)
     bool thin_walled;    // no KHR_materials_volume: transmission does not bend
     float eta;           // the far side's IOR over wo's side, for the glass lobe (the integrator's)
+    float clearcoat;     // KHR_materials_clearcoat factor x texture (0 = none)
+    float clearcoat_roughness;
+    vec3 coat_normal;    // in the local frame (z = the shading normal)
 };
 
 const uint VNDF_HEITZ = 0u;
@@ -66,7 +78,41 @@ struct BsdfLobes {
     float p_glass; // ... the glass lobe (the diffuse lobe has the rest)
     float glass_weight; // (1 - metallic) transmission
     Glass glass;
+    float coat;         // the clearcoat factor
+    float coat_alpha;
+    float p_coat;       // probability of sampling the coat lobe
+    vec3 coat_t;        // the coat's frame in the local frame
+    vec3 coat_b;
+    vec3 coat_n;
 };
+
+// The coat's Fresnel: IOR 1.5.
+const float COAT_F0 = 0.04;
+
+vec3 coat_local(BsdfLobes l, vec3 v) {
+    return vec3(dot(v, l.coat_t), dot(v, l.coat_b), dot(v, l.coat_n));
+}
+
+// f |wi.z| of the coat lobe (without its factor) and its solid-angle pdf, reflection only.
+float coat_eval_pdf(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
+    pdf = 0.0;
+    vec3 wo_c = coat_local(l, wo);
+    vec3 wi_c = coat_local(l, wi);
+    if (wo_c.z <= 0.0 || wi_c.z <= 0.0 || wi.z <= 0.0) {
+        return 0.0;
+    }
+    vec3 h = coat_local(l, normalize(wo + wi));
+    float d = ggx_d_vec(h, l.coat_alpha);
+    float w = clamp(1.0 - dot(wo_c, h), 0.0, 1.0);
+    float w2 = w * w;
+    float fresnel = COAT_F0 + (1.0 - COAT_F0) * (w2 * w2 * w);
+    pdf = smith_g1(wo_c, l.coat_alpha) * d / (4.0 * wo_c.z);
+    // F D G2 / (4 wo_c.z wi_c.z) times the cosine at the coat's own normal: the lobe then
+    // reflects at most its albedo bound E_coat, as the layering assumes. (The cosine at the
+    // shading normal, as for a normal-mapped BRDF, reflected 1.08 with a white base, the coat
+    // normal tilted 17 degrees, at 85 degrees.)
+    return fresnel * d * smith_g2(wo_c, wi_c, l.coat_alpha) / (4.0 * wo_c.z);
+}
 
 vec3 fresnel_schlick(vec3 f0, vec3 f90, float cos_vh) {
     float w = clamp(1.0 - cos_vh, 0.0, 1.0);
@@ -81,16 +127,31 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     vec3 f0_dielectric = min(vec3(r * r) * m.specular_color, vec3(1.0)) * m.specular;
     vec3 f90_dielectric = vec3(m.specular);
     float transmission = clamp(m.transmission, 0.0, 1.0);
+    // The coat, and what it leaves the layers below (exactly 1 without a coat).
+    l.coat = m.clearcoat;
+    l.coat_alpha = ggx_alpha(m.clearcoat_roughness);
+    l.coat_n = m.coat_normal.z > 0.0 && dot(wo, m.coat_normal) > 0.0 ? m.coat_normal : vec3(0.0, 0.0, 1.0);
+    onb(l.coat_n, l.coat_t, l.coat_b);
+    float e_coat = 0.0;
+    if (l.coat > 0.0) {
+        vec2 coat_bound = ggx_albedo_bound(dot(wo, l.coat_n), m.clearcoat_roughness);
+        e_coat = min(1.0, l.coat * (COAT_F0 * coat_bound.x + (1.0 - COAT_F0) * coat_bound.y));
+    }
+#ifdef VKRT_PLANTED_COAT_NO_LAYERING
+    float below = 1.0; // tests/clearcoat_bsdf.rs: a coat that takes nothing from the base
+#else
+    float below = 1.0 - e_coat;
+#endif
     float opaque = (1.0 - m.metallic) * (1.0 - transmission);
     // Schlick is linear in (F0, F90), so the weighted sum of the opaque dielectric's and the
     // metal's specular lobes is one lobe with summed F0 and F90 (glTF's conductor Fresnel has
     // F0 = base, F90 = 1).
-    l.f0 = opaque * f0_dielectric + m.metallic * m.base_color;
-    l.f90 = opaque * f90_dielectric + vec3(m.metallic);
+    l.f0 = below * (opaque * f0_dielectric + m.metallic * m.base_color);
+    l.f90 = below * (opaque * f90_dielectric + vec3(m.metallic));
     vec2 bound = ggx_albedo_bound(wo.z, m.roughness);
     vec3 e_dielectric = f0_dielectric * bound.x + (f90_dielectric - f0_dielectric) * bound.y;
-    l.diffuse = opaque * m.base_color * max(vec3(0.0), 1.0 - e_dielectric);
-    l.glass_weight = (1.0 - m.metallic) * transmission;
+    l.diffuse = below * opaque * m.base_color * max(vec3(0.0), 1.0 - e_dielectric);
+    l.glass_weight = below * (1.0 - m.metallic) * transmission;
     l.glass.tint = m.base_color;
     l.glass.eta = m.eta;
     l.glass.fresnel_scale = m.specular;
@@ -104,9 +165,11 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     float fr = glass_reflectance(l.glass, wo.z);
     vec3 e_glass = l.glass_weight * (fr + (1.0 - fr) * l.glass.tint);
     float w_glass = max(0.0, e_glass.x + e_glass.y + e_glass.z);
-    float w_sum = w_spec + w_diffuse + w_glass;
+    float w_coat = 3.0 * e_coat;
+    float w_sum = w_spec + w_diffuse + w_glass + w_coat;
     l.p_spec = w_sum > 0.0 ? w_spec / w_sum : 0.0;
     l.p_glass = w_sum > 0.0 ? w_glass / w_sum : 0.0;
+    l.p_coat = w_sum > 0.0 ? w_coat / w_sum : 0.0;
     return l;
 }
 
@@ -128,6 +191,10 @@ vec3 bsdf_eval_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
     if (wi.z < 0.0) {
         return f;
     }
+    if (l.coat > 0.0) {
+        float coat_pdf;
+        f += vec3(l.coat * coat_eval_pdf(l, wo, wi, coat_pdf));
+    }
     f += l.diffuse * (INV_PI * wi.z);
     vec3 h = normalize(wo + wi); // wo.z, wi.z > 0: never zero
     vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
@@ -148,8 +215,13 @@ float bsdf_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
     if (wi.z < 0.0) {
         return pdf;
     }
+    if (l.p_coat > 0.0) {
+        float coat_pdf;
+        coat_eval_pdf(l, wo, wi, coat_pdf);
+        pdf += l.p_coat * coat_pdf;
+    }
     float spec = bsdf_specular_pdf(wo, normalize(wo + wi), l.alpha);
-    return pdf + l.p_spec * spec + (1.0 - l.p_spec - l.p_glass) * (wi.z * INV_PI);
+    return pdf + l.p_spec * spec + (1.0 - l.p_spec - l.p_glass - l.p_coat) * (wi.z * INV_PI);
 }
 
 vec3 bsdf_eval(BsdfMaterial m, vec3 wo, vec3 wi) {
@@ -181,13 +253,18 @@ vec3 bsdf_eval_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
     if (wi.z < 0.0) {
         return f;
     }
+    if (l.coat > 0.0 || l.p_coat > 0.0) {
+        float coat_pdf;
+        f += vec3(l.coat * coat_eval_pdf(l, wo, wi, coat_pdf));
+        pdf += l.p_coat * coat_pdf;
+    }
     f += l.diffuse * (INV_PI * wi.z);
     vec3 h = normalize(wo + wi);
     float d = ggx_d_vec(h, l.alpha);
     vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
     f += fresnel * (d * smith_g2(wo, wi, l.alpha) / (4.0 * wo.z));
     float spec = smith_g1(wo, l.alpha) * d / (4.0 * wo.z);
-    pdf += l.p_spec * spec + (1.0 - l.p_spec - l.p_glass) * (wi.z * INV_PI);
+    pdf += l.p_spec * spec + (1.0 - l.p_spec - l.p_glass - l.p_coat) * (wi.z * INV_PI);
     return f;
 }
 
@@ -225,6 +302,33 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
         s.weight = f / s.pdf;
         return true;
     }
+    if (u.x >= l.p_spec && u.x < l.p_spec + l.p_coat) {
+        // The coat lobe, about the coat's normal.
+        vec3 wo_c = coat_local(l, wo);
+        if (wo_c.z <= 0.0) {
+            return false;
+        }
+        vec3 mc = vndf_variant == VNDF_CAPS ? sample_vndf_caps(wo_c, l.coat_alpha, u.yz)
+                                            : sample_vndf_heitz(wo_c, l.coat_alpha, u.yz);
+        float wo_m = dot(wo_c, mc);
+        if (wo_m <= 0.0) {
+            return false;
+        }
+        vec3 wi_c = normalize(2.0 * wo_m * mc - wo_c);
+        vec3 wi = wi_c.x * l.coat_t + wi_c.y * l.coat_b + wi_c.z * l.coat_n;
+        if (wi_c.z <= 0.0 || wi.z <= 0.0) {
+            return false;
+        }
+        float pdf;
+        vec3 f = bsdf_eval_pdf_lobes(l, wo, wi, pdf);
+        s.wi = wi;
+        s.pdf = pdf;
+        if (!(s.pdf > 0.0)) {
+            return false;
+        }
+        s.weight = f / s.pdf;
+        return true;
+    }
     if (u.x < l.p_spec) {
         vec3 mn = vndf_variant == VNDF_CAPS ? sample_vndf_caps(wo, l.alpha, u.yz)
                                             : sample_vndf_heitz(wo, l.alpha, u.yz);
@@ -239,7 +343,12 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
         // From the sampled normal, not the recomputed half vector: the tests compare the two.
         float spec_pdf = vndf_pdf(wo, mn, l.alpha) / (4.0 * wo_m);
         s.wi = wi;
-        s.pdf = l.p_spec * spec_pdf + (1.0 - l.p_spec - l.p_glass) * (wi.z * INV_PI);
+        s.pdf = l.p_spec * spec_pdf + (1.0 - l.p_spec - l.p_glass - l.p_coat) * (wi.z * INV_PI);
+        if (l.p_coat > 0.0) {
+            float coat_pdf;
+            coat_eval_pdf(l, wo, wi, coat_pdf);
+            s.pdf += l.p_coat * coat_pdf;
+        }
         if (l.p_glass > 0.0) {
             float glass_pdf;
             glass_eval_pdf(l.glass, wo, wi, glass_pdf);

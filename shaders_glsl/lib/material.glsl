@@ -59,9 +59,30 @@ float coverage_hash(vec3 origin, vec3 direction, uint row, uint primitive) {
 
 struct ShadingPoint {
     BsdfMaterial bsdf;
-    vec3 emission;  // radiance leaving the front face
-    vec3 normal;    // shading normal after normal mapping, on the incoming ray's side
+    vec3 emission;     // radiance leaving the front face
+    vec3 normal;       // shading normal after normal mapping, on the incoming ray's side
+    vec3 coat_normal;  // the clearcoat's, after its own normal map (= the interpolated normal)
 };
+
+// The interpolated normal perturbed by a tangent-space normal map (`slot`, `scale` as glTF's
+// normalTexture.scale), on the incoming ray's side.
+vec3 mapped_normal(Surface s, TextureSlot slot, float scale, vec2 uv_lod) {
+    vec3 n = s.shading_normal;
+    if (has_texture(slot) && dot(s.tangent.xyz, s.tangent.xyz) > 0.0) {
+        // Tangent space belongs to the front face: perturb there, then turn to the ray's side.
+        vec3 nf = s.front_face ? n : -n;
+        vec3 t = normalize(s.tangent.xyz - nf * dot(nf, s.tangent.xyz));
+        vec3 b = cross(nf, t) * s.tangent.w;
+        vec3 tn = sample_slot(slot, s.uv0, s.uv1, uv_lod).xyz * 2.0 - 1.0;
+        tn.xy *= scale;
+        vec3 mapped = t * tn.x + b * tn.y + nf * tn.z;
+        if (dot(mapped, mapped) > 1e-12) {
+            mapped = normalize(mapped);
+            n = s.front_face ? mapped : -mapped;
+        }
+    }
+    return n;
+}
 
 // `cone_width`: the ray cone's width at the hit; the level of detail follows it (ray cones,
 // Akenine-Moller et al., Ray Tracing Gems ch. 20).
@@ -97,21 +118,7 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
         sp.emission *= textureLod(textures[nonuniformEXT(index)], slot_uv(m.emissive_tex, s.uv0, s.uv1), 0.0).rgb;
     }
 
-    vec3 n = s.shading_normal;
-    if (has_texture(m.normal_tex) && dot(s.tangent.xyz, s.tangent.xyz) > 0.0) {
-        // Tangent space belongs to the front face: perturb there, then turn to the ray's side.
-        vec3 nf = s.front_face ? n : -n;
-        vec3 t = normalize(s.tangent.xyz - nf * dot(nf, s.tangent.xyz));
-        vec3 b = cross(nf, t) * s.tangent.w;
-        vec3 tn = sample_slot(m.normal_tex, s.uv0, s.uv1, uv_lod).xyz * 2.0 - 1.0;
-        tn.xy *= m.emission_normal_scale.w;
-        vec3 mapped = t * tn.x + b * tn.y + nf * tn.z;
-        if (dot(mapped, mapped) > 1e-12) {
-            mapped = normalize(mapped);
-            n = s.front_face ? mapped : -mapped;
-        }
-    }
-    sp.normal = n;
+    sp.normal = mapped_normal(s, m.normal_tex, m.emission_normal_scale.w, uv_lod);
     sp.bsdf.base_color = base.rgb;
     sp.bsdf.metallic = clamp(metallic, 0.0, 1.0);
     sp.bsdf.roughness = clamp(roughness, 0.0, 1.0);
@@ -127,6 +134,21 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     // Entering from air on the front face, leaving into air from behind; the integrator's
     // medium stack (media.glsl) replaces this with the media actually on either side.
     sp.bsdf.eta = sp.bsdf.thin_walled || s.front_face ? sp.bsdf.ior : 1.0 / sp.bsdf.ior;
+    float coat = m.clearcoat.x;
+    float coat_roughness = m.clearcoat.y;
+    sp.coat_normal = s.shading_normal;
+    if (coat > 0.0) {
+        if (has_texture(m.clearcoat_tex)) {
+            coat *= sample_slot(m.clearcoat_tex, s.uv0, s.uv1, uv_lod).r;
+        }
+        if (has_texture(m.clearcoat_roughness_tex)) {
+            coat_roughness *= sample_slot(m.clearcoat_roughness_tex, s.uv0, s.uv1, uv_lod).g;
+        }
+        sp.coat_normal = mapped_normal(s, m.clearcoat_normal_tex, m.clearcoat.z, uv_lod);
+    }
+    sp.bsdf.clearcoat = clamp(coat, 0.0, 1.0);
+    sp.bsdf.clearcoat_roughness = clamp(coat_roughness, 0.0, 1.0);
+    sp.bsdf.coat_normal = vec3(0.0, 0.0, 1.0); // the integrator's shading frame puts it in
     return sp;
 }
 

@@ -83,7 +83,10 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     }
     vec2 bound = ggx_albedo_bound(wo.z, m.roughness);
     vec3 e_spec = lobes.f0 * bound.x + (lobes.f90 - lobes.f0) * bound.y;
-    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec + e_glass);
+    // The coat's reflectance, by the bound it is layered with.
+    vec2 coat_bound = ggx_albedo_bound(dot(wo, lobes.coat_n), m.clearcoat_roughness);
+    float e_coat = lobes.coat * (COAT_F0 * coat_bound.x + (1.0 - COAT_F0) * coat_bound.y);
+    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec + e_glass + vec3(e_coat));
     path_aov.open = false;
 }
 

@@ -132,6 +132,7 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
         }
         ShadingFrame shading = frame_around(n);
         vec3 wo = to_local(shading, -direction);
+        sp.bsdf.coat_normal = to_local(shading, sp.coat_normal);
         // What the lobes look like from wo: shared by next-event estimation and the bounce.
         BsdfLobes lobes = bsdf_lobes(sp.bsdf, wo);
         AOV_VERTEX(depth, hit.t, s.position, direction, n, sp.bsdf, lobes, wo);

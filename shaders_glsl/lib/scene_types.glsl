@@ -51,6 +51,7 @@ struct MaterialData {
     vec4 metallic_roughness_specular_ior;
     vec4 specular_color_alpha_cutoff;
     vec4 transmission_sigma_a;            // x transmission factor, yzw absorption per metre
+    vec4 clearcoat;                       // x factor, y roughness, z normal-map scale
     uvec4 flags;                          // x alpha mode, y 1 = encloses a volume, z-w unused
     TextureSlot base_color_tex;
     TextureSlot metallic_roughness_tex;
@@ -59,6 +60,9 @@ struct MaterialData {
     TextureSlot specular_tex;
     TextureSlot specular_color_tex;
     TextureSlot transmission_tex;
+    TextureSlot clearcoat_tex;
+    TextureSlot clearcoat_roughness_tex;
+    TextureSlot clearcoat_normal_tex;
 };
 
 const uint LIGHT_TRIANGLE = 0u;

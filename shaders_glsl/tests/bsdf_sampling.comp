@@ -61,6 +61,12 @@ BsdfMaterial material(float roughness) {
     m.specular = params.specular_color_specular.w;
     m.roughness = roughness;
     m.ior = params.roughness_ior.y;
+    m.transmission = 0.0;
+    m.thin_walled = true;
+    m.eta = m.ior;
+    m.clearcoat = 0.0;
+    m.clearcoat_roughness = 0.0;
+    m.coat_normal = vec3(0.0, 0.0, 1.0);
     return m;
 }
 
@@ -112,6 +118,12 @@ void main() {
         m.specular = p3.w;
         m.roughness = p0.w;
         m.ior = p1.w;
+        m.transmission = 0.0;
+        m.thin_walled = true;
+        m.eta = m.ior;
+        m.clearcoat = 0.0;
+        m.clearcoat_roughness = 0.0;
+        m.coat_normal = vec3(0.0, 0.0, 1.0);
         r0 = vec4(bsdf_eval(m, p0.xyz, p1.xyz), bsdf_pdf(m, p0.xyz, p1.xyz));
         r1.x = bsdf_specular_probability(m, p0.xyz);
         float fused_pdf;

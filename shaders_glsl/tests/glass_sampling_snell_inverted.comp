@@ -4,4 +4,4 @@
 #extension GL_GOOGLE_include_directive : require
 #define VKRT_PLANTED_GLASS_SNELL_INVERTED
 
-#include "glass_sampling_body.glsl"
+#include "material_sampling_body.glsl"

@@ -57,6 +57,8 @@ pub struct GpuMaterial {
     pub specular_color_alpha_cutoff: [f32; 4],
     /// x: KHR_materials_transmission's factor; yzw: the volume's absorption per metre.
     pub transmission_sigma_a: [f32; 4],
+    /// KHR_materials_clearcoat: x factor, y roughness, z normal-map scale; w unused.
+    pub clearcoat: [f32; 4],
     /// x: alpha mode (0 opaque, 1 mask, 2 blend); y: 1 when the mesh encloses a volume
     /// (KHR_materials_volume), 0 thin-walled; z, w unused.
     pub flags: [u32; 4],
@@ -67,6 +69,9 @@ pub struct GpuMaterial {
     pub specular_tex: GpuTextureSlot,
     pub specular_color_tex: GpuTextureSlot,
     pub transmission_tex: GpuTextureSlot,
+    pub clearcoat_tex: GpuTextureSlot,
+    pub clearcoat_roughness_tex: GpuTextureSlot,
+    pub clearcoat_normal_tex: GpuTextureSlot,
 }
 
 /// `LightData` in scene.glsl: an emissive triangle, a punctual light or the environment.
@@ -231,6 +236,7 @@ mod tests {
                     "transmission_sigma_a",
                     offset_of!(GpuMaterial, transmission_sigma_a),
                 ),
+                ("clearcoat", offset_of!(GpuMaterial, clearcoat)),
                 ("flags", offset_of!(GpuMaterial, flags)),
                 ("base_color_tex", offset_of!(GpuMaterial, base_color_tex)),
                 (
@@ -248,9 +254,18 @@ mod tests {
                     "transmission_tex",
                     offset_of!(GpuMaterial, transmission_tex),
                 ),
+                ("clearcoat_tex", offset_of!(GpuMaterial, clearcoat_tex)),
+                (
+                    "clearcoat_roughness_tex",
+                    offset_of!(GpuMaterial, clearcoat_roughness_tex),
+                ),
+                (
+                    "clearcoat_normal_tex",
+                    offset_of!(GpuMaterial, clearcoat_normal_tex),
+                ),
             ],
         );
-        let slot = &members[6];
+        let slot = &members[7];
         assert_eq!(slot.ty, "struct TextureSlot");
         let slot_members: Vec<_> = slot.members.iter().map(|m| (&*m.name, m.offset)).collect();
         assert_eq!(
@@ -348,7 +363,7 @@ mod tests {
         assert_eq!(size_of::<GpuVertex>(), 64);
         assert_eq!(size_of::<GpuGeometry>(), 16);
         assert_eq!(size_of::<GpuTextureSlot>(), 32);
-        assert_eq!(size_of::<GpuMaterial>(), 96 + 7 * 32);
+        assert_eq!(size_of::<GpuMaterial>(), 112 + 10 * 32);
         assert_eq!(size_of::<GpuLight>(), 80);
         assert_eq!(size_of::<GpuEnvTexel>(), 16);
         assert_eq!(size_of::<PathTraceStats>(), 12);

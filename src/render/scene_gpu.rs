@@ -184,6 +184,9 @@ fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
             let sigma = m.volume.map_or(glam::Vec3::ZERO, |v| v.sigma_a());
             [m.transmission, sigma.x, sigma.y, sigma.z]
         },
+        clearcoat: m.clearcoat.map_or([0.0, 0.0, 1.0, 0.0], |c| {
+            [c.factor, c.roughness, c.normal_scale, 0.0]
+        }),
         flags: [alpha_mode, m.volume.is_some() as u32, 0, 0],
         base_color_tex: texture_slot(&m.base_color_texture, textures, true),
         metallic_roughness_tex: texture_slot(&m.metallic_roughness_texture, textures, false),
@@ -192,6 +195,17 @@ fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
         specular_tex: texture_slot(&m.specular_texture, textures, false),
         specular_color_tex: texture_slot(&m.specular_color_texture, textures, true),
         transmission_tex: texture_slot(&m.transmission_texture, textures, false),
+        clearcoat_tex: texture_slot(&m.clearcoat.and_then(|c| c.texture), textures, false),
+        clearcoat_roughness_tex: texture_slot(
+            &m.clearcoat.and_then(|c| c.roughness_texture),
+            textures,
+            false,
+        ),
+        clearcoat_normal_tex: texture_slot(
+            &m.clearcoat.and_then(|c| c.normal_texture),
+            textures,
+            false,
+        ),
     }
 }
 

@@ -127,6 +127,9 @@ impl TextureSet {
                 (&m.specular_texture, false),
                 (&m.specular_color_texture, true),
                 (&m.transmission_texture, false),
+                (&m.clearcoat.and_then(|c| c.texture), false),
+                (&m.clearcoat.and_then(|c| c.roughness_texture), false),
+                (&m.clearcoat.and_then(|c| c.normal_texture), false),
             ];
             for (r, srgb) in srgb {
                 if let Some(r) = r {

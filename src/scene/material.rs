@@ -1,6 +1,6 @@
 //! glTF metallic-roughness materials with the extensions vkrt reads (KHR_materials_emissive_strength,
 //! KHR_materials_specular, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume,
-//! KHR_texture_transform).
+//! KHR_materials_clearcoat, KHR_texture_transform).
 
 use glam::{Vec2, Vec3, Vec4};
 
@@ -98,7 +98,35 @@ pub struct Material {
     pub transmission_texture: Option<TextureRef>,
     /// KHR_materials_volume; `None` is thin-walled (no extension, or thicknessFactor 0).
     pub volume: Option<Volume>,
+    /// KHR_materials_clearcoat: a GGX coat over everything else.
+    pub clearcoat: Option<Clearcoat>,
     pub alpha_mode: AlphaMode,
+}
+
+/// KHR_materials_clearcoat: a dielectric coat (IOR 1.5) with its own roughness and normal map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearcoat {
+    /// clearcoatFactor (x texture red): the coat's weight.
+    pub factor: f32,
+    pub texture: Option<TextureRef>,
+    /// clearcoatRoughnessFactor (x texture green); GGX alpha = roughness^2.
+    pub roughness: f32,
+    pub roughness_texture: Option<TextureRef>,
+    pub normal_texture: Option<TextureRef>,
+    pub normal_scale: f32,
+}
+
+impl Default for Clearcoat {
+    fn default() -> Self {
+        Self {
+            factor: 0.0,
+            texture: None,
+            roughness: 0.0,
+            roughness_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+        }
+    }
 }
 
 /// KHR_materials_volume: the mesh encloses a homogeneous absorbing medium behind the surface.
@@ -162,6 +190,7 @@ impl Default for Material {
             transmission: 0.0,
             transmission_texture: None,
             volume: None,
+            clearcoat: None,
             alpha_mode: AlphaMode::Opaque,
         }
     }
@@ -214,6 +243,13 @@ impl Material {
             self.volume
                 .as_ref()
                 .and_then(|v| v.thickness_texture.as_ref()),
+            self.clearcoat.as_ref().and_then(|c| c.texture.as_ref()),
+            self.clearcoat
+                .as_ref()
+                .and_then(|c| c.roughness_texture.as_ref()),
+            self.clearcoat
+                .as_ref()
+                .and_then(|c| c.normal_texture.as_ref()),
         ]
         .into_iter()
         .flatten()

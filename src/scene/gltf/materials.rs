@@ -1,6 +1,6 @@
 //! Materials (spec Appendix B with KHR_materials_emissive_strength, KHR_materials_specular,
-//! KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume and KHR_texture_transform
-//! on every slot), samplers and textures.
+//! KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat
+//! and KHR_texture_transform on every slot), samplers and textures.
 
 use glam::{Vec2, Vec3, Vec4};
 use gltf::json;
@@ -9,7 +9,8 @@ use gltf::json::Value;
 
 use super::error::{object_name, Fault, GltfErrorKind, Result};
 use crate::scene::{
-    AlphaMode, Filter, Material, Sampler, Texture, TextureRef, TextureTransform, Volume, Wrap,
+    AlphaMode, Clearcoat, Filter, Material, Sampler, Texture, TextureRef, TextureTransform, Volume,
+    Wrap,
 };
 
 /// The extension's members, read from JSON where the gltf crate does not parse it (the normal
@@ -124,6 +125,10 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
                 ));
             }
         }
+        let clearcoat = match ext.and_then(|e| e.others.get("KHR_materials_clearcoat")) {
+            Some(v) => load_clearcoat(&slots, v)?,
+            None => None,
+        };
         let volume = match ext.and_then(|e| e.volume.as_ref()) {
             Some(v) => load_volume(&slots, v)?,
             None => None,
@@ -185,10 +190,76 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
                 None => None,
             },
             volume,
+            clearcoat,
             alpha_mode,
         });
     }
     Ok(out)
+}
+
+/// A textureInfo (or normalTextureInfo) the gltf crate leaves as JSON: index, texCoord and
+/// KHR_texture_transform.
+fn texture_from_value(slots: &Slots, slot: &str, v: Option<&Value>) -> Result<Option<TextureRef>> {
+    let Some(v) = v else { return Ok(None) };
+    let Some(index) = v.get("index").and_then(Value::as_u64) else {
+        return Err(Fault::new(
+            GltfErrorKind::Invalid,
+            slots.object.clone(),
+            format!("{slot}: no texture index"),
+        ));
+    };
+    let tex_coord = v.get("texCoord").and_then(Value::as_u64).unwrap_or(0) as u32;
+    let transform = v
+        .get("extensions")
+        .and_then(|e| e.get("KHR_texture_transform"))
+        .map(transform_from_value);
+    slots
+        .make(
+            slot,
+            usize::try_from(index).unwrap_or(usize::MAX),
+            tex_coord,
+            transform,
+        )
+        .map(Some)
+}
+
+/// KHR_materials_clearcoat (the gltf crate does not parse it). clearcoatFactor 0 (its default)
+/// is no coat.
+fn load_clearcoat(slots: &Slots, v: &Value) -> Result<Option<Clearcoat>> {
+    let number = |key: &str| -> Result<f32> {
+        match v.get(key) {
+            None => Ok(0.0),
+            Some(x) => match x.as_f64() {
+                Some(f) if (0.0..=1.0).contains(&f) => Ok(f as f32),
+                _ => Err(Fault::new(
+                    GltfErrorKind::Invalid,
+                    slots.object.clone(),
+                    format!("KHR_materials_clearcoat: {key} {x} is not a number in [0, 1]"),
+                )),
+            },
+        }
+    };
+    let factor = number("clearcoatFactor")?;
+    let roughness = number("clearcoatRoughnessFactor")?;
+    if factor == 0.0 {
+        return Ok(None);
+    }
+    let normal = v.get("clearcoatNormalTexture");
+    Ok(Some(Clearcoat {
+        factor,
+        texture: texture_from_value(slots, "clearcoatTexture", v.get("clearcoatTexture"))?,
+        roughness,
+        roughness_texture: texture_from_value(
+            slots,
+            "clearcoatRoughnessTexture",
+            v.get("clearcoatRoughnessTexture"),
+        )?,
+        normal_texture: texture_from_value(slots, "clearcoatNormalTexture", normal)?,
+        normal_scale: normal
+            .and_then(|n| n.get("scale"))
+            .and_then(Value::as_f64)
+            .unwrap_or(1.0) as f32,
+    }))
 }
 
 /// KHR_materials_volume; thicknessFactor 0 (its default) declares the material thin-walled.
