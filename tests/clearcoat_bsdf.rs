@@ -14,9 +14,12 @@ mod common;
 mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
 mod lobe_bins;
+#[path = "support/material_sampling.rs"]
+mod material_sampling;
 
 use ggx_f64::{dot, g1, ggx_d, normalize, reflect, v64, V3};
 use lobe_bins::{bin_integrals, LobeMap, PHI_BINS, V_BINS};
+use material_sampling::{Params, MODE_FURNACE, MODE_LOBES, MODE_SAMPLE};
 use std::f64::consts::PI;
 use std::sync::Arc;
 use vkrt::gpu::Context;
@@ -26,23 +29,7 @@ use vkrt::shaders::{
 use vkrt::stats::{chi_square_p, sidak};
 
 const N: u32 = 1_000_000;
-const MODE_SAMPLE: u32 = 0;
-const MODE_FURNACE: u32 = 2;
-const MODE_LOBES: u32 = 3;
 const ALPHA_MIN: f64 = 1e-3;
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
-    wo_roughness: [f32; 4],
-    base_metallic: [f32; 4],
-    ior_eta_transmission_specular: [f32; 4],
-    coat: [f32; 4],
-    mode: u32,
-    variant: u32,
-    thin: u32,
-    seed: u32,
-}
 
 #[derive(Clone, Copy, Debug)]
 struct Coated {

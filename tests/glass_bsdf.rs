@@ -23,9 +23,12 @@ mod common;
 mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
 mod lobe_bins;
+#[path = "support/material_sampling.rs"]
+mod material_sampling;
 
 use ggx_f64::{add, dot, ggx_d, lambda, normalize, reflect, scale, v64, vndf, V3};
 use lobe_bins::{bin_integrals, integrate, LobeMap, PHI_BINS, V_BINS};
+use material_sampling::{Params, MODE_FURNACE, MODE_PAIRS, MODE_SAMPLE};
 use std::f64::consts::PI;
 use vkrt::shaders::{
     Shader, TESTS_GLASS_SAMPLING_NO_ETA2_COMP, TESTS_GLASS_SAMPLING_SNELL_INVERTED_COMP,
@@ -34,9 +37,6 @@ use vkrt::shaders::{
 use vkrt::stats::{chi_square_p, sidak};
 
 const N: u32 = 1_000_000;
-const MODE_SAMPLE: u32 = 0;
-const MODE_PAIRS: u32 = 1;
-const MODE_FURNACE: u32 = 2;
 const VNDF_HEITZ: u32 = 0;
 const VNDF_CAPS: u32 = 1;
 const ALPHA_MIN: f64 = 1e-3;
@@ -65,19 +65,6 @@ impl Side {
 const ROUGHNESS: [f32; 3] = [0.3, 0.6, 1.0];
 const DEGREES: [f32; 3] = [0.0, 45.0, 80.0];
 const SIDES: [Side; 3] = [Side::Entering, Side::Leaving, Side::Thin];
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
-    wo_roughness: [f32; 4],
-    base_metallic: [f32; 4],
-    ior_eta_transmission_specular: [f32; 4],
-    coat: [f32; 4],
-    mode: u32,
-    variant: u32,
-    thin: u32,
-    seed: u32,
-}
 
 fn params(mode: u32, wo: [f32; 3], roughness: f32, side: Side, seed: u32) -> Params {
     Params {

@@ -61,6 +61,19 @@ const uint VNDF_CAPS = 1u;
 
 #include "bsdf_dielectric.glsl"
 
+// wo reflected about a visible normal m drawn from GGX(alpha); false where m faces away from wo
+// or the reflection leaves below the surface (single scattering's energy loss).
+bool sample_ggx_reflection(vec3 wo, float alpha, vec2 u, uint vndf_variant, out vec3 wi, out vec3 m) {
+    m = vndf_variant == VNDF_CAPS ? sample_vndf_caps(wo, alpha, u) : sample_vndf_heitz(wo, alpha, u);
+    wi = vec3(0.0, 0.0, 1.0);
+    float wo_m = dot(wo, m);
+    if (wo_m <= 0.0) {
+        return false;
+    }
+    wi = normalize(2.0 * wo_m * m - wo);
+    return wi.z > 0.0;
+}
+
 struct BsdfSample {
     vec3 wi;
     float pdf;        // == bsdf_pdf(m, wo, wi); BSDF_DELTA_PDF for an index-matched pass
@@ -268,6 +281,19 @@ vec3 bsdf_eval_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
     return f;
 }
 
+// A direction some lobe drew, completed as a sample of the whole mixture: its pdf and eval / pdf.
+bool bsdf_complete_sample(BsdfLobes l, vec3 wo, vec3 wi, inout BsdfSample s) {
+    float pdf;
+    vec3 f = bsdf_eval_pdf_lobes(l, wo, wi, pdf);
+    s.wi = wi;
+    s.pdf = pdf;
+    if (!(s.pdf > 0.0)) {
+        return false;
+    }
+    s.weight = f / s.pdf;
+    return true;
+}
+
 // Samples wi from the lobes seen from wo (bsdf_lobes(m, wo), computed once per bounce by the
 // integrator and shared with next-event estimation).
 bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out BsdfSample s) {
@@ -293,55 +319,25 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
             s.weight = g.weight * (l.glass_weight / l.p_glass);
             return s.pdf > 0.0;
         }
-        float pdf;
-        vec3 f = bsdf_eval_pdf_lobes(l, wo, g.wi, pdf);
-        s.pdf = pdf;
-        if (!(s.pdf > 0.0)) {
-            return false;
-        }
-        s.weight = f / s.pdf;
-        return true;
+        return bsdf_complete_sample(l, wo, g.wi, s);
     }
     if (u.x >= l.p_spec && u.x < l.p_spec + l.p_coat) {
         // The coat lobe, about the coat's normal.
         vec3 wo_c = coat_local(l, wo);
-        if (wo_c.z <= 0.0) {
+        vec3 wi_c, mc;
+        if (wo_c.z <= 0.0 || !sample_ggx_reflection(wo_c, l.coat_alpha, u.yz, vndf_variant, wi_c, mc)) {
             return false;
         }
-        vec3 mc = vndf_variant == VNDF_CAPS ? sample_vndf_caps(wo_c, l.coat_alpha, u.yz)
-                                            : sample_vndf_heitz(wo_c, l.coat_alpha, u.yz);
-        float wo_m = dot(wo_c, mc);
-        if (wo_m <= 0.0) {
-            return false;
-        }
-        vec3 wi_c = normalize(2.0 * wo_m * mc - wo_c);
         vec3 wi = wi_c.x * l.coat_t + wi_c.y * l.coat_b + wi_c.z * l.coat_n;
-        if (wi_c.z <= 0.0 || wi.z <= 0.0) {
-            return false;
-        }
-        float pdf;
-        vec3 f = bsdf_eval_pdf_lobes(l, wo, wi, pdf);
-        s.wi = wi;
-        s.pdf = pdf;
-        if (!(s.pdf > 0.0)) {
-            return false;
-        }
-        s.weight = f / s.pdf;
-        return true;
+        return wi.z > 0.0 && bsdf_complete_sample(l, wo, wi, s);
     }
     if (u.x < l.p_spec) {
-        vec3 mn = vndf_variant == VNDF_CAPS ? sample_vndf_caps(wo, l.alpha, u.yz)
-                                            : sample_vndf_heitz(wo, l.alpha, u.yz);
-        float wo_m = dot(wo, mn);
-        if (wo_m <= 0.0) {
+        vec3 wi, mn;
+        if (!sample_ggx_reflection(wo, l.alpha, u.yz, vndf_variant, wi, mn)) {
             return false;
         }
-        vec3 wi = normalize(2.0 * wo_m * mn - wo);
-        if (wi.z <= 0.0) {
-            return false; // reflected below the surface: the single-scattering energy loss
-        }
         // From the sampled normal, not the recomputed half vector: the tests compare the two.
-        float spec_pdf = vndf_pdf(wo, mn, l.alpha) / (4.0 * wo_m);
+        float spec_pdf = vndf_pdf(wo, mn, l.alpha) / (4.0 * dot(wo, mn));
         s.wi = wi;
         s.pdf = l.p_spec * spec_pdf + (1.0 - l.p_spec - l.p_glass - l.p_coat) * (wi.z * INV_PI);
         if (l.p_coat > 0.0) {
@@ -361,18 +357,7 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
         return true;
     }
     vec3 wi = sample_cosine_hemisphere(u.yz);
-    if (wi.z <= 0.0) {
-        return false;
-    }
-    float pdf;
-    vec3 f = bsdf_eval_pdf_lobes(l, wo, wi, pdf);
-    s.wi = wi;
-    s.pdf = pdf;
-    if (!(s.pdf > 0.0)) {
-        return false;
-    }
-    s.weight = f / s.pdf;
-    return true;
+    return wi.z > 0.0 && bsdf_complete_sample(l, wo, wi, s);
 }
 
 bool bsdf_sample(BsdfMaterial m, vec3 wo, vec3 u, uint vndf_variant, out BsdfSample s) {
