@@ -91,7 +91,9 @@ struct BsdfLobes {
     float p_glass; // ... the glass lobe (the diffuse lobe has the rest)
     float glass_weight; // (1 - metallic) transmission
     Glass glass;
+    vec3 glass_albedo;  // the glass's reflectance plus transmittance at the normal (an estimate)
     float coat;         // the clearcoat factor
+    float coat_albedo;  // the bound of the coat's albedo the layers below are scaled by
     float coat_alpha;
     float p_coat;       // probability of sampling the coat lobe
     vec3 coat_t;        // the coat's frame in the local frame
@@ -143,13 +145,19 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     // The coat, and what it leaves the layers below (exactly 1 without a coat).
     l.coat = m.clearcoat;
     l.coat_alpha = ggx_alpha(m.clearcoat_roughness);
-    l.coat_n = m.coat_normal.z > 0.0 && dot(wo, m.coat_normal) > 0.0 ? m.coat_normal : vec3(0.0, 0.0, 1.0);
-    onb(l.coat_n, l.coat_t, l.coat_b);
+    l.coat_t = vec3(1.0, 0.0, 0.0);
+    l.coat_b = vec3(0.0, 1.0, 0.0);
+    l.coat_n = vec3(0.0, 0.0, 1.0);
     float e_coat = 0.0;
     if (l.coat > 0.0) {
+        if (m.coat_normal.z > 0.0 && dot(wo, m.coat_normal) > 0.0) {
+            l.coat_n = m.coat_normal;
+        }
+        onb(l.coat_n, l.coat_t, l.coat_b);
         vec2 coat_bound = ggx_albedo_bound(dot(wo, l.coat_n), m.clearcoat_roughness);
         e_coat = min(1.0, l.coat * (COAT_F0 * coat_bound.x + (1.0 - COAT_F0) * coat_bound.y));
     }
+    l.coat_albedo = e_coat;
 #ifdef VKRT_PLANTED_COAT_NO_LAYERING
     float below = 1.0; // tests/clearcoat_bsdf.rs: a coat that takes nothing from the base
 #else
@@ -175,9 +183,12 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     vec3 e_spec = l.f0 * bound.x + (l.f90 - l.f0) * bound.y;
     float w_spec = max(0.0, e_spec.x + e_spec.y + e_spec.z);
     float w_diffuse = max(0.0, l.diffuse.x + l.diffuse.y + l.diffuse.z);
-    float fr = glass_reflectance(l.glass, wo.z);
-    vec3 e_glass = l.glass_weight * (fr + (1.0 - fr) * l.glass.tint);
-    float w_glass = max(0.0, e_glass.x + e_glass.y + e_glass.z);
+    l.glass_albedo = vec3(0.0);
+    if (l.glass_weight > 0.0) {
+        float fr = glass_reflectance(l.glass, wo.z);
+        l.glass_albedo = l.glass_weight * (fr + (1.0 - fr) * l.glass.tint);
+    }
+    float w_glass = max(0.0, l.glass_albedo.x + l.glass_albedo.y + l.glass_albedo.z);
     float w_coat = 3.0 * e_coat;
     float w_sum = w_spec + w_diffuse + w_glass + w_coat;
     l.p_spec = w_sum > 0.0 ? w_spec / w_sum : 0.0;

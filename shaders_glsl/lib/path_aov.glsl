@@ -72,9 +72,7 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     mirror = false;
 #endif
     path_aov.normal = n;
-    // The glass lobe's reflectance plus transmittance at the normal.
-    float fr = glass_reflectance(lobes.glass, wo.z);
-    vec3 e_glass = lobes.glass_weight * (fr + (1.0 - fr) * lobes.glass.tint);
+    vec3 e_glass = lobes.glass_albedo;
     if (mirror) {
         // A smooth mirror's reflectance is Fresnel at its normal; kept in case the path ends here.
         path_aov.weight *= fresnel_schlick(lobes.f0, lobes.f90, wo.z) + e_glass;
@@ -84,9 +82,7 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     vec2 bound = ggx_albedo_bound(wo.z, m.roughness);
     vec3 e_spec = lobes.f0 * bound.x + (lobes.f90 - lobes.f0) * bound.y;
     // The coat's reflectance, by the bound it is layered with.
-    vec2 coat_bound = ggx_albedo_bound(dot(wo, lobes.coat_n), m.clearcoat_roughness);
-    float e_coat = lobes.coat * (COAT_F0 * coat_bound.x + (1.0 - COAT_F0) * coat_bound.y);
-    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec + e_glass + vec3(e_coat));
+    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec + e_glass + vec3(lobes.coat_albedo));
     path_aov.open = false;
 }
 
