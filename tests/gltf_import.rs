@@ -1163,7 +1163,7 @@ fn unsupported_required_extension_fails_unknown_used_one_warns() {
     assert_eq!(
         load_err(&path),
         format!(
-            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_texture_transform, KHR_mesh_quantization)",
+            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_texture_transform, KHR_mesh_quantization)",
             path.display()
         )
     );
@@ -1484,10 +1484,18 @@ fn emitters_brighter_than_one_are_lights_and_glows_get_the_default_environment()
 
 /// One triangle per material in `materials`, each its own mesh and node.
 fn materials_file(path: &Path, materials: &[serde_json::Value]) {
+    materials_file_requiring(path, materials, &[]);
+}
+
+/// `materials_file` whose extensionsUsed and extensionsRequired also list `required`.
+fn materials_file_requiring(path: &Path, materials: &[serde_json::Value], required: &[&str]) {
     let mut w = GltfWriter::new();
     w.use_extension("KHR_materials_transmission", false);
     w.use_extension("KHR_materials_volume", false);
     w.use_extension("KHR_materials_ior", false);
+    for ext in required {
+        w.use_extension(ext, true);
+    }
     w.add(
         "images",
         json!({ "uri": format!("data:image/png;base64,{}", {
@@ -1758,5 +1766,292 @@ fn clearcoat_values_defaults_and_errors() {
         );
         let e = load_err(&path);
         assert!(e.contains("'bad'") && e.contains(message), "{what}: {e}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// KHR_materials_sheen and KHR_materials_anisotropy
+
+#[test]
+fn sheen_and_anisotropy_values_and_defaults() {
+    let dir = tmp("sheen_anisotropy");
+    let path = dir.join("s.gltf");
+    materials_file(
+        &path,
+        &[
+            json!({ "name": "none" }),
+            json!({ "name": "velvet", "extensions": { "KHR_materials_sheen": {
+                "sheenColorFactor": [0.5, 0.25, 1.0],
+                "sheenColorTexture": { "index": 0, "texCoord": 1 },
+                "sheenRoughnessFactor": 0.75,
+                "sheenRoughnessTexture": { "index": 0, "extensions": { "KHR_texture_transform": {
+                    "offset": [0.5, 0.0], "rotation": 0.5, "scale": [2.0, 3.0], "texCoord": 1,
+                } } },
+            } } }),
+            json!({ "name": "sheen defaults", "extensions": { "KHR_materials_sheen": {} } }),
+            json!({ "name": "brushed", "extensions": { "KHR_materials_anisotropy": {
+                "anisotropyStrength": 0.6,
+                "anisotropyRotation": -7.5,
+                "anisotropyTexture": { "index": 0, "texCoord": 1,
+                    "extensions": { "KHR_texture_transform": { "scale": [4.0, 4.0] } } },
+            } } }),
+            json!({ "name": "anisotropy defaults", "extensions": { "KHR_materials_anisotropy": {} } }),
+            json!({ "name": "everything", "extensions": {
+                "KHR_materials_clearcoat": { "clearcoatFactor": 1.0 },
+                "KHR_materials_sheen": { "sheenColorFactor": [1.0, 1.0, 1.0], "sheenRoughnessFactor": 1.0 },
+                "KHR_materials_anisotropy": { "anisotropyStrength": 1.0, "anisotropyRotation": 1.5 },
+            } }),
+        ],
+    );
+    let scene = load_ok(&path);
+    let by_name = |n: &str| {
+        scene
+            .materials
+            .iter()
+            .find(|m| m.name == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let none = by_name("none");
+    assert_eq!((none.sheen, none.anisotropy), (None, None));
+
+    let velvet = by_name("velvet");
+    assert_eq!(velvet.anisotropy, None);
+    let s = velvet.sheen.expect("sheen");
+    assert_eq!((s.color, s.roughness), (Vec3::new(0.5, 0.25, 1.0), 0.75));
+    let c = s.color_texture.expect("sheenColorTexture");
+    assert_eq!((c.texture, c.tex_coord), (0, 1));
+    assert_eq!(
+        (c.transform.offset, c.transform.rotation, c.transform.scale),
+        (Vec2::ZERO, 0.0, Vec2::ONE)
+    );
+    let r = s.roughness_texture.expect("sheenRoughnessTexture");
+    assert_eq!(
+        (r.texture, r.tex_coord),
+        (0, 1),
+        "KHR_texture_transform's texCoord overrides the textureInfo's"
+    );
+    assert_eq!(
+        (r.transform.offset, r.transform.rotation, r.transform.scale),
+        (Vec2::new(0.5, 0.0), 0.5, Vec2::new(2.0, 3.0))
+    );
+    assert!(
+        velvet.texture_refs().count() >= 2,
+        "the sheen's textures are the material's"
+    );
+
+    let d = by_name("sheen defaults");
+    assert_eq!(
+        d.sheen,
+        Some(vkrt::scene::Sheen {
+            color: Vec3::ZERO,
+            color_texture: None,
+            roughness: 0.0,
+            roughness_texture: None,
+        }),
+        "an empty extension is a sheen with the spec's defaults"
+    );
+    assert_eq!(d.anisotropy, None);
+
+    let brushed = by_name("brushed");
+    assert_eq!(brushed.sheen, None);
+    let a = brushed.anisotropy.expect("anisotropy");
+    assert_eq!(
+        (a.strength, a.rotation),
+        (0.6, -7.5),
+        "any real rotation is kept"
+    );
+    let t = a.texture.expect("anisotropyTexture");
+    assert_eq!((t.texture, t.tex_coord), (0, 1));
+    assert_eq!(t.transform.scale, Vec2::new(4.0, 4.0));
+
+    let d = by_name("anisotropy defaults");
+    assert_eq!(
+        d.anisotropy,
+        Some(vkrt::scene::Anisotropy {
+            strength: 0.0,
+            rotation: 0.0,
+            texture: None,
+        }),
+        "an empty extension is anisotropy with the spec's defaults"
+    );
+    assert_eq!(d.sheen, None);
+
+    let e = by_name("everything");
+    assert_eq!(e.clearcoat.map(|c| c.factor), Some(1.0));
+    assert_eq!(
+        e.sheen.map(|s| (s.color, s.roughness)),
+        Some((Vec3::ONE, 1.0))
+    );
+    assert_eq!(
+        e.anisotropy.map(|a| (a.strength, a.rotation)),
+        Some((1.0, 1.5))
+    );
+}
+
+#[test]
+fn bad_sheen_and_anisotropy_values_are_errors() {
+    let dir = tmp("bad_sheen_anisotropy");
+    for (what, ext, message) in [
+        (
+            "sheen colour above one",
+            json!({ "KHR_materials_sheen": { "sheenColorFactor": [0.5, 1.5, 0.0] } }),
+            "KHR_materials_sheen: sheenColorFactor [0.5,1.5,0.0] is not 3 numbers in [0, 1]",
+        ),
+        (
+            "sheen colour negative",
+            json!({ "KHR_materials_sheen": { "sheenColorFactor": [0.5, 0.5, -0.25] } }),
+            "KHR_materials_sheen: sheenColorFactor [0.5,0.5,-0.25] is not 3 numbers in [0, 1]",
+        ),
+        (
+            "sheen colour of two",
+            json!({ "KHR_materials_sheen": { "sheenColorFactor": [0.5, 0.5] } }),
+            "KHR_materials_sheen: sheenColorFactor [0.5,0.5] is not 3 numbers in [0, 1]",
+        ),
+        (
+            "sheen colour of four",
+            json!({ "KHR_materials_sheen": { "sheenColorFactor": [0.5, 0.5, 0.5, 1.0] } }),
+            "KHR_materials_sheen: sheenColorFactor [0.5,0.5,0.5,1.0] is not 3 numbers in [0, 1]",
+        ),
+        (
+            "sheen colour a string",
+            json!({ "KHR_materials_sheen": { "sheenColorFactor": "red" } }),
+            "KHR_materials_sheen: sheenColorFactor \"red\" is not 3 numbers in [0, 1]",
+        ),
+        (
+            "sheen colour with a string",
+            json!({ "KHR_materials_sheen": { "sheenColorFactor": [0.5, "half", 0.5] } }),
+            "KHR_materials_sheen: sheenColorFactor [0.5,\"half\",0.5] is not 3 numbers in [0, 1]",
+        ),
+        (
+            "sheen roughness above one",
+            json!({ "KHR_materials_sheen": { "sheenRoughnessFactor": 1.5 } }),
+            "KHR_materials_sheen: sheenRoughnessFactor 1.5 is not a number in [0, 1]",
+        ),
+        (
+            "sheen roughness negative",
+            json!({ "KHR_materials_sheen": { "sheenRoughnessFactor": -0.5 } }),
+            "KHR_materials_sheen: sheenRoughnessFactor -0.5 is not a number in [0, 1]",
+        ),
+        (
+            "sheen roughness a string",
+            json!({ "KHR_materials_sheen": { "sheenRoughnessFactor": "rough" } }),
+            "KHR_materials_sheen: sheenRoughnessFactor \"rough\" is not a number in [0, 1]",
+        ),
+        (
+            "sheen colour texture",
+            json!({ "KHR_materials_sheen": { "sheenColorTexture": { "index": 7 } } }),
+            "sheenColorTexture: texture 7 does not exist",
+        ),
+        (
+            "sheen roughness texture",
+            json!({ "KHR_materials_sheen": { "sheenRoughnessTexture": { "index": 3 } } }),
+            "sheenRoughnessTexture: texture 3 does not exist",
+        ),
+        (
+            "sheen texture without an index",
+            json!({ "KHR_materials_sheen": { "sheenColorTexture": { "texCoord": 0 } } }),
+            "sheenColorTexture: no texture index",
+        ),
+        (
+            "sheen texture index a string",
+            json!({ "KHR_materials_sheen": { "sheenColorTexture": { "index": "0" } } }),
+            "sheenColorTexture: no texture index",
+        ),
+        (
+            "sheen texture texCoord a string",
+            json!({ "KHR_materials_sheen": { "sheenRoughnessTexture": { "index": 0, "texCoord": "one" } } }),
+            "sheenRoughnessTexture: texCoord \"one\" is not a texture set index",
+        ),
+        (
+            "sheen not an object",
+            json!({ "KHR_materials_sheen": 5 }),
+            "KHR_materials_sheen: 5 is not an object",
+        ),
+        (
+            "anisotropy strength above one",
+            json!({ "KHR_materials_anisotropy": { "anisotropyStrength": 2.0 } }),
+            "KHR_materials_anisotropy: anisotropyStrength 2.0 is not a number in [0, 1]",
+        ),
+        (
+            "anisotropy strength negative",
+            json!({ "KHR_materials_anisotropy": { "anisotropyStrength": -0.25 } }),
+            "KHR_materials_anisotropy: anisotropyStrength -0.25 is not a number in [0, 1]",
+        ),
+        (
+            "anisotropy strength a string",
+            json!({ "KHR_materials_anisotropy": { "anisotropyStrength": "strong" } }),
+            "KHR_materials_anisotropy: anisotropyStrength \"strong\" is not a number in [0, 1]",
+        ),
+        (
+            // Finite in JSON (f64), infinite as the f32 the renderer reads.
+            "anisotropy rotation overflowing",
+            json!({ "KHR_materials_anisotropy": { "anisotropyRotation": 1e300 } }),
+            "KHR_materials_anisotropy: anisotropyRotation 1e+300 is not a finite number (radians)",
+        ),
+        (
+            "anisotropy rotation a string",
+            json!({ "KHR_materials_anisotropy": { "anisotropyRotation": "quarter" } }),
+            "KHR_materials_anisotropy: anisotropyRotation \"quarter\" is not a finite number (radians)",
+        ),
+        (
+            "anisotropy rotation null",
+            json!({ "KHR_materials_anisotropy": { "anisotropyRotation": null } }),
+            "KHR_materials_anisotropy: anisotropyRotation null is not a finite number (radians)",
+        ),
+        (
+            "anisotropy texture",
+            json!({ "KHR_materials_anisotropy": { "anisotropyStrength": 1.0, "anisotropyTexture": { "index": 9 } } }),
+            "anisotropyTexture: texture 9 does not exist",
+        ),
+        (
+            "anisotropy texture not an object",
+            json!({ "KHR_materials_anisotropy": { "anisotropyTexture": 0 } }),
+            "anisotropyTexture: no texture index",
+        ),
+        (
+            "anisotropy not an object",
+            json!({ "KHR_materials_anisotropy": [0.5] }),
+            "KHR_materials_anisotropy: [0.5] is not an object",
+        ),
+    ] {
+        let path = dir.join(format!("{}.gltf", what.replace(' ', "_")));
+        materials_file(&path, &[json!({ "name": "bad", "extensions": ext })]);
+        let e = load_err(&path);
+        assert!(
+            e.starts_with(&format!("{}: material 0 ('bad'): ", path.display()))
+                && e.ends_with(message),
+            "{what}: {e}"
+        );
+    }
+}
+
+#[test]
+fn files_requiring_sheen_and_anisotropy_load() {
+    for ext in ["KHR_materials_sheen", "KHR_materials_anisotropy"] {
+        assert!(
+            vkrt::scene::gltf::SUPPORTED_EXTENSIONS.contains(&ext),
+            "{ext}"
+        );
+    }
+    let dir = tmp("sheen_anisotropy_required");
+    let path = dir.join("r.gltf");
+    materials_file_requiring(
+        &path,
+        &[json!({ "name": "brushed velvet", "extensions": {
+            "KHR_materials_sheen": { "sheenColorFactor": [0.25, 0.25, 0.25] },
+            "KHR_materials_anisotropy": { "anisotropyStrength": 0.5 },
+        } })],
+        &["KHR_materials_sheen", "KHR_materials_anisotropy"],
+    );
+    let scene = load_ok(&path);
+    let m = &scene.materials[0];
+    assert_eq!(m.sheen.map(|s| s.color), Some(Vec3::splat(0.25)));
+    assert_eq!(m.anisotropy.map(|a| a.strength), Some(0.5));
+    for ext in ["KHR_materials_sheen", "KHR_materials_anisotropy"] {
+        assert!(
+            scene.extensions_used.iter().any(|e| e == ext),
+            "{ext}: {:?}",
+            scene.extensions_used
+        );
     }
 }

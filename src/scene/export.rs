@@ -96,6 +96,15 @@ pub fn export(
                 "it transmits (tests/data/glass/ has the glass comparison)",
             ));
         }
+        if m.clearcoat.is_some_and(|c| c.factor > 0.0) {
+            return Err(unsupported(what(), "it has a clearcoat"));
+        }
+        if m.sheen.is_some_and(|s| s.color != Vec3::ZERO) {
+            return Err(unsupported(what(), "it has a sheen"));
+        }
+        if m.anisotropy.is_some_and(|a| a.strength > 0.0) {
+            return Err(unsupported(what(), "it is anisotropic"));
+        }
     }
     let mut files = Vec::new();
     let mut shapes = Vec::new();
@@ -165,7 +174,7 @@ pub fn write(scene: &Scene, width: u32, height: u32, dir: &Path) -> Result<(), E
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::builtin;
+    use crate::scene::{builtin, Anisotropy, Clearcoat, Sheen};
 
     #[test]
     fn the_cornell_box_is_written_as_world_space_triangles_and_its_materials() {
@@ -202,5 +211,58 @@ mod tests {
             e.contains("material 1 ('red')") && e.contains("transmits"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn coats_sheens_and_anisotropy_are_refused_by_name_and_their_zero_layers_exported() {
+        type Change = fn(&mut crate::scene::Material);
+        let refused: [(Change, &str); 3] = [
+            (
+                |m| {
+                    m.clearcoat = Some(Clearcoat {
+                        factor: 0.5,
+                        ..Clearcoat::default()
+                    })
+                },
+                "it has a clearcoat",
+            ),
+            (
+                |m| {
+                    m.sheen = Some(Sheen {
+                        color: Vec3::new(0.0, 0.25, 0.0),
+                        ..Sheen::default()
+                    })
+                },
+                "it has a sheen",
+            ),
+            (
+                |m| {
+                    m.anisotropy = Some(Anisotropy {
+                        strength: 0.5,
+                        ..Anisotropy::default()
+                    })
+                },
+                "it is anisotropic",
+            ),
+        ];
+        for (change, why) in refused {
+            let mut scene = builtin::cornell_box();
+            change(&mut scene.materials[1]);
+            let e = export(&scene, 8, 8).unwrap_err().to_string();
+            assert!(e.contains("material 1 ('red')") && e.contains(why), "{e}");
+        }
+        // Layers that change nothing (no coat, a black sheen, no anisotropy) are exported.
+        let mut scene = builtin::cornell_box();
+        let m = &mut scene.materials[1];
+        m.clearcoat = Some(Clearcoat::default());
+        m.sheen = Some(Sheen {
+            roughness: 0.5,
+            ..Sheen::default()
+        });
+        m.anisotropy = Some(Anisotropy {
+            rotation: 1.0,
+            ..Anisotropy::default()
+        });
+        export(&scene, 8, 8).unwrap_or_else(|e| panic!("{e}"));
     }
 }

@@ -100,7 +100,45 @@ pub struct Material {
     pub volume: Option<Volume>,
     /// KHR_materials_clearcoat: a GGX coat over everything else.
     pub clearcoat: Option<Clearcoat>,
+    /// KHR_materials_sheen: a Charlie sheen layer over the base, under the coat.
+    pub sheen: Option<Sheen>,
+    /// KHR_materials_anisotropy: stretches the base's GGX specular lobe along a direction.
+    pub anisotropy: Option<Anisotropy>,
     pub alpha_mode: AlphaMode,
+}
+
+/// KHR_materials_sheen: back-scattering of fibres (Estevez and Kulla 2017's Charlie lobe).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sheen {
+    /// sheenColorFactor (linear, x texture rgb, an sRGB texture).
+    pub color: Vec3,
+    pub color_texture: Option<TextureRef>,
+    /// sheenRoughnessFactor (x texture alpha); the Charlie alpha is roughness^2.
+    pub roughness: f32,
+    pub roughness_texture: Option<TextureRef>,
+}
+
+impl Default for Sheen {
+    fn default() -> Self {
+        Self {
+            color: Vec3::ZERO,
+            color_texture: None,
+            roughness: 0.0,
+            roughness_texture: None,
+        }
+    }
+}
+
+/// KHR_materials_anisotropy: the specular lobe's roughness along the anisotropy direction is
+/// mix(alpha, 1, strength^2); across it, alpha.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Anisotropy {
+    /// anisotropyStrength in [0, 1] (x texture blue).
+    pub strength: f32,
+    /// anisotropyRotation: radians, counter-clockwise from the tangent in tangent space.
+    pub rotation: f32,
+    /// anisotropyTexture: rg the direction in tangent space (as a normal map's xy), b strength.
+    pub texture: Option<TextureRef>,
 }
 
 /// KHR_materials_clearcoat: a dielectric coat (IOR 1.5) with its own roughness and normal map.
@@ -191,6 +229,8 @@ impl Default for Material {
             transmission_texture: None,
             volume: None,
             clearcoat: None,
+            sheen: None,
+            anisotropy: None,
             alpha_mode: AlphaMode::Opaque,
         }
     }
@@ -250,6 +290,11 @@ impl Material {
             self.clearcoat
                 .as_ref()
                 .and_then(|c| c.normal_texture.as_ref()),
+            self.sheen.as_ref().and_then(|s| s.color_texture.as_ref()),
+            self.sheen
+                .as_ref()
+                .and_then(|s| s.roughness_texture.as_ref()),
+            self.anisotropy.as_ref().and_then(|a| a.texture.as_ref()),
         ]
         .into_iter()
         .flatten()

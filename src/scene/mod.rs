@@ -15,7 +15,9 @@ pub mod texture;
 
 pub use camera::{Camera, NamedCamera, Projection};
 pub use environment::Environment;
-pub use material::{AlphaMode, Clearcoat, Material, TextureRef, TextureTransform, Volume};
+pub use material::{
+    AlphaMode, Anisotropy, Clearcoat, Material, Sheen, TextureRef, TextureTransform, Volume,
+};
 pub use texture::{Filter, Image, Sampler, Texture, Wrap};
 
 use glam::{Mat4, Vec2, Vec3, Vec4};

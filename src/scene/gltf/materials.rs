@@ -1,6 +1,7 @@
 //! Materials (spec Appendix B with KHR_materials_emissive_strength, KHR_materials_specular,
-//! KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat
-//! and KHR_texture_transform on every slot), samplers and textures.
+//! KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat,
+//! KHR_materials_sheen, KHR_materials_anisotropy and KHR_texture_transform on every slot),
+//! samplers and textures.
 
 use glam::{Vec2, Vec3, Vec4};
 use gltf::json;
@@ -9,8 +10,8 @@ use gltf::json::Value;
 
 use super::error::{object_name, Fault, GltfErrorKind, Result};
 use crate::scene::{
-    AlphaMode, Clearcoat, Filter, Material, Sampler, Texture, TextureRef, TextureTransform, Volume,
-    Wrap,
+    AlphaMode, Anisotropy, Clearcoat, Filter, Material, Sampler, Sheen, Texture, TextureRef,
+    TextureTransform, Volume, Wrap,
 };
 
 /// The extension's members, read from JSON where the gltf crate does not parse it (the normal
@@ -129,6 +130,14 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
             Some(v) => load_clearcoat(&slots, v)?,
             None => None,
         };
+        let sheen = match ext.and_then(|e| e.others.get("KHR_materials_sheen")) {
+            Some(v) => Some(load_sheen(&slots, v)?),
+            None => None,
+        };
+        let anisotropy = match ext.and_then(|e| e.others.get("KHR_materials_anisotropy")) {
+            Some(v) => Some(load_anisotropy(&slots, v)?),
+            None => None,
+        };
         let volume = match ext.and_then(|e| e.volume.as_ref()) {
             Some(v) => load_volume(&slots, v)?,
             None => None,
@@ -191,6 +200,8 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
             },
             volume,
             clearcoat,
+            sheen,
+            anisotropy,
             alpha_mode,
         });
     }
@@ -208,7 +219,19 @@ fn texture_from_value(slots: &Slots, slot: &str, v: Option<&Value>) -> Result<Op
             format!("{slot}: no texture index"),
         ));
     };
-    let tex_coord = v.get("texCoord").and_then(Value::as_u64).unwrap_or(0) as u32;
+    let tex_coord = match v.get("texCoord") {
+        None => 0,
+        Some(t) => match t.as_u64().and_then(|t| u32::try_from(t).ok()) {
+            Some(t) => t,
+            None => {
+                return Err(Fault::new(
+                    GltfErrorKind::Invalid,
+                    slots.object.clone(),
+                    format!("{slot}: texCoord {t} is not a texture set index"),
+                ))
+            }
+        },
+    };
     let transform = v
         .get("extensions")
         .and_then(|e| e.get("KHR_texture_transform"))
@@ -226,19 +249,7 @@ fn texture_from_value(slots: &Slots, slot: &str, v: Option<&Value>) -> Result<Op
 /// KHR_materials_clearcoat (the gltf crate does not parse it). clearcoatFactor 0 (its default)
 /// is no coat.
 fn load_clearcoat(slots: &Slots, v: &Value) -> Result<Option<Clearcoat>> {
-    let number = |key: &str| -> Result<f32> {
-        match v.get(key) {
-            None => Ok(0.0),
-            Some(x) => match x.as_f64() {
-                Some(f) if (0.0..=1.0).contains(&f) => Ok(f as f32),
-                _ => Err(Fault::new(
-                    GltfErrorKind::Invalid,
-                    slots.object.clone(),
-                    format!("KHR_materials_clearcoat: {key} {x} is not a number in [0, 1]"),
-                )),
-            },
-        }
-    };
+    let number = |key: &str| unit_number(slots, "KHR_materials_clearcoat", v, key);
     let factor = number("clearcoatFactor")?;
     let roughness = number("clearcoatRoughnessFactor")?;
     if factor == 0.0 {
@@ -260,6 +271,97 @@ fn load_clearcoat(slots: &Slots, v: &Value) -> Result<Option<Clearcoat>> {
             .and_then(Value::as_f64)
             .unwrap_or(1.0) as f32,
     }))
+}
+
+/// Member `key` of extension `ext`'s object `v`: a number in [0, 1], 0 when absent.
+fn unit_number(slots: &Slots, ext: &str, v: &Value, key: &str) -> Result<f32> {
+    match v.get(key) {
+        None => Ok(0.0),
+        Some(x) => match x.as_f64() {
+            Some(f) if (0.0..=1.0).contains(&f) => Ok(f as f32),
+            _ => Err(Fault::new(
+                GltfErrorKind::Invalid,
+                slots.object.clone(),
+                format!("{ext}: {key} {x} is not a number in [0, 1]"),
+            )),
+        },
+    }
+}
+
+/// An extension's value must be a JSON object (its members' defaults apply to `{}`).
+fn extension_object(slots: &Slots, ext: &str, v: &Value) -> Result<()> {
+    if v.is_object() {
+        Ok(())
+    } else {
+        Err(Fault::new(
+            GltfErrorKind::Invalid,
+            slots.object.clone(),
+            format!("{ext}: {v} is not an object"),
+        ))
+    }
+}
+
+/// KHR_materials_sheen (the gltf crate does not parse it). Present is a sheen, even with the
+/// default black colour (which the spec says disables the layer).
+fn load_sheen(slots: &Slots, v: &Value) -> Result<Sheen> {
+    const EXT: &str = "KHR_materials_sheen";
+    extension_object(slots, EXT, v)?;
+    let color = match v.get("sheenColorFactor") {
+        None => Vec3::ZERO,
+        Some(x) => {
+            let unit = |c: &Value| c.as_f64().filter(|f| (0.0..=1.0).contains(f));
+            match x.as_array().map(Vec::as_slice) {
+                Some([r, g, b]) => match (unit(r), unit(g), unit(b)) {
+                    (Some(r), Some(g), Some(b)) => Vec3::new(r as f32, g as f32, b as f32),
+                    _ => return Err(bad_sheen_color(slots, x)),
+                },
+                _ => return Err(bad_sheen_color(slots, x)),
+            }
+        }
+    };
+    Ok(Sheen {
+        color,
+        color_texture: texture_from_value(slots, "sheenColorTexture", v.get("sheenColorTexture"))?,
+        roughness: unit_number(slots, EXT, v, "sheenRoughnessFactor")?,
+        roughness_texture: texture_from_value(
+            slots,
+            "sheenRoughnessTexture",
+            v.get("sheenRoughnessTexture"),
+        )?,
+    })
+}
+
+fn bad_sheen_color(slots: &Slots, x: &Value) -> Fault {
+    Fault::new(
+        GltfErrorKind::Invalid,
+        slots.object.clone(),
+        format!("KHR_materials_sheen: sheenColorFactor {x} is not 3 numbers in [0, 1]"),
+    )
+}
+
+/// KHR_materials_anisotropy (the gltf crate does not parse it). Present is Some, even with the
+/// default strength 0.
+fn load_anisotropy(slots: &Slots, v: &Value) -> Result<Anisotropy> {
+    const EXT: &str = "KHR_materials_anisotropy";
+    extension_object(slots, EXT, v)?;
+    let rotation = match v.get("anisotropyRotation") {
+        None => 0.0,
+        Some(x) => match x.as_f64().map(|f| f as f32) {
+            Some(f) if f.is_finite() => f,
+            _ => {
+                return Err(Fault::new(
+                    GltfErrorKind::Invalid,
+                    slots.object.clone(),
+                    format!("{EXT}: anisotropyRotation {x} is not a finite number (radians)"),
+                ))
+            }
+        },
+    };
+    Ok(Anisotropy {
+        strength: unit_number(slots, EXT, v, "anisotropyStrength")?,
+        rotation,
+        texture: texture_from_value(slots, "anisotropyTexture", v.get("anisotropyTexture"))?,
+    })
 }
 
 /// KHR_materials_volume; thicknessFactor 0 (its default) declares the material thin-walled.
