@@ -49,6 +49,8 @@ fn params(mode: u32, degrees: f32, m: &Coated, seed: u32) -> Params {
         base_metallic: [m.base[0], m.base[1], m.base[2], m.metallic],
         ior_eta_transmission_specular: [1.5, 1.5, 0.0, 1.0],
         coat: [m.coat, m.coat_roughness, m.tilt, 0.0],
+        sheen: [0.0; 4],
+        anisotropy: [0.0; 4],
         mode,
         variant: seed % 2,
         thin: 1,

@@ -72,6 +72,8 @@ fn params(mode: u32, wo: [f32; 3], roughness: f32, side: Side, seed: u32) -> Par
         base_metallic: [TINT[0], TINT[1], TINT[2], 0.0],
         ior_eta_transmission_specular: [IOR, side.eta(), 1.0, 1.0],
         coat: [0.0; 4],
+        sheen: [0.0; 4],
+        anisotropy: [0.0; 4],
         mode,
         variant: VNDF_HEITZ,
         thin: (side == Side::Thin) as u32,

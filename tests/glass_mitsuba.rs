@@ -4,193 +4,45 @@
 //! halves of 16384 spp (dielectric, roughdielectric GGX at alpha = roughness^2, a homogeneous
 //! absorbing interior medium, volpath).
 //!
-//! Each image is a mean of two independent halves, so each pixel's variance is estimated by
-//! (a - b)^2 / 4 for both renderers. Blocks of 8 x 8 pixels are compared per channel by
-//! z = (vkrt - Mitsuba) / sqrt(var_vkrt + var_mitsuba), at a family-wise 1% over the blocks
-//! (Sidak), and their sum of z^2 against chi-square.
+//! The comparison (tests/support/mitsuba_compare.rs): 8 x 8 blocks per channel against both
+//! renderers' noise, estimated from independent halves, Sidak-corrected, and chi-square.
 //!
 //! Mitsuba's rough dielectric shadows with the separable G1(wo) G1(wi); vkrt's with the
 //! height-correlated G2 (pbrt-v4's choice, and vkrt's reflection's). They differ by a few per
 //! cent at grazing angles, so the comparison runs the pipeline backend with
-//! VKRT_TEST_SEPARABLE_G (shaders_glsl/tests/trace_glass_separable_g.rgen), which changes that
-//! function alone; tests/glass_bsdf.rs tests the shipped G2 against its own model. The same
+//! VKRT_TEST_SEPARABLE_G (shaders_glsl/tests/trace_separable_g.rgen), which changes the
+//! masking alone (the scene has no other microfacet lobe); tests/glass_bsdf.rs tests the shipped G2 against its own model. The same
 //! comparison must reject a planted integrator without Beer-Lambert absorption.
 
 mod common;
+#[path = "support/mitsuba_compare.rs"]
+mod mitsuba_compare;
 
-use std::path::PathBuf;
-use std::sync::Arc;
-use vkrt::output::read_exr;
-use vkrt::render::{Backend, PathTracer, PathTracerSettings, SceneGpu};
-use vkrt::scene::gltf::{load, LoadOptions};
-use vkrt::scene::{Environment, Scene};
-use vkrt::shaders::{
-    Shader, TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN, TESTS_TRACE_GLASS_SEPARABLE_G_RGEN,
-};
-use vkrt::stats::{gamma_q, sidak};
+use mitsuba_compare::{compare, mitsuba_halves, report, scene, vkrt_halves};
+use vkrt::shaders::{TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN, TESTS_TRACE_SEPARABLE_G_RGEN};
 
-const WIDTH: u32 = 64;
-const HEIGHT: u32 = 48;
-const BLOCK: u32 = 8;
 /// Mitsuba's max_depth 65 counts vertices; vkrt's counts bounces.
 const DEPTH: u32 = 64;
-
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/glass")
-        .join(name)
-}
-
-fn scene() -> Scene {
-    let mut scene = load(
-        &data("glass.gltf"),
-        &LoadOptions {
-            camera: None,
-            aspect: WIDTH as f32 / HEIGHT as f32,
-        },
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
-    // Lit by its emitter alone, as `vkrt render` does for a file with an emitter brighter than 1.
-    scene.environment = Environment::None;
-    scene
-}
-
-/// Two independent halves of `spp` samples each, RGB per pixel.
-fn vkrt_halves(
-    ctx: &Arc<vkrt::gpu::Context>,
-    scene: &Scene,
-    raygen: &'static Shader,
-    spp: u32,
-) -> [Vec<f64>; 2] {
-    let settings = PathTracerSettings {
-        backend: Backend::Pipeline,
-        raygen_override: Some(raygen),
-        ..common::settings(WIDTH, HEIGHT, DEPTH, 77)
-    };
-    let gpu_scene = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
-    let mut t = PathTracer::new(ctx, gpu_scene, &scene.camera, settings).expect("path tracer");
-    let read = |t: &mut PathTracer| -> Vec<f64> {
-        let stats = t.render(spp, |_| {}).expect("render");
-        assert_eq!(stats.invalid_samples, 0, "NaN/Inf samples");
-        let rgba = t.read_image().expect("readback");
-        rgba.chunks_exact(4)
-            .flat_map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
-            .collect()
-    };
-    let first = read(&mut t);
-    // The running mean after 2 spp-blocks; the second block is 2 mean - first (disjoint
-    // sample indices: independent numbers).
-    let both = read(&mut t);
-    let second = both.iter().zip(&first).map(|(m, a)| 2.0 * m - a).collect();
-    [first, second]
-}
-
-fn mitsuba_halves() -> [Vec<f64>; 2] {
-    ["mitsuba_half_a.exr", "mitsuba_half_b.exr"].map(|f| {
-        let (w, h, rgba, _) = read_exr(&data(f)).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!((w, h), (WIDTH, HEIGHT), "{f}");
-        rgba.chunks_exact(4)
-            .flat_map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
-            .collect()
-    })
-}
-
-struct Comparison {
-    worst_z: f64,
-    chi2_p: f64,
-    blocks_rejected: usize,
-    blocks: usize,
-    mean_vkrt: [f64; 3],
-    mean_mitsuba: [f64; 3],
-    rel_mse: f64,
-}
-
-fn compare(v: &[Vec<f64>; 2], m: &[Vec<f64>; 2]) -> Comparison {
-    let (bw, bh) = (WIDTH / BLOCK, HEIGHT / BLOCK);
-    let blocks = (bw * bh * 3) as usize;
-    let z_limit = {
-        // Two-sided normal quantile of the Sidak-corrected level, by bisection on erfc.
-        let alpha = sidak(0.01, blocks);
-        let (mut lo, mut hi) = (0.0f64, 10.0f64);
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if gamma_q(0.5, mid * mid / 2.0) > alpha {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
-    };
-    let (mut worst_z, mut chi2, mut rejected) = (0.0f64, 0.0f64, 0usize);
-    for by in 0..bh {
-        for bx in 0..bw {
-            for c in 0..3 {
-                let (mut dv, mut dm, mut var) = (0.0, 0.0, 0.0);
-                for y in by * BLOCK..(by + 1) * BLOCK {
-                    for x in bx * BLOCK..(bx + 1) * BLOCK {
-                        let i = 3 * (y * WIDTH + x) as usize + c;
-                        dv += 0.5 * (v[0][i] + v[1][i]);
-                        dm += 0.5 * (m[0][i] + m[1][i]);
-                        var +=
-                            (v[0][i] - v[1][i]).powi(2) / 4.0 + (m[0][i] - m[1][i]).powi(2) / 4.0;
-                    }
-                }
-                let z = (dv - dm) / var.max(1e-30).sqrt();
-                worst_z = worst_z.max(z.abs());
-                chi2 += z * z;
-                rejected += (z.abs() > z_limit) as usize;
-            }
-        }
-    }
-    let n = (WIDTH * HEIGHT) as usize;
-    let mean = |img: &[Vec<f64>; 2]| {
-        let mut s = [0.0; 3];
-        for i in 0..n {
-            for c in 0..3 {
-                s[c] += 0.5 * (img[0][3 * i + c] + img[1][3 * i + c]) / n as f64;
-            }
-        }
-        s
-    };
-    let rel_mse = (0..3 * n)
-        .map(|i| {
-            let (a, b) = (0.5 * (v[0][i] + v[1][i]), 0.5 * (m[0][i] + m[1][i]));
-            (a - b).powi(2) / (b * b + 1e-2)
-        })
-        .sum::<f64>()
-        / (3 * n) as f64;
-    Comparison {
-        worst_z,
-        chi2_p: gamma_q(blocks as f64 / 2.0, chi2 / 2.0),
-        blocks_rejected: rejected,
-        blocks,
-        mean_vkrt: mean(v),
-        mean_mitsuba: mean(m),
-        rel_mse,
-    }
-}
-
-fn report(what: &str, c: &Comparison) {
-    println!(
-        "{what}: mean vkrt {:.4?} Mitsuba {:.4?}, relMSE {:.2e}, worst |z| {:.2}, {} of {} blocks rejected, chi-square p {:.2e}",
-        c.mean_vkrt, c.mean_mitsuba, c.rel_mse, c.worst_z, c.blocks_rejected, c.blocks, c.chi2_p
-    );
-}
 
 #[test]
 fn glass_agrees_with_mitsuba_and_missing_absorption_does_not() {
     let Some(gpu) = common::gpu("glass_agrees_with_mitsuba_and_missing_absorption_does_not") else {
         return;
     };
-    let scene = scene();
-    let mitsuba = mitsuba_halves();
+    let scene = scene("glass", "glass.gltf");
+    let mitsuba = mitsuba_halves("glass");
     // 2 x 1024 spp: vkrt's noise dominates (Mitsuba has 16 times as many samples).
-    let vkrt = vkrt_halves(&gpu.ctx, &scene, &TESTS_TRACE_GLASS_SEPARABLE_G_RGEN, 1024);
+    let vkrt = vkrt_halves(&gpu.ctx, &scene, &TESTS_TRACE_SEPARABLE_G_RGEN, DEPTH, 1024);
     let c = compare(&vkrt, &mitsuba);
     report("vkrt (separable G) vs Mitsuba", &c);
     // The planted integrator needs far fewer samples to be seen.
-    let planted = vkrt_halves(&gpu.ctx, &scene, &TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN, 128);
+    let planted = vkrt_halves(
+        &gpu.ctx,
+        &scene,
+        &TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN,
+        DEPTH,
+        128,
+    );
     let p = compare(&planted, &mitsuba);
     report("planted (no absorption) vs Mitsuba", &p);
     gpu.assert_no_validation_messages();

@@ -240,22 +240,38 @@ def normalize(v):
     return v / np.linalg.norm(v)
 
 
-def camera_matrix():
+def camera_matrix(origin=CAM_ORIGIN, target=CAM_TARGET, up=CAM_UP):
     """Camera-to-world, glTF convention (the camera looks down local -Z, +Y up), column-major."""
-    o = np.asarray(CAM_ORIGIN, dtype=np.float64)
-    f = normalize(np.subtract(CAM_TARGET, CAM_ORIGIN))
-    r = normalize(np.cross(f, CAM_UP))
+    o = np.asarray(origin, dtype=np.float64)
+    f = normalize(np.subtract(target, origin))
+    r = normalize(np.cross(f, up))
     u = np.cross(r, f)
     m = np.identity(4)
     m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = r, u, -f, o
     return [float(x) for x in m.T.reshape(-1)]  # column-major
 
 
-def write_gltf(objects, folder):
+GLASS_EXTENSIONS = [
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_materials_ior",
+    "KHR_materials_specular",
+    "KHR_materials_emissive_strength",
+]
+
+
+def write_gltf(objects, folder, name="glass", materials=None, extensions=None, camera=None,
+               generator="vkrt scripts/mitsuba/glass_reference.py"):
+    """name.gltf + name.bin in `folder`. An object may carry a fourth element, a dict of extra
+    float32 vertex attributes (NORMAL, TANGENT, TEXCOORD_0) by glTF name. `camera`: (origin,
+    target, up, yfov degrees, aspect)."""
+    materials = MATERIALS if materials is None else materials
+    extensions = GLASS_EXTENSIONS if extensions is None else extensions
+    origin, target, up, yfov, aspect = camera or (CAM_ORIGIN, CAM_TARGET, CAM_UP, YFOV_DEGREES, WIDTH / HEIGHT)
     folder.mkdir(parents=True, exist_ok=True)
     blob = bytearray()
     views, accessors, meshes, nodes = [], [], [], []
-    names = list(MATERIALS)
+    names = list(materials)
 
     def add_view(data, target):
         assert len(blob) % 4 == 0
@@ -263,7 +279,9 @@ def write_gltf(objects, folder):
         blob.extend(data)
         return len(views) - 1
 
-    for name, (pos, idx), material in objects:
+    for obj in objects:
+        mesh_name, (pos, idx), material = obj[:3]
+        extra = obj[3] if len(obj) > 3 else {}
         pos_le = np.ascontiguousarray(pos, dtype="<f4")
         idx_le = np.ascontiguousarray(idx, dtype="<u4")
         v = add_view(pos_le.tobytes(), 34962)
@@ -272,6 +290,13 @@ def write_gltf(objects, folder):
             "min": [float(x) for x in pos.min(axis=0)], "max": [float(x) for x in pos.max(axis=0)],
         })
         a_pos = len(accessors) - 1
+        attributes = {"POSITION": a_pos}
+        for attr, data in extra.items():
+            data = np.ascontiguousarray(data, dtype="<f4")
+            v = add_view(data.tobytes(), 34962)
+            accessors.append({"bufferView": v, "componentType": 5126, "count": int(len(data)),
+                              "type": f"VEC{data.shape[1]}"})
+            attributes[attr] = len(accessors) - 1
         v = add_view(idx_le.tobytes(), 34963)
         accessors.append({
             "bufferView": v, "componentType": 5125, "count": int(idx.size), "type": "SCALAR",
@@ -279,38 +304,32 @@ def write_gltf(objects, folder):
         })
         a_idx = len(accessors) - 1
         meshes.append({
-            "name": name,
-            "primitives": [{"attributes": {"POSITION": a_pos}, "indices": a_idx,
+            "name": mesh_name,
+            "primitives": [{"attributes": attributes, "indices": a_idx,
                             "material": names.index(material), "mode": 4}],
         })
-        nodes.append({"name": name, "mesh": len(meshes) - 1})
+        nodes.append({"name": mesh_name, "mesh": len(meshes) - 1})
 
-    nodes.append({"name": "camera", "camera": 0, "matrix": camera_matrix()})
+    nodes.append({"name": "camera", "camera": 0, "matrix": camera_matrix(origin, target, up)})
     gltf = {
-        "asset": {"version": "2.0", "generator": "vkrt scripts/mitsuba/glass_reference.py"},
-        "extensionsUsed": [
-            "KHR_materials_transmission",
-            "KHR_materials_volume",
-            "KHR_materials_ior",
-            "KHR_materials_specular",
-            "KHR_materials_emissive_strength",
-        ],
+        "asset": {"version": "2.0", "generator": generator},
+        "extensionsUsed": extensions,
         "scene": 0,
-        "scenes": [{"name": "glass", "nodes": list(range(len(nodes)))}],
+        "scenes": [{"name": name, "nodes": list(range(len(nodes)))}],
         "nodes": nodes,
         "cameras": [{
             "name": "camera",
             "type": "perspective",
-            "perspective": {"yfov": math.radians(YFOV_DEGREES), "aspectRatio": WIDTH / HEIGHT, "znear": 0.01},
+            "perspective": {"yfov": math.radians(yfov), "aspectRatio": aspect, "znear": 0.01},
         }],
         "meshes": meshes,
-        "materials": [dict({"name": n}, **MATERIALS[n]) for n in names],
-        "buffers": [{"uri": "glass.bin", "byteLength": len(blob)}],
+        "materials": [dict({"name": n}, **materials[n]) for n in names],
+        "buffers": [{"uri": f"{name}.bin", "byteLength": len(blob)}],
         "bufferViews": views,
         "accessors": accessors,
     }
-    (folder / "glass.bin").write_bytes(bytes(blob))
-    (folder / "glass.gltf").write_text(json.dumps(gltf, indent=1) + "\n")
+    (folder / f"{name}.bin").write_bytes(bytes(blob))
+    (folder / f"{name}.gltf").write_text(json.dumps(gltf, indent=1) + "\n")
     return gltf
 
 

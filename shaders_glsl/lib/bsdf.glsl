@@ -35,6 +35,16 @@
 // the smooth-coat limit of the same bound. Like the diffuse's, the bound ignores roughness, so a
 // rough coat at grazing angles takes more from below than it reflects (white base, coat
 // roughness 1: 0.40 in all at 85 degrees).
+//
+// Sheen (KHR_materials_sheen), under the coat and over everything else: the Charlie lobe of
+// bsdf_sheen.glsl in the colour sheen_color, with the layers below scaled by
+// 1 - max(sheen_color) E_sheen(wo), E_sheen an upper bound of its albedo, as the extension defines.
+//
+// Anisotropy (KHR_materials_anisotropy) stretches the specular lobe (dielectric and metal) along
+// the local x axis, which the integrator's shading frame turns to the anisotropy direction:
+// alpha_x = mix(alpha, 1, strength^2), alpha_y = alpha. The layering's bound holds for it (its
+// albedo with F = 1 is at most 1, and tests/anisotropic_bsdf.rs checks the Schlick part by f64
+// quadrature). The glass and the coat stay isotropic, as the extension asks.
 #ifndef VKRT_BSDF_GLSL
 #define VKRT_BSDF_GLSL
 
@@ -54,17 +64,21 @@ struct BsdfMaterial {
     float clearcoat;     // KHR_materials_clearcoat factor x texture (0 = none)
     float clearcoat_roughness;
     vec3 coat_normal;    // in the local frame (z = the shading normal)
+    vec3 sheen_color;    // KHR_materials_sheen colour x texture (0 = none)
+    float sheen_roughness;
+    float anisotropy;    // KHR_materials_anisotropy strength x texture, along local x (0 = none)
 };
 
 const uint VNDF_HEITZ = 0u;
 const uint VNDF_CAPS = 1u;
 
 #include "bsdf_dielectric.glsl"
+#include "bsdf_sheen.glsl"
 
 // wo reflected about a visible normal m drawn from GGX(alpha); false where m faces away from wo
 // or the reflection leaves below the surface (single scattering's energy loss).
-bool sample_ggx_reflection(vec3 wo, float alpha, vec2 u, uint vndf_variant, out vec3 wi, out vec3 m) {
-    m = vndf_variant == VNDF_CAPS ? sample_vndf_caps(wo, alpha, u) : sample_vndf_heitz(wo, alpha, u);
+bool sample_ggx_reflection(vec3 wo, vec2 alpha, vec2 u, uint vndf_variant, out vec3 wi, out vec3 m) {
+    m = vndf_variant == VNDF_CAPS ? sample_vndf_caps_aniso(wo, alpha, u) : sample_vndf_heitz_aniso(wo, alpha, u);
     wi = vec3(0.0, 0.0, 1.0);
     float wo_m = dot(wo, m);
     if (wo_m <= 0.0) {
@@ -86,7 +100,8 @@ struct BsdfLobes {
     vec3 f0;       // Schlick F0 and F90 of the specular lobe, dielectric and metal mixed
     vec3 f90;
     vec3 diffuse;  // albedo of the Lambert lobe: (1 - metallic) base (1 - dielectric E_spec bound)
-    float alpha;
+    float alpha;   // the material's GGX width (the glass's; the specular lobe's across anisotropy)
+    vec2 spec_alpha; // the specular lobe's widths along local x and y
     float p_spec;  // probability of sampling the specular lobe
     float p_glass; // ... the glass lobe (the diffuse lobe has the rest)
     float glass_weight; // (1 - metallic) transmission
@@ -99,7 +114,17 @@ struct BsdfLobes {
     vec3 coat_t;        // the coat's frame in the local frame
     vec3 coat_b;
     vec3 coat_n;
+    vec3 sheen;         // the sheen lobe's colour, times what the coat leaves it
+    float sheen_alpha;
+    float sheen_lambda_o; // the sheen's masking Lambda at wo
+    vec3 sheen_albedo;  // sheen times its albedo bound
+    float p_sheen;      // probability of sampling the sheen lobe
 };
+
+// The Lambert lobe's share of the samples.
+float p_diffuse(BsdfLobes l) {
+    return 1.0 - l.p_spec - l.p_glass - l.p_coat - l.p_sheen;
+}
 
 // The coat's Fresnel: IOR 1.5.
 const float COAT_F0 = 0.04;
@@ -138,6 +163,11 @@ vec3 fresnel_schlick(vec3 f0, vec3 f90, float cos_vh) {
 BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     BsdfLobes l;
     l.alpha = ggx_alpha(m.roughness);
+    l.spec_alpha = vec2(l.alpha);
+    if (m.anisotropy > 0.0) {
+        float s = min(m.anisotropy, 1.0);
+        l.spec_alpha.x = mix(l.alpha, 1.0, s * s);
+    }
     float r = (m.ior - 1.0) / max(m.ior + 1.0, 1.0e-6);
     vec3 f0_dielectric = min(vec3(r * r) * m.specular_color, vec3(1.0)) * m.specular;
     vec3 f90_dielectric = vec3(m.specular);
@@ -163,6 +193,22 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
 #else
     float below = 1.0 - e_coat;
 #endif
+    // The sheen, and what it leaves the layers below (exactly what the coat left without one).
+    l.sheen = vec3(0.0);
+    l.sheen_alpha = 1.0;
+    l.sheen_lambda_o = 0.0;
+    l.sheen_albedo = vec3(0.0);
+    float sheen_max = max(m.sheen_color.r, max(m.sheen_color.g, m.sheen_color.b));
+    if (sheen_max > 0.0) {
+        l.sheen = below * m.sheen_color;
+        l.sheen_alpha = sheen_alpha(m.sheen_roughness);
+        l.sheen_lambda_o = charlie_lambda(wo.z, l.sheen_alpha);
+        float e_sheen = sheen_albedo_bound(wo.z, m.sheen_roughness);
+        l.sheen_albedo = l.sheen * e_sheen;
+#ifndef VKRT_PLANTED_SHEEN_NO_SCALING
+        below *= max(0.0, 1.0 - sheen_max * e_sheen);
+#endif
+    }
     float opaque = (1.0 - m.metallic) * (1.0 - transmission);
     // Schlick is linear in (F0, F90), so the weighted sum of the opaque dielectric's and the
     // metal's specular lobes is one lobe with summed F0 and F90 (glTF's conductor Fresnel has
@@ -170,6 +216,9 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     l.f0 = below * (opaque * f0_dielectric + m.metallic * m.base_color);
     l.f90 = below * (opaque * f90_dielectric + vec3(m.metallic));
     vec2 bound = ggx_albedo_bound(wo.z, m.roughness);
+    if (l.spec_alpha.x != l.spec_alpha.y) {
+        bound.y += GGX_ANISO_SCHLICK_MARGIN;
+    }
     vec3 e_dielectric = f0_dielectric * bound.x + (f90_dielectric - f0_dielectric) * bound.y;
     l.diffuse = below * opaque * m.base_color * max(vec3(0.0), 1.0 - e_dielectric);
     l.glass_weight = below * (1.0 - m.metallic) * transmission;
@@ -191,6 +240,12 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     float w_glass = max(0.0, l.glass_albedo.x + l.glass_albedo.y + l.glass_albedo.z);
     float w_coat = 3.0 * e_coat;
     float w_sum = w_spec + w_diffuse + w_glass + w_coat;
+    l.p_sheen = 0.0;
+    if (sheen_max > 0.0) {
+        float w_sheen = l.sheen_albedo.x + l.sheen_albedo.y + l.sheen_albedo.z;
+        w_sum += w_sheen;
+        l.p_sheen = w_sum > 0.0 ? w_sheen / w_sum : 0.0;
+    }
     l.p_spec = w_sum > 0.0 ? w_spec / w_sum : 0.0;
     l.p_glass = w_sum > 0.0 ? w_glass / w_sum : 0.0;
     l.p_coat = w_sum > 0.0 ? w_coat / w_sum : 0.0;
@@ -199,8 +254,8 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
 
 // Solid-angle pdf of the specular lobe's reflected direction, G1(wo) D(m) / (4 wo.z): the visible
 // normal density vndf_pdf / (4 wo.m) with wo.m cancelled, m the half vector of (wo, wi).
-float bsdf_specular_pdf(vec3 wo, vec3 m, float alpha) {
-    return smith_g1(wo, alpha) * ggx_d_vec(m, alpha) / (4.0 * wo.z);
+float bsdf_specular_pdf(vec3 wo, vec3 m, vec2 alpha) {
+    return smith_g1_aniso(wo, alpha) * ggx_d_aniso(m, alpha) / (4.0 * wo.z);
 }
 
 vec3 bsdf_eval_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
@@ -219,11 +274,14 @@ vec3 bsdf_eval_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
         float coat_pdf;
         f += vec3(l.coat * coat_eval_pdf(l, wo, wi, coat_pdf));
     }
+    if (l.p_sheen > 0.0) {
+        f += l.sheen * sheen_eval(wo, wi, l.sheen_alpha, l.sheen_lambda_o);
+    }
     f += l.diffuse * (INV_PI * wi.z);
     vec3 h = normalize(wo + wi); // wo.z, wi.z > 0: never zero
     vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
     // f_spec cos = F D G2 / (4 wo.z wi.z) * wi.z
-    f += fresnel * (ggx_d_vec(h, l.alpha) * smith_g2(wo, wi, l.alpha) / (4.0 * wo.z));
+    f += fresnel * (ggx_d_aniso(h, l.spec_alpha) * smith_g2_aniso(wo, wi, l.spec_alpha) / (4.0 * wo.z));
     return f;
 }
 
@@ -244,8 +302,11 @@ float bsdf_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
         coat_eval_pdf(l, wo, wi, coat_pdf);
         pdf += l.p_coat * coat_pdf;
     }
-    float spec = bsdf_specular_pdf(wo, normalize(wo + wi), l.alpha);
-    return pdf + l.p_spec * spec + (1.0 - l.p_spec - l.p_glass - l.p_coat) * (wi.z * INV_PI);
+    if (l.p_sheen > 0.0) {
+        pdf += l.p_sheen * sheen_pdf(wi);
+    }
+    float spec = bsdf_specular_pdf(wo, normalize(wo + wi), l.spec_alpha);
+    return pdf + l.p_spec * spec + p_diffuse(l) * (wi.z * INV_PI);
 }
 
 vec3 bsdf_eval(BsdfMaterial m, vec3 wo, vec3 wi) {
@@ -282,13 +343,17 @@ vec3 bsdf_eval_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
         f += vec3(l.coat * coat_eval_pdf(l, wo, wi, coat_pdf));
         pdf += l.p_coat * coat_pdf;
     }
+    if (l.p_sheen > 0.0) {
+        f += l.sheen * sheen_eval(wo, wi, l.sheen_alpha, l.sheen_lambda_o);
+        pdf += l.p_sheen * sheen_pdf(wi);
+    }
     f += l.diffuse * (INV_PI * wi.z);
     vec3 h = normalize(wo + wi);
-    float d = ggx_d_vec(h, l.alpha);
+    float d = ggx_d_aniso(h, l.spec_alpha);
     vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
-    f += fresnel * (d * smith_g2(wo, wi, l.alpha) / (4.0 * wo.z));
-    float spec = smith_g1(wo, l.alpha) * d / (4.0 * wo.z);
-    pdf += l.p_spec * spec + (1.0 - l.p_spec - l.p_glass - l.p_coat) * (wi.z * INV_PI);
+    f += fresnel * (d * smith_g2_aniso(wo, wi, l.spec_alpha) / (4.0 * wo.z));
+    float spec = smith_g1_aniso(wo, l.spec_alpha) * d / (4.0 * wo.z);
+    pdf += l.p_spec * spec + p_diffuse(l) * (wi.z * INV_PI);
     return f;
 }
 
@@ -336,21 +401,32 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
         // The coat lobe, about the coat's normal.
         vec3 wo_c = coat_local(l, wo);
         vec3 wi_c, mc;
-        if (wo_c.z <= 0.0 || !sample_ggx_reflection(wo_c, l.coat_alpha, u.yz, vndf_variant, wi_c, mc)) {
+        if (wo_c.z <= 0.0 || !sample_ggx_reflection(wo_c, vec2(l.coat_alpha), u.yz, vndf_variant, wi_c, mc)) {
             return false;
         }
         vec3 wi = wi_c.x * l.coat_t + wi_c.y * l.coat_b + wi_c.z * l.coat_n;
         return wi.z > 0.0 && bsdf_complete_sample(l, wo, wi, s);
     }
+    if (u.x >= l.p_spec + l.p_coat && u.x < l.p_spec + l.p_coat + l.p_sheen) {
+#ifdef VKRT_PLANTED_SHEEN_COSINE
+        vec3 wi = sample_cosine_hemisphere(u.yz); // tests/sheen_bsdf.rs: not the pdf it claims
+#else
+        vec3 wi = sample_uniform_hemisphere(u.yz);
+#endif
+        return wi.z > 0.0 && bsdf_complete_sample(l, wo, wi, s);
+    }
     if (u.x < l.p_spec) {
         vec3 wi, mn;
-        if (!sample_ggx_reflection(wo, l.alpha, u.yz, vndf_variant, wi, mn)) {
+        if (!sample_ggx_reflection(wo, l.spec_alpha, u.yz, vndf_variant, wi, mn)) {
             return false;
         }
         // From the sampled normal, not the recomputed half vector: the tests compare the two.
-        float spec_pdf = vndf_pdf(wo, mn, l.alpha) / (4.0 * dot(wo, mn));
+        float spec_pdf = vndf_pdf_aniso(wo, mn, l.spec_alpha) / (4.0 * dot(wo, mn));
         s.wi = wi;
-        s.pdf = l.p_spec * spec_pdf + (1.0 - l.p_spec - l.p_glass - l.p_coat) * (wi.z * INV_PI);
+        s.pdf = l.p_spec * spec_pdf + p_diffuse(l) * (wi.z * INV_PI);
+        if (l.p_sheen > 0.0) {
+            s.pdf += l.p_sheen * sheen_pdf(wi);
+        }
         if (l.p_coat > 0.0) {
             float coat_pdf;
             coat_eval_pdf(l, wo, wi, coat_pdf);

@@ -54,8 +54,8 @@ bool refract_through(vec3 wo, vec3 m, float eta, out vec3 wt) {
 // The glass's masking-shadowing: height-correlated G2 (Heitz 2014), as pbrt-v4's dielectric and
 // vkrt's reflection use, for a pair on either side (Lambda depends on z^2 only). Mitsuba 3's
 // roughdielectric uses the separable G1(wo) G1(wi) instead, darker at grazing angles (4% at
-// cos 0.1 for alpha 0.25); VKRT_TEST_SEPARABLE_G switches to it so tests/glass_mitsuba.rs can
-// compare like with like.
+// cos 0.1 for alpha 0.25); VKRT_TEST_SEPARABLE_G switches to it (and the reflection's, in
+// ggx.glsl) so tests/glass_mitsuba.rs can compare like with like.
 float glass_g2(vec3 wo, vec3 wi, float alpha) {
 #ifdef VKRT_TEST_SEPARABLE_G
     return 1.0 / ((1.0 + ggx_lambda(wo, alpha)) * (1.0 + ggx_lambda(wi, alpha)));

@@ -40,6 +40,19 @@ float ggx_d_vec(vec3 m, float alpha) {
     return ggx_d_sincos(m.x * m.x + m.y * m.y, m.z * m.z, alpha);
 }
 
+// Anisotropic GGX (Heitz 2014, eq. 85): widths alpha.x along the local x axis, alpha.y along y.
+// Equal widths take the isotropic path, so isotropic materials compute exactly what they did.
+float ggx_d_aniso(vec3 m, vec2 alpha) {
+    if (alpha.x == alpha.y) {
+        return ggx_d_vec(m, alpha.x);
+    }
+    if (m.z <= 0.0) {
+        return 0.0;
+    }
+    float k = (m.x * m.x) / (alpha.x * alpha.x) + (m.y * m.y) / (alpha.y * alpha.y) + m.z * m.z;
+    return 1.0 / (PI * alpha.x * alpha.y * k * k);
+}
+
 // Smith Lambda for GGX, (sqrt(1 + alpha^2 tan^2) - 1) / 2, in the form that does not cancel when
 // alpha tan(theta) is small.
 float ggx_lambda(vec3 v, float alpha) {
@@ -49,6 +62,37 @@ float ggx_lambda(vec3 v, float alpha) {
     }
     float x = alpha * alpha * (v.x * v.x + v.y * v.y) / z2;
     return x / (2.0 * (1.0 + sqrt(1.0 + x)));
+}
+
+// Anisotropic Lambda: the isotropic one with alpha^2 tan^2 projected on v's azimuth.
+float ggx_lambda_aniso(vec3 v, vec2 alpha) {
+    if (alpha.x == alpha.y) {
+        return ggx_lambda(v, alpha.x);
+    }
+    float z2 = v.z * v.z;
+    if (z2 <= 0.0) {
+        return 1.0e30;
+    }
+    float x = (alpha.x * alpha.x * v.x * v.x + alpha.y * alpha.y * v.y * v.y) / z2;
+    return x / (2.0 * (1.0 + sqrt(1.0 + x)));
+}
+
+float smith_g1_aniso(vec3 v, vec2 alpha) {
+    if (v.z <= 0.0) {
+        return 0.0;
+    }
+    return 1.0 / (1.0 + ggx_lambda_aniso(v, alpha));
+}
+
+// VKRT_TEST_SEPARABLE_G: G1(wo) G1(wi), Mitsuba 3's masking, for tests/anisotropy_mitsuba.rs.
+float smith_g2_aniso(vec3 wo, vec3 wi, vec2 alpha) {
+    if (wo.z <= 0.0 || wi.z <= 0.0) {
+        return 0.0;
+    }
+#ifdef VKRT_TEST_SEPARABLE_G
+    return smith_g1_aniso(wo, alpha) * smith_g1_aniso(wi, alpha);
+#endif
+    return 1.0 / (1.0 + ggx_lambda_aniso(wo, alpha) + ggx_lambda_aniso(wi, alpha));
 }
 
 float smith_g1(vec3 v, float alpha) {
@@ -74,11 +118,18 @@ float vndf_pdf(vec3 wo, vec3 m, float alpha) {
     return smith_g1(wo, alpha) * max(0.0, dot(wo, m)) * ggx_d_vec(m, alpha) / wo.z;
 }
 
+float vndf_pdf_aniso(vec3 wo, vec3 m, vec2 alpha) {
+    if (wo.z <= 0.0) {
+        return 0.0;
+    }
+    return smith_g1_aniso(wo, alpha) * max(0.0, dot(wo, m)) * ggx_d_aniso(m, alpha) / wo.z;
+}
+
 // Heitz 2018, "Sampling the GGX Distribution of Visible Normals" (JCGT 7(4)), listing 1: stretch
 // to the alpha = 1 configuration, sample the projected hemisphere as a disk warped towards the
-// view, unstretch.
-vec3 sample_vndf_heitz(vec3 wo, float alpha, vec2 u) {
-    vec3 vh = normalize(vec3(alpha * wo.x, alpha * wo.y, wo.z));
+// view, unstretch. The stretch is per axis, so one routine serves anisotropic widths.
+vec3 sample_vndf_heitz_aniso(vec3 wo, vec2 alpha, vec2 u) {
+    vec3 vh = normalize(vec3(alpha.x * wo.x, alpha.y * wo.y, wo.z));
     float lensq = vh.x * vh.x + vh.y * vh.y;
     vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
     vec3 t2 = cross(vh, t1);
@@ -89,19 +140,30 @@ vec3 sample_vndf_heitz(vec3 wo, float alpha, vec2 u) {
     float s = 0.5 * (1.0 + vh.z);
     p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
     vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
-    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
+    return normalize(vec3(alpha.x * nh.x, alpha.y * nh.y, max(0.0, nh.z)));
+}
+
+vec3 sample_vndf_heitz(vec3 wo, float alpha, vec2 u) {
+    return sample_vndf_heitz_aniso(wo, vec2(alpha), u);
 }
 
 // Dupuy and Benyoub 2023, "Sampling Visible GGX Normals with Spherical Caps" (listing 3): in the
 // stretched configuration the visible normal is (a uniform direction on the spherical cap
 // z >= -wo.z) + wo, normalised; no tangent frame needed.
-vec3 sample_vndf_caps(vec3 wo, float alpha, vec2 u) {
-    vec3 v = normalize(vec3(alpha * wo.x, alpha * wo.y, wo.z));
+vec3 sample_vndf_caps_aniso(vec3 wo, vec2 alpha, vec2 u) {
+    vec3 v = normalize(vec3(alpha.x * wo.x, alpha.y * wo.y, wo.z));
     float phi = 2.0 * PI * u.x;
     float z = (1.0 - u.y) * (1.0 + v.z) - v.z;
     float sin_theta = sqrt(clamp(1.0 - z * z, 0.0, 1.0));
     vec3 h = vec3(sin_theta * cos(phi), sin_theta * sin(phi), z) + v;
-    return normalize(vec3(alpha * h.x, alpha * h.y, max(0.0, h.z)));
+#ifdef VKRT_PLANTED_ANISO_UNSTRETCH_SWAPPED
+    alpha = alpha.yx; // tests/anisotropic_bsdf.rs: unstretched along the wrong axes
+#endif
+    return normalize(vec3(alpha.x * h.x, alpha.y * h.y, max(0.0, h.z)));
+}
+
+vec3 sample_vndf_caps(vec3 wo, float alpha, vec2 u) {
+    return sample_vndf_caps_aniso(wo, vec2(alpha), u);
 }
 
 // Upper bounds of two directional albedos of the GGX specular lobe, for energy bookkeeping:
@@ -114,6 +176,11 @@ vec3 sample_vndf_caps(vec3 wo, float alpha, vec2 u) {
 // A 33x17 table of tight bounds was tried first: dynamically indexed constant arrays are copied
 // to scratch memory per invocation on lavapipe and made sampling 65x slower.
 const float GGX_SCHLICK_ALBEDO_MARGIN = 0.003;
+// An anisotropic lobe seen across its stretch tilts its facets away from wo, where the view
+// plane's tilt towards wo cannot make up for it: B exceeds the isotropic bound by up to 0.0014
+// (strength 0.5, wo.z 0.4, f64 quadrature in tests/anisotropic_bsdf.rs), so anisotropic lobes
+// add this to the margin.
+const float GGX_ANISO_SCHLICK_MARGIN = 0.002;
 
 vec2 ggx_albedo_bound(float cos_o, float roughness) {
     float w = clamp(1.0 - cos_o, 0.0, 1.0);

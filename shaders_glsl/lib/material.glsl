@@ -62,6 +62,7 @@ struct ShadingPoint {
     vec3 emission;     // radiance leaving the front face
     vec3 normal;       // shading normal after normal mapping, on the incoming ray's side
     vec3 coat_normal;  // the clearcoat's, after its own normal map (= the interpolated normal)
+    vec3 anisotropy_direction; // world space, in the tangent plane; zero without anisotropy
 };
 
 // The interpolated normal perturbed by a tangent-space normal map (`slot`, `scale` as glTF's
@@ -149,6 +150,45 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     sp.bsdf.clearcoat = clamp(coat, 0.0, 1.0);
     sp.bsdf.clearcoat_roughness = clamp(coat_roughness, 0.0, 1.0);
     sp.bsdf.coat_normal = vec3(0.0, 0.0, 1.0); // the integrator's shading frame puts it in
+
+    vec3 sheen_color = m.sheen.rgb;
+    float sheen_roughness = m.sheen.w;
+    if (any(greaterThan(sheen_color, vec3(0.0)))) {
+        if (has_texture(m.sheen_color_tex)) {
+            sheen_color *= sample_slot(m.sheen_color_tex, s.uv0, s.uv1, uv_lod).rgb;
+        }
+        if (has_texture(m.sheen_roughness_tex)) {
+            sheen_roughness *= sample_slot(m.sheen_roughness_tex, s.uv0, s.uv1, uv_lod).a;
+        }
+    }
+    sp.bsdf.sheen_color = clamp(sheen_color, vec3(0.0), vec3(1.0));
+    sp.bsdf.sheen_roughness = clamp(sheen_roughness, 0.0, 1.0);
+
+    // KHR_materials_anisotropy: a direction in tangent space (texture rg, else +x) turned by the
+    // rotation, taken to world space by the front face's tangent frame. Without a tangent frame
+    // (no tangents and no UVs to derive them) there is no direction: the lobe stays isotropic.
+    float anisotropy = m.anisotropy.x;
+    sp.anisotropy_direction = vec3(0.0);
+    if (anisotropy > 0.0 && dot(s.tangent.xyz, s.tangent.xyz) > 0.0) {
+        vec2 d = vec2(1.0, 0.0);
+        if (has_texture(m.anisotropy_tex)) {
+            vec3 t = sample_slot(m.anisotropy_tex, s.uv0, s.uv1, uv_lod).rgb;
+            d = t.rg * 2.0 - 1.0;
+            anisotropy *= t.b;
+        }
+        vec2 cs = m.anisotropy.yz;
+#ifdef VKRT_PLANTED_ANISO_CLOCKWISE
+        cs.y = -cs.y; // tests/anisotropy_mitsuba.rs: the rotation read the other way
+#endif
+        d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);
+        vec3 nf = s.front_face ? s.shading_normal : -s.shading_normal;
+        vec3 t = normalize(s.tangent.xyz - nf * dot(nf, s.tangent.xyz));
+        vec3 b = cross(nf, t) * s.tangent.w;
+        sp.anisotropy_direction = t * d.x + b * d.y;
+    } else {
+        anisotropy = 0.0;
+    }
+    sp.bsdf.anisotropy = clamp(anisotropy, 0.0, 1.0);
     return sp;
 }
 

@@ -67,7 +67,7 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
         return;
     }
     // Smooth glass is a mirror here too: what it shows, through it or in it, is what to keep.
-    bool mirror = lobes.alpha <= AOV_MIRROR_ALPHA && lobes.p_spec + lobes.p_glass >= AOV_MIRROR_P_SPEC;
+    bool mirror = max(lobes.spec_alpha.x, lobes.spec_alpha.y) <= AOV_MIRROR_ALPHA && lobes.p_spec + lobes.p_glass >= AOV_MIRROR_P_SPEC;
 #ifdef VKRT_PLANTED_AOV_NO_MIRROR_CHAIN
     mirror = false;
 #endif
@@ -82,7 +82,7 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     vec2 bound = ggx_albedo_bound(wo.z, m.roughness);
     vec3 e_spec = lobes.f0 * bound.x + (lobes.f90 - lobes.f0) * bound.y;
     // The coat's reflectance, by the bound it is layered with.
-    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec + e_glass + vec3(lobes.coat_albedo));
+    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec + e_glass + vec3(lobes.coat_albedo) + lobes.sheen_albedo);
     path_aov.open = false;
 }
 

@@ -44,6 +44,20 @@ ShadingFrame frame_around(vec3 n) {
     return f;
 }
 
+// The frame whose x axis is `direction` projected into the plane of n (the anisotropy
+// direction); false where that projection vanishes.
+bool frame_along(vec3 n, vec3 direction, out ShadingFrame f) {
+    vec3 t = direction - n * dot(n, direction);
+    float len2 = dot(t, t);
+    if (!(len2 > 1.0e-12)) {
+        return false;
+    }
+    f.t = t * inversesqrt(len2);
+    f.b = cross(n, f.t);
+    f.n = n;
+    return true;
+}
+
 vec3 to_local(ShadingFrame f, vec3 v) {
     return vec3(dot(v, f.t), dot(v, f.b), dot(v, f.n));
 }
@@ -130,7 +144,11 @@ PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
         if (dot(-direction, n) <= 1e-6) {
             n = ng;
         }
-        ShadingFrame shading = frame_around(n);
+        ShadingFrame shading;
+        if (sp.bsdf.anisotropy <= 0.0 || !frame_along(n, sp.anisotropy_direction, shading)) {
+            shading = frame_around(n);
+            sp.bsdf.anisotropy = 0.0;
+        }
         vec3 wo = to_local(shading, -direction);
         sp.bsdf.coat_normal = to_local(shading, sp.coat_normal);
         // What the lobes look like from wo: shared by next-event estimation and the bounce.

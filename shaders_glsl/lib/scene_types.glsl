@@ -52,6 +52,8 @@ struct MaterialData {
     vec4 specular_color_alpha_cutoff;
     vec4 transmission_sigma_a;            // x transmission factor, yzw absorption per metre
     vec4 clearcoat;                       // x factor, y roughness, z normal-map scale
+    vec4 sheen;                           // rgb colour, w roughness
+    vec4 anisotropy;                      // x strength, y cos, z sin of the rotation
     uvec4 flags;                          // x alpha mode, y 1 = encloses a volume, z-w unused
     TextureSlot base_color_tex;
     TextureSlot metallic_roughness_tex;
@@ -63,6 +65,9 @@ struct MaterialData {
     TextureSlot clearcoat_tex;
     TextureSlot clearcoat_roughness_tex;
     TextureSlot clearcoat_normal_tex;
+    TextureSlot sheen_color_tex;
+    TextureSlot sheen_roughness_tex;
+    TextureSlot anisotropy_tex;
 };
 
 const uint LIGHT_TRIANGLE = 0u;

@@ -67,6 +67,9 @@ BsdfMaterial material(float roughness) {
     m.clearcoat = 0.0;
     m.clearcoat_roughness = 0.0;
     m.coat_normal = vec3(0.0, 0.0, 1.0);
+    m.sheen_color = vec3(0.0);
+    m.sheen_roughness = 0.0;
+    m.anisotropy = 0.0;
     return m;
 }
 
@@ -124,6 +127,9 @@ void main() {
         m.clearcoat = 0.0;
         m.clearcoat_roughness = 0.0;
         m.coat_normal = vec3(0.0, 0.0, 1.0);
+        m.sheen_color = vec3(0.0);
+        m.sheen_roughness = 0.0;
+        m.anisotropy = 0.0;
         r0 = vec4(bsdf_eval(m, p0.xyz, p1.xyz), bsdf_pdf(m, p0.xyz, p1.xyz));
         r1.x = bsdf_specular_probability(m, p0.xyz);
         float fused_pdf;

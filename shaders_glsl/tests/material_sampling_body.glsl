@@ -1,5 +1,6 @@
 // Runs the renderer's layered material (lib/bsdf.glsl: the glass of lib/bsdf_dielectric.glsl, the
-// clearcoat) for tests/glass_bsdf.rs and tests/clearcoat_bsdf.rs. One vec4 an invocation; a sample
+// clearcoat, the sheen, anisotropy) for tests/glass_bsdf.rs, tests/clearcoat_bsdf.rs,
+// tests/sheen_bsdf.rs and tests/anisotropic_bsdf.rs. One vec4 an invocation; a sample
 // or a pair spans several invocations, which redraw the same numbers (the generator is seeded by
 // the sample's index).
 
@@ -14,7 +15,9 @@ const uint MODE_SAMPLE = 0u;  // sample k = i / 3: (wi, flags: 0 failed, 1 refle
 const uint MODE_PAIRS = 1u;   // pair k = i / 4 of random directions wo (z > 0), wi (anywhere):
                               // (wo, 0), (wi, 0), (f(wo, wi) |wi.z|, pdf), and the same seen
                               // from the other side: wo' = mirror(wi), wi' = mirror(wo), eta' = 1/eta
-const uint MODE_LOBES = 3u;   // (p_spec, p_coat, p_glass, 0) seen from wo
+const uint MODE_LOBES = 3u;   // (p_spec, p_coat, p_glass, p_sheen) seen from wo
+const uint MODE_SHEEN = 4u;   // (the sheen's albedo bound x its colour's red, its Lambda at wo,
+                              //  p_sheen, 0) seen from wo
 const uint MODE_FURNACE = 2u; // (mean weight.r, mean weight.r x eta^2 where transmitted,
                               //  fraction transmitted, fraction failed) over FURNACE_SAMPLES
 
@@ -25,6 +28,8 @@ layout(push_constant, std430) uniform GlassTestParams {
     vec4 base_metallic;
     vec4 ior_eta_transmission_specular;
     vec4 coat;              // clearcoat factor, its roughness, the coat normal's tilt (radians, about y)
+    vec4 sheen;             // sheen colour, its roughness
+    vec4 anisotropy;        // strength (along local x)
     uint mode;
     uint variant;           // VNDF_HEITZ, VNDF_CAPS
     uint thin;              // 1: thin-walled
@@ -47,6 +52,9 @@ BsdfMaterial material(float eta) {
     m.clearcoat = params.coat.x;
     m.clearcoat_roughness = params.coat.y;
     m.coat_normal = vec3(sin(params.coat.z), 0.0, cos(params.coat.z));
+    m.sheen_color = params.sheen.rgb;
+    m.sheen_roughness = params.sheen.w;
+    m.anisotropy = params.anisotropy.x;
     return m;
 }
 
@@ -104,9 +112,12 @@ void main() {
             BsdfMaterial m = material(far && params.thin == 0u ? 1.0 / eta : eta);
             r = vec4(bsdf_eval(m, wo2, wi2), bsdf_pdf(m, wo2, wi2));
         }
+    } else if (params.mode == MODE_SHEEN) {
+        BsdfLobes l = bsdf_lobes(material(eta), params.wo_roughness.xyz);
+        r = vec4(l.sheen_albedo.r, l.sheen_lambda_o, l.p_sheen, 0.0);
     } else if (params.mode == MODE_LOBES) {
         BsdfLobes l = bsdf_lobes(material(eta), params.wo_roughness.xyz);
-        r = vec4(l.p_spec, l.p_coat, l.p_glass, 0.0);
+        r = vec4(l.p_spec, l.p_coat, l.p_glass, l.p_sheen);
     } else {
         Rng rng = rng_init(i, 2u, params.seed);
         BsdfMaterial m = material(eta);

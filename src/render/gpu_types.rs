@@ -59,6 +59,10 @@ pub struct GpuMaterial {
     pub transmission_sigma_a: [f32; 4],
     /// KHR_materials_clearcoat: x factor, y roughness, z normal-map scale; w unused.
     pub clearcoat: [f32; 4],
+    /// KHR_materials_sheen: rgb colour (linear), w roughness.
+    pub sheen: [f32; 4],
+    /// KHR_materials_anisotropy: x strength, y cos and z sin of the rotation; w unused.
+    pub anisotropy: [f32; 4],
     /// x: alpha mode (0 opaque, 1 mask, 2 blend); y: 1 when the mesh encloses a volume
     /// (KHR_materials_volume), 0 thin-walled; z, w unused.
     pub flags: [u32; 4],
@@ -72,6 +76,9 @@ pub struct GpuMaterial {
     pub clearcoat_tex: GpuTextureSlot,
     pub clearcoat_roughness_tex: GpuTextureSlot,
     pub clearcoat_normal_tex: GpuTextureSlot,
+    pub sheen_color_tex: GpuTextureSlot,
+    pub sheen_roughness_tex: GpuTextureSlot,
+    pub anisotropy_tex: GpuTextureSlot,
 }
 
 /// `LightData` in scene.glsl: an emissive triangle, a punctual light or the environment.
@@ -237,6 +244,8 @@ mod tests {
                     offset_of!(GpuMaterial, transmission_sigma_a),
                 ),
                 ("clearcoat", offset_of!(GpuMaterial, clearcoat)),
+                ("sheen", offset_of!(GpuMaterial, sheen)),
+                ("anisotropy", offset_of!(GpuMaterial, anisotropy)),
                 ("flags", offset_of!(GpuMaterial, flags)),
                 ("base_color_tex", offset_of!(GpuMaterial, base_color_tex)),
                 (
@@ -263,9 +272,15 @@ mod tests {
                     "clearcoat_normal_tex",
                     offset_of!(GpuMaterial, clearcoat_normal_tex),
                 ),
+                ("sheen_color_tex", offset_of!(GpuMaterial, sheen_color_tex)),
+                (
+                    "sheen_roughness_tex",
+                    offset_of!(GpuMaterial, sheen_roughness_tex),
+                ),
+                ("anisotropy_tex", offset_of!(GpuMaterial, anisotropy_tex)),
             ],
         );
-        let slot = &members[7];
+        let slot = &members[9];
         assert_eq!(slot.ty, "struct TextureSlot");
         let slot_members: Vec<_> = slot.members.iter().map(|m| (&*m.name, m.offset)).collect();
         assert_eq!(
@@ -363,7 +378,7 @@ mod tests {
         assert_eq!(size_of::<GpuVertex>(), 64);
         assert_eq!(size_of::<GpuGeometry>(), 16);
         assert_eq!(size_of::<GpuTextureSlot>(), 32);
-        assert_eq!(size_of::<GpuMaterial>(), 112 + 10 * 32);
+        assert_eq!(size_of::<GpuMaterial>(), 144 + 13 * 32);
         assert_eq!(size_of::<GpuLight>(), 80);
         assert_eq!(size_of::<GpuEnvTexel>(), 16);
         assert_eq!(size_of::<PathTraceStats>(), 12);

@@ -187,6 +187,12 @@ fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
         clearcoat: m.clearcoat.map_or([0.0, 0.0, 1.0, 0.0], |c| {
             [c.factor, c.roughness, c.normal_scale, 0.0]
         }),
+        sheen: m
+            .sheen
+            .map_or([0.0; 4], |s| [s.color.x, s.color.y, s.color.z, s.roughness]),
+        anisotropy: m.anisotropy.map_or([0.0, 1.0, 0.0, 0.0], |a| {
+            [a.strength, a.rotation.cos(), a.rotation.sin(), 0.0]
+        }),
         flags: [alpha_mode, m.volume.is_some() as u32, 0, 0],
         base_color_tex: texture_slot(&m.base_color_texture, textures, true),
         metallic_roughness_tex: texture_slot(&m.metallic_roughness_texture, textures, false),
@@ -206,6 +212,13 @@ fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
             textures,
             false,
         ),
+        sheen_color_tex: texture_slot(&m.sheen.and_then(|s| s.color_texture), textures, true),
+        sheen_roughness_tex: texture_slot(
+            &m.sheen.and_then(|s| s.roughness_texture),
+            textures,
+            false,
+        ),
+        anisotropy_tex: texture_slot(&m.anisotropy.and_then(|a| a.texture), textures, false),
     }
 }
 

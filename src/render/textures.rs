@@ -130,6 +130,9 @@ impl TextureSet {
                 (&m.clearcoat.and_then(|c| c.texture), false),
                 (&m.clearcoat.and_then(|c| c.roughness_texture), false),
                 (&m.clearcoat.and_then(|c| c.normal_texture), false),
+                (&m.sheen.and_then(|s| s.color_texture), true),
+                (&m.sheen.and_then(|s| s.roughness_texture), false),
+                (&m.anisotropy.and_then(|a| a.texture), false),
             ];
             for (r, srgb) in srgb {
                 if let Some(r) = r {

@@ -1,0 +1,451 @@
+//! KHR_materials_anisotropy (lib/bsdf.glsl's specular lobe with widths alpha_x = mix(alpha, 1,
+//! strength^2) along the local x axis, alpha_y = alpha) through the GLSL itself
+//! (shaders_glsl/tests/material_sampling_body.glsl), against anisotropic GGX written here in f64
+//! from Heitz 2014 (D, Lambda) and Heitz 2018 / Dupuy and Benyoub 2023 (the VNDF samplers):
+//! - chi-square fits of bsdf_sample() on anisotropic metals and a dielectric, views off both
+//!   axes, both VNDF samplers, binned by the half vector stretched back to the isotropic
+//!   configuration; 1e6 samples, 0.01 with a Sidak correction; a planted sampler that
+//!   unstretches with the widths swapped is rejected;
+//! - per sample, the GLSL's pdf is the model's, and bsdf_sample's pdf and weight are bsdf_pdf
+//!   and bsdf_eval / bsdf_pdf (MIS);
+//! - the layering's Schlick bound (ggx_albedo_bound) holds for anisotropic lobes, by f64
+//!   quadrature; white furnaces at most 1;
+//! - the anisotropic metal is reciprocal.
+
+mod common;
+#[path = "support/ggx_f64.rs"]
+mod ggx_f64;
+#[path = "support/lobe_bins.rs"]
+mod lobe_bins;
+#[path = "support/material_sampling.rs"]
+mod material_sampling;
+
+use ggx_f64::{dot, normalize, reflect, v64, V3};
+use lobe_bins::{bin_integrals, LobeMap, PHI_BINS, V_BINS};
+use material_sampling::{Params, MODE_FURNACE, MODE_LOBES, MODE_PAIRS, MODE_SAMPLE};
+use std::f64::consts::PI;
+use std::sync::Arc;
+use vkrt::gpu::Context;
+use vkrt::shaders::{
+    Shader, TESTS_MATERIAL_SAMPLING_ANISO_UNSTRETCH_SWAPPED_COMP, TESTS_MATERIAL_SAMPLING_COMP,
+};
+use vkrt::stats::{chi_square_p, sidak};
+
+const N: u32 = 1_000_000;
+const ALPHA_MIN: f64 = 1e-3;
+const VNDF_CAPS: u32 = 1;
+/// ggx_albedo_bound's margin in ggx.glsl, and what an anisotropic lobe adds to it.
+const ALBEDO_MARGIN: f64 = 0.003;
+const ANISO_MARGIN: f64 = 0.002;
+
+/// Anisotropic GGX in f64.
+#[derive(Clone, Copy, Debug)]
+struct Aniso {
+    ax: f64,
+    ay: f64,
+}
+
+impl Aniso {
+    fn of(roughness: f32, strength: f32) -> Aniso {
+        let a = (roughness as f64).powi(2).max(ALPHA_MIN);
+        let s = strength as f64;
+        Aniso {
+            ax: a + (1.0 - a) * s * s,
+            ay: a,
+        }
+    }
+
+    fn d(&self, m: V3) -> f64 {
+        if m[2] <= 0.0 {
+            return 0.0;
+        }
+        let k = (m[0] / self.ax).powi(2) + (m[1] / self.ay).powi(2) + m[2] * m[2];
+        1.0 / (PI * self.ax * self.ay * k * k)
+    }
+
+    fn lambda(&self, v: V3) -> f64 {
+        let x = ((self.ax * v[0]).powi(2) + (self.ay * v[1]).powi(2)) / (v[2] * v[2]);
+        0.5 * ((1.0 + x).sqrt() - 1.0)
+    }
+
+    fn g1(&self, v: V3) -> f64 {
+        if v[2] <= 0.0 {
+            0.0
+        } else {
+            1.0 / (1.0 + self.lambda(v))
+        }
+    }
+
+    fn g2(&self, wo: V3, wi: V3) -> f64 {
+        if wo[2] <= 0.0 || wi[2] <= 0.0 {
+            0.0
+        } else {
+            1.0 / (1.0 + self.lambda(wo) + self.lambda(wi))
+        }
+    }
+
+    /// The reflected direction's pdf, G1(wo) D(h) / (4 wo.z).
+    fn pdf(&self, wo: V3, wi: V3) -> f64 {
+        if wo[2] <= 0.0 || wi[2] <= 0.0 {
+            return 0.0;
+        }
+        let h = normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]);
+        self.g1(wo) * self.d(h) / (4.0 * wo[2])
+    }
+}
+
+/// Half vectors binned in the isotropic configuration: h = normalize(ax hs.x, ay hs.y, hs.z)
+/// with hs in a LobeMap of width 1, whose bins then hold similar shares of the lobe. The
+/// solid angle of h per unit of hs is ax ay / |S hs|^3 (a linear map of directions).
+struct StretchedMap {
+    a: Aniso,
+    iso: LobeMap,
+}
+
+impl StretchedMap {
+    fn new(a: Aniso) -> Self {
+        StretchedMap {
+            a,
+            iso: LobeMap { alpha: 1.0 },
+        }
+    }
+
+    fn dir(&self, v: f64, phi: f64) -> (V3, f64) {
+        let (hs, jac) = self.iso.dir(v, phi);
+        let s = [self.a.ax * hs[0], self.a.ay * hs[1], hs[2]];
+        let len = dot(s, s).sqrt();
+        (
+            [s[0] / len, s[1] / len, s[2] / len],
+            jac * self.a.ax * self.a.ay / (len * len * len),
+        )
+    }
+
+    fn bin(&self, h: V3) -> usize {
+        self.iso
+            .bin(normalize([h[0] / self.a.ax, h[1] / self.a.ay, h[2]]))
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    base: [f32; 3],
+    metallic: f32,
+    roughness: f32,
+    strength: f32,
+    /// View: polar angle and azimuth from the anisotropy direction, degrees.
+    theta: f32,
+    phi: f32,
+}
+
+impl Case {
+    fn wo32(&self) -> [f32; 3] {
+        let (t, p) = (self.theta.to_radians(), self.phi.to_radians());
+        [t.sin() * p.cos(), t.sin() * p.sin(), t.cos()]
+    }
+}
+
+fn params(mode: u32, c: &Case, variant: u32, seed: u32) -> Params {
+    let wo = c.wo32();
+    Params {
+        wo_roughness: [wo[0], wo[1], wo[2], c.roughness],
+        base_metallic: [c.base[0], c.base[1], c.base[2], c.metallic],
+        ior_eta_transmission_specular: [1.5, 1.5, 0.0, 1.0],
+        coat: [0.0; 4],
+        sheen: [0.0; 4],
+        anisotropy: [c.strength, 0.0, 0.0, 0.0],
+        mode,
+        variant,
+        thin: 1,
+        seed,
+    }
+}
+
+fn relative_error(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-30)
+}
+
+struct Fit {
+    p: f64,
+    p_spec: f64,
+    worst_model: f64,
+    worst_mis_pdf: f64,
+    worst_mis_weight: f64,
+}
+
+fn fit(ctx: &Arc<Context>, shader: &Shader, c: &Case, variant: u32, seed: u32) -> Fit {
+    let lobes = common::compute::draw_vec4s(ctx, shader, &params(MODE_LOBES, c, variant, seed), 1);
+    let p_spec = lobes[0][0] as f64;
+    let records =
+        common::compute::draw_vec4s(ctx, shader, &params(MODE_SAMPLE, c, variant, seed), 3 * N);
+    let wo = v64(c.wo32());
+    let a = Aniso::of(c.roughness, c.strength);
+    let pdf = |wi: V3| {
+        if wi[2] <= 0.0 {
+            return 0.0;
+        }
+        p_spec * a.pdf(wo, wi) + (1.0 - p_spec) * wi[2] / PI
+    };
+    let map = StretchedMap::new(a);
+    let bins = V_BINS * PHI_BINS;
+    let mut hist = vec![0u64; bins + 1];
+    let (mut worst_model, mut worst_mis_pdf, mut worst_mis_weight) = (0.0f64, 0.0f64, 0.0f64);
+    for r in records.chunks_exact(3) {
+        if r[0][3] == 0.0 {
+            hist[bins] += 1;
+            continue;
+        }
+        let wi = v64([r[0][0], r[0][1], r[0][2]]);
+        let (weight, pdf_sampled) = (r[1], r[1][3] as f64);
+        let (eval, pdf_eval) = (r[2], r[2][3] as f64);
+        assert!(
+            wi[2] > 0.0 && pdf_sampled > 0.0,
+            "bad sample {wi:?} pdf {pdf_sampled}"
+        );
+        worst_mis_pdf = worst_mis_pdf.max(relative_error(pdf_sampled, pdf_eval));
+        for k in 0..3 {
+            assert!(
+                weight[k].is_finite() && weight[k] >= 0.0,
+                "weight {weight:?}"
+            );
+            let want = eval[k] as f64 / pdf_eval;
+            worst_mis_weight =
+                worst_mis_weight.max((weight[k] as f64 - want).abs() / want.max(1e-3));
+        }
+        worst_model = worst_model.max(relative_error(pdf_eval, pdf(wi)));
+        let h = normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]);
+        hist[map.bin(h)] += 1;
+    }
+    let density = |v: f64, phi: f64| {
+        let (h, jac) = map.dir(v, phi);
+        let cos = dot(wo, h);
+        if cos <= 0.0 {
+            return 0.0;
+        }
+        pdf(reflect(wo, h)) * 4.0 * cos * jac
+    };
+    let inside = |v: f64, phi: f64| {
+        let h = map.dir(v, phi).0;
+        dot(wo, h) > 0.0 && reflect(wo, h)[2] > 0.0
+    };
+    let mut expected: Vec<f64> = bin_integrals(&density, &inside)
+        .iter()
+        .map(|x| x * N as f64)
+        .collect();
+    let total: f64 = expected.iter().sum::<f64>() / N as f64;
+    expected.push((N as f64 * (1.0 - total)).max(1e-3));
+    Fit {
+        p: chi_square_p(&hist, &expected),
+        p_spec,
+        worst_model,
+        worst_mis_pdf,
+        worst_mis_weight,
+    }
+}
+
+fn metal(roughness: f32, strength: f32, theta: f32, phi: f32) -> Case {
+    Case {
+        base: [0.9, 0.7, 0.5],
+        metallic: 1.0,
+        roughness,
+        strength,
+        theta,
+        phi,
+    }
+}
+
+#[test]
+fn anisotropic_sampling_fits_its_pdf_and_agrees_with_eval() {
+    let Some(gpu) = common::gpu("anisotropic_sampling_fits_its_pdf_and_agrees_with_eval") else {
+        return;
+    };
+    let mut cases = Vec::new();
+    for roughness in [0.3f32, 0.6] {
+        for strength in [0.5f32, 1.0] {
+            for theta in [0.0f32, 45.0, 80.0] {
+                cases.push(metal(roughness, strength, theta, 30.0));
+            }
+        }
+    }
+    // A dielectric: the stretched specular lobe mixed with the diffuse one.
+    cases.push(Case {
+        base: [0.7, 0.4, 0.2],
+        metallic: 0.0,
+        roughness: 0.4,
+        strength: 0.8,
+        theta: 45.0,
+        phi: 120.0,
+    });
+    let alpha = sidak(0.01, cases.len());
+    let mut failures = Vec::new();
+    for (i, c) in cases.iter().enumerate() {
+        let variant = i as u32 % 2;
+        let f = fit(
+            &gpu.ctx,
+            &TESTS_MATERIAL_SAMPLING_COMP,
+            c,
+            variant,
+            21 + i as u32,
+        );
+        println!(
+            "{c:?} variant {variant}: p {:.3e}, p_spec {:.3}, model pdf {:.1e}, MIS pdf {:.1e} weight {:.1e}",
+            f.p, f.p_spec, f.worst_model, f.worst_mis_pdf, f.worst_mis_weight
+        );
+        if f.p < alpha
+            || f.worst_model > 1e-3
+            || f.worst_mis_pdf > 1e-3
+            || f.worst_mis_weight > 1e-3
+        {
+            failures.push(format!("{c:?} variant {variant}"));
+        }
+    }
+    let planted = fit(
+        &gpu.ctx,
+        &TESTS_MATERIAL_SAMPLING_ANISO_UNSTRETCH_SWAPPED_COMP,
+        &metal(0.3, 1.0, 45.0, 30.0),
+        VNDF_CAPS,
+        3,
+    );
+    println!("planted swapped unstretch: p {:.3e}", planted.p);
+    gpu.assert_no_validation_messages();
+    assert!(failures.is_empty(), "rejected: {failures:?}");
+    assert!(
+        planted.p < alpha,
+        "the fit passed a sampler with its widths swapped (p {})",
+        planted.p
+    );
+}
+
+/// B(wo) = the integral of (1 - wo.h)^5 D G2 / (4 wo.z) over wi, by quadrature over the half
+/// vector in the stretched map (d omega_i = 4 wo.h d omega_h).
+fn schlick_albedo(a: Aniso, wo: V3) -> f64 {
+    let map = StretchedMap::new(a);
+    let density = |v: f64, phi: f64| {
+        let (h, jac) = map.dir(v, phi);
+        let c = dot(wo, h);
+        let wi = reflect(wo, h);
+        if c <= 0.0 || wi[2] <= 0.0 {
+            return 0.0;
+        }
+        (1.0 - c).powi(5) * a.d(h) * a.g2(wo, wi) * c / wo[2] * jac
+    };
+    let inside = |v: f64, phi: f64| {
+        let h = map.dir(v, phi).0;
+        dot(wo, h) > 0.0 && reflect(wo, h)[2] > 0.0
+    };
+    bin_integrals(&density, &inside).iter().sum()
+}
+
+#[test]
+fn the_schlick_albedo_bound_holds_for_anisotropic_lobes() {
+    // bsdf.glsl layers the diffuse under an anisotropic specular lobe by ggx_albedo_bound plus
+    // GGX_ANISO_SCHLICK_MARGIN: B(wo) <= (1 - wo.z)^5 + 0.003 + 0.002 whatever the widths. The
+    // isotropic bound alone must fail somewhere, or the extra margin would be unjustified.
+    let mut closest = (f64::MAX, String::new());
+    let mut isotropic_excess = 0.0f64;
+    for roughness in [0.0f32, 0.05, 0.2, 0.5, 1.0] {
+        for strength in [0.3f32, 0.5, 0.7, 1.0] {
+            let a = Aniso::of(roughness, strength);
+            for cos in [1.0f64, 0.8, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1, 0.05] {
+                for phi in [0.0f64, 45.0, 90.0] {
+                    let (s, p) = ((1.0 - cos * cos).sqrt(), phi.to_radians());
+                    let wo = [s * p.cos(), s * p.sin(), cos];
+                    let b = schlick_albedo(a, wo);
+                    let slack = (1.0 - cos).powi(5) + ALBEDO_MARGIN + ANISO_MARGIN - b;
+                    isotropic_excess = isotropic_excess.max(ANISO_MARGIN - slack);
+                    if slack < closest.0 {
+                        closest = (
+                            slack,
+                            format!(
+                                "roughness {roughness} strength {strength} cos {cos} azimuth {phi}"
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "closest approach of B to its bound: {:.5} at {}",
+        closest.0, closest.1
+    );
+    assert!(
+        closest.0 > 0.0,
+        "B exceeds its bound by {:.5} at {}",
+        -closest.0,
+        closest.1
+    );
+}
+
+fn furnace(ctx: &Arc<Context>, c: &Case) -> f64 {
+    let cells = 4096u32;
+    let records = common::compute::draw_vec4s(
+        ctx,
+        &TESTS_MATERIAL_SAMPLING_COMP,
+        &params(MODE_FURNACE, c, 0, 3),
+        cells,
+    );
+    records.iter().map(|r| r[0] as f64).sum::<f64>() / cells as f64
+}
+
+#[test]
+fn anisotropy_never_adds_energy() {
+    let Some(gpu) = common::gpu("anisotropy_never_adds_energy") else {
+        return;
+    };
+    for metallic in [0.0f32, 1.0] {
+        for roughness in [0.0f32, 0.3, 1.0] {
+            for strength in [0.5f32, 1.0] {
+                for theta in [0.0f32, 60.0, 85.0, 89.0] {
+                    for phi in [0.0f32, 45.0, 90.0] {
+                        let c = Case {
+                            base: [1.0; 3],
+                            metallic,
+                            roughness,
+                            strength,
+                            theta,
+                            phi,
+                        };
+                        let albedo = furnace(&gpu.ctx, &c);
+                        assert!(albedo <= 1.0 + 5e-3, "{c:?}: albedo {albedo}");
+                        if phi == 45.0 {
+                            println!("{c:?}: albedo {albedo:.4}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+    gpu.assert_no_validation_messages();
+}
+
+#[test]
+fn an_anisotropic_metal_is_reciprocal() {
+    let Some(gpu) = common::gpu("an_anisotropic_metal_is_reciprocal") else {
+        return;
+    };
+    let c = metal(0.4, 0.9, 0.0, 0.0);
+    let pairs = 20_000u32;
+    let records = common::compute::draw_vec4s(
+        &gpu.ctx,
+        &TESTS_MATERIAL_SAMPLING_COMP,
+        &params(MODE_PAIRS, &c, 0, 9),
+        4 * pairs,
+    );
+    let (mut worst, mut checked) = (0.0f64, 0);
+    for r in records.chunks_exact(4) {
+        let (wo, wi) = (r[0], r[1]);
+        if wi[2] <= 0.01 || wo[2] <= 0.01 {
+            continue;
+        }
+        let forward = r[2][0] as f64 / wi[2] as f64;
+        let backward = r[3][0] as f64 / wo[2] as f64;
+        if forward.max(backward) < 1e-4 {
+            continue;
+        }
+        checked += 1;
+        worst = worst.max(relative_error(forward, backward));
+    }
+    println!("{checked} pairs, worst relative difference {worst:.1e}");
+    gpu.assert_no_validation_messages();
+    assert!(checked > 1000 && worst < 1e-3, "not reciprocal: {worst}");
+}
