@@ -13,6 +13,8 @@
 //! - the anisotropic metal is reciprocal.
 
 mod common;
+
+use common::compute::Program;
 #[path = "support/ggx_f64.rs"]
 mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
@@ -21,8 +23,11 @@ mod lobe_bins;
 mod material_sampling;
 
 use ggx_f64::{dot, normalize, reflect, v64, V3};
-use lobe_bins::{bin_integrals, LobeMap, PHI_BINS, V_BINS};
-use material_sampling::{Params, MODE_FURNACE, MODE_LOBES, MODE_PAIRS, MODE_SAMPLE};
+use lobe_bins::{bin_integrals, reflected_counts, LobeMap, PHI_BINS, V_BINS};
+use material_sampling::{
+    check_reflected_samples, worst_reciprocity, Params, MODE_FURNACE, MODE_LOBES, MODE_PAIRS,
+    MODE_SAMPLE,
+};
 use std::f64::consts::PI;
 use std::sync::Arc;
 use vkrt::gpu::Context;
@@ -173,10 +178,10 @@ struct Fit {
 }
 
 fn fit(ctx: &Arc<Context>, shader: &Shader, c: &Case, variant: u32, seed: u32) -> Fit {
-    let lobes = common::compute::draw_vec4s(ctx, shader, &params(MODE_LOBES, c, variant, seed), 1);
+    let program = Program::new(ctx, shader);
+    let lobes = program.draw(&params(MODE_LOBES, c, variant, seed), 1);
     let p_spec = lobes[0][0] as f64;
-    let records =
-        common::compute::draw_vec4s(ctx, shader, &params(MODE_SAMPLE, c, variant, seed), 3 * N);
+    let records = program.draw(&params(MODE_SAMPLE, c, variant, seed), 3 * N);
     let wo = v64(c.wo32());
     let a = Aniso::of(c.roughness, c.strength);
     let pdf = |wi: V3| {
@@ -186,59 +191,18 @@ fn fit(ctx: &Arc<Context>, shader: &Shader, c: &Case, variant: u32, seed: u32) -
         p_spec * a.pdf(wo, wi) + (1.0 - p_spec) * wi[2] / PI
     };
     let map = StretchedMap::new(a);
-    let bins = V_BINS * PHI_BINS;
-    let mut hist = vec![0u64; bins + 1];
-    let (mut worst_model, mut worst_mis_pdf, mut worst_mis_weight) = (0.0f64, 0.0f64, 0.0f64);
-    for r in records.chunks_exact(3) {
-        if r[0][3] == 0.0 {
-            hist[bins] += 1;
-            continue;
-        }
-        let wi = v64([r[0][0], r[0][1], r[0][2]]);
-        let (weight, pdf_sampled) = (r[1], r[1][3] as f64);
-        let (eval, pdf_eval) = (r[2], r[2][3] as f64);
-        assert!(
-            wi[2] > 0.0 && pdf_sampled > 0.0,
-            "bad sample {wi:?} pdf {pdf_sampled}"
-        );
-        worst_mis_pdf = worst_mis_pdf.max(relative_error(pdf_sampled, pdf_eval));
-        for k in 0..3 {
-            assert!(
-                weight[k].is_finite() && weight[k] >= 0.0,
-                "weight {weight:?}"
-            );
-            let want = eval[k] as f64 / pdf_eval;
-            worst_mis_weight =
-                worst_mis_weight.max((weight[k] as f64 - want).abs() / want.max(1e-3));
-        }
+    let mut worst_model = 0.0f64;
+    let sampled = check_reflected_samples(&records, V_BINS * PHI_BINS, |wi, _, pdf_eval| {
         worst_model = worst_model.max(relative_error(pdf_eval, pdf(wi)));
-        let h = normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]);
-        hist[map.bin(h)] += 1;
-    }
-    let density = |v: f64, phi: f64| {
-        let (h, jac) = map.dir(v, phi);
-        let cos = dot(wo, h);
-        if cos <= 0.0 {
-            return 0.0;
-        }
-        pdf(reflect(wo, h)) * 4.0 * cos * jac
-    };
-    let inside = |v: f64, phi: f64| {
-        let h = map.dir(v, phi).0;
-        dot(wo, h) > 0.0 && reflect(wo, h)[2] > 0.0
-    };
-    let mut expected: Vec<f64> = bin_integrals(&density, &inside)
-        .iter()
-        .map(|x| x * N as f64)
-        .collect();
-    let total: f64 = expected.iter().sum::<f64>() / N as f64;
-    expected.push((N as f64 * (1.0 - total)).max(1e-3));
+        map.bin(normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]))
+    });
+    let expected = reflected_counts(&|v, phi| map.dir(v, phi), wo, &pdf, N);
     Fit {
-        p: chi_square_p(&hist, &expected),
+        p: chi_square_p(&sampled.hist, &expected),
         p_spec,
         worst_model,
-        worst_mis_pdf,
-        worst_mis_weight,
+        worst_mis_pdf: sampled.worst_mis_pdf,
+        worst_mis_weight: sampled.worst_mis_weight,
     }
 }
 
@@ -376,15 +340,8 @@ fn the_schlick_albedo_bound_holds_for_anisotropic_lobes() {
     );
 }
 
-fn furnace(ctx: &Arc<Context>, c: &Case) -> f64 {
-    let cells = 4096u32;
-    let records = common::compute::draw_vec4s(
-        ctx,
-        &TESTS_MATERIAL_SAMPLING_COMP,
-        &params(MODE_FURNACE, c, 0, 3),
-        cells,
-    );
-    records.iter().map(|r| r[0] as f64).sum::<f64>() / cells as f64
+fn furnace(program: &Program, c: &Case) -> f64 {
+    material_sampling::furnace(program, &params(MODE_FURNACE, c, 0, 3))
 }
 
 #[test]
@@ -392,6 +349,7 @@ fn anisotropy_never_adds_energy() {
     let Some(gpu) = common::gpu("anisotropy_never_adds_energy") else {
         return;
     };
+    let shipped = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
     for metallic in [0.0f32, 1.0] {
         for roughness in [0.0f32, 0.3, 1.0] {
             for strength in [0.5f32, 1.0] {
@@ -405,7 +363,7 @@ fn anisotropy_never_adds_energy() {
                             theta,
                             phi,
                         };
-                        let albedo = furnace(&gpu.ctx, &c);
+                        let albedo = furnace(&shipped, &c);
                         assert!(albedo <= 1.0 + 5e-3, "{c:?}: albedo {albedo}");
                         if phi == 45.0 {
                             println!("{c:?}: albedo {albedo:.4}");
@@ -431,20 +389,7 @@ fn an_anisotropic_metal_is_reciprocal() {
         &params(MODE_PAIRS, &c, 0, 9),
         4 * pairs,
     );
-    let (mut worst, mut checked) = (0.0f64, 0);
-    for r in records.chunks_exact(4) {
-        let (wo, wi) = (r[0], r[1]);
-        if wi[2] <= 0.01 || wo[2] <= 0.01 {
-            continue;
-        }
-        let forward = r[2][0] as f64 / wi[2] as f64;
-        let backward = r[3][0] as f64 / wo[2] as f64;
-        if forward.max(backward) < 1e-4 {
-            continue;
-        }
-        checked += 1;
-        worst = worst.max(relative_error(forward, backward));
-    }
+    let (worst, checked) = worst_reciprocity(&records);
     println!("{checked} pairs, worst relative difference {worst:.1e}");
     gpu.assert_no_validation_messages();
     assert!(checked > 1000 && worst < 1e-3, "not reciprocal: {worst}");

@@ -15,7 +15,6 @@ mod common;
 #[path = "support/mitsuba_compare.rs"]
 mod mitsuba_compare;
 
-use mitsuba_compare::{compare, mitsuba_halves, report, scene, vkrt_halves};
 use vkrt::shaders::{TESTS_TRACE_ANISO_CLOCKWISE_RGEN, TESTS_TRACE_SEPARABLE_G_RGEN};
 
 /// Mitsuba's max_depth 9 counts vertices; vkrt's counts bounces.
@@ -28,29 +27,12 @@ fn brushed_metal_agrees_with_mitsuba_and_a_clockwise_rotation_does_not() {
     else {
         return;
     };
-    let scene = scene("anisotropy", "anisotropy.gltf");
-    let mitsuba = mitsuba_halves("anisotropy");
-    let vkrt = vkrt_halves(&gpu.ctx, &scene, &TESTS_TRACE_SEPARABLE_G_RGEN, DEPTH, 1024);
-    let c = compare(&vkrt, &mitsuba);
-    report("vkrt (separable G) vs Mitsuba", &c);
-    let planted = vkrt_halves(
-        &gpu.ctx,
-        &scene,
-        &TESTS_TRACE_ANISO_CLOCKWISE_RGEN,
+    mitsuba_compare::assert_agrees_and_planted_does_not(
+        &gpu,
+        "anisotropy",
+        "anisotropy.gltf",
         DEPTH,
-        128,
-    );
-    let p = compare(&planted, &mitsuba);
-    report("planted (clockwise rotation) vs Mitsuba", &p);
-    gpu.assert_no_validation_messages();
-    assert!(
-        c.blocks_rejected == 0 && c.chi2_p > 1e-3,
-        "vkrt and Mitsuba disagree: {} blocks beyond the limit, chi-square p {}",
-        c.blocks_rejected,
-        c.chi2_p
-    );
-    assert!(
-        p.blocks_rejected > 0,
-        "the comparison passed a clockwise anisotropy rotation"
+        &TESTS_TRACE_SEPARABLE_G_RGEN,
+        (&TESTS_TRACE_ANISO_CLOCKWISE_RGEN, "clockwise rotation"),
     );
 }

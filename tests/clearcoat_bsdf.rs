@@ -3,13 +3,16 @@
 //! - chi-square fits of bsdf_sample() on coated dielectrics and metals against the three-lobe
 //!   pdf written here in f64 (the coat's GGX, the base's GGX, the cosine lobe) with the GLSL's
 //!   lobe probabilities, binned by half vector in the map of the coat's width; 1e6 samples, 0.01
-//!   with a Sidak correction;
+//!   with a Sidak correction; a planted sampler that draws the coat with the base's width is
+//!   rejected;
 //! - per sample, bsdf_sample's pdf and weight are bsdf_pdf and bsdf_eval / bsdf_pdf (MIS), also
 //!   with the coat's normal tilted away from the base's (a clearcoat normal map);
 //! - white furnaces at most 1 over roughnesses and angles, coated white dielectrics and metals;
 //!   a planted coat that takes nothing from the layers below fails.
 
 mod common;
+
+use common::compute::Program;
 #[path = "support/ggx_f64.rs"]
 mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
@@ -17,14 +20,15 @@ mod lobe_bins;
 #[path = "support/material_sampling.rs"]
 mod material_sampling;
 
-use ggx_f64::{dot, g1, ggx_d, normalize, reflect, v64, V3};
-use lobe_bins::{bin_integrals, LobeMap, PHI_BINS, V_BINS};
-use material_sampling::{Params, MODE_FURNACE, MODE_LOBES, MODE_SAMPLE};
+use ggx_f64::{g1, ggx_d, normalize, V3};
+use lobe_bins::{reflected_counts, LobeMap, PHI_BINS, V_BINS};
+use material_sampling::{check_reflected_samples, Params, MODE_FURNACE, MODE_LOBES, MODE_SAMPLE};
 use std::f64::consts::PI;
 use std::sync::Arc;
 use vkrt::gpu::Context;
 use vkrt::shaders::{
-    Shader, TESTS_MATERIAL_SAMPLING_COAT_NO_LAYERING_COMP, TESTS_MATERIAL_SAMPLING_COMP,
+    Shader, TESTS_MATERIAL_SAMPLING_COAT_BASE_ALPHA_COMP,
+    TESTS_MATERIAL_SAMPLING_COAT_NO_LAYERING_COMP, TESTS_MATERIAL_SAMPLING_COMP,
 };
 use vkrt::stats::{chi_square_p, sidak};
 
@@ -87,85 +91,40 @@ struct Fit {
     worst_mis_weight: f64,
 }
 
-fn fit(ctx: &Arc<Context>, m: &Coated, degrees: f32, seed: u32) -> Fit {
-    let lobes = common::compute::draw_vec4s(
-        ctx,
-        &TESTS_MATERIAL_SAMPLING_COMP,
-        &params(MODE_LOBES, degrees, m, seed),
-        1,
-    );
+fn fit(ctx: &Arc<Context>, shader: &Shader, m: &Coated, degrees: f32, seed: u32) -> Fit {
+    let program = Program::new(ctx, shader);
+    let lobes = program.draw(&params(MODE_LOBES, degrees, m, seed), 1);
     let (p_spec, p_coat) = (lobes[0][0] as f64, lobes[0][1] as f64);
-    let records = common::compute::draw_vec4s(
-        ctx,
-        &TESTS_MATERIAL_SAMPLING_COMP,
-        &params(MODE_SAMPLE, degrees, m, seed),
-        3 * N,
-    );
+    let records = program.draw(&params(MODE_SAMPLE, degrees, m, seed), 3 * N);
     let t = (degrees as f64).to_radians();
     let wo = [t.sin(), 0.0, t.cos()];
     let map = LobeMap {
         alpha: alpha(m.coat_roughness),
     };
-    let bins = V_BINS * PHI_BINS;
-    let mut hist = vec![0u64; bins + 1];
-    let (mut worst_model, mut worst_mis_pdf, mut worst_mis_weight) = (0.0f64, 0.0f64, 0.0f64);
-    for r in records.chunks_exact(3) {
-        if r[0][3] == 0.0 {
-            hist[bins] += 1;
-            continue;
-        }
-        let wi = v64([r[0][0], r[0][1], r[0][2]]);
-        let (weight, pdf_sampled) = (r[1], r[1][3] as f64);
-        let (eval, pdf_eval) = (r[2], r[2][3] as f64);
-        assert!(
-            wi[2] > 0.0 && pdf_sampled > 0.0,
-            "bad sample {wi:?} pdf {pdf_sampled}"
-        );
-        worst_mis_pdf = worst_mis_pdf.max(relative_error(pdf_sampled, pdf_eval));
-        for c in 0..3 {
-            assert!(
-                weight[c].is_finite() && weight[c] >= 0.0,
-                "weight {weight:?}"
-            );
-            let want = eval[c] as f64 / pdf_eval;
-            worst_mis_weight =
-                worst_mis_weight.max((weight[c] as f64 - want).abs() / want.max(1e-3));
-        }
+    let mut worst_model = 0.0f64;
+    let sampled = check_reflected_samples(&records, V_BINS * PHI_BINS, |wi, _, pdf_eval| {
         if m.tilt == 0.0 {
             worst_model = worst_model.max(relative_error(pdf_eval, pdf(wo, wi, m, p_spec, p_coat)));
         }
-        let h = normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]);
-        hist[map.bin(h)] += 1;
-    }
+        map.bin(normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]))
+    });
     let mut p = 1.0;
     if m.tilt == 0.0 {
-        let density = |v: f64, phi: f64| {
-            let (h, jac) = map.dir(v, phi);
-            let c = dot(wo, h);
-            if c <= 0.0 {
-                return 0.0;
-            }
-            pdf(wo, reflect(wo, h), m, p_spec, p_coat) * 4.0 * c * jac
-        };
-        let inside = |v: f64, phi: f64| {
-            let h = map.dir(v, phi).0;
-            dot(wo, h) > 0.0 && reflect(wo, h)[2] > 0.0
-        };
-        let mut expected: Vec<f64> = bin_integrals(&density, &inside)
-            .iter()
-            .map(|x| x * N as f64)
-            .collect();
-        let total: f64 = expected.iter().sum::<f64>() / N as f64;
-        expected.push((N as f64 * (1.0 - total)).max(1e-3));
-        p = chi_square_p(&hist, &expected);
+        let expected = reflected_counts(
+            &|v, phi| map.dir(v, phi),
+            wo,
+            &|wi| pdf(wo, wi, m, p_spec, p_coat),
+            N,
+        );
+        p = chi_square_p(&sampled.hist, &expected);
     }
     Fit {
         p,
         p_spec,
         p_coat,
         worst_model,
-        worst_mis_pdf,
-        worst_mis_weight,
+        worst_mis_pdf: sampled.worst_mis_pdf,
+        worst_mis_weight: sampled.worst_mis_weight,
     }
 }
 
@@ -215,7 +174,13 @@ fn clearcoat_sampling_fits_its_pdf_and_agrees_with_eval() {
     let mut failures = Vec::new();
     for (i, m) in MATERIALS.iter().enumerate() {
         for (j, &degrees) in DEGREES.iter().enumerate() {
-            let f = fit(&gpu.ctx, m, degrees, (7 + 3 * i + j) as u32);
+            let f = fit(
+                &gpu.ctx,
+                &TESTS_MATERIAL_SAMPLING_COMP,
+                m,
+                degrees,
+                (7 + 3 * i + j) as u32,
+            );
             println!(
                 "{m:?} at {degrees}: p {:.3e}, p_spec {:.3}, p_coat {:.3}, model pdf {:.1e}, MIS pdf {:.1e} weight {:.1e}",
                 f.p, f.p_spec, f.p_coat, f.worst_model, f.worst_mis_pdf, f.worst_mis_weight
@@ -230,15 +195,29 @@ fn clearcoat_sampling_fits_its_pdf_and_agrees_with_eval() {
             }
         }
     }
+    // The planted sampler draws the coat with the base's width (0.6 against 0.2).
+    let planted = fit(
+        &gpu.ctx,
+        &TESTS_MATERIAL_SAMPLING_COAT_BASE_ALPHA_COMP,
+        &MATERIALS[0],
+        45.0,
+        5,
+    );
+    println!(
+        "planted coat drawn with the base's width: p {:.3e}",
+        planted.p
+    );
     gpu.assert_no_validation_messages();
     assert!(failures.is_empty(), "rejected: {failures:?}");
+    assert!(
+        planted.p < alpha,
+        "the fit passed a coat drawn with the base's width (p {})",
+        planted.p
+    );
 }
 
-fn furnace(ctx: &Arc<Context>, shader: &Shader, m: &Coated, degrees: f32) -> f64 {
-    let cells = 4096u32;
-    let records =
-        common::compute::draw_vec4s(ctx, shader, &params(MODE_FURNACE, degrees, m, 3), cells);
-    records.iter().map(|r| r[0] as f64).sum::<f64>() / cells as f64
+fn furnace(program: &Program, m: &Coated, degrees: f32) -> f64 {
+    material_sampling::furnace(program, &params(MODE_FURNACE, degrees, m, 3))
 }
 
 #[test]
@@ -246,6 +225,7 @@ fn a_clearcoat_never_adds_energy() {
     let Some(gpu) = common::gpu("a_clearcoat_never_adds_energy") else {
         return;
     };
+    let shipped = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
     for metallic in [0.0f32, 1.0] {
         for roughness in [0.0f32, 0.5] {
             for coat_roughness in [0.0f32, 0.3, 1.0] {
@@ -259,7 +239,7 @@ fn a_clearcoat_never_adds_energy() {
                             coat_roughness,
                             tilt,
                         };
-                        let albedo = furnace(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP, &m, degrees);
+                        let albedo = furnace(&shipped, &m, degrees);
                         // 4096 x 256 samples of weights near 1: a standard error near 1e-3.
                         assert!(albedo <= 1.0 + 5e-3, "{m:?} at {degrees}: albedo {albedo}");
                         println!("{m:?} at {degrees}: albedo {albedo:.4}");
@@ -279,12 +259,11 @@ fn a_clearcoat_never_adds_energy() {
         tilt: 0.0,
     };
     let planted = furnace(
-        &gpu.ctx,
-        &TESTS_MATERIAL_SAMPLING_COAT_NO_LAYERING_COMP,
+        &Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COAT_NO_LAYERING_COMP),
         &m,
         80.0,
     );
-    let shipped = furnace(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP, &m, 80.0);
+    let shipped = furnace(&shipped, &m, 80.0);
     println!("white metal under a coat at 80 degrees: albedo {shipped:.4}, planted without layering {planted:.4}");
     assert!(
         planted > 1.0 + 5e-3,

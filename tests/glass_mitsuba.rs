@@ -18,7 +18,6 @@ mod common;
 #[path = "support/mitsuba_compare.rs"]
 mod mitsuba_compare;
 
-use mitsuba_compare::{compare, mitsuba_halves, report, scene, vkrt_halves};
 use vkrt::shaders::{TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN, TESTS_TRACE_SEPARABLE_G_RGEN};
 
 /// Mitsuba's max_depth 65 counts vertices; vkrt's counts bounces.
@@ -29,31 +28,12 @@ fn glass_agrees_with_mitsuba_and_missing_absorption_does_not() {
     let Some(gpu) = common::gpu("glass_agrees_with_mitsuba_and_missing_absorption_does_not") else {
         return;
     };
-    let scene = scene("glass", "glass.gltf");
-    let mitsuba = mitsuba_halves("glass");
-    // 2 x 1024 spp: vkrt's noise dominates (Mitsuba has 16 times as many samples).
-    let vkrt = vkrt_halves(&gpu.ctx, &scene, &TESTS_TRACE_SEPARABLE_G_RGEN, DEPTH, 1024);
-    let c = compare(&vkrt, &mitsuba);
-    report("vkrt (separable G) vs Mitsuba", &c);
-    // The planted integrator needs far fewer samples to be seen.
-    let planted = vkrt_halves(
-        &gpu.ctx,
-        &scene,
-        &TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN,
+    mitsuba_compare::assert_agrees_and_planted_does_not(
+        &gpu,
+        "glass",
+        "glass.gltf",
         DEPTH,
-        128,
-    );
-    let p = compare(&planted, &mitsuba);
-    report("planted (no absorption) vs Mitsuba", &p);
-    gpu.assert_no_validation_messages();
-    assert!(
-        c.blocks_rejected == 0 && c.chi2_p > 1e-3,
-        "vkrt and Mitsuba disagree: {} blocks beyond the limit, chi-square p {}",
-        c.blocks_rejected,
-        c.chi2_p
-    );
-    assert!(
-        p.blocks_rejected > 0,
-        "the comparison passed glass without absorption"
+        &TESTS_TRACE_SEPARABLE_G_RGEN,
+        (&TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN, "no absorption"),
     );
 }

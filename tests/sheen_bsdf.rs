@@ -14,6 +14,8 @@
 //! - the lobe is reciprocal.
 
 mod common;
+
+use common::compute::Program;
 #[path = "support/ggx_f64.rs"]
 mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
@@ -21,9 +23,12 @@ mod lobe_bins;
 #[path = "support/material_sampling.rs"]
 mod material_sampling;
 
-use ggx_f64::{dot, g1, ggx_d, normalize, reflect, v64, V3};
-use lobe_bins::{bin_integrals, LobeMap, PHI_BINS, V_BINS};
-use material_sampling::{Params, MODE_FURNACE, MODE_LOBES, MODE_PAIRS, MODE_SAMPLE, MODE_SHEEN};
+use ggx_f64::{dot, g1, ggx_d, normalize, V3};
+use lobe_bins::{reflected_counts, LobeMap, PHI_BINS, V_BINS};
+use material_sampling::{
+    check_reflected_samples, worst_reciprocity, Params, MODE_FURNACE, MODE_LOBES, MODE_PAIRS,
+    MODE_SAMPLE, MODE_SHEEN,
+};
 use std::f64::consts::PI;
 use std::sync::Arc;
 use vkrt::gpu::Context;
@@ -268,6 +273,7 @@ fn the_sheen_albedo_bound_is_above_the_albedo() {
     let Some(gpu) = common::gpu("the_sheen_albedo_bound_is_above_the_albedo") else {
         return;
     };
+    let program = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
     let (mut worst_short, mut worst_over, mut worst_lambda, mut most) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for &roughness in &BOUND_ROUGHNESS {
@@ -276,12 +282,7 @@ fn the_sheen_albedo_bound_is_above_the_albedo() {
         for &cos in &BOUND_COS {
             let degrees = cos.acos().to_degrees() as f32;
             let m = sheen_only(roughness);
-            let r = common::compute::draw_vec4s(
-                &gpu.ctx,
-                &TESTS_MATERIAL_SAMPLING_COMP,
-                &params(MODE_SHEEN, degrees, &m, 1),
-                1,
-            )[0];
+            let r = program.draw(&params(MODE_SHEEN, degrees, &m, 1), 1)[0];
             // The shader sees cos through an f32 angle: use the cosine it had.
             let cos32 = (degrees.to_radians().cos()) as f64;
             let albedo = charlie::albedo(cos32, a, true);
@@ -351,10 +352,10 @@ struct Fit {
 }
 
 fn fit(ctx: &Arc<Context>, shader: &Shader, m: &Sheened, degrees: f32, seed: u32) -> Fit {
-    let lobes = common::compute::draw_vec4s(ctx, shader, &params(MODE_LOBES, degrees, m, seed), 1);
+    let program = Program::new(ctx, shader);
+    let lobes = program.draw(&params(MODE_LOBES, degrees, m, seed), 1);
     let (p_spec, p_sheen) = (lobes[0][0] as f64, lobes[0][3] as f64);
-    let records =
-        common::compute::draw_vec4s(ctx, shader, &params(MODE_SAMPLE, degrees, m, seed), 3 * N);
+    let records = program.draw(&params(MODE_SAMPLE, degrees, m, seed), 3 * N);
     let t = (degrees as f64).to_radians();
     let wo = [t.sin(), 0.0, t.cos()];
     let pure = m.specular == 0.0 && m.base == [0.0; 3];
@@ -367,73 +368,32 @@ fn fit(ctx: &Arc<Context>, shader: &Shader, m: &Sheened, degrees: f32, seed: u32
             (m.roughness as f64).powi(2).max(1e-3)
         },
     };
-    let bins = V_BINS * PHI_BINS;
-    let mut hist = vec![0u64; bins + 1];
-    let mut f = Fit {
-        p: 1.0,
-        p_spec,
-        p_sheen,
-        worst_model_pdf: 0.0,
-        worst_model_f: 0.0,
-        worst_mis_pdf: 0.0,
-        worst_mis_weight: 0.0,
-    };
-    for r in records.chunks_exact(3) {
-        if r[0][3] == 0.0 {
-            hist[bins] += 1;
-            continue;
-        }
-        let wi = v64([r[0][0], r[0][1], r[0][2]]);
-        let (weight, pdf_sampled) = (r[1], r[1][3] as f64);
-        let (eval, pdf_eval) = (r[2], r[2][3] as f64);
-        assert!(
-            wi[2] > 0.0 && pdf_sampled > 0.0,
-            "bad sample {wi:?} pdf {pdf_sampled}"
-        );
-        f.worst_mis_pdf = f.worst_mis_pdf.max(relative_error(pdf_sampled, pdf_eval));
-        for c in 0..3 {
-            assert!(
-                weight[c].is_finite() && weight[c] >= 0.0,
-                "weight {weight:?}"
-            );
-            let want = eval[c] as f64 / pdf_eval;
-            f.worst_mis_weight = f
-                .worst_mis_weight
-                .max((weight[c] as f64 - want).abs() / want.max(1e-3));
-        }
-        f.worst_model_pdf = f
-            .worst_model_pdf
-            .max(relative_error(pdf_eval, pdf(wo, wi, m, p_spec, p_sheen)));
+    let (mut worst_model_pdf, mut worst_model_f) = (0.0f64, 0.0f64);
+    let sampled = check_reflected_samples(&records, V_BINS * PHI_BINS, |wi, eval, pdf_eval| {
+        worst_model_pdf =
+            worst_model_pdf.max(relative_error(pdf_eval, pdf(wo, wi, m, p_spec, p_sheen)));
         if pure {
             // Absolute against the lobe's scale: f32's pow and exp at the rim.
             let model = charlie::f_cos(wo, wi, a_sheen, slope, true);
-            f.worst_model_f = f
-                .worst_model_f
-                .max((eval[0] as f64 - model).abs() / model.max(1e-2));
+            worst_model_f = worst_model_f.max((eval[0] as f64 - model).abs() / model.max(1e-2));
         }
-        let h = normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]);
-        hist[map.bin(h)] += 1;
+        map.bin(normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]))
+    });
+    let expected = reflected_counts(
+        &|v, phi| map.dir(v, phi),
+        wo,
+        &|wi| pdf(wo, wi, m, p_spec, p_sheen),
+        N,
+    );
+    Fit {
+        p: chi_square_p(&sampled.hist, &expected),
+        p_spec,
+        p_sheen,
+        worst_model_pdf,
+        worst_model_f,
+        worst_mis_pdf: sampled.worst_mis_pdf,
+        worst_mis_weight: sampled.worst_mis_weight,
     }
-    let density = |v: f64, phi: f64| {
-        let (h, jac) = map.dir(v, phi);
-        let c = dot(wo, h);
-        if c <= 0.0 {
-            return 0.0;
-        }
-        pdf(wo, reflect(wo, h), m, p_spec, p_sheen) * 4.0 * c * jac
-    };
-    let inside = |v: f64, phi: f64| {
-        let h = map.dir(v, phi).0;
-        dot(wo, h) > 0.0 && reflect(wo, h)[2] > 0.0
-    };
-    let mut expected: Vec<f64> = bin_integrals(&density, &inside)
-        .iter()
-        .map(|x| x * N as f64)
-        .collect();
-    let total: f64 = expected.iter().sum::<f64>() / N as f64;
-    expected.push((N as f64 * (1.0 - total)).max(1e-3));
-    f.p = chi_square_p(&hist, &expected);
-    f
 }
 
 const MATERIALS: [Sheened; 3] = [
@@ -513,11 +473,8 @@ fn sheen_sampling_fits_its_pdf_and_agrees_with_eval() {
     );
 }
 
-fn furnace(ctx: &Arc<Context>, shader: &Shader, m: &Sheened, degrees: f32) -> f64 {
-    let cells = 4096u32;
-    let records =
-        common::compute::draw_vec4s(ctx, shader, &params(MODE_FURNACE, degrees, m, 3), cells);
-    records.iter().map(|r| r[0] as f64).sum::<f64>() / cells as f64
+fn furnace(program: &Program, m: &Sheened, degrees: f32) -> f64 {
+    material_sampling::furnace(program, &params(MODE_FURNACE, degrees, m, 3))
 }
 
 #[test]
@@ -525,6 +482,7 @@ fn a_sheen_never_adds_energy() {
     let Some(gpu) = common::gpu("a_sheen_never_adds_energy") else {
         return;
     };
+    let shipped = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
     for sheen_roughness in [0.0f32, 0.1, 0.3, 0.6, 1.0] {
         for (base, metallic, specular) in [
             ([1.0f32; 3], 0.0f32, 1.0f32),
@@ -540,15 +498,14 @@ fn a_sheen_never_adds_energy() {
                     sheen: [1.0; 3],
                     sheen_roughness,
                 };
-                let albedo = furnace(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP, &m, degrees);
+                let albedo = furnace(&shipped, &m, degrees);
                 println!("{m:?} at {degrees}: albedo {albedo:.4}");
                 // 4096 x 256 samples: a standard error of a few 1e-3 at most.
                 assert!(albedo <= 1.0 + 5e-3, "{m:?} at {degrees}: albedo {albedo}");
             }
         }
     }
-    // Without albedo scaling, a white metal under a white sheen reflects 1 + E_sheen.
-    let m = Sheened {
+    let white_metal = Sheened {
         base: [1.0; 3],
         metallic: 1.0,
         roughness: 0.1,
@@ -556,32 +513,28 @@ fn a_sheen_never_adds_energy() {
         sheen: [1.0; 3],
         sheen_roughness: 0.5,
     };
-    let planted = furnace(
-        &gpu.ctx,
-        &TESTS_MATERIAL_SAMPLING_SHEEN_NO_SCALING_COMP,
-        &m,
-        80.0,
-    );
-    let shipped = furnace(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP, &m, 80.0);
-    println!("white metal under a white sheen at 80 degrees: albedo {shipped:.4}, planted without scaling {planted:.4}");
-    assert!(
-        planted > 1.0 + 5e-3,
-        "the furnace passed a sheen without albedo scaling ({planted})"
-    );
-    // The fit's Lambda alone: the lobe by itself reflects more than 1 near grazing.
-    let m = sheen_only(0.15);
-    let planted = furnace(
-        &gpu.ctx,
-        &TESTS_MATERIAL_SAMPLING_SHEEN_FIT_LAMBDA_COMP,
-        &m,
-        89.0,
-    );
-    let shipped = furnace(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP, &m, 89.0);
-    println!("sheen alone, roughness 0.15 at 89 degrees: albedo {shipped:.4}, planted fit-only Lambda {planted:.4}");
-    assert!(
-        planted > 1.0 + 5e-3,
-        "the furnace passed the fit's Lambda alone ({planted})"
-    );
+    let planted: [(&Shader, Sheened, f32, &str); 2] = [
+        // Without albedo scaling, a white metal under a white sheen reflects 1 + E_sheen.
+        (
+            &TESTS_MATERIAL_SAMPLING_SHEEN_NO_SCALING_COMP,
+            white_metal,
+            80.0,
+            "a sheen without albedo scaling over a white metal",
+        ),
+        // The fit's Lambda alone: the lobe by itself reflects more than 1 near grazing.
+        (
+            &TESTS_MATERIAL_SAMPLING_SHEEN_FIT_LAMBDA_COMP,
+            sheen_only(0.15),
+            89.0,
+            "the fit's Lambda alone, a roughness-0.15 sheen by itself",
+        ),
+    ];
+    for (shader, m, degrees, what) in planted {
+        let wrong = furnace(&Program::new(&gpu.ctx, shader), &m, degrees);
+        let shipped = furnace(&shipped, &m, degrees);
+        println!("{what} at {degrees} degrees: albedo {wrong:.4}, shipped {shipped:.4}");
+        assert!(wrong > 1.0 + 5e-3, "the furnace passed {what} ({wrong})");
+    }
     gpu.assert_no_validation_messages();
 }
 
@@ -599,21 +552,7 @@ fn the_sheen_lobe_is_reciprocal() {
             &params(MODE_PAIRS, 0.0, &m, 9),
             4 * pairs,
         );
-        let (mut worst, mut checked) = (0.0f64, 0);
-        for r in records.chunks_exact(4) {
-            let (wo, wi) = (r[0], r[1]);
-            if wi[2] <= 0.01 || wo[2] <= 0.01 {
-                continue;
-            }
-            // f(wo, wi) and f(wi, wo), each without its cosine.
-            let forward = r[2][0] as f64 / wi[2] as f64;
-            let backward = r[3][0] as f64 / wo[2] as f64;
-            if forward.max(backward) < 1e-4 {
-                continue;
-            }
-            checked += 1;
-            worst = worst.max(relative_error(forward, backward));
-        }
+        let (worst, checked) = worst_reciprocity(&records);
         println!(
             "sheen roughness {roughness}: {checked} pairs, worst relative difference {worst:.1e}"
         );

@@ -185,25 +185,12 @@ def main():
 
     import mitsuba as mi
 
-    try:
-        mi.set_variant(args.variant)
-    except Exception as e:  # noqa: BLE001
-        print(f"variant {args.variant} failed ({e}); using scalar_rgb")
-        mi.set_variant("scalar_rgb")
+    common.set_variant(mi, args.variant)
     scene = mitsuba_scene(mi, objects)
     common.check_light_side(mi, scene, [o[:3] for o in objects])
     check_direction(mi, scene)
-    mi.render(scene, spp=4, seed=7)
-    a, ta = common.render_half(mi, scene, args.spp_per_half, args.chunk, SEED_A)
-    b, tb = common.render_half(mi, scene, args.spp_per_half, args.chunk, SEED_B)
-    for name, img, seed in [("mitsuba_half_a.exr", a, SEED_A), ("mitsuba_half_b.exr", b, SEED_B)]:
-        common.write_exr(args.out / name, img, {
-            "mitsuba.version": mi.__version__,
-            "mitsuba.variant": mi.variant(),
-            "mitsuba.integrator": f"path max_depth {VKRT_MAX_DEPTH + 1}",
-            "mitsuba.spp": str(args.spp_per_half),
-            "mitsuba.seed": f"{seed} + chunk index, {args.chunk} spp per chunk",
-        })
+    a, b, ta, tb = common.render_halves(mi, scene, args.out, args.spp_per_half, args.chunk, (SEED_A, SEED_B),
+                                        f"path max_depth {VKRT_MAX_DEPTH + 1}")
     mean = 0.5 * (a + b)
     own = float(np.mean((a - b) ** 2 / 4.0 / (mean * mean + 1e-2)))
     print(f"Mitsuba {mi.__version__} {mi.variant()}, {WIDTH}x{HEIGHT}, {args.spp_per_half} spp per half, "

@@ -479,6 +479,31 @@ def write_png(mi, path, rgb, scale=4):
     mi.Bitmap(u8, pixel_format=mi.Bitmap.PixelFormat.RGB).write(str(path))
 
 
+def set_variant(mi, variant):
+    try:
+        mi.set_variant(variant)
+    except Exception as e:  # noqa: BLE001
+        print(f"variant {variant} failed ({e}); using scalar_rgb")
+        mi.set_variant("scalar_rgb")
+
+
+def render_halves(mi, scene, out, spp, chunk, seeds, integrator):
+    """Two independent halves of `spp` each (seeds[0] + k, seeds[1] + k for chunk k), written as
+    mitsuba_half_a.exr and mitsuba_half_b.exr in `out`; returns them and their times."""
+    mi.render(scene, spp=4, seed=7)  # warm-up: kernels compiled and cached
+    a, ta = render_half(mi, scene, spp, chunk, seeds[0])
+    b, tb = render_half(mi, scene, spp, chunk, seeds[1])
+    for name, img, seed in [("mitsuba_half_a.exr", a, seeds[0]), ("mitsuba_half_b.exr", b, seeds[1])]:
+        write_exr(out / name, img, {
+            "mitsuba.version": mi.__version__,
+            "mitsuba.variant": mi.variant(),
+            "mitsuba.integrator": integrator,
+            "mitsuba.spp": str(spp),
+            "mitsuba.seed": f"{seed} + chunk index, {chunk} spp per chunk",
+        })
+    return a, b, ta, tb
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=ROOT / "tests/data/glass")
@@ -500,25 +525,11 @@ def main():
 
     import mitsuba as mi
 
-    try:
-        mi.set_variant(args.variant)
-    except Exception as e:  # noqa: BLE001
-        print(f"variant {args.variant} failed ({e}); using scalar_rgb")
-        mi.set_variant("scalar_rgb")
+    set_variant(mi, args.variant)
     scene = mitsuba_scene(mi, objects, args.integrator)
     check_light_side(mi, scene, objects)
-
-    mi.render(scene, spp=4, seed=7)  # warm-up: kernels compiled and cached
-    a, ta = render_half(mi, scene, args.spp_per_half, args.chunk, SEED_A)
-    b, tb = render_half(mi, scene, args.spp_per_half, args.chunk, SEED_B)
-    for name, img, seed in [("mitsuba_half_a.exr", a, SEED_A), ("mitsuba_half_b.exr", b, SEED_B)]:
-        write_exr(args.out / name, img, {
-            "mitsuba.version": mi.__version__,
-            "mitsuba.variant": mi.variant(),
-            "mitsuba.integrator": f"{args.integrator} max_depth {VKRT_MAX_DEPTH + 1}",
-            "mitsuba.spp": str(args.spp_per_half),
-            "mitsuba.seed": f"{seed} + chunk index, {args.chunk} spp per chunk",
-        })
+    a, b, ta, tb = render_halves(mi, scene, args.out, args.spp_per_half, args.chunk, (SEED_A, SEED_B),
+                                 f"{args.integrator} max_depth {VKRT_MAX_DEPTH + 1}")
     mean = 0.5 * (a + b)
     var = (a - b) ** 2 / 4.0
     own = float(np.mean(var / (mean * mean + 1e-2)))

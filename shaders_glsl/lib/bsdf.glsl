@@ -401,7 +401,12 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
         // The coat lobe, about the coat's normal.
         vec3 wo_c = coat_local(l, wo);
         vec3 wi_c, mc;
-        if (wo_c.z <= 0.0 || !sample_ggx_reflection(wo_c, vec2(l.coat_alpha), u.yz, vndf_variant, wi_c, mc)) {
+#ifdef VKRT_PLANTED_COAT_BASE_ALPHA
+        float drawn_alpha = l.alpha; // tests/clearcoat_bsdf.rs: drawn with the base's width
+#else
+        float drawn_alpha = l.coat_alpha;
+#endif
+        if (wo_c.z <= 0.0 || !sample_ggx_reflection(wo_c, vec2(drawn_alpha), u.yz, vndf_variant, wi_c, mc)) {
             return false;
         }
         vec3 wi = wi_c.x * l.coat_t + wi_c.y * l.coat_b + wi_c.z * l.coat_n;

@@ -11,47 +11,69 @@ use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::Context;
 use vkrt::shaders::Shader;
 
-/// `count` invocations (workgroups of the shader's reflected size in x) of `shader`.
+/// A test shader's pipeline, made once (pipeline creation dominates a small dispatch on
+/// lavapipe) and dispatched many times.
+pub struct Program {
+    ctx: Arc<Context>,
+    pipeline: ComputePipeline,
+}
+
+impl Program {
+    pub fn new(ctx: &Arc<Context>, shader: &Shader) -> Program {
+        let pipeline =
+            ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path).expect("pipeline");
+        Program {
+            ctx: ctx.clone(),
+            pipeline,
+        }
+    }
+
+    /// `count` invocations (workgroups of the shader's reflected size in x).
+    pub fn draw<P: bytemuck::Pod>(&self, params: &P, count: u32) -> Vec<[f32; 4]> {
+        let (ctx, pipeline) = (&self.ctx, &self.pipeline);
+        let buffer = Buffer::new(
+            ctx,
+            count as u64 * 16,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            Location::Readback,
+            "test points",
+        )
+        .expect("buffer");
+        let set = DescriptorSet::new(ctx, &pipeline.layout, 2, "test points set").expect("set");
+        set.write_buffer(0, &buffer).expect("write");
+        let groups = count.div_ceil(pipeline.workgroup_size[0].max(1));
+        one_shot(ctx, |cmd| unsafe {
+            ctx.device
+                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
+            ctx.device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                pipeline.layout.raw,
+                2,
+                &[set.raw],
+                &[],
+            );
+            ctx.device.cmd_push_constants(
+                cmd,
+                pipeline.layout.raw,
+                pipeline.layout.push_stages,
+                0,
+                bytemuck::bytes_of(params),
+            );
+            ctx.device.cmd_dispatch(cmd, groups, 1, 1);
+            memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
+        })
+        .expect("dispatch");
+        buffer.read(0, count as usize).expect("read")
+    }
+}
+
+/// One dispatch of `shader`: `count` invocations under `params`.
 pub fn draw_vec4s<P: bytemuck::Pod>(
     ctx: &Arc<Context>,
     shader: &Shader,
     params: &P,
     count: u32,
 ) -> Vec<[f32; 4]> {
-    let pipeline =
-        ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path).expect("pipeline");
-    let buffer = Buffer::new(
-        ctx,
-        count as u64 * 16,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        Location::Readback,
-        "test points",
-    )
-    .expect("buffer");
-    let set = DescriptorSet::new(ctx, &pipeline.layout, 2, "test points set").expect("set");
-    set.write_buffer(0, &buffer).expect("write");
-    let groups = count.div_ceil(pipeline.workgroup_size[0].max(1));
-    one_shot(ctx, |cmd| unsafe {
-        ctx.device
-            .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
-        ctx.device.cmd_bind_descriptor_sets(
-            cmd,
-            vk::PipelineBindPoint::COMPUTE,
-            pipeline.layout.raw,
-            2,
-            &[set.raw],
-            &[],
-        );
-        ctx.device.cmd_push_constants(
-            cmd,
-            pipeline.layout.raw,
-            pipeline.layout.push_stages,
-            0,
-            bytemuck::bytes_of(params),
-        );
-        ctx.device.cmd_dispatch(cmd, groups, 1, 1);
-        memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
-    })
-    .expect("dispatch");
-    buffer.read(0, count as usize).expect("read")
+    Program::new(ctx, shader).draw(params, count)
 }

@@ -95,3 +95,48 @@ pub fn bin_integrals(f: &dyn Fn(f64, f64) -> f64, inside: &dyn Fn(f64, f64) -> b
     }
     out
 }
+
+/// Expected counts of `n` samples over the bins of `density`, plus the remainder (failed or
+/// outside every bin) as one more bin.
+pub fn expected_counts(
+    density: &dyn Fn(f64, f64) -> f64,
+    inside: &dyn Fn(f64, f64) -> bool,
+    n: u32,
+) -> Vec<f64> {
+    let n = n as f64;
+    let mut expected: Vec<f64> = bin_integrals(density, inside)
+        .iter()
+        .map(|x| x * n)
+        .collect();
+    let total: f64 = expected.iter().sum::<f64>() / n;
+    expected.push((n * (1.0 - total)).max(1e-3));
+    expected
+}
+
+/// expected_counts for directions reflected about half vectors h = dir(v, phi) (with the solid
+/// angle of h per unit v and phi): the density of h is pdf(wi) 4 (wo.h) for wi = reflect(wo, h).
+pub fn reflected_counts(
+    dir: &dyn Fn(f64, f64) -> (V3, f64),
+    wo: V3,
+    pdf: &dyn Fn(V3) -> f64,
+    n: u32,
+) -> Vec<f64> {
+    let dot = |a: V3, b: V3| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let reflect = |h: V3| {
+        let c = 2.0 * dot(wo, h);
+        [c * h[0] - wo[0], c * h[1] - wo[1], c * h[2] - wo[2]]
+    };
+    let density = |v: f64, phi: f64| {
+        let (h, jac) = dir(v, phi);
+        let c = dot(wo, h);
+        if c <= 0.0 {
+            return 0.0;
+        }
+        pdf(reflect(h)) * 4.0 * c * jac
+    };
+    let inside = |v: f64, phi: f64| {
+        let h = dir(v, phi).0;
+        dot(wo, h) > 0.0 && reflect(h)[2] > 0.0
+    };
+    expected_counts(&density, &inside, n)
+}

@@ -2,6 +2,8 @@
 //! clearcoat, sheen and anisotropy tests' shader).
 #![allow(dead_code)]
 
+use crate::common::compute::Program;
+
 pub const MODE_SAMPLE: u32 = 0;
 pub const MODE_PAIRS: u32 = 1;
 pub const MODE_FURNACE: u32 = 2;
@@ -25,4 +27,85 @@ pub struct Params {
     pub variant: u32,
     pub thin: u32,
     pub seed: u32,
+}
+
+/// What the per-sample checks of MODE_SAMPLE records found: a histogram over `bins` bins plus
+/// one for failed samples, and the worst relative disagreement of bsdf_sample's pdf with
+/// bsdf_pdf and of its weight with bsdf_eval / bsdf_pdf (MIS needs both).
+pub struct Sampled {
+    pub hist: Vec<u64>,
+    pub worst_mis_pdf: f64,
+    pub worst_mis_weight: f64,
+}
+
+fn relative_error(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-30)
+}
+
+/// Checks reflected samples (records of three vec4s: wi and its flag, weight and pdf, eval and
+/// pdf); `visit(wi, eval, pdf_eval)` returns a sample's bin and may check it against a model.
+pub fn check_reflected_samples(
+    records: &[[f32; 4]],
+    bins: usize,
+    mut visit: impl FnMut([f64; 3], [f32; 4], f64) -> usize,
+) -> Sampled {
+    let mut s = Sampled {
+        hist: vec![0u64; bins + 1],
+        worst_mis_pdf: 0.0,
+        worst_mis_weight: 0.0,
+    };
+    for r in records.chunks_exact(3) {
+        if r[0][3] == 0.0 {
+            s.hist[bins] += 1;
+            continue;
+        }
+        let wi = [r[0][0] as f64, r[0][1] as f64, r[0][2] as f64];
+        let (weight, pdf_sampled) = (r[1], r[1][3] as f64);
+        let (eval, pdf_eval) = (r[2], r[2][3] as f64);
+        assert!(
+            wi[2] > 0.0 && pdf_sampled > 0.0,
+            "bad sample {wi:?} pdf {pdf_sampled}"
+        );
+        s.worst_mis_pdf = s.worst_mis_pdf.max(relative_error(pdf_sampled, pdf_eval));
+        for c in 0..3 {
+            assert!(
+                weight[c].is_finite() && weight[c] >= 0.0,
+                "weight {weight:?}"
+            );
+            let want = eval[c] as f64 / pdf_eval;
+            s.worst_mis_weight = s
+                .worst_mis_weight
+                .max((weight[c] as f64 - want).abs() / want.max(1e-3));
+        }
+        s.hist[visit(wi, eval, pdf_eval)] += 1;
+    }
+    s
+}
+
+/// The mean MODE_FURNACE albedo (red) over 4096 cells of 256 samples.
+pub fn furnace(program: &Program, params: &Params) -> f64 {
+    let cells = 4096u32;
+    let records = program.draw(params, cells);
+    records.iter().map(|r| r[0] as f64).sum::<f64>() / cells as f64
+}
+
+/// From MODE_PAIRS records, the worst relative difference between f(wo, wi) and f(wi, wo)
+/// (red, each without its cosine) over pairs both above the surface by more than 0.01 and not
+/// both near zero, and how many pairs were compared.
+pub fn worst_reciprocity(records: &[[f32; 4]]) -> (f64, usize) {
+    let (mut worst, mut checked) = (0.0f64, 0);
+    for r in records.chunks_exact(4) {
+        let (wo, wi) = (r[0], r[1]);
+        if wi[2] <= 0.01 || wo[2] <= 0.01 {
+            continue;
+        }
+        let forward = r[2][0] as f64 / wi[2] as f64;
+        let backward = r[3][0] as f64 / wo[2] as f64;
+        if forward.max(backward) < 1e-4 {
+            continue;
+        }
+        checked += 1;
+        worst = worst.max(relative_error(forward, backward));
+    }
+    (worst, checked)
 }

@@ -168,3 +168,37 @@ pub fn report(what: &str, c: &Comparison) {
         c.mean_vkrt, c.mean_mitsuba, c.rel_mse, c.worst_z, c.blocks_rejected, c.blocks, c.chi2_p
     );
 }
+
+/// tests/data/<folder>/<file> rendered by vkrt through `raygen` (2 x 1024 spp, so vkrt's noise
+/// dominates Mitsuba's 2 x 16384) agrees with Mitsuba's halves there, block by block and in
+/// chi-square, and through `planted` (2 x 128 spp: a planted defect needs far fewer samples to
+/// be seen) does not.
+pub fn assert_agrees_and_planted_does_not(
+    gpu: &crate::common::GpuTest,
+    folder: &str,
+    file: &str,
+    depth: u32,
+    raygen: &'static Shader,
+    planted: (&'static Shader, &str),
+) {
+    let scene = scene(folder, file);
+    let mitsuba = mitsuba_halves(folder);
+    let vkrt = vkrt_halves(&gpu.ctx, &scene, raygen, depth, 1024);
+    let c = compare(&vkrt, &mitsuba);
+    report("vkrt (separable G) vs Mitsuba", &c);
+    let wrong = vkrt_halves(&gpu.ctx, &scene, planted.0, depth, 128);
+    let p = compare(&wrong, &mitsuba);
+    report(&format!("planted ({}) vs Mitsuba", planted.1), &p);
+    gpu.assert_no_validation_messages();
+    assert!(
+        c.blocks_rejected == 0 && c.chi2_p > 1e-3,
+        "vkrt and Mitsuba disagree: {} blocks beyond the limit, chi-square p {}",
+        c.blocks_rejected,
+        c.chi2_p
+    );
+    assert!(
+        p.blocks_rejected > 0,
+        "the comparison passed the planted defect ({})",
+        planted.1
+    );
+}
