@@ -274,11 +274,11 @@ vec3 bsdf_eval_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
         float coat_pdf;
         f += vec3(l.coat * coat_eval_pdf(l, wo, wi, coat_pdf));
     }
+    vec3 h = normalize(wo + wi); // wo.z, wi.z > 0: never zero
     if (l.p_sheen > 0.0) {
-        f += l.sheen * sheen_eval(wo, wi, l.sheen_alpha, l.sheen_lambda_o);
+        f += l.sheen * sheen_eval(wo, wi, h, l.sheen_alpha, l.sheen_lambda_o);
     }
     f += l.diffuse * (INV_PI * wi.z);
-    vec3 h = normalize(wo + wi); // wo.z, wi.z > 0: never zero
     vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
     // f_spec cos = F D G2 / (4 wo.z wi.z) * wi.z
     f += fresnel * (ggx_d_aniso(h, l.spec_alpha) * smith_g2_aniso(wo, wi, l.spec_alpha) / (4.0 * wo.z));
@@ -343,12 +343,12 @@ vec3 bsdf_eval_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
         f += vec3(l.coat * coat_eval_pdf(l, wo, wi, coat_pdf));
         pdf += l.p_coat * coat_pdf;
     }
+    vec3 h = normalize(wo + wi);
     if (l.p_sheen > 0.0) {
-        f += l.sheen * sheen_eval(wo, wi, l.sheen_alpha, l.sheen_lambda_o);
+        f += l.sheen * sheen_eval(wo, wi, h, l.sheen_alpha, l.sheen_lambda_o);
         pdf += l.p_sheen * sheen_pdf(wi);
     }
     f += l.diffuse * (INV_PI * wi.z);
-    vec3 h = normalize(wo + wi);
     float d = ggx_d_aniso(h, l.spec_alpha);
     vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
     f += fresnel * (d * smith_g2_aniso(wo, wi, l.spec_alpha) / (4.0 * wo.z));

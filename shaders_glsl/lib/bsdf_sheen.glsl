@@ -73,12 +73,12 @@ float charlie_lambda(float cos_theta, float alpha) {
 #endif
 }
 
-// f |wi.z| of the lobe with colour 1, given Lambda at wo; reflection only.
-float sheen_eval(vec3 wo, vec3 wi, float alpha, float lambda_o) {
+// f |wi.z| of the lobe with colour 1, given the half vector h of (wo, wi) and Lambda at wo;
+// reflection only.
+float sheen_eval(vec3 wo, vec3 wi, vec3 h, float alpha, float lambda_o) {
     if (wo.z <= 0.0 || wi.z <= 0.0) {
         return 0.0;
     }
-    vec3 h = normalize(wo + wi);
     float g2 = 1.0 / (1.0 + lambda_o + charlie_lambda(wi.z, alpha));
     return charlie_d(h, alpha) * g2 / (4.0 * wo.z);
 }

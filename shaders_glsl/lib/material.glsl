@@ -65,15 +65,22 @@ struct ShadingPoint {
     vec3 anisotropy_direction; // world space, in the tangent plane; zero without anisotropy
 };
 
+// The front face's tangent frame at s (tangent space belongs to the front face): its normal nf,
+// the tangent made orthogonal to it, and the bitangent with the tangent's sign. Needs a tangent.
+void tangent_frame(Surface s, out vec3 nf, out vec3 t, out vec3 b) {
+    nf = s.front_face ? s.shading_normal : -s.shading_normal;
+    t = normalize(s.tangent.xyz - nf * dot(nf, s.tangent.xyz));
+    b = cross(nf, t) * s.tangent.w;
+}
+
 // The interpolated normal perturbed by a tangent-space normal map (`slot`, `scale` as glTF's
 // normalTexture.scale), on the incoming ray's side.
 vec3 mapped_normal(Surface s, TextureSlot slot, float scale, vec2 uv_lod) {
     vec3 n = s.shading_normal;
     if (has_texture(slot) && dot(s.tangent.xyz, s.tangent.xyz) > 0.0) {
-        // Tangent space belongs to the front face: perturb there, then turn to the ray's side.
-        vec3 nf = s.front_face ? n : -n;
-        vec3 t = normalize(s.tangent.xyz - nf * dot(nf, s.tangent.xyz));
-        vec3 b = cross(nf, t) * s.tangent.w;
+        // Perturb in the front face's tangent space, then turn to the ray's side.
+        vec3 nf, t, b;
+        tangent_frame(s, nf, t, b);
         vec3 tn = sample_slot(slot, s.uv0, s.uv1, uv_lod).xyz * 2.0 - 1.0;
         tn.xy *= scale;
         vec3 mapped = t * tn.x + b * tn.y + nf * tn.z;
@@ -181,9 +188,8 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
         cs.y = -cs.y; // tests/anisotropy_mitsuba.rs: the rotation read the other way
 #endif
         d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);
-        vec3 nf = s.front_face ? s.shading_normal : -s.shading_normal;
-        vec3 t = normalize(s.tangent.xyz - nf * dot(nf, s.tangent.xyz));
-        vec3 b = cross(nf, t) * s.tangent.w;
+        vec3 nf, t, b;
+        tangent_frame(s, nf, t, b);
         sp.anisotropy_direction = t * d.x + b * d.y;
     } else {
         anisotropy = 0.0;
