@@ -13,6 +13,7 @@ const EXIT_USAGE: u8 = 2;
 const EXIT_NO_DEVICE: u8 = 3;
 
 fn main() -> ExitCode {
+    cli::process_start();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     let result = match cli.command {
@@ -21,12 +22,16 @@ fn main() -> ExitCode {
         Command::Bench(args) => cli::bench::run(args),
         Command::View(args) => cli::view::run(args),
         Command::Export(args) => cli::export::run(args),
+        Command::Merge(args) => cli::merge::run(args),
+        Command::Cameras(args) => cli::cameras::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("vkrt: {e:#}");
-            if e.downcast_ref::<cli::UsageError>().is_some() {
+            if let Some(i) = e.downcast_ref::<cli::interrupt::Interrupted>() {
+                ExitCode::from(i.status)
+            } else if e.downcast_ref::<cli::UsageError>().is_some() {
                 ExitCode::from(EXIT_USAGE)
             } else if matches!(
                 e.downcast_ref::<GpuError>(),

@@ -72,7 +72,7 @@ impl OutputFormat {
 }
 
 /// How an image was made; stored in the EXR header so a file explains itself.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ImageMeta {
     /// The path tracer's sampler (`vkrt.sampler`); empty for images that have none (AO).
     pub sampler: String,
@@ -83,6 +83,8 @@ pub struct ImageMeta {
     /// The denoiser that made RGB (`vkrt.denoiser`; the noisy image is then the layer `noisy`);
     /// empty for an image as rendered.
     pub denoiser: String,
+    /// More text attributes, each key `vkrt.*` (a path-traced image's render record).
+    pub attributes: Vec<(String, String)>,
 }
 
 fn check_size(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(), OutputError> {
@@ -262,10 +264,10 @@ pub fn write_exr_layers(
     ] {
         attributes.other.insert(text(key), value);
     }
-    for (key, value) in [
+    for (key, value) in meta.attributes.iter().map(|(k, v)| (k.as_str(), v)).chain([
         ("vkrt.sampler", &meta.sampler),
         ("vkrt.denoiser", &meta.denoiser),
-    ] {
+    ]) {
         if !value.is_empty() {
             attributes
                 .other
@@ -527,6 +529,7 @@ mod tests {
             scene: "cornell ü".into(),
             max_depth: 8,
             denoiser: String::new(),
+            attributes: Vec::new(),
         }
     }
 

@@ -67,7 +67,15 @@ fn aov_layers_read_back_with_the_exr_crate_and_oiiotool() {
     let file = vkrt::output::read_exr_channels(&exr).expect("read the EXR");
     assert_eq!((file.width, file.height), (24, 16));
     let names: BTreeSet<&str> = file.channels.keys().map(String::as_str).collect();
-    let want: BTreeSet<&str> = [
+    // The state that resumes and merges the render: samples per pixel and the AOVs' running state.
+    let state: Vec<String> = std::iter::once("state.N".to_string())
+        .chain(
+            ["albedoDepth", "normalHits", "position", "moments"]
+                .iter()
+                .flat_map(|l| ["R", "G", "B", "A"].map(|c| format!("state.{l}.{c}"))),
+        )
+        .collect();
+    let mut want: BTreeSet<&str> = [
         "R",
         "G",
         "B",
@@ -87,6 +95,7 @@ fn aov_layers_read_back_with_the_exr_crate_and_oiiotool() {
         "variance.B",
     ]
     .into();
+    want.extend(state.iter().map(String::as_str));
     assert_eq!(names, want, "the EXR's channels");
     for (name, values) in &file.channels {
         assert_eq!(values.len(), 24 * 16, "channel {name}");
@@ -133,7 +142,7 @@ fn aov_layers_read_back_with_the_exr_crate_and_oiiotool() {
     let info = String::from_utf8_lossy(&info.stdout);
     let words = info.split_whitespace().collect::<Vec<_>>().join(" ");
     assert!(
-        words.contains("24 x 16, 17 channel"),
+        words.contains(&format!("24 x 16, {} channel", want.len())),
         "oiiotool's size and channel count: {info}"
     );
     for name in &want {

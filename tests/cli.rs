@@ -491,6 +491,7 @@ fn gltf_files_render_with_a_default_or_given_environment() {
         scene: "sky".into(),
         max_depth: 0,
         denoiser: String::new(),
+        attributes: Vec::new(),
     };
     vkrt::output::write_exr(&env, 8, 4, &sky, &meta).expect("write sky");
     let mut args = vec!["render", &model, "-o", exr.to_str().unwrap()];

@@ -58,6 +58,7 @@ fn check(test: &str, scene: Scene, samples_per_dispatch: u32) {
             scene: scene.name.clone(),
             max_depth: DEPTH,
             denoiser: String::new(),
+            attributes: Vec::new(),
         };
         // The EXR header's attribute order varies from run to run (the exr crate keeps them in
         // a HashMap), so the file is only rewritten when its pixels would change: an identical

@@ -385,3 +385,44 @@ fn svgf_views_and_a_denoised_screenshot() {
     assert!(file.channels["R"].iter().all(|v| v.is_finite()));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The path tracer's target can be a time: the accumulation stops once it has run that long,
+/// short of the target spp; with the time target off it goes on, one sample a frame.
+#[test]
+fn a_time_target_stops_the_accumulation() {
+    let Some(_gpu) = common::gpu("a_time_target_stops_the_accumulation") else {
+        return;
+    };
+    let dir = temp_dir("time-target");
+    let run = |target: &str| -> Vec<u32> {
+        let script = write_script(
+            &dir,
+            &format!("0 set pt.target_spp 100000\n0 set pt.target_time {target}\n"),
+        );
+        let out = view(&[
+            "--width",
+            "340",
+            "--height",
+            "80",
+            "--frames",
+            "200",
+            "--script",
+            script.to_str().unwrap(),
+        ]);
+        let log = stderr(&out);
+        assert!(out.status.success(), "vkrt view failed:\n{log}");
+        frames(&log).iter().map(|f| f.2).collect()
+    };
+    // Frames take about 30 ms here with validation, so 0.5 s is a few dozen samples.
+    let timed = run("0.5");
+    assert_eq!(timed.len(), 200);
+    let last = *timed.last().unwrap();
+    assert!(last > 0 && last < 150, "{timed:?}");
+    assert!(
+        timed[150..].iter().all(|&s| s == last),
+        "the accumulation went on: {timed:?}"
+    );
+    let untimed = run("off");
+    assert_eq!(untimed.last(), Some(&200), "{untimed:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

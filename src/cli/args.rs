@@ -28,6 +28,11 @@ pub enum Command {
     Bench(BenchArgs),
     /// Open the desktop viewer (a window; headless with no display or with --headless).
     View(ViewArgs),
+    /// Combine renders of sample ranges of one scene (`render --samples A..B`) into one image,
+    /// by their sample counts, AOV layers included.
+    Merge(MergeArgs),
+    /// List a scene's glTF cameras, one `INDEX<TAB>NAME` line each (for `render --camera`).
+    Cameras(CamerasArgs),
     /// Write a scene for another renderer: world-space OBJ files and scene.json (camera,
     /// environment, materials), for the Mitsuba 3 comparison (scripts/mitsuba/).
     Export(ExportArgs),
@@ -45,6 +50,28 @@ pub struct ExportArgs {
     /// The folder to write (made if missing).
     #[arg(long, short = 'o', value_name = "DIR")]
     pub out: PathBuf,
+}
+
+#[derive(Args)]
+pub struct MergeArgs {
+    /// Parts to combine: EXR files written by `vkrt render` (path tracer) of one scene, size,
+    /// seed, sampler, depth, clamp and VNDF sampler, holding disjoint sample ranges.
+    #[arg(required = true, value_name = "PART.exr")]
+    pub parts: Vec<PathBuf>,
+    /// Output file (.exr: the merged image with its state, so it merges or resumes again;
+    /// .png: tonemapped sRGB). May be given twice.
+    #[arg(short = 'o', long = "output", required = true)]
+    pub outputs: Vec<PathBuf>,
+    /// Denoise the merged image with Open Image Denoise (the parts must have AOV state:
+    /// rendered with --aov or --denoise).
+    #[arg(long)]
+    pub denoise: bool,
+}
+
+#[derive(Args)]
+pub struct CamerasArgs {
+    /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name.
+    pub scene: String,
 }
 
 #[derive(Args)]
@@ -88,13 +115,14 @@ pub struct DeviceArgs {
     pub validation: bool,
 }
 
-#[derive(Args)]
+#[derive(Args, Clone)]
 pub struct SceneArgs {
     /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name (cornell, furnace, lit_plane,
     /// instances); the Cornell box when omitted.
     pub scene: Option<String>,
     /// The glTF camera to render through, by name or index; the file's first camera by default
-    /// (with none, the scene is framed automatically).
+    /// (with none, the scene is framed automatically). `vkrt render --camera all` renders every
+    /// camera in turn, each to its own numbered files (`out.exr` -> `out.0000.exr`, ...).
     #[arg(long, value_name = "NAME|INDEX")]
     pub camera: Option<String>,
     /// Environment light: uniform radiance `R,G,B` (or one number) or an equirectangular
@@ -126,9 +154,26 @@ pub struct RenderArgs {
     /// (PCG) numbers; recorded in the EXR as vkrt.sampler.
     #[arg(long, value_enum, default_value = "sobol")]
     pub sampler: SamplerKind,
-    /// Samples per pixel.
-    #[arg(long, default_value_t = 256)]
-    pub spp: u32,
+    /// Samples per pixel [default: 256, or with --resume the resumed file's]: the sample
+    /// indices 0..SPP.
+    #[arg(long, conflicts_with = "samples")]
+    pub spp: Option<u32>,
+    /// Render the sample indices A..B (A included, B not) of the one sample sequence: a part of
+    /// a render split across machines, combined by `vkrt merge`.
+    #[arg(long, value_name = "A..B")]
+    pub samples: Option<String>,
+    /// Stop before the next batch of samples would end more than SECONDS after vkrt started
+    /// (loading included), and write what is done (exit 0; the EXR records samples done and
+    /// asked, and `--resume` goes on from it).
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Go on with a render that stopped early (a signal, a time limit) from its EXR, up to the
+    /// samples it was asked for (or --spp/--samples, which must start where it started). The
+    /// scene and settings must be the ones it was made with (exit 2 naming the field that
+    /// differs); the result equals the render that was never stopped, bit for bit. The output
+    /// may be the same file: it is replaced only once the new image is written.
+    #[arg(long, value_name = "FILE.exr")]
+    pub resume: Option<PathBuf>,
     /// AOVs to write as layers of the EXR, any of albedo,normal,depth,position,variance
     /// (comma-separated): channels albedo.RGB, normal.XYZ, Z, position.XYZ, variance.RGB.
     #[arg(long, value_enum, value_delimiter = ',', value_name = "AOV,...")]

@@ -8,9 +8,13 @@ pub mod args;
 pub mod bench;
 mod bench_denoise;
 mod bench_samplers;
+pub mod cameras;
 pub mod export;
 pub mod info;
+pub mod interrupt;
+pub mod merge;
 pub mod render;
+mod render_pt;
 mod report;
 pub mod view;
 
@@ -35,6 +39,13 @@ impl std::error::Error for UsageError {}
 
 pub fn usage(msg: impl Into<String>) -> anyhow::Error {
     UsageError(msg.into()).into()
+}
+
+/// When the process started (the first call; `main` makes it first): `--time-limit` counts
+/// the whole run, loading included, as a batch system's limit does.
+pub fn process_start() -> std::time::Instant {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    *START.get_or_init(std::time::Instant::now)
 }
 
 /// The backend `backend` means on `ctx`; one the device lacks is a usage error (exit 2).

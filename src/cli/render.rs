@@ -2,21 +2,26 @@
 //! argument and output path is checked before the device is opened.
 
 use super::args::{ModeArg, RenderArgs};
-use super::report::{frame_summary, mega_rate, pass_summary};
-use super::{check_image, check_validation, context, load_scene, resolve_backend, upload, usage};
+use super::render_pt;
+use super::report::pass_summary;
+use super::{check_image, check_validation, context, load_scene, upload, usage};
 use anyhow::Context as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use vkrt::gpu::Context;
-use vkrt::output::{self, ExrLayer, ImageMeta, OutputFormat};
+use vkrt::output::{self, ImageMeta, OutputFormat};
 use vkrt::render::ao::{AoRenderer, AoSettings};
 use vkrt::render::aov::Aov;
-use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu};
+use vkrt::render::SceneGpu;
 use vkrt::scene::Scene;
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
-    check_image(args.width, args.height, args.spp)?;
+    check_image(
+        args.width,
+        args.height,
+        args.spp.unwrap_or(render_pt::DEFAULT_SPP),
+    )?;
     if args.samples_per_dispatch == 0 {
         return Err(usage("--samples-per-dispatch must be at least 1"));
     }
@@ -47,153 +52,36 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         }
         vkrt::denoise::available().map_err(|e| usage(format!("--denoise: {e}")))?;
     }
-    if !aovs.is_empty() {
-        if args.mode == ModeArg::Ao {
-            return Err(usage(
-                "--aov: AOVs come with the path tracer, not --mode ao",
-            ));
-        }
-        if !outputs.iter().any(|(_, f)| *f == OutputFormat::Exr) {
-            return Err(usage(
-                "--aov: the AOVs are layers of an .exr output; give -o FILE.exr",
-            ));
-        }
+    if !aovs.is_empty() && args.mode == ModeArg::Ao {
+        return Err(usage(
+            "--aov: AOVs come with the path tracer, not --mode ao",
+        ));
     }
     if let Some(dot) = &args.dump_graph {
         check_dump_path(dot)?;
     }
-    let scene = load_scene(
-        &args.scene,
-        args.width as f32 / args.height as f32,
-        args.mode == ModeArg::Pt,
-    )?;
-
     let ao_radius = parse_ao_radius(&args.ao_radius)?;
     if args.ao_rays == 0 {
         return Err(usage("--ao-rays must be at least 1"));
     }
-
-    let ctx = context(&args.device)?;
     if args.mode == ModeArg::Ao {
+        for (flag, given) in [
+            ("--samples", args.samples.is_some()),
+            ("--resume", args.resume.is_some()),
+            ("--time-limit", args.time_limit.is_some()),
+        ] {
+            if given {
+                return Err(usage(format!(
+                    "{flag}: sample ranges, resuming and time limits are for the path tracer, not --mode ao"
+                )));
+            }
+        }
+        let scene = load_scene(&args.scene, args.width as f32 / args.height as f32, false)?;
+        let ctx = context(&args.device)?;
         let scene_gpu = upload(&ctx, &scene)?;
         return render_ao(&args, &ctx, &scene, scene_gpu, ao_radius, &outputs);
     }
-    let backend = resolve_backend(&ctx, args.backend)?;
-    let scene_gpu = upload(&ctx, &scene)?;
-    let settings = PathTracerSettings {
-        backend,
-        width: args.width,
-        height: args.height,
-        max_depth: args.max_depth,
-        seed: args.seed,
-        clamp: args.clamp,
-        samples_per_dispatch: args.samples_per_dispatch,
-        vndf: args.vndf,
-        sampler: args.sampler,
-        aov: !aovs.is_empty() || args.denoise,
-        ..Default::default()
-    };
-    let mut tracer = PathTracer::new(&ctx, scene_gpu, &scene.camera, settings)?;
-
-    let bar = indicatif::ProgressBar::new(args.spp as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{bar:40}] {pos}/{len} spp  {msg}  eta {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    let pixels = args.width as f64 * args.height as f64;
-    let start = Instant::now();
-    let stats = tracer.render(args.spp, |done| {
-        let secs = start.elapsed().as_secs_f64().max(1e-9);
-        bar.set_message(format!(
-            "{:.2} Msamples/s",
-            mega_rate(done as f64 * pixels, secs)
-        ));
-        bar.set_position(done as u64);
-    })?;
-    bar.finish_and_clear();
-    let elapsed = start.elapsed();
-    let mut rgba = tracer.read_image()?;
-    let mut tonemapped = tracer.read_tonemapped()?;
-    let images = match tracer.settings().aov {
-        true => Some(tracer.read_aovs()?),
-        false => None,
-    };
-    let mut layers: Vec<ExrLayer> = match &images {
-        Some(images) => aovs.iter().map(|&a| images.layer(a)).collect(),
-        None => Vec::new(),
-    };
-    let mut denoiser = String::new();
-    if let (true, Some(images)) = (args.denoise, &images) {
-        let start = Instant::now();
-        let clean = vkrt::denoise::denoise(args.width, args.height, &rgba, images)?;
-        println!(
-            "vkrt: denoised in {:.2} s ({})",
-            start.elapsed().as_secs_f64(),
-            vkrt::denoise::DENOISER
-        );
-        layers.push(vkrt::denoise::noisy_layer(&rgba));
-        rgba = clean;
-        // The PNG is tonemapped from the denoised image on the CPU (the GPU pass's reference).
-        tonemapped = output::tonemap_to_rgba8(&rgba);
-        denoiser = vkrt::denoise::DENOISER.into();
-    }
-
-    let meta = ImageMeta {
-        sampler: args.sampler.name().into(),
-        spp: args.spp,
-        seed: args.seed,
-        scene: scene.name.clone(),
-        max_depth: args.max_depth,
-        denoiser,
-    };
-    for (path, format) in &outputs {
-        match format {
-            OutputFormat::Exr => {
-                output::write_exr_layers(path, args.width, args.height, &rgba, &layers, &meta)?
-            }
-            OutputFormat::Png => {
-                output::write_png_rgba8(path, args.width, args.height, &tonemapped)?
-            }
-        }
-    }
-    if let Some(path) = &args.dump_graph {
-        let dot = tracer.graph_dot().context("no frame was rendered")?;
-        std::fs::write(path, dot).with_context(|| format!("writing {}", path.display()))?;
-    }
-    check_validation(&ctx)?;
-    let secs = elapsed.as_secs_f64();
-    println!(
-        "vkrt: {} {}x{} {} spp in {:.2} s: {:.2} Msamples/s, {:.2} Mrays/s{}; wrote {}",
-        scene.name,
-        args.width,
-        args.height,
-        args.spp,
-        secs,
-        mega_rate(pixels * args.spp as f64, secs),
-        mega_rate(stats.rays as f64, secs),
-        if stats.invalid_samples > 0 {
-            format!(", {} NaN/Inf samples discarded", stats.invalid_samples)
-        } else {
-            String::new()
-        },
-        outputs
-            .iter()
-            .map(|(p, _)| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    println!(
-        "vkrt: {} submissions; last frame: {}",
-        stats.submissions,
-        frame_summary(&tracer.last_frame_report())
-    );
-    if let Some(times) = tracer.pass_times() {
-        println!("vkrt: GPU time of the last frame: {}", pass_summary(times));
-    }
-    Ok(())
+    render_pt::run(&args, &outputs, &aovs)
 }
 
 /// `vkrt render --mode ao`: accumulates `--spp` frames of AO and writes R=G=B (PNG: the AO
@@ -220,7 +108,8 @@ fn render_ao(
     };
     let mut ao = AoRenderer::new(ctx, scene_gpu, &scene.camera, settings)?;
     let start = Instant::now();
-    ao.render(args.spp, |_| {})?;
+    let frames = args.spp.unwrap_or(render_pt::DEFAULT_SPP);
+    ao.render(frames, |_| {})?;
     let rgba = ao.read_image()?;
     // The PNG is the display encoding the AO frame made on the GPU, as for the path tracer.
     let display = ao.read_display()?;
@@ -237,11 +126,12 @@ fn render_ao(
     }
     let meta = ImageMeta {
         sampler: String::new(),
-        spp: args.spp,
+        spp: frames,
         seed: args.seed,
         scene: scene.name.clone(),
         max_depth: 0,
         denoiser: String::new(),
+        attributes: Vec::new(),
     };
     for (path, format) in outputs {
         match format {
@@ -255,7 +145,7 @@ fn render_ao(
         scene.name,
         args.width,
         args.height,
-        args.spp,
+        frames,
         args.ao_rays,
         radius.map_or("inf".to_string(), |r| format!("{r}")),
         args.ao_filter,

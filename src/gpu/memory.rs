@@ -318,6 +318,26 @@ pub fn upload_image(
     levels: &[&[u8]],
     dst_stages: vk::PipelineStageFlags2,
 ) -> GpuResult<()> {
+    upload_image_to(
+        ctx,
+        image,
+        levels,
+        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        dst_stages,
+        vk::AccessFlags2::SHADER_SAMPLED_READ,
+    )
+}
+
+/// `upload_image` leaving the image in `layout`, made visible to `dst_access` at `dst_stages`
+/// (a storage image that shaders go on writing: GENERAL, storage read and write).
+pub fn upload_image_to(
+    ctx: &Arc<Context>,
+    image: &Image,
+    levels: &[&[u8]],
+    layout: vk::ImageLayout,
+    dst_stages: vk::PipelineStageFlags2,
+    dst_access: vk::AccessFlags2,
+) -> GpuResult<()> {
     let total: usize = levels.iter().map(|l| l.len()).sum();
     let mut staging = Buffer::new(
         ctx,
@@ -362,9 +382,9 @@ pub fn upload_image(
             .src_stage_mask(vk::PipelineStageFlags2::COPY)
             .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
             .dst_stage_mask(dst_stages)
-            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)
+            .dst_access_mask(dst_access)
             .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+            .new_layout(layout)
             .image(image.raw)
             .subresource_range(range)];
         // SAFETY: the staging buffer holds every region; barriers cover all levels.

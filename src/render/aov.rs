@@ -28,6 +28,11 @@ pub enum Aov {
 }
 
 impl Aov {
+    /// The channels of its EXR layer (`AovImages::layer`).
+    pub fn channel_names(self) -> Vec<String> {
+        AovImages::default().layer(self).channel_names()
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Aov::Albedo => "albedo",
@@ -50,7 +55,7 @@ pub struct AovState<'a> {
 }
 
 /// The finished AOVs, one value per pixel.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct AovImages {
     pub albedo: Vec<[f32; 3]>,
     pub normal: Vec<[f32; 3]>,

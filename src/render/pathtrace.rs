@@ -21,11 +21,13 @@
 use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
 use super::pathtracer::{camera_constants, Backend};
 use super::runtime::Frame;
+use super::state::RenderState;
 use super::tracer::Tracer;
 use crate::gpu::alloc::Versioned;
+use crate::gpu::memory::upload_image_to;
 use crate::gpu::pipeline::ComputePipeline;
-use crate::gpu::{Context, GpuResult};
-use crate::graph::{BufferId, ImageDesc, ImageId};
+use crate::gpu::{Context, GpuError, GpuResult};
+use crate::graph::{BufferId, ImageDesc, ImageId, ResourceState};
 use crate::scene::Camera;
 use crate::shaders;
 use ash::vk;
@@ -90,6 +92,8 @@ pub struct PathTrace {
     display_current: bool,
     /// Trace and fold the AOVs beside the beauty.
     aov: bool,
+    /// The state the next frame starts from instead of a clear (a resumed render).
+    restore_pending: Option<RenderState>,
 }
 
 impl PathTrace {
@@ -127,6 +131,7 @@ impl PathTrace {
             keep_display: false,
             display_current: false,
             aov,
+            restore_pending: None,
         })
     }
 
@@ -147,6 +152,40 @@ impl PathTrace {
     /// The next frame clears the accumulation before it adds samples.
     pub fn restart(&mut self) {
         self.clear_pending = true;
+        self.restore_pending = None;
+    }
+
+    /// The next frame starts from `state` (read back from an earlier render of this size, with
+    /// AOV state exactly when this technique traces AOVs) instead of a clear: the persistent
+    /// images are made anew holding its exact values.
+    pub fn restore(&mut self, state: RenderState) -> GpuResult<()> {
+        if (state.width, state.height) != (self.width, self.height)
+            || state.aovs.is_some() != self.aov
+            || state.accumulation.len() != 4 * state.pixels()
+            || state
+                .aovs
+                .iter()
+                .flatten()
+                .any(|a| a.len() != 4 * state.pixels())
+        {
+            return Err(GpuError::Invalid(format!(
+                "a {}x{} state {} AOVs cannot restore a {}x{} path tracer {} AOVs",
+                state.width,
+                state.height,
+                if state.aovs.is_some() {
+                    "with"
+                } else {
+                    "without"
+                },
+                self.width,
+                self.height,
+                if self.aov { "with" } else { "without" },
+            )));
+        }
+        self.clear_pending = false;
+        self.display_current = false;
+        self.restore_pending = Some(state);
+        Ok(())
     }
 
     /// Adds one frame of passes: one trace and one accumulate per entry of `dispatches` (none
@@ -157,8 +196,12 @@ impl PathTrace {
         dispatches: &[PathTraceParams],
     ) -> GpuResult<PathTraceOutputs> {
         let clear = std::mem::take(&mut self.clear_pending);
-        let skip_tonemap =
-            self.keep_display && self.display_current && !clear && dispatches.is_empty();
+        let restore = self.restore_pending.take();
+        let skip_tonemap = self.keep_display
+            && self.display_current
+            && !clear
+            && restore.is_none()
+            && dispatches.is_empty();
         self.display_current = self.keep_display;
         let this: &'a PathTrace = self;
         let (w, h) = (this.width, this.height);
@@ -171,25 +214,39 @@ impl PathTrace {
             std::mem::size_of::<PathTraceStats>() as u64,
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
-        let accumulation = frame.persistent_image(
+        let usage = vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::TRANSFER_DST;
+        let state_image = |frame: &mut Frame<'_, 'a>, key: &str, data: Option<&Vec<f32>>| match data
+        {
+            None => frame.persistent_image(key, desc, usage),
+            Some(texels) => frame.replace_persistent_image(key, desc, usage, |ctx, image| {
+                upload_image_to(
+                    ctx,
+                    image,
+                    &[bytemuck::cast_slice(texels)],
+                    vk::ImageLayout::GENERAL,
+                    vk::PipelineStageFlags2::ALL_COMMANDS,
+                    vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE,
+                )?;
+                Ok(ResourceState::uploaded(vk::ImageLayout::GENERAL))
+            }),
+        };
+        let accumulation = state_image(
+            frame,
             "accumulation",
-            desc,
-            vk::ImageUsageFlags::STORAGE
-                | vk::ImageUsageFlags::TRANSFER_SRC
-                | vk::ImageUsageFlags::TRANSFER_DST,
+            restore.as_ref().map(|s| &s.accumulation),
         )?;
         let aovs = match this.aov {
             false => None,
             true => {
                 let mut ids = Vec::with_capacity(AOV_IMAGES.len());
-                for (name, _, _) in AOV_IMAGES {
-                    ids.push(frame.persistent_image(
-                        name,
-                        desc,
-                        vk::ImageUsageFlags::STORAGE
-                            | vk::ImageUsageFlags::TRANSFER_SRC
-                            | vk::ImageUsageFlags::TRANSFER_DST,
-                    )?);
+                for (k, (name, _, _)) in AOV_IMAGES.iter().enumerate() {
+                    let data = restore
+                        .as_ref()
+                        .and_then(|s| s.aovs.as_ref())
+                        .map(|a| &a[k]);
+                    ids.push(state_image(frame, name, data)?);
                 }
                 Some([ids[0], ids[1], ids[2], ids[3]])
             }

@@ -7,17 +7,19 @@
 //! and readback buffers are recycled when the frame's fence signals, never by waiting for the
 //! device to go idle.
 
-use super::aov::{AovImages, AovState};
+use super::aov::AovImages;
 use super::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats};
 use super::pathtrace::{PathTrace, AOV_IMAGES, COUNTERS};
 use super::runtime::FrameRuntime;
 use super::scene_gpu::SceneGpu;
+use super::state::RenderState;
 use crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT;
 use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
 use crate::graph::{FrameReport, PassTimes, Plan};
 use crate::scene::{Camera, Projection};
 use crate::shaders;
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -224,7 +226,29 @@ impl RenderStats {
 struct InFlight {
     frame: u64,
     samples: u32,
+    dispatches: u32,
     submitted: Instant,
+}
+
+/// When `PathTracer::render_limited` stops before the samples asked for.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderLimits<'a> {
+    /// Submit nothing that would finish after this (as far as the last frame's time per
+    /// dispatch tells); what is in flight then completes.
+    pub deadline: Option<Instant>,
+    /// Set from elsewhere (a signal): submit nothing more; what is in flight completes.
+    pub interrupt: Option<&'a AtomicBool>,
+}
+
+/// How `render_limited` ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RenderEnd {
+    /// Every sample asked for is in the image.
+    Complete,
+    /// `RenderLimits::interrupt` was set.
+    Interrupted,
+    /// The next dispatch would have passed `RenderLimits::deadline`.
+    TimeLimit,
 }
 
 /// Keys of the host buffers the readback pass fills.
@@ -245,8 +269,15 @@ pub struct PathTracer {
     last_plan: Option<Plan>,
     last_report: FrameReport,
     settings: PathTracerSettings,
-    /// Samples per pixel submitted since the last reset (the next sample index).
+    /// Samples per pixel submitted since the last reset or restore.
     samples_done: u32,
+    /// The sample index of the first of them (a sample range's start, or where a resumed
+    /// render goes on).
+    first_sample: u32,
+    /// Wall time per dispatch of the last completed frame (`RenderLimits::deadline`).
+    dispatch_time: Option<Duration>,
+    /// The longest a frame with samples took, since the tracer was made.
+    longest: Duration,
     batch: u32,
     totals: RenderStats,
 }
@@ -292,6 +323,9 @@ impl PathTracer {
             last_report: FrameReport::default(),
             settings,
             samples_done: 0,
+            first_sample: 0,
+            dispatch_time: None,
+            longest: Duration::ZERO,
             batch: 1,
             totals: RenderStats::default(),
         };
@@ -303,8 +337,20 @@ impl PathTracer {
         &self.settings
     }
 
+    /// Samples per pixel submitted since the last reset or restore.
     pub fn samples_done(&self) -> u32 {
         self.samples_done
+    }
+
+    /// The longest a submission with samples took (from when the GPU could start it to when it
+    /// was seen done): what a deadline can be overrun by, and what a GPU watchdog sees.
+    pub fn longest_submission(&self) -> Duration {
+        self.longest
+    }
+
+    /// The sample index the next dispatch starts at.
+    pub fn next_sample(&self) -> u32 {
+        self.first_sample + self.samples_done
     }
 
     pub fn totals(&self) -> RenderStats {
@@ -351,6 +397,28 @@ impl PathTracer {
         self.drain(&mut RenderStats::default(), &mut |_| {})?;
         self.technique.restart();
         self.samples_done = 0;
+        self.first_sample = 0;
+        self.totals = RenderStats::default();
+        self.submit(0, 0)?;
+        Ok(())
+    }
+
+    /// Clears the accumulation, and the next sample is sample `first` of the sequence: a render
+    /// of the sample range `first..`, whose image merges with other ranges' (`RenderState::merge`).
+    pub fn start_at(&mut self, first: u32) -> GpuResult<()> {
+        self.reset()?;
+        self.first_sample = first;
+        Ok(())
+    }
+
+    /// Goes on from `state` (read back by `read_state`, from a render with these settings) with
+    /// sample `next` of the sequence: the samples then fold into the same f32 state as they
+    /// would have in the render that stopped, so the result is the same bit for bit.
+    pub fn restore(&mut self, state: RenderState, next: u32) -> GpuResult<()> {
+        self.drain(&mut RenderStats::default(), &mut |_| {})?;
+        self.technique.restore(state)?;
+        self.samples_done = 0;
+        self.first_sample = next;
         self.totals = RenderStats::default();
         self.submit(0, 0)?;
         Ok(())
@@ -358,20 +426,59 @@ impl PathTracer {
 
     /// Adds `samples` samples per pixel. `progress` is called as each submission completes,
     /// with the samples done so far in this call.
-    pub fn render(
+    pub fn render(&mut self, samples: u32, progress: impl FnMut(u32)) -> GpuResult<RenderStats> {
+        Ok(self
+            .render_limited(samples, &RenderLimits::default(), progress)?
+            .0)
+    }
+
+    /// `render` that stops early, at a whole dispatch, when `limits` say so; the stats and the
+    /// image are of the samples done (`RenderStats::samples_per_pixel`).
+    pub fn render_limited(
         &mut self,
         samples: u32,
+        limits: &RenderLimits<'_>,
         mut progress: impl FnMut(u32),
-    ) -> GpuResult<RenderStats> {
+    ) -> GpuResult<(RenderStats, RenderEnd)> {
         let mut call = RenderStats::default();
         let mut submitted = 0;
+        let mut end = RenderEnd::Complete;
         while submitted < samples {
+            if limits.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+                end = RenderEnd::Interrupted;
+                break;
+            }
             if self.in_flight.len() >= self.runtime.frames_in_flight() {
                 self.complete_oldest(&mut call, &mut progress)?;
+                continue;
             }
-            let dispatches = self
+            let mut dispatches = self
                 .batch
                 .min((samples - submitted).div_ceil(self.settings.samples_per_dispatch));
+            if let Some(deadline) = limits.deadline {
+                let left = deadline.saturating_duration_since(Instant::now());
+                let fit = match self.dispatch_time {
+                    _ if left.is_zero() => 0,
+                    // Nothing measured yet: one dispatch, alone, measures it.
+                    None if self.in_flight.is_empty() => 1,
+                    None => 0,
+                    Some(t) => {
+                        let queued: u32 = self.in_flight.iter().map(|f| f.dispatches).sum();
+                        let fit = (left.as_secs_f64() / t.as_secs_f64().max(1e-9)).floor();
+                        (fit.min(u32::MAX as f64) as u32).saturating_sub(queued)
+                    }
+                };
+                if fit == 0 {
+                    // Frames in flight finish first, and their times may show room after all.
+                    if self.in_flight.is_empty() || left.is_zero() {
+                        end = RenderEnd::TimeLimit;
+                        break;
+                    }
+                    self.complete_oldest(&mut call, &mut progress)?;
+                    continue;
+                }
+                dispatches = dispatches.min(fit);
+            }
             submitted += self.submit(dispatches, samples - submitted)?;
         }
         self.drain(&mut call, &mut progress)?;
@@ -383,7 +490,7 @@ impl PathTracer {
         if call.invalid_samples > 0 {
             log::warn!("{} NaN/Inf samples were discarded", call.invalid_samples);
         }
-        Ok(call)
+        Ok((call, end))
     }
 
     /// Waits for every frame in flight, accounting for them in `call`.
@@ -415,6 +522,8 @@ impl PathTracer {
         if f.samples == 0 {
             return Ok(());
         }
+        self.dispatch_time = Some(elapsed / f.dispatches.max(1));
+        self.longest = self.longest.max(elapsed);
         let s: Vec<PathTraceStats> = self.runtime.read_frame(COUNTERS, f.frame, 1)?;
         call.rays += s[0].rays();
         call.invalid_samples += s[0].invalid_samples as u64;
@@ -447,7 +556,7 @@ impl PathTracer {
             if n == 0 {
                 break;
             }
-            params.push(self.settings.params(self.samples_done + added, n));
+            params.push(self.settings.params(self.next_sample() + added, n));
             added += n;
         }
         let mut frame = self.runtime.begin()?;
@@ -472,6 +581,7 @@ impl PathTracer {
         self.in_flight.push_back(InFlight {
             frame: submitted.frame,
             samples: added,
+            dispatches: params.len() as u32,
             submitted: Instant::now(),
         });
         Ok(added)
@@ -517,24 +627,37 @@ impl PathTracer {
                 "the path tracer was made without AOVs".into(),
             ));
         }
+        self.read_state()?
+            .aov_images()
+            .ok_or_else(|| GpuError::Invalid("AOV readback".into()))
+    }
+
+    /// The estimator's state so far: the accumulation, and the AOVs' state when it traces
+    /// them (one frame with no samples reads them back with the accumulation).
+    pub fn read_state(&mut self) -> GpuResult<RenderState> {
         self.drain(&mut RenderStats::default(), &mut |_| {})?;
-        self.submit_reading(0, 0, true)?;
-        let accumulation = self.read_accumulation()?;
-        let n = accumulation.len();
-        let mut state = Vec::with_capacity(AOV_IMAGES.len());
-        for (key, _, _) in AOV_IMAGES {
-            state.push(self.runtime.read_latest::<f32>(key, n)?);
-        }
-        let [albedo_depth, normal_hits, position, moments]: [Vec<f32>; 4] = state
-            .try_into()
-            .map_err(|_| GpuError::Invalid("AOV readback".into()))?;
-        Ok(AovImages::from_state(&AovState {
-            accumulation: &accumulation,
-            albedo_depth: &albedo_depth,
-            normal_hits: &normal_hits,
-            position: &position,
-            moments: &moments,
-        }))
+        let aovs = match self.settings.aov {
+            false => None,
+            true => {
+                self.submit_reading(0, 0, true)?;
+                let n = (self.settings.width * self.settings.height * 4) as usize;
+                let mut state = Vec::with_capacity(AOV_IMAGES.len());
+                for (key, _, _) in AOV_IMAGES {
+                    state.push(self.runtime.read_latest::<f32>(key, n)?);
+                }
+                Some(
+                    state
+                        .try_into()
+                        .map_err(|_| GpuError::Invalid("AOV readback".into()))?,
+                )
+            }
+        };
+        Ok(RenderState {
+            width: self.settings.width,
+            height: self.settings.height,
+            accumulation: self.read_accumulation()?,
+            aovs,
+        })
     }
 
     /// The accumulation image as stored: rgb = running mean, a = samples accepted.

@@ -242,6 +242,7 @@ mod tests {
             scene: "sky".into(),
             max_depth: 0,
             denoiser: String::new(),
+            attributes: Vec::new(),
         };
         crate::output::write_exr(&exr, w, h, &rgba, &meta).expect("write exr");
         let map = EnvironmentMap::load(&exr).expect("load exr");

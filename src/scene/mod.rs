@@ -7,6 +7,7 @@ pub mod camera;
 pub mod environment;
 pub mod export;
 pub mod gltf;
+pub mod hash;
 pub mod lights;
 pub mod load;
 pub mod material;

@@ -65,6 +65,8 @@ pub struct App {
     pt: Option<PathTrace>,
     /// Samples per pixel the path tracer has submitted since its last restart.
     pt_samples: u32,
+    /// When the accumulation's first sample was dispatched (the time target's start).
+    pt_started: Instant,
     /// The path tracer's restarts: each takes a new seed, so SVGF's frames in motion do not
     /// draw the same random numbers in a pixel every frame.
     restarts: u32,
@@ -115,6 +117,7 @@ impl App {
             backend,
             pt: None,
             pt_samples: 0,
+            pt_started: Instant::now(),
             restarts: 0,
             svgf: None,
             svgf_current: false,
@@ -444,7 +447,14 @@ impl App {
             }
             self.applied.max_depth = self.settings.max_depth;
             self.applied.clamp = self.settings.clamp;
-            if self.pt_samples >= self.settings.target_spp {
+            // The time target counts from the accumulation's first sample.
+            if self.pt_samples == 0 {
+                self.pt_started = Instant::now();
+            }
+            let out_of_time = (self.settings.target_seconds).is_some_and(|t| {
+                self.pt_samples > 0 && self.pt_started.elapsed().as_secs_f32() >= t
+            });
+            if self.pt_samples >= self.settings.target_spp || out_of_time {
                 return Ok(None);
             }
             return Ok(Some(PathTraceParams {
@@ -611,6 +621,7 @@ impl App {
             scene: self.info.name.clone(),
             max_depth: self.settings.max_depth,
             denoiser,
+            attributes: Vec::new(),
         };
         crate::output::write_exr_layers(path, w, h, &rgba, &layers, &meta)?;
         Ok(())

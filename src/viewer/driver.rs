@@ -374,12 +374,17 @@ impl Driver {
 
 /// Logs each setting the UI changed, by its script name (tests read these lines).
 fn log_changes(before: &Settings, after: &Settings) {
-    let pairs: [(&str, String, String); 12] = [
+    let pairs: [(&str, String, String); 13] = [
         ("view", before.view.name().into(), after.view.name().into()),
         (
             "pt.target_spp",
             before.target_spp.to_string(),
             after.target_spp.to_string(),
+        ),
+        (
+            "pt.target_time",
+            format!("{:?}", before.target_seconds),
+            format!("{:?}", after.target_seconds),
         ),
         (
             "pt.max_depth",

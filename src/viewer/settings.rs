@@ -11,6 +11,9 @@ use crate::render::ao::{AoFilter, AoSettings};
 pub struct Settings {
     pub view: View,
     pub target_spp: u32,
+    /// Stop accumulating after this many seconds too (`pt.target_time SECONDS|off`), whichever
+    /// of it and `target_spp` comes first.
+    pub target_seconds: Option<f32>,
     pub max_depth: u32,
     pub clamp: Option<f32>,
     pub env_strength: f32,
@@ -32,6 +35,7 @@ impl Default for Settings {
         Settings {
             view: View::PathTraced,
             target_spp: 256,
+            target_seconds: None,
             max_depth: 8,
             clamp: None,
             env_strength: 1.0,
@@ -84,6 +88,20 @@ impl Settings {
                 other => return Err(format!("view takes a name, not {other:?}")),
             },
             "pt.target_spp" => self.target_spp = count(1.0, 1e6)?,
+            "pt.target_time" => {
+                self.target_seconds = match value {
+                    Value::Word(w) if w == "off" => None,
+                    _ => {
+                        let t = number()?;
+                        if !(t.is_finite() && t > 0.0) {
+                            return Err(format!(
+                                "pt.target_time takes a positive number of seconds or off, not {t}"
+                            ));
+                        }
+                        Some(t as f32)
+                    }
+                }
+            }
             "pt.max_depth" => self.max_depth = count(1.0, 64.0)?,
             "pt.clamp" => {
                 self.clamp = match value {
@@ -227,4 +245,29 @@ pub struct SceneInfo {
     pub cameras: Vec<String>,
     /// The file's extensionsUsed, each with whether vkrt reads it.
     pub extensions: Vec<(String, bool)>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_time_target_takes_seconds_or_off() {
+        let mut s = Settings::default();
+        assert_eq!(s.target_seconds, None);
+        s.set("pt.target_time", &Value::Number(2.5))
+            .expect("seconds");
+        assert_eq!(s.target_seconds, Some(2.5));
+        s.set("pt.target_time", &Value::Word("off".into()))
+            .expect("off");
+        assert_eq!(s.target_seconds, None);
+        for bad in [
+            Value::Number(0.0),
+            Value::Number(-1.0),
+            Value::Number(f64::INFINITY),
+        ] {
+            let e = s.set("pt.target_time", &bad).unwrap_err();
+            assert!(e.contains("pt.target_time"), "{e}");
+        }
+    }
 }

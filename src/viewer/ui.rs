@@ -75,6 +75,21 @@ fn render_section(ui: &mut egui::Ui, app: &mut App, note: &mut Note<'_>) {
                     .text("target spp"),
             );
             note("pt.target_spp", &r);
+            let mut timed = s.target_seconds.is_some();
+            let r = ui.checkbox(&mut timed, "time target");
+            note("pt.target_time_on", &r);
+            if timed {
+                let mut t = s.target_seconds.unwrap_or(10.0);
+                ui.add(
+                    egui::Slider::new(&mut t, 0.5..=3600.0)
+                        .logarithmic(true)
+                        .suffix(" s")
+                        .text("target time"),
+                );
+                s.target_seconds = Some(t);
+            } else {
+                s.target_seconds = None;
+            }
             let r = ui.checkbox(&mut s.svgf, "SVGF denoiser");
             note("pt.svgf", &r);
             let r = ui.add(egui::Slider::new(&mut s.max_depth, 1..=32).text("max depth"));

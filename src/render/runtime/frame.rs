@@ -203,6 +203,23 @@ impl<'a> Frame<'_, 'a> {
         Ok(id)
     }
 
+    /// `persistent_image_init` that makes the image anew even when it exists, with contents
+    /// `init` writes (a resumed render's state); the old image is dropped once frames that may
+    /// use it are done.
+    pub fn replace_persistent_image(
+        &mut self,
+        key: &str,
+        desc: ImageDesc,
+        usage: vk::ImageUsageFlags,
+        init: impl FnOnce(&Arc<Context>, &Image) -> GpuResult<ResourceState>,
+    ) -> GpuResult<ImageId> {
+        let rt = &mut *self.runtime;
+        if let Some(old) = rt.persistent.remove(key) {
+            rt.frames.defer(old.image);
+        }
+        self.persistent_image_init(key, desc, usage, init)
+    }
+
     /// The history pair named `key`: `previous` holds what last frame wrote to `current`.
     /// Both are made on first use (and remade when `desc` or `usage` changes); before the
     /// pair's first frame `previous` holds nothing (`FrameRuntime::history_frames` says 0).

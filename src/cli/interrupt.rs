@@ -1,0 +1,75 @@
+//! SIGINT and SIGTERM during a render: the first asks the render to stop after the submissions
+//! in flight, so their samples are saved; a second exits at once with the signal's status,
+//! leaving every output as it was (outputs are written to a temporary file and renamed, so a
+//! write cut short never replaces one).
+//!
+//! The handlers only set atomics (signal-hook's `flag` actions); the render loop polls them.
+
+use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::flag;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+
+/// The exit status of a process ended by `signal` as a shell reports it: 128 + its number.
+pub fn exit_status(signal: usize) -> u8 {
+    128u8.saturating_add(signal as u8)
+}
+
+/// The handlers, installed for as long as this lives (until the process ends: signal-hook does
+/// not restore the default action, and a second signal must still exit at once).
+pub struct Interrupt {
+    requested: Arc<AtomicBool>,
+    signal: Arc<AtomicUsize>,
+}
+
+impl Interrupt {
+    pub fn install() -> anyhow::Result<Interrupt> {
+        let requested = Arc::new(AtomicBool::new(false));
+        let signal = Arc::new(AtomicUsize::new(0));
+        for sig in [SIGINT, SIGTERM] {
+            // In this order: a signal that finds `requested` already set exits; the first one
+            // finds it clear, then sets it.
+            flag::register_conditional_shutdown(
+                sig,
+                exit_status(sig as usize) as i32,
+                requested.clone(),
+            )?;
+            flag::register_usize(sig, signal.clone(), sig as usize)?;
+            flag::register(sig, requested.clone())?;
+        }
+        Ok(Interrupt { requested, signal })
+    }
+
+    /// Set once a signal has asked the render to stop.
+    pub fn flag(&self) -> &AtomicBool {
+        &self.requested
+    }
+
+    /// The signal that asked, if one did: its name and the exit status that reports it.
+    pub fn received(&self) -> Option<(&'static str, u8)> {
+        if !self.requested.load(Ordering::SeqCst) {
+            return None;
+        }
+        let sig = self.signal.load(Ordering::SeqCst);
+        let name = match sig as i32 {
+            SIGINT => "SIGINT",
+            SIGTERM => "SIGTERM",
+            _ => "a signal",
+        };
+        Some((name, exit_status(sig)))
+    }
+}
+
+/// A render stopped by a signal after saving what it had: `main` exits with `status`.
+#[derive(Debug)]
+pub struct Interrupted {
+    pub status: u8,
+    pub message: String,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+impl std::error::Error for Interrupted {}
