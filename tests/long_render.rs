@@ -592,3 +592,42 @@ fn camera_all_renders_each_camera_to_its_own_numbered_files() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A denoised image keeps its running mean as the layer `noisy`, and that is what a resume goes
+/// on from: resuming a denoised 4-spp render to 8 equals the 8-spp render in the noisy image and
+/// the state, bit for bit (resuming from the denoised RGB would not).
+#[cfg(feature = "denoise")]
+#[test]
+fn a_denoised_render_resumes_from_its_noisy_layer() {
+    let Some(_gpu) = common::gpu("a_denoised_render_resumes_from_its_noisy_layer") else {
+        return;
+    };
+    let dir = temp_dir("resume-denoised");
+    let (a, b, c) = (dir.join("a.exr"), dir.join("b.exr"), dir.join("c.exr"));
+    let run = |extra: &[&str]| {
+        let mut args = vec!["render", "--denoise"];
+        args.extend(SIZE);
+        args.extend(extra);
+        let out = vkrt(&args);
+        assert!(out.status.success(), "vkrt {args:?}: {}", stderr(&out));
+    };
+    run(&["--spp", "4", "-o", s(&a)]);
+    run(&["--spp", "8", "--resume", s(&a), "-o", s(&b)]);
+    run(&["--spp", "8", "-o", s(&c)]);
+    let (b, c) = (read(&b), read(&c));
+    assert!(b.attributes.contains_key("vkrt.denoiser"));
+    for (name, values) in &c.channels {
+        if name.starts_with("noisy.") || name.starts_with("state.") {
+            let same = values
+                .iter()
+                .zip(&b.channels[name])
+                .all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same, "channel {name} differs");
+        }
+    }
+    assert_ne!(
+        b.channels["R"], b.channels["noisy.R"],
+        "RGB is the denoised image"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
