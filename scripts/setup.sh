@@ -42,6 +42,7 @@ pkgs="$pkgs graphviz"
 # OpenImageIO's oiiotool: tests/aov_exr.rs reads the AOV layers back with it, an EXR reader
 # independent of the exr crate that writes them (and, like `dot`, required in CI).
 pkgs="$pkgs openimageio-tools"
+pkgs="$pkgs slurmctld slurmd slurm-client munge" # tests/slurm_cluster.rs: a one-node Slurm cluster (scripts/slurm/local-cluster.sh), required in CI
 
 installed() {
   [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]
