@@ -694,3 +694,59 @@ fn the_sampler_is_chosen_and_recorded() {
     assert!(stderr(&out).contains("halton"), "{}", stderr(&out));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A scene larger than `--memory-limit` allows fails with what was being allocated, the scene's
+/// totals and the device's budget: exit 1, and no output file. The same scene renders with room.
+#[test]
+fn a_scene_beyond_the_memory_limit_exits_1_saying_what_did_not_fit() {
+    let Some(_gpu) = common::gpu("a_scene_beyond_the_memory_limit_exits_1_saying_what_did_not_fit")
+    else {
+        return;
+    };
+    let dir = temp_dir("memory-limit");
+    let exr = dir.join("helmet.exr");
+    let helmet = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/assets/DamagedHelmet/DamagedHelmet.gltf"
+    );
+    let args = |limit: &'static str| {
+        vec![
+            "render",
+            helmet,
+            "--env",
+            "1",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--spp",
+            "1",
+            "--memory-limit",
+            limit,
+            "-o",
+            exr.to_str().unwrap(),
+        ]
+    };
+    let out = vkrt(&args("48M"));
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    for needle in [
+        "uploading scene 'DamagedHelmet'",
+        "15452 triangles",
+        "5 images of 80.0 MiB decoded",
+        "out of device memory allocating",
+        "budget 48.0 MiB",
+        "--memory-limit 48.0 MiB",
+    ] {
+        assert!(
+            err.contains(needle),
+            "the message must say {needle:?}: {err}"
+        );
+    }
+    assert!(!exr.exists(), "no output file");
+    let out = vkrt(&args("512M"));
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(exr.exists());
+    assert_usage_error(&["render", "--memory-limit", "lots"], "--memory-limit lots");
+    let _ = std::fs::remove_dir_all(&dir);
+}

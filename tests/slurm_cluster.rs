@@ -348,7 +348,8 @@ fn same_samples(got: &Path, want: &Path) -> Result<String, String> {
         let (ca, cb) = (channel(&a, c, got)?, channel(&b, c, want)?);
         for (i, (x, y)) in ca.iter().zip(&cb).enumerate() {
             let d = (x - y).abs();
-            if !(d <= RGB_TOLERANCE * y.abs().max(1.0)) {
+            // NaN fails too.
+            if d.is_nan() || d > RGB_TOLERANCE * y.abs().max(1.0) {
                 return Err(format!(
                     "{c} differs at pixel {i}: {x} against {y} (|diff| {d:.3e} > {:.1e} x max(1, |b|))",
                     RGB_TOLERANCE
@@ -675,7 +676,7 @@ fn preempted_and_timed_out_tasks_resume_their_parts() {
             if seen[k].is_none() && log(k as u32).contains("vkrt: rendering") {
                 seen[k] = Some(Instant::now());
             }
-            if stopped[k] || !seen[k].is_some_and(|at| at.elapsed() > Duration::from_millis(2500)) {
+            if stopped[k] || seen[k].is_none_or(|at| at.elapsed() <= Duration::from_millis(2500)) {
                 continue;
             }
             let task = format!("{render}_{k}");

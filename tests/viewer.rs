@@ -426,3 +426,44 @@ fn a_time_target_stops_the_accumulation() {
     assert_eq!(untimed.last(), Some(&200), "{untimed:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Under `--memory-limit`, opening a scene that does not fit reports the allocation that failed
+/// and the device's budget, and the viewer keeps rendering the scene it had.
+#[test]
+fn a_scene_too_big_for_the_memory_limit_keeps_the_previous_one() {
+    let Some(_gpu) = common::gpu("a_scene_too_big_for_the_memory_limit_keeps_the_previous_one")
+    else {
+        return;
+    };
+    let dir = temp_dir("memory-limit");
+    let helmet = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/assets/DamagedHelmet/DamagedHelmet.gltf"
+    );
+    let shot = dir.join("after.png");
+    let script = write_script(&dir, &format!("4 open {helmet}\n"));
+    let out = view(&[
+        "--width",
+        "400",
+        "--height",
+        "160",
+        "--frames",
+        "10",
+        "--memory-limit",
+        "40M",
+        "--script",
+        script.to_str().unwrap(),
+        "--screenshot",
+        shot.to_str().unwrap(),
+    ]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "vkrt view failed:\n{log}");
+    assert!(
+        log.contains("cannot open") && log.contains("out of device memory allocating"),
+        "no out-of-memory error for the helmet:\n{log}"
+    );
+    assert!(log.contains("--memory-limit 40.0 MiB"), "{log}");
+    assert_eq!(frames(&log).len(), 11, "frames after the failed open");
+    assert_cornell_and_panels(&shot);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -113,6 +113,11 @@ pub struct DeviceArgs {
     /// Enable the Khronos validation layer (also VKRT_VALIDATION=1).
     #[arg(long)]
     pub validation: bool,
+    /// The most device memory vkrt may allocate, per device-local heap: bytes, or with a
+    /// K, M or G suffix (powers of 1024), e.g. `4G` on a shared GPU. Beyond it, an allocation
+    /// fails with a message saying what was being allocated and what is in use.
+    #[arg(long, value_name = "SIZE")]
+    pub memory_limit: Option<String>,
 }
 
 #[derive(Args, Clone)]

@@ -178,6 +178,9 @@ mod tests {
     fn gaps_are_what_the_parts_leave_out() {
         assert_eq!(gaps(&(0..32), std::slice::from_ref(&(0..32))), vec![]);
         assert_eq!(gaps(&(0..32), &[0..8, 16..24]), vec![8..16, 24..32]);
-        assert_eq!(gaps(&(4..32), std::slice::from_ref(&(8..32))), vec![4..8; 1]);
+        assert_eq!(
+            gaps(&(4..32), std::slice::from_ref(&(8..32))),
+            vec![4..8; 1]
+        );
     }
 }

@@ -55,10 +55,37 @@ fn resolve_backend(ctx: &Context, backend: Backend) -> anyhow::Result<Backend> {
         .map_err(|e| usage(format!("--backend: {e}")))
 }
 
+/// `--memory-limit SIZE` in bytes.
+fn memory_limit(args: &DeviceArgs) -> anyhow::Result<Option<u64>> {
+    let Some(text) = &args.memory_limit else {
+        return Ok(None);
+    };
+    let t = text.trim();
+    let (digits, scale) = match t.char_indices().last() {
+        Some((i, c)) if c.eq_ignore_ascii_case(&'k') => (&t[..i], 1u64 << 10),
+        Some((i, c)) if c.eq_ignore_ascii_case(&'m') => (&t[..i], 1 << 20),
+        Some((i, c)) if c.eq_ignore_ascii_case(&'g') => (&t[..i], 1 << 30),
+        _ => (t, 1),
+    };
+    match digits.trim().parse::<f64>() {
+        Ok(v)
+            if v.is_finite()
+                && v * scale as f64 >= 1.0 * (1u64 << 20) as f64
+                && v * (scale as f64) < u64::MAX as f64 =>
+        {
+            Ok(Some((v * scale as f64) as u64))
+        }
+        _ => Err(usage(format!(
+            "--memory-limit {text}: expected a size of at least 1M, such as 512M or 4G"
+        ))),
+    }
+}
+
 fn context(args: &DeviceArgs) -> anyhow::Result<Arc<Context>> {
     let mut options = ContextOptions::from_env();
     options.validation |= args.validation;
     options.device_index = args.device;
+    options.memory_limit = memory_limit(args)?;
     // Either path will do; the path tracer picks (or is told) which one to use.
     options.require = None;
     Ok(Context::new(&options)?)
@@ -111,7 +138,7 @@ fn upload_with(
     order: InstanceOrder,
 ) -> anyhow::Result<Arc<SceneGpu>> {
     let scene_gpu = SceneGpu::upload_with(ctx, scene, order)
-        .with_context(|| format!("uploading scene '{}'", scene.name))?;
+        .with_context(|| format!("uploading scene '{}' ({})", scene.name, scene.totals()))?;
     Ok(Arc::new(scene_gpu))
 }
 
@@ -125,4 +152,30 @@ fn check_validation(ctx: &Context) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limit(text: &str) -> Option<u64> {
+        let args = DeviceArgs {
+            device: None,
+            validation: false,
+            memory_limit: Some(text.into()),
+        };
+        memory_limit(&args).ok().flatten()
+    }
+
+    #[test]
+    fn memory_limits_read_with_their_units() {
+        assert_eq!(limit("512M"), Some(512 << 20));
+        assert_eq!(limit("4g"), Some(4 << 30));
+        assert_eq!(limit("1.5G"), Some(3 << 29));
+        assert_eq!(limit("2048k"), Some(2 << 20));
+        assert_eq!(limit("16777216"), Some(16 << 20));
+        for bad in ["", "lots", "-1G", "0", "100", "512K", "nanM", "infG"] {
+            assert_eq!(limit(bad), None, "{bad:?} must be refused");
+        }
+    }
 }

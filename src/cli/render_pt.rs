@@ -169,8 +169,14 @@ fn numbered(path: &std::path::Path, index: usize) -> PathBuf {
 
 /// What identifies this render of `scene` (through its current camera).
 fn identity(args: &RenderArgs, scene: &vkrt::scene::Scene) -> RenderIdentity {
+    let t = Instant::now();
+    let scene_hash = content_hash(scene);
+    log::info!(
+        "scene hash {scene_hash} in {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     RenderIdentity {
-        scene_hash: content_hash(scene),
+        scene_hash,
         width: args.width,
         height: args.height,
         seed: args.seed,

@@ -37,5 +37,6 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         validation: args.device.validation || vkrt::gpu::context::env_flag("VKRT_VALIDATION"),
         device_index: args.device.device,
         view,
+        memory_limit: super::memory_limit(&args.device)?,
     })
 }

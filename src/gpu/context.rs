@@ -117,6 +117,9 @@ pub struct ContextOptions {
     pub instance_extensions: Vec<&'static CStr>,
     /// Enable VK_KHR_swapchain (the viewer presents).
     pub swapchain: bool,
+    /// The most device memory vkrt may allocate from each device-local heap (`--memory-limit`):
+    /// beyond it an allocation fails as if the device were full.
+    pub memory_limit: Option<u64>,
 }
 
 impl ContextOptions {
@@ -169,6 +172,51 @@ pub struct Context {
     validation_log: Box<ValidationLog>,
     validation_enabled: bool,
     pub(crate) layouts: super::pipeline::LayoutCache,
+    /// The heaps, the limit and whether VK_EXT_memory_budget reports the budgets.
+    pub memory: MemoryInfo,
+}
+
+impl Context {
+    /// The device's memory in words, for an out-of-memory message: in use and budget per
+    /// device-local heap (VK_EXT_memory_budget's numbers where the device has it, else VMA's
+    /// estimate), and the limit vkrt was given.
+    pub fn memory_report(&self) -> String {
+        use super::error::size_text;
+        let budgets = self.allocator().get_heap_budgets().unwrap_or_default();
+        let mut heaps = Vec::new();
+        for (i, &(size, local)) in self.memory.heaps.iter().enumerate() {
+            if !local {
+                continue;
+            }
+            let (used, budget) = budgets
+                .get(i)
+                .map_or((0, 0), |b| (b.statistics.blockBytes, b.budget));
+            heaps.push(format!(
+                "device-local heap {i} of {}: vkrt holds {}, budget {}{}",
+                size_text(size),
+                size_text(used),
+                size_text(budget),
+                match self.memory.budget_extension {
+                    true => " (VK_EXT_memory_budget)",
+                    false => " (estimated: no VK_EXT_memory_budget)",
+                }
+            ));
+        }
+        let limit = self.memory.limit.map_or(String::new(), |l| {
+            format!("; --memory-limit {} per heap", size_text(l))
+        });
+        format!("{}{limit}", heaps.join("; "))
+    }
+}
+
+/// What vkrt knows of the device's memory, for out-of-memory messages.
+#[derive(Clone, Debug)]
+pub struct MemoryInfo {
+    /// (size in bytes, device-local) per heap.
+    pub heaps: Vec<(u64, bool)>,
+    pub limit: Option<u64>,
+    /// VK_EXT_memory_budget is enabled: budgets are the driver's, not VMA's estimate.
+    pub budget_extension: bool,
 }
 
 struct Probe {
@@ -571,7 +619,21 @@ impl Context {
         // A device is used at most at the version the instance asked for.
         let device_api = probe.api.min(instance_api);
 
-        let created = create_device(&instance, physical, caps, device_api, options.swapchain);
+        // SAFETY: plain query.
+        let memory_budget = unsafe { instance.enumerate_device_extension_properties(physical) }
+            .map(|exts| {
+                exts.iter()
+                    .any(|e| e.extension_name_as_c_str() == Ok(ext::memory_budget::NAME))
+            })
+            .unwrap_or(false);
+        let created = create_device(
+            &instance,
+            physical,
+            caps,
+            device_api,
+            options.swapchain,
+            memory_budget,
+        );
         let (device, queue_family) = match created {
             Ok(d) => d,
             Err(e) => {
@@ -607,8 +669,28 @@ impl Context {
                 .next_power_of_two(),
         };
 
+        // SAFETY: plain query.
+        let mem_props = unsafe { instance.get_physical_device_memory_properties(physical) };
+        let heaps: Vec<(u64, bool)> = mem_props.memory_heaps
+            [..mem_props.memory_heap_count as usize]
+            .iter()
+            .map(|h| (h.size, h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL)))
+            .collect();
+        // VMA's per-heap limit; VK_WHOLE_SIZE is none.
+        let heap_limits: Vec<u64> = (heaps.iter())
+            .map(|&(size, local)| match (local, options.memory_limit) {
+                (true, Some(limit)) => limit.min(size),
+                _ => vk::WHOLE_SIZE,
+            })
+            .collect();
         let mut alloc_info = vk_mem::AllocatorCreateInfo::new(&instance, &device, physical);
         alloc_info.flags = vk_mem::AllocatorCreateFlags::BUFFER_DEVICE_ADDRESS;
+        if memory_budget {
+            alloc_info.flags |= vk_mem::AllocatorCreateFlags::EXT_MEMORY_BUDGET;
+        }
+        if options.memory_limit.is_some() {
+            alloc_info.heap_size_limits = &heap_limits;
+        }
         alloc_info.vulkan_api_version = device_api.min(vk::API_VERSION_1_3);
         // SAFETY: instance, device and physical device are valid and outlive the allocator.
         let allocator = match unsafe { vk_mem::Allocator::new(alloc_info) } {
@@ -656,6 +738,11 @@ impl Context {
             validation_log,
             validation_enabled,
             layouts: Default::default(),
+            memory: MemoryInfo {
+                heaps,
+                limit: options.memory_limit,
+                budget_extension: memory_budget,
+            },
         };
         ctx.set_name(queue, "main queue");
         Ok(Arc::new(ctx))
@@ -728,6 +815,7 @@ fn create_device(
     caps: Capabilities,
     api: u32,
     swapchain: bool,
+    memory_budget: bool,
 ) -> GpuResult<(ash::Device, u32)> {
     // SAFETY: physical belongs to instance.
     let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };
@@ -772,6 +860,9 @@ fn create_device(
             ));
         }
         extensions.push(khr::swapchain::NAME.as_ptr());
+    }
+    if memory_budget {
+        extensions.push(ext::memory_budget::NAME.as_ptr());
     }
 
     // Query what is supported and enable only the features vkrt uses.

@@ -17,6 +17,22 @@ pub enum GpuError {
     Unsupported(String),
     #[error("{0}")]
     Invalid(String),
+    /// An allocation the device (or `--memory-limit`) could not satisfy.
+    #[error("out of device memory allocating {what}, {}: {report}", size_text(*.bytes))]
+    OutOfDeviceMemory {
+        what: String,
+        bytes: u64,
+        /// `Context::memory_report` at the time.
+        report: String,
+    },
+}
+
+/// A size in MiB, or GiB from 1 GiB on.
+pub fn size_text(bytes: u64) -> String {
+    match bytes < 1 << 30 {
+        true => format!("{:.1} MiB", bytes as f64 / (1u64 << 20) as f64),
+        false => format!("{:.2} GiB", bytes as f64 / (1u64 << 30) as f64),
+    }
 }
 
 pub type GpuResult<T> = Result<T, GpuError>;

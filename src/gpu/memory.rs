@@ -91,7 +91,15 @@ impl Buffer {
                 allocator.create_buffer(&info, &alloc_info)
             }
         }
-        .vk("vmaCreateBuffer")?;
+        .map_err(|r| {
+            allocation_error(
+                ctx,
+                r,
+                "vmaCreateBuffer",
+                format!("the buffer {name}"),
+                size,
+            )
+        })?;
         let mapped = allocator.get_allocation_info(&allocation).mapped_data as *mut u8;
         if location != Location::Gpu && mapped.is_null() {
             return Err(GpuError::Invalid(format!(
@@ -255,8 +263,22 @@ impl Image {
             ..Default::default()
         };
         // SAFETY: valid create infos.
-        let (raw, mut allocation) =
-            unsafe { ctx.allocator().create_image(&info, &alloc_info) }.vk("vmaCreateImage")?;
+        let (raw, mut allocation) = unsafe { ctx.allocator().create_image(&info, &alloc_info) }
+            .map_err(|r| {
+                // The texels of every level, a little under 4/3 of the first's with mips.
+                let level0 = width as u64 * height as u64 * texel_bytes(format);
+                let bytes = match mip_levels > 1 {
+                    true => level0 * 4 / 3,
+                    false => level0,
+                };
+                allocation_error(
+                    ctx,
+                    r,
+                    "vmaCreateImage",
+                    format!("the image {name}, {width}x{height} {format:?}"),
+                    bytes,
+                )
+            })?;
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
@@ -306,6 +328,38 @@ impl Drop for Image {
                 .allocator()
                 .destroy_image(self.raw, &mut self.allocation);
         }
+    }
+}
+
+/// An allocation's failure: out of memory (the device's, or `--memory-limit`'s) says what and how
+/// much, with the device's memory in use and its budget; anything else stays a Vulkan error.
+pub fn allocation_error(
+    ctx: &Context,
+    result: vk::Result,
+    call: &'static str,
+    what: String,
+    bytes: u64,
+) -> GpuError {
+    match result {
+        vk::Result::ERROR_OUT_OF_DEVICE_MEMORY | vk::Result::ERROR_OUT_OF_HOST_MEMORY => {
+            GpuError::OutOfDeviceMemory {
+                what,
+                bytes,
+                report: ctx.memory_report(),
+            }
+        }
+        result => GpuError::Vulkan { what: call, result },
+    }
+}
+
+/// Bytes a texel of `format` takes (the formats vkrt makes; 4 for any other).
+fn texel_bytes(format: vk::Format) -> u64 {
+    match format {
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        vk::Format::R16G16B16A16_SFLOAT | vk::Format::R32G32_SFLOAT => 8,
+        vk::Format::R8_UNORM => 1,
+        vk::Format::R16_SFLOAT | vk::Format::R16_UNORM | vk::Format::R8G8_UNORM => 2,
+        _ => 4,
     }
 }
 

@@ -175,6 +175,34 @@ impl Scene {
         }
     }
 
+    /// The scene's size in words, for messages about uploading it: triangles placed, the bytes
+    /// of vertex and index data, and of decoded images.
+    pub fn totals(&self) -> String {
+        let mib = |b: usize| b as f64 / (1u64 << 20) as f64;
+        let geometry: usize = (self.meshes.iter())
+            .flat_map(|m| &m.primitives)
+            .map(|p| {
+                std::mem::size_of_val(&p.positions[..])
+                    + std::mem::size_of_val(&p.normals[..])
+                    + std::mem::size_of_val(&p.tangents[..])
+                    + std::mem::size_of_val(&p.uv0[..])
+                    + std::mem::size_of_val(&p.uv1[..])
+                    + std::mem::size_of_val(&p.colors[..])
+                    + std::mem::size_of_val(&p.indices[..])
+            })
+            .sum();
+        let images: usize = self.images.iter().map(|i| i.pixels.len()).sum();
+        format!(
+            "{} triangles in {} instances of {} meshes, {:.1} MiB of vertices and indices, {} images of {:.1} MiB decoded",
+            self.triangle_count(),
+            self.instances.len(),
+            self.meshes.len(),
+            mib(geometry),
+            self.images.len(),
+            mib(images)
+        )
+    }
+
     pub fn triangle_count(&self) -> usize {
         self.instances
             .iter()

@@ -2,6 +2,45 @@
 //! property of the image: the material slot that uses a texture decides (base colour, emissive and
 //! specular colour are sRGB; everything else is linear data).
 
+/// The largest width or height an image file may claim (textures and environment maps). Import
+/// knows no device (the scene layer never sees the GPU), so this is the common
+/// `maxImageDimension2D` of desktop GPUs and lavapipe, not a queried one; upload checks it again.
+/// 16384 x 16384 RGBA8 with its mips is 1.4 GB.
+pub const MAX_IMAGE_DIMENSION: u32 = 16384;
+
+/// The largest compression ratio of deflate (a 258-byte match in 2 bits, with the block
+/// overhead): no PNG or zip-compressed EXR holds more than this many bytes a byte of file.
+pub const DEFLATE_MAX_RATIO: u64 = 1032;
+
+/// Checks the size an image header claims before anything is allocated for it: neither side
+/// 0 or above [`MAX_IMAGE_DIMENSION`], and the file at least `min_bytes(width, height)` long (the
+/// fewest bytes its format can encode that many pixels in). `what` names the format's header
+/// ("PNG header"); the error is the message, for the caller to prefix with the file and object.
+pub fn check_claimed_size(
+    what: &str,
+    width: u64,
+    height: u64,
+    file_bytes: u64,
+    min_bytes: impl FnOnce(u64, u64) -> u64,
+) -> Result<(), String> {
+    if width == 0 || height == 0 {
+        return Err(format!("{what} claims {width}x{height} pixels: the image is empty"));
+    }
+    let max = u64::from(MAX_IMAGE_DIMENSION);
+    if width > max || height > max {
+        return Err(format!(
+            "{what} claims {width}x{height} pixels, more than the {max}x{max} limit"
+        ));
+    }
+    let needed = min_bytes(width, height);
+    if file_bytes < needed {
+        return Err(format!(
+            "{what} claims {width}x{height} pixels, which {file_bytes} bytes cannot hold (at least {needed} bytes are needed): the file is truncated or its header is corrupt"
+        ));
+    }
+    Ok(())
+}
+
 /// An 8-bit RGBA image as decoded from the file.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Image {

@@ -36,6 +36,8 @@ pub struct ViewerOptions {
     pub validation: bool,
     pub device_index: Option<usize>,
     pub view: View,
+    /// `--memory-limit`: device memory vkrt may use per device-local heap.
+    pub memory_limit: Option<u64>,
 }
 
 /// Runs the viewer until the window closes or the frames are done.
@@ -69,6 +71,7 @@ fn context(
         require: None,
         instance_extensions,
         swapchain: true,
+        memory_limit: options.memory_limit,
     })?)
 }
 

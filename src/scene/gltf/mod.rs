@@ -82,10 +82,13 @@ pub fn load(path: &Path, options: &LoadOptions) -> std::result::Result<Scene, Gl
 fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>)> {
     let parse_fail = |m: String| Fault::new(GltfErrorKind::Parse, "", m);
     let (text, bin, chunk) = if bytes.starts_with(b"glTF") {
-        let glb = gltf::binary::Glb::from_slice(bytes)
+        let (json, bin) = split_glb(bytes)
             .map_err(|e| parse_fail(format!("not a valid GLB file: {e}")))?;
-        let bin = glb.bin.map(|b| b.into_owned());
-        (glb.json, bin, " in the GLB JSON chunk")
+        (
+            std::borrow::Cow::Borrowed(json),
+            bin.map(<[u8]>::to_vec),
+            " in the GLB JSON chunk",
+        )
     } else {
         // Borrowed: a .gltf with embedded data URIs can be hundreds of megabytes.
         (std::borrow::Cow::Borrowed(bytes), None, "")
@@ -98,6 +101,65 @@ fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>)> {
     let root = json::deserialize::from_value(value)
         .map_err(|e| parse_fail(format!("invalid glTF JSON{chunk}: {e}")))?;
     Ok((root, bin))
+}
+
+/// A GLB file's JSON chunk and binary chunk (glTF 2.0, section 4.4), every length checked
+/// against the file. Our own: gltf 1.4's `Glb::from_slice` subtracts the 12-byte header from
+/// the header's length unchecked (a panic in debug builds on a length under 12).
+fn split_glb(bytes: &[u8]) -> std::result::Result<(&[u8], Option<&[u8]>), String> {
+    let u32_at = |at: usize| -> Option<u32> {
+        let b = bytes.get(at..at.checked_add(4)?)?;
+        Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    let (Some(version), Some(length)) = (u32_at(4), u32_at(8)) else {
+        return Err(format!("{} bytes is shorter than the 12-byte header", bytes.len()));
+    };
+    if version != 2 {
+        return Err(format!("GLB container version {version} (vkrt reads version 2)"));
+    }
+    let length = length as usize;
+    if length < 12 {
+        return Err(format!("the header's length {length} is shorter than the header"));
+    }
+    if length > bytes.len() {
+        return Err(format!(
+            "the header's length is {length} bytes, the file has {}",
+            bytes.len()
+        ));
+    }
+    let body = &bytes[..length];
+    let chunk = |at: usize, what: &str| -> std::result::Result<(&[u8], [u8; 4]), String> {
+        let header = body
+            .get(at..at.saturating_add(8))
+            .ok_or_else(|| format!("the {what} chunk's header is past the end of the file"))?;
+        let len = u32::from_le_bytes([header[0], header[1], header[2], header[3]]) as usize;
+        let ty = [header[4], header[5], header[6], header[7]];
+        let data = body
+            .get(at + 8..(at + 8).saturating_add(len))
+            .ok_or_else(|| {
+                format!(
+                    "the {what} chunk's length {len} reaches past the end of the file ({} bytes)",
+                    body.len()
+                )
+            })?;
+        Ok((data, ty))
+    };
+    let (json, ty) = chunk(12, "JSON")?;
+    if &ty != b"JSON" {
+        return Err(format!(
+            "the first chunk is of type {:?}, not JSON",
+            String::from_utf8_lossy(&ty)
+        ));
+    }
+    let next = 20 + json.len();
+    // The binary chunk starts 4-byte aligned after the JSON chunk (which is padded to 4).
+    let next = next.next_multiple_of(4);
+    if next + 8 > body.len() {
+        return Ok((json, None));
+    }
+    let (bin, ty) = chunk(next, "second")?;
+    // The spec: readers ignore chunks of unknown types (a binary chunk is always the second).
+    Ok((json, (&ty == b"BIN\0").then_some(bin)))
 }
 
 /// `asset.version` must have major version 2 and `asset.minVersion`, when present, must not be
