@@ -24,6 +24,13 @@ fn s(p: &Path) -> &str {
 /// Starts `vkrt render ARGS` and returns once it says it is rendering (its first stdout line),
 /// with the rest of stdout collected by a thread.
 fn start_render(args: &[&str]) -> (Child, std::thread::JoinHandle<String>) {
+    let (child, lines) = start_render_lines(args);
+    let rest = std::thread::spawn(move || lines.iter().map(|l| l + "\n").collect());
+    (child, rest)
+}
+
+/// `start_render`, with stdout's further lines as they come.
+fn start_render_lines(args: &[&str]) -> (Child, std::sync::mpsc::Receiver<String>) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
     cmd.arg("render").args(args);
     if vkrt::gpu::context::validation_layer_available() {
@@ -40,15 +47,16 @@ fn start_render(args: &[&str]) -> (Child, std::thread::JoinHandle<String>) {
         first.starts_with("vkrt: rendering samples"),
         "vkrt did not start rendering: {first:?}"
     );
-    let rest = std::thread::spawn(move || {
-        let mut out = first + "\n";
+    let (send, receive) = std::sync::mpsc::channel();
+    let _ = send.send(first);
+    std::thread::spawn(move || {
         for l in lines.map_while(Result::ok) {
-            out += &l;
-            out += "\n";
+            if send.send(l).is_err() {
+                break;
+            }
         }
-        out
     });
-    (child, rest)
+    (child, receive)
 }
 
 fn kill(child: &Child, signal: &str) {
@@ -138,13 +146,17 @@ fn a_second_signal_exits_at_once_and_leaves_the_output_untouched() {
     std::fs::write(&exr, b"an earlier output").expect("write");
     let mut args = SIZE.to_vec();
     args.extend(["--spp", "100000", "-o", s(&exr)]);
-    let (child, stdout) = start_render(&args);
+    let (child, lines) = start_render_lines(&args);
     std::thread::sleep(Duration::from_millis(1000));
-    // The first asks for a save that takes a frame or two; the second ends it before that.
+    // The first asks for a save that waits for the frames in flight; once vkrt says it heard
+    // it (two signals sent at once would arrive as one), the second ends the run before that.
     kill(&child, "INT");
+    let heard = lines
+        .iter()
+        .find(|l| l.contains("SIGINT: finishing the submissions in flight"));
+    assert!(heard.is_some(), "vkrt did not say it heard SIGINT");
     kill(&child, "INT");
     let out = child.wait_with_output().expect("wait");
-    let _ = stdout.join();
     assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
     assert_eq!(std::fs::read(&exr).expect("read"), b"an earlier output");
     let _ = std::fs::remove_dir_all(&dir);
@@ -630,4 +642,103 @@ fn a_denoised_render_resumes_from_its_noisy_layer() {
         "RGB is the denoised image"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A device lost mid-render (injected: waiting for frame 40 fails with VK_ERROR_DEVICE_LOST)
+/// is exit 1 with a message, and the last checkpoint is saved in the partial format: resuming
+/// it gives the render that never failed, bit for bit.
+#[test]
+fn a_lost_device_saves_the_last_checkpoint_which_resumes_exactly() {
+    let Some(_gpu) = common::gpu("a_lost_device_saves_the_last_checkpoint_which_resumes_exactly")
+    else {
+        return;
+    };
+    let dir = temp_dir("device-lost");
+    let (part, full) = (dir.join("part.exr"), dir.join("full.exr"));
+    let base = [
+        "render",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--spp",
+        "600",
+        "--aov",
+        "albedo",
+        "--checkpoint",
+        "0.5",
+    ];
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
+    cmd.args(base)
+        .args(["-o", s(&part)])
+        .env("VKRT_INJECT_DEVICE_LOST", "40");
+    if vkrt::gpu::context::validation_layer_available() {
+        cmd.env("VKRT_VALIDATION", "1");
+    }
+    let out = cmd.output().expect("run vkrt");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("device has been lost"), "{err}");
+    let e = read(&part);
+    let done = assert_partial(&e, 600);
+    assert!(
+        err.contains(&format!(
+            "saved its last checkpoint, {done} of 600 samples per pixel"
+        )),
+        "{err}"
+    );
+    let mut args = base.to_vec();
+    args.extend(["--resume", s(&part), "-o", s(&part)]);
+    let o = vkrt(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut args = base.to_vec();
+    args.extend(["-o", s(&full)]);
+    let o = vkrt(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_identical(&read(&part), &read(&full));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Submissions stay near `target_submission` (adaptive batching: a batch doubles only after a
+/// frame shorter than half the target, and halves after one longer than twice it), so a driver's
+/// watchdog (2 s on Windows, more on Linux) never fires on one. Planted: a target of 10 s lets batches grow until a
+/// submission is far beyond the bound, so the bound is not met by every renderer.
+#[test]
+fn submissions_stay_within_the_bound_of_their_target() {
+    let Some(gpu) = common::gpu("submissions_stay_within_the_bound_of_their_target") else {
+        return;
+    };
+    let scene = vkrt::scene::builtin::cornell_box();
+    let longest = |target: Duration| {
+        let settings = vkrt::render::PathTracerSettings {
+            target_submission: target,
+            ..common::settings(32, 32, 8, 0)
+        };
+        let scene_gpu =
+            std::sync::Arc::new(vkrt::render::SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
+        let mut t = vkrt::render::PathTracer::new(&gpu.ctx, scene_gpu, &scene.camera, settings)
+            .expect("path tracer");
+        // The first frame builds pipelines' caches; the bound is for the render after it.
+        t.render(1, |_| {}).expect("render");
+        let first = t.longest_submission();
+        let stats = t.render(1500, |_| {}).expect("render");
+        (t.longest_submission(), first, stats.submissions)
+    };
+    let target = Duration::from_millis(40);
+    let (bounded, first, submissions) = longest(target);
+    println!(
+        "target {target:?}: longest {bounded:?} over {submissions} submissions (first {first:?})"
+    );
+    // A frame may take up to twice the target before its batch halves; the rest is margin for
+    // a loaded 2-core machine (tests run in parallel), still far below a 2 s watchdog.
+    assert!(
+        bounded <= 10 * target || bounded <= first,
+        "a submission took {bounded:?}, beyond 10 x {target:?}"
+    );
+    let (unbounded, _, submissions) = longest(Duration::from_secs(10));
+    println!("target 10 s: longest {unbounded:?} over {submissions} submissions");
+    assert!(
+        unbounded > 10 * target,
+        "the planted target did not grow batches: {unbounded:?}"
+    );
 }

@@ -179,6 +179,11 @@ pub struct RenderArgs {
     /// may be the same file: it is replaced only once the new image is written.
     #[arg(long, value_name = "FILE.exr")]
     pub resume: Option<PathBuf>,
+    /// Also write the outputs every SECONDS while rendering (atomically), so a run that is
+    /// killed, or whose machine fails, resumes from the last one. Without it the state is still
+    /// copied to memory every 10 s, and a lost device saves that.
+    #[arg(long, value_name = "SECONDS")]
+    pub checkpoint: Option<f64>,
     /// AOVs to write as layers of the EXR, any of albedo,normal,depth,position,variance
     /// (comma-separated): channels albedo.RGB, normal.XYZ, Z, position.XYZ, variance.RGB.
     #[arg(long, value_enum, value_delimiter = ',', value_name = "AOV,...")]

@@ -37,6 +37,18 @@ impl Interrupt {
             flag::register_usize(sig, signal.clone(), sig as usize)?;
             flag::register(sig, requested.clone())?;
         }
+        // Says at once that the signal was heard (the render loop only sees it between
+        // submissions, and then waits for the ones in flight).
+        let (watched, which) = (requested.clone(), signal.clone());
+        std::thread::spawn(move || {
+            while !watched.load(Ordering::SeqCst) {
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            let name = signal_name(which.load(Ordering::SeqCst));
+            println!(
+                "vkrt: {name}: finishing the submissions in flight, then saving (a second signal exits at once without saving)"
+            );
+        });
         Ok(Interrupt { requested, signal })
     }
 
@@ -51,12 +63,15 @@ impl Interrupt {
             return None;
         }
         let sig = self.signal.load(Ordering::SeqCst);
-        let name = match sig as i32 {
-            SIGINT => "SIGINT",
-            SIGTERM => "SIGTERM",
-            _ => "a signal",
-        };
-        Some((name, exit_status(sig)))
+        Some((signal_name(sig), exit_status(sig)))
+    }
+}
+
+fn signal_name(sig: usize) -> &'static str {
+    match sig as i32 {
+        SIGINT => "SIGINT",
+        SIGTERM => "SIGTERM",
+        _ => "a signal",
     }
 }
 

@@ -18,8 +18,9 @@ use std::time::{Duration, Instant};
 use vkrt::output::{self, ExrLayer, ImageMeta, OutputFormat};
 use vkrt::render::aov::Aov;
 use vkrt::render::part::{read_part, Part};
-use vkrt::render::pathtracer::{RenderEnd, RenderLimits};
+use vkrt::render::pathtracer::{Progress, RenderEnd, RenderLimits};
 use vkrt::render::record::{parse_range, ranges_text, RenderIdentity, RenderRecord};
+use vkrt::render::state::RenderState;
 use vkrt::render::{PathTracer, PathTracerSettings, Vndf};
 use vkrt::scene::hash::content_hash;
 
@@ -46,6 +47,13 @@ pub(super) fn run(
             )))
         }
     };
+    if let Some(c) = args.checkpoint {
+        if !(c.is_finite() && c > 0.0) {
+            return Err(usage(format!(
+                "--checkpoint {c}: must be a positive number of seconds"
+            )));
+        }
+    }
     let resume = match &args.resume {
         None => None,
         Some(path) => Some(read_part(path).map_err(|e| match e.is_content() {
@@ -109,6 +117,11 @@ pub(super) fn run(
         vndf: args.vndf,
         sampler: args.sampler,
         aov: trace_aovs,
+        checkpoint_every: Some(checkpoint_every(args)),
+        // The suite's stand-in for a lost device (tests/long_render.rs).
+        fail_at_frame: std::env::var("VKRT_INJECT_DEVICE_LOST")
+            .ok()
+            .and_then(|v| v.parse().ok()),
         ..Default::default()
     };
     let mut tracer = PathTracer::new(&ctx, scene_gpu, &cameras[0].1, settings)?;
@@ -131,6 +144,7 @@ pub(super) fn run(
         };
         let frame = Frame {
             args,
+            backend: tracer.backend(),
             scene: &scene,
             outputs: &frame_outputs,
             aovs: &aovs,
@@ -190,6 +204,7 @@ fn identity(args: &RenderArgs, scene: &vkrt::scene::Scene) -> RenderIdentity {
 /// One image: a camera's sample range, saved with its record and state.
 struct Frame<'a> {
     args: &'a RenderArgs,
+    backend: vkrt::render::Backend,
     scene: &'a vkrt::scene::Scene,
     outputs: &'a [(PathBuf, OutputFormat)],
     aovs: &'a [Aov],
@@ -210,13 +225,10 @@ impl Frame<'_> {
         let Frame {
             args,
             scene,
-            outputs,
-            aovs,
             time_limit,
             ..
         } = *self;
         let asked = self.asked.clone();
-        let backend = tracer.backend();
         let before = resume.as_ref().map_or(0, |p| p.record.samples_done());
         match resume {
             Some(part) => tracer.restore(part.state, asked.start + before)?,
@@ -246,101 +258,68 @@ impl Frame<'_> {
         bar.set_position(before as u64);
         let pixels = args.width as f64 * args.height as f64;
         let start = Instant::now();
-        let (stats, end) = tracer.render_limited(todo, limits, |done| {
-            let secs = start.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!(
-                "{:.2} Msamples/s",
-                mega_rate(done as f64 * pixels, secs)
-            ));
-            bar.set_position((before + done) as u64);
-        })?;
+        let mut checkpoint_error = None;
+        let rendered = tracer.render_limited(todo, limits, |p| match p {
+            Progress::Samples(done) => {
+                let secs = start.elapsed().as_secs_f64().max(1e-9);
+                bar.set_message(format!(
+                    "{:.2} Msamples/s",
+                    mega_rate(done as f64 * pixels, secs)
+                ));
+                bar.set_position((before + done) as u64);
+            }
+            // With --checkpoint, every checkpoint is also written, so a killed run can resume.
+            Progress::Checkpoint(c) if args.checkpoint.is_some() && checkpoint_error.is_none() => {
+                let done = c.next_sample - asked.start;
+                if let Err(e) = self.save(&c.state, done, None, false) {
+                    checkpoint_error = Some(e);
+                }
+            }
+            Progress::Checkpoint(_) => {}
+        });
         bar.finish_and_clear();
+        if let Some(e) = checkpoint_error {
+            return Err(e.context("writing a checkpoint"));
+        }
+        let (stats, end) = match rendered {
+            Ok(r) => r,
+            Err(e) => return Err(self.save_after_failure(tracer, e.into(), before)),
+        };
         let elapsed = start.elapsed();
         let stopped_at = process_start().elapsed();
         let done = before + stats.samples_per_pixel;
         let signal = interrupt.received();
         if done == 0 {
             return match signal {
-            Some((name, status)) => Err(Interrupted {
-                status,
-                message: format!("interrupted by {name} before any sample finished; nothing written"),
-            }
-            .into()),
-            None => Err(anyhow::anyhow!(
-                "--time-limit {:.3} s: no sample fits (vkrt had run {:.3} s before the first); nothing written",
-                time_limit.unwrap_or_default().as_secs_f64(),
-                stopped_at.as_secs_f64()
-            )),
-        };
+                Some((name, status)) => Err(Interrupted {
+                    status,
+                    message: format!(
+                        "interrupted by {name} before any sample finished; nothing written"
+                    ),
+                }
+                .into()),
+                None => Err(anyhow::anyhow!(
+                    "--time-limit {:.3} s: no sample fits (vkrt had run {:.3} s before the first); nothing written",
+                    time_limit.unwrap_or_default().as_secs_f64(),
+                    stopped_at.as_secs_f64()
+                )),
+            };
         }
 
         let state = tracer.read_state()?;
-        let mut tonemapped = tracer.read_tonemapped()?;
-        let record = RenderRecord {
-            identity: identity(args, scene),
-            samples_per_dispatch: args.samples_per_dispatch,
-            backend: backend.name().into(),
-            asked: asked.clone(),
-            done: std::iter::once(asked.start..asked.start + done).collect(),
-        };
-        let images = state.aov_images();
-        let mut layers: Vec<ExrLayer> = match &images {
-            Some(images) => aovs.iter().map(|&a| images.layer(a)).collect(),
-            None => Vec::new(),
-        };
-        let mut rgba = state.beauty();
-        let mut denoiser = String::new();
-        match (args.denoise, &images) {
-            // A render cut short by a signal saves at once: the denoise is for the finished one.
-            (true, Some(_)) if signal.is_some() => {
-                println!("vkrt: not denoised: the render was interrupted (resume it, or denoise after vkrt merge)")
-            }
-            (true, Some(images)) => {
-                let t = Instant::now();
-                let clean = vkrt::denoise::denoise(args.width, args.height, &rgba, images)?;
-                println!(
-                    "vkrt: denoised in {:.2} s ({})",
-                    t.elapsed().as_secs_f64(),
-                    vkrt::denoise::DENOISER
-                );
-                layers.push(vkrt::denoise::noisy_layer(&rgba));
-                rgba = clean;
-                tonemapped = output::tonemap_to_rgba8(&rgba);
-                denoiser = vkrt::denoise::DENOISER.into();
-            }
-            _ => {}
+        let tonemapped = tracer.read_tonemapped()?;
+        // A render cut short by a signal saves at once: the denoise is for the finished one.
+        let denoise = args.denoise && signal.is_none();
+        if args.denoise && !denoise {
+            println!("vkrt: not denoised: the render was interrupted (resume it, or denoise after vkrt merge)");
         }
-        layers.push(state.layer());
-        let meta = ImageMeta {
-            sampler: args.sampler.name().into(),
-            spp: done,
-            seed: args.seed,
-            scene: scene.name.clone(),
-            max_depth: args.max_depth,
-            denoiser,
-            attributes: record.attributes(),
-        };
-        for (path, format) in outputs {
-            match format {
-                OutputFormat::Exr => {
-                    output::write_exr_layers(path, args.width, args.height, &rgba, &layers, &meta)?
-                }
-                OutputFormat::Png => {
-                    output::write_png_rgba8(path, args.width, args.height, &tonemapped)?
-                }
-            }
-        }
+        let (record, written) = self.save(&state, done, Some(tonemapped), denoise)?;
         if let Some(path) = &args.dump_graph {
             let dot = tracer.graph_dot().context("no frame was rendered")?;
             std::fs::write(path, dot).with_context(|| format!("writing {}", path.display()))?;
         }
         let secs = elapsed.as_secs_f64();
         let rendered = stats.samples_per_pixel;
-        let written = outputs
-            .iter()
-            .map(|(p, _)| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ");
         println!(
             "vkrt: {} {}x{} {} spp in {:.2} s: {:.2} Msamples/s, {:.2} Mrays/s{}; wrote {}",
             scene.name,
@@ -370,29 +349,146 @@ impl Frame<'_> {
             asked.end - asked.start,
             ranges_text(&record.done),
         );
-        let exr = outputs.iter().find(|(_, f)| *f == OutputFormat::Exr);
-        let how_to_go_on = exr.map_or(
-            " (no .exr output: the samples cannot be resumed)".to_string(),
-            |(p, _)| format!("; go on with --resume {}", p.display()),
-        );
         match (end, signal) {
             (_, Some((name, status))) => Err(Interrupted {
                 status,
-                message: format!("interrupted by {name}: {saved}{how_to_go_on}"),
+                message: format!("interrupted by {name}: {saved}{}", self.how_to_go_on()),
             }
             .into()),
             (RenderEnd::TimeLimit, None) => {
                 println!(
-                "vkrt: time limit of {:.3} s reached at {:.3} s (longest submission {:.3} s): {saved}{how_to_go_on}",
-                time_limit.unwrap_or_default().as_secs_f64(),
-                stopped_at.as_secs_f64(),
-                tracer.longest_submission().as_secs_f64(),
-            );
+                    "vkrt: time limit of {:.3} s reached at {:.3} s (longest submission {:.3} s): {saved}{}",
+                    time_limit.unwrap_or_default().as_secs_f64(),
+                    stopped_at.as_secs_f64(),
+                    tracer.longest_submission().as_secs_f64(),
+                    self.how_to_go_on()
+                );
                 Ok(end)
             }
             _ => Ok(end),
         }
     }
+
+    /// `; go on with --resume FILE.exr`, or why the samples cannot be resumed.
+    fn how_to_go_on(&self) -> String {
+        let exr = self.outputs.iter().find(|(_, f)| *f == OutputFormat::Exr);
+        exr.map_or(
+            " (no .exr output: the samples cannot be resumed)".to_string(),
+            |(p, _)| format!("; go on with --resume {}", p.display()),
+        )
+    }
+
+    /// After the render failed (the device lost, or any other error): the newest checkpoint is
+    /// written, from host memory, without touching the device again.
+    fn save_after_failure(
+        &self,
+        tracer: &PathTracer,
+        error: anyhow::Error,
+        before: u32,
+    ) -> anyhow::Error {
+        let Some(c) = tracer.checkpoint() else {
+            let kept = match (before, &self.args.resume) {
+                (0, _) | (_, None) => String::new(),
+                (n, Some(p)) => format!(" ({} still holds its {n})", p.display()),
+            };
+            return error.context(format!(
+                "the render failed before its first checkpoint (one every {:.0} s): no samples saved{kept}",
+                checkpoint_every(self.args).as_secs_f64()
+            ));
+        };
+        let done = c.next_sample - self.asked.start;
+        let age = c.taken.elapsed().as_secs_f64();
+        match self.save(&c.state, done, None, false) {
+            Ok((record, written)) => error.context(format!(
+                "the render failed; saved its last checkpoint, {done} of {} samples per pixel (samples {}, taken {age:.1} s before), to {written}{}",
+                self.asked.end - self.asked.start,
+                ranges_text(&record.done),
+                self.how_to_go_on()
+            )),
+            Err(e) => error.context(format!("the render failed, and so did saving its checkpoint: {e:#}")),
+        }
+    }
+
+    /// Writes every output of `state`, which holds samples `asked.start..asked.start + done`:
+    /// the EXR with the AOVs asked for, the record and the state; the PNG from `tonemapped`
+    /// (the GPU's) or tonemapped here. Returns the record and the files written.
+    fn save(
+        &self,
+        state: &RenderState,
+        done: u32,
+        tonemapped: Option<Vec<u8>>,
+        denoise: bool,
+    ) -> anyhow::Result<(RenderRecord, String)> {
+        let Frame {
+            args,
+            scene,
+            outputs,
+            aovs,
+            ..
+        } = *self;
+        let asked = self.asked.clone();
+        let record = RenderRecord {
+            identity: identity(args, scene),
+            samples_per_dispatch: args.samples_per_dispatch,
+            backend: self.backend.name().into(),
+            asked: asked.clone(),
+            done: std::iter::once(asked.start..asked.start + done).collect(),
+        };
+        let images = state.aov_images();
+        let mut layers: Vec<ExrLayer> = match &images {
+            Some(images) => aovs.iter().map(|&a| images.layer(a)).collect(),
+            None => Vec::new(),
+        };
+        let mut rgba = state.beauty();
+        let mut tonemapped = tonemapped;
+        let mut denoiser = String::new();
+        if let (true, Some(images)) = (denoise, &images) {
+            let t = Instant::now();
+            let clean = vkrt::denoise::denoise(args.width, args.height, &rgba, images)?;
+            println!(
+                "vkrt: denoised in {:.2} s ({})",
+                t.elapsed().as_secs_f64(),
+                vkrt::denoise::DENOISER
+            );
+            layers.push(vkrt::denoise::noisy_layer(&rgba));
+            rgba = clean;
+            tonemapped = None;
+            denoiser = vkrt::denoise::DENOISER.into();
+        }
+        layers.push(state.layer());
+        let meta = ImageMeta {
+            sampler: args.sampler.name().into(),
+            spp: done,
+            seed: args.seed,
+            scene: scene.name.clone(),
+            max_depth: args.max_depth,
+            denoiser,
+            attributes: record.attributes(),
+        };
+        for (path, format) in outputs {
+            match format {
+                OutputFormat::Exr => {
+                    output::write_exr_layers(path, args.width, args.height, &rgba, &layers, &meta)?
+                }
+                OutputFormat::Png => {
+                    let png = tonemapped.get_or_insert_with(|| output::tonemap_to_rgba8(&rgba));
+                    output::write_png_rgba8(path, args.width, args.height, png)?
+                }
+            }
+        }
+        let written = outputs
+            .iter()
+            .map(|(p, _)| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        Ok((record, written))
+    }
+}
+
+/// How often the state is copied to host memory: `--checkpoint`, or every 10 s (the most a lost
+/// device costs).
+pub fn checkpoint_every(args: &RenderArgs) -> Duration {
+    Duration::from_secs_f64(args.checkpoint.unwrap_or(10.0))
 }
 
 /// The sample indices to hold at the end: `--samples`, `0..--spp`, or the resumed file's.

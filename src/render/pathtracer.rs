@@ -47,9 +47,16 @@ pub struct PathTracerSettings {
     pub backend: Backend,
     /// Trace the AOVs beside the beauty (`read_aovs`); the beauty is the same either way.
     pub aov: bool,
+    /// Copy the estimator's state to host memory this often while rendering (a `Checkpoint`,
+    /// taken in a frame's readback without waiting for the GPU): what a render whose device is
+    /// lost can still save. None: never.
+    pub checkpoint_every: Option<Duration>,
     /// Tests only: a different raygen shader for the pipeline backend (a planted bug).
     #[doc(hidden)]
     pub raygen_override: Option<&'static shaders::Shader>,
+    /// Tests only: waiting for this frame (or a later one) fails as if the device were lost.
+    #[doc(hidden)]
+    pub fail_at_frame: Option<u64>,
 }
 
 impl PathTracerSettings {
@@ -202,7 +209,9 @@ impl Default for PathTracerSettings {
             frames_in_flight: DEFAULT_FRAMES_IN_FLIGHT,
             backend: Backend::Auto,
             aov: false,
+            checkpoint_every: None,
             raygen_override: None,
+            fail_at_frame: None,
         }
     }
 }
@@ -228,6 +237,27 @@ struct InFlight {
     samples: u32,
     dispatches: u32,
     submitted: Instant,
+    /// Its readback holds the whole state (the AOVs' too): a checkpoint once it completes.
+    checkpoint: bool,
+    /// The sample index after its dispatches.
+    next_sample: u32,
+}
+
+/// The estimator's state as of a completed frame, in host memory.
+#[derive(Clone, Debug)]
+pub struct Checkpoint {
+    pub state: RenderState,
+    /// The sample index the state goes on from (samples before it are in it).
+    pub next_sample: u32,
+    pub taken: Instant,
+}
+
+/// What `render_limited` reports as it goes.
+pub enum Progress<'a> {
+    /// Samples per pixel done so far in this call.
+    Samples(u32),
+    /// A checkpoint was taken (`PathTracerSettings::checkpoint_every`).
+    Checkpoint(&'a Checkpoint),
 }
 
 /// When `PathTracer::render_limited` stops before the samples asked for.
@@ -278,6 +308,8 @@ pub struct PathTracer {
     dispatch_time: Option<Duration>,
     /// The longest a frame with samples took, since the tracer was made.
     longest: Duration,
+    checkpoint: Option<Checkpoint>,
+    last_checkpoint: Instant,
     batch: u32,
     totals: RenderStats,
 }
@@ -326,6 +358,8 @@ impl PathTracer {
             first_sample: 0,
             dispatch_time: None,
             longest: Duration::ZERO,
+            checkpoint: None,
+            last_checkpoint: Instant::now(),
             batch: 1,
             totals: RenderStats::default(),
         };
@@ -346,6 +380,11 @@ impl PathTracer {
     /// was seen done): what a deadline can be overrun by, and what a GPU watchdog sees.
     pub fn longest_submission(&self) -> Duration {
         self.longest
+    }
+
+    /// The newest checkpoint since the last reset or restore (`checkpoint_every`).
+    pub fn checkpoint(&self) -> Option<&Checkpoint> {
+        self.checkpoint.as_ref()
     }
 
     /// The sample index the next dispatch starts at.
@@ -398,6 +437,8 @@ impl PathTracer {
         self.technique.restart();
         self.samples_done = 0;
         self.first_sample = 0;
+        self.checkpoint = None;
+        self.last_checkpoint = Instant::now();
         self.totals = RenderStats::default();
         self.submit(0, 0)?;
         Ok(())
@@ -419,6 +460,8 @@ impl PathTracer {
         self.technique.restore(state)?;
         self.samples_done = 0;
         self.first_sample = next;
+        self.checkpoint = None;
+        self.last_checkpoint = Instant::now();
         self.totals = RenderStats::default();
         self.submit(0, 0)?;
         Ok(())
@@ -426,10 +469,17 @@ impl PathTracer {
 
     /// Adds `samples` samples per pixel. `progress` is called as each submission completes,
     /// with the samples done so far in this call.
-    pub fn render(&mut self, samples: u32, progress: impl FnMut(u32)) -> GpuResult<RenderStats> {
-        Ok(self
-            .render_limited(samples, &RenderLimits::default(), progress)?
-            .0)
+    pub fn render(
+        &mut self,
+        samples: u32,
+        mut progress: impl FnMut(u32),
+    ) -> GpuResult<RenderStats> {
+        let (stats, _) = self.render_limited(samples, &RenderLimits::default(), |p| {
+            if let Progress::Samples(n) = p {
+                progress(n)
+            }
+        })?;
+        Ok(stats)
     }
 
     /// `render` that stops early, at a whole dispatch, when `limits` say so; the stats and the
@@ -438,7 +488,7 @@ impl PathTracer {
         &mut self,
         samples: u32,
         limits: &RenderLimits<'_>,
-        mut progress: impl FnMut(u32),
+        mut progress: impl FnMut(Progress<'_>),
     ) -> GpuResult<(RenderStats, RenderEnd)> {
         let mut call = RenderStats::default();
         let mut submitted = 0;
@@ -479,7 +529,20 @@ impl PathTracer {
                 }
                 dispatches = dispatches.min(fit);
             }
-            submitted += self.submit(dispatches, samples - submitted)?;
+            // One checkpoint in flight at a time, each at least `checkpoint_every` apart.
+            let checkpoint = self
+                .settings
+                .checkpoint_every
+                .is_some_and(|every| self.last_checkpoint.elapsed() >= every)
+                && !self.in_flight.iter().any(|f| f.checkpoint);
+            let added = self.submit_reading(dispatches, samples - submitted, checkpoint)?;
+            if checkpoint {
+                if let Some(f) = self.in_flight.back_mut() {
+                    f.checkpoint = true;
+                }
+                self.last_checkpoint = Instant::now();
+            }
+            submitted += added;
         }
         self.drain(&mut call, &mut progress)?;
         self.totals.samples_per_pixel += call.samples_per_pixel;
@@ -494,7 +557,11 @@ impl PathTracer {
     }
 
     /// Waits for every frame in flight, accounting for them in `call`.
-    fn drain(&mut self, call: &mut RenderStats, progress: &mut dyn FnMut(u32)) -> GpuResult<()> {
+    fn drain(
+        &mut self,
+        call: &mut RenderStats,
+        progress: &mut dyn FnMut(Progress<'_>),
+    ) -> GpuResult<()> {
         while !self.in_flight.is_empty() {
             self.complete_oldest(call, progress)?;
         }
@@ -505,11 +572,17 @@ impl PathTracer {
     fn complete_oldest(
         &mut self,
         call: &mut RenderStats,
-        progress: &mut dyn FnMut(u32),
+        progress: &mut dyn FnMut(Progress<'_>),
     ) -> GpuResult<()> {
         let Some(f) = self.in_flight.pop_front() else {
             return Ok(());
         };
+        if self.settings.fail_at_frame.is_some_and(|n| f.frame >= n) {
+            return Err(GpuError::Vulkan {
+                what: "vkWaitForFences (a device loss injected for a test)",
+                result: ash::vk::Result::ERROR_DEVICE_LOST,
+            });
+        }
         self.runtime.wait(f.frame)?;
         let now = Instant::now();
         // Busy time: from when the GPU could start it (submitted, and the frame before it
@@ -537,7 +610,32 @@ impl PathTracer {
         } else if elapsed > target * 2 && self.batch > 1 {
             self.batch /= 2;
         }
-        progress(call.samples_per_pixel);
+        progress(Progress::Samples(call.samples_per_pixel));
+        if f.checkpoint {
+            let n = (self.settings.width * self.settings.height * 4) as usize;
+            let accumulation = self.runtime.read_frame::<f32>(LINEAR, f.frame, n)?;
+            let aovs = match self.settings.aov {
+                false => None,
+                true => {
+                    let mut state = Vec::with_capacity(AOV_IMAGES.len());
+                    for (key, _, _) in AOV_IMAGES {
+                        state.push(self.runtime.read_frame::<f32>(key, f.frame, n)?);
+                    }
+                    state.try_into().ok()
+                }
+            };
+            let checkpoint = self.checkpoint.insert(Checkpoint {
+                state: RenderState {
+                    width: self.settings.width,
+                    height: self.settings.height,
+                    accumulation,
+                    aovs,
+                },
+                next_sample: f.next_sample,
+                taken: Instant::now(),
+            });
+            progress(Progress::Checkpoint(checkpoint));
+        }
         Ok(())
     }
 
@@ -583,6 +681,8 @@ impl PathTracer {
             samples: added,
             dispatches: params.len() as u32,
             submitted: Instant::now(),
+            checkpoint: false,
+            next_sample: self.next_sample(),
         });
         Ok(added)
     }

@@ -4,8 +4,8 @@
 
 use crate::gpu::memory::{upload_image, Image};
 use crate::gpu::sampler::{Sampler, SamplerDesc};
-use crate::gpu::{Context, GpuResult};
-use crate::scene::texture::{linear_to_srgb, srgb_to_linear};
+use crate::gpu::{Context, GpuError, GpuResult};
+use crate::scene::texture::{linear_to_srgb, srgb_to_linear, MAX_IMAGE_DIMENSION};
 use crate::scene::{self, Filter, Scene, Wrap};
 use ash::vk;
 use std::collections::HashMap;
@@ -105,6 +105,39 @@ pub fn sampler_desc(s: &scene::Sampler) -> SamplerDesc {
     }
 }
 
+/// Texture `texture` and its image, checked: both exist, the image is no larger than
+/// [`MAX_IMAGE_DIMENSION`] a side (glTF import refuses larger ones; this catches scenes made
+/// otherwise before Vulkan sees an extent it may not support) and its pixels fill it.
+fn texture_image(scene: &Scene, texture: u32) -> GpuResult<(&scene::Texture, &scene::Image)> {
+    let invalid = |m: String| GpuError::Invalid(format!("scene '{}': texture {texture}: {m}", scene.name));
+    let tex = scene
+        .textures
+        .get(texture as usize)
+        .ok_or_else(|| invalid("does not exist".into()))?;
+    let img = scene
+        .images
+        .get(tex.image as usize)
+        .ok_or_else(|| invalid(format!("image {} does not exist", tex.image)))?;
+    let max = MAX_IMAGE_DIMENSION;
+    if img.width == 0 || img.height == 0 || img.width > max || img.height > max {
+        return Err(invalid(format!(
+            "image {} ('{}') is {}x{}; textures are 1x1 to {max}x{max}",
+            tex.image, img.name, img.width, img.height
+        )));
+    }
+    if img.pixels.len() as u64 != 4 * u64::from(img.width) * u64::from(img.height) {
+        return Err(invalid(format!(
+            "image {} ('{}') has {} bytes of pixels, not {}x{} RGBA8",
+            tex.image,
+            img.name,
+            img.pixels.len(),
+            img.width,
+            img.height
+        )));
+    }
+    Ok((tex, img))
+}
+
 pub struct TextureSet {
     _images: Vec<Image>,
     _samplers: Vec<Sampler>,
@@ -149,8 +182,7 @@ impl TextureSet {
         let mut slots = HashMap::new();
         let mut bytes = 0u64;
         for (slot, &(texture, srgb)) in wanted.iter().enumerate() {
-            let tex = &scene.textures[texture as usize];
-            let img = &scene.images[tex.image as usize];
+            let (tex, img) = texture_image(scene, texture)?;
             let levels = mip_chain(img.width, img.height, &img.pixels, srgb);
             let format = if srgb {
                 vk::Format::R8G8B8A8_SRGB
@@ -180,7 +212,13 @@ impl TextureSet {
                 // Uploaded once, before any frame: the widest wait costs nothing.
                 vk::PipelineStageFlags2::ALL_COMMANDS,
             )?;
-            let desc = sampler_desc(&scene.samplers[tex.sampler as usize]);
+            let sampler = scene.samplers.get(tex.sampler as usize).ok_or_else(|| {
+                GpuError::Invalid(format!(
+                    "scene '{}': texture {texture} uses sampler {}, which does not exist",
+                    scene.name, tex.sampler
+                ))
+            })?;
+            let desc = sampler_desc(sampler);
             let s = match sampler_index.get(&desc) {
                 Some(&i) => i,
                 None => {

@@ -12,6 +12,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use super::lights::{luminance, AliasTable};
+use super::texture::{check_claimed_size, DEFLATE_MAX_RATIO, MAX_IMAGE_DIMENSION};
 
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum Environment {
@@ -38,8 +39,115 @@ pub enum EnvironmentError {
     Load { path: String, message: String },
 }
 
+/// OpenEXR's magic number (the first four bytes of every EXR file).
+const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
+
+/// An EXR's size, checked from its header before any pixel is read: every layer at most
+/// [`MAX_IMAGE_DIMENSION`] a side, and the file long enough for its offset table (8 bytes a
+/// chunk) and its pixels at the best ratio its compression allows.
+fn check_exr_header(path: &Path, file_bytes: u64) -> Result<(), String> {
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::BufReader::new(file), false)
+        .map_err(|e| format!("cannot read the OpenEXR header: {e}"))?;
+    for (i, header) in meta.headers.iter().enumerate() {
+        if header.deep {
+            return Err(format!("layer {i} holds deep data; environment maps are flat images"));
+        }
+        let size = header.layer_size;
+        let what = if meta.headers.len() > 1 {
+            format!("OpenEXR header of layer {i}")
+        } else {
+            "OpenEXR header".to_string()
+        };
+        let bytes_per_pixel = header
+            .channels
+            .list
+            .iter()
+            .map(|c| c.sample_type.bytes_per_sample() as u64)
+            .sum::<u64>()
+            .max(1);
+        let chunks = header.chunk_count as u64;
+        let compression = header.compression;
+        check_claimed_size(&what, size.0 as u64, size.1 as u64, file_bytes, |w, h| {
+            let raw = w * h * bytes_per_pixel;
+            let packed = match compression {
+                exr::compression::Compression::Uncompressed => raw,
+                // Deflate (ZIP, PXR24), and for the rest a bound just as generous.
+                _ => raw.div_ceil(4 * DEFLATE_MAX_RATIO),
+            };
+            8 * chunks + packed
+        })?;
+    }
+    Ok(())
+}
+
+fn read_exr(path: &Path, file_bytes: u64) -> Result<(u32, u32, Vec<Vec3>), String> {
+    check_exr_header(path, file_bytes)?;
+    use exr::prelude::{ReadChannels, ReadLayers};
+    let image = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |size, _| (size.width(), vec![Vec3::ZERO; size.area()]),
+            |(w, px): &mut (usize, Vec<Vec3>), p, (r, g, b, _a): (f32, f32, f32, f32)| {
+                if let Some(t) = px.get_mut(p.y() * *w + p.x()) {
+                    *t = Vec3::new(r, g, b);
+                }
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| format!("cannot decode the OpenEXR data: {e}"))?;
+    let layer = image.layer_data;
+    let (w, h) = (layer.size.width(), layer.size.height());
+    let texels = layer.channel_data.pixels.1;
+    Ok((w as u32, h as u32, texels))
+}
+
+/// The fewest bytes a Radiance HDR of `height` scanlines can hold: a 4-byte pixel or run-length
+/// header for each.
+fn hdr_min_bytes(height: u64) -> u64 {
+    4 * height
+}
+
+fn read_hdr(path: &Path) -> Result<(u32, u32, Vec<Vec3>), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    if !bytes.starts_with(b"#?") {
+        return Err("not a Radiance HDR file (it does not start with '#?')".into());
+    }
+    let format = image::ImageFormat::Hdr;
+    let reader = || image::ImageReader::with_format(std::io::Cursor::new(&bytes[..]), format);
+    let (width, height) = reader()
+        .into_dimensions()
+        .map_err(|e| format!("cannot read the Radiance HDR header: {e}"))?;
+    check_claimed_size(
+        "Radiance HDR header",
+        u64::from(width),
+        u64::from(height),
+        bytes.len() as u64,
+        |_, h| hdr_min_bytes(h),
+    )?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_DIMENSION);
+    limits.max_image_height = Some(MAX_IMAGE_DIMENSION);
+    // RGB f32, what the decoder produces, and some slack.
+    limits.max_alloc = Some(12 * u64::from(width) * u64::from(height) + (64 << 20));
+    let mut reader = reader();
+    reader.limits(limits);
+    let img = reader
+        .decode()
+        .map_err(|e| format!("cannot decode the Radiance HDR data: {e}"))?
+        .into_rgb32f();
+    let (w, h) = img.dimensions();
+    let texels = img.pixels().map(|p| Vec3::from(p.0)).collect();
+    Ok((w, h, texels))
+}
+
 impl EnvironmentMap {
-    /// Reads an equirectangular `.exr` or `.hdr` (Radiance RGBE) file.
+    /// Reads an equirectangular `.exr` or `.hdr` (Radiance RGBE) file. The size its header
+    /// claims is checked (at most [`MAX_IMAGE_DIMENSION`] a side, and no more pixels than the
+    /// file can hold) before anything is allocated for the pixels.
     pub fn load(path: &Path) -> Result<EnvironmentMap, EnvironmentError> {
         let fail = |message: String| EnvironmentError::Load {
             path: path.display().to_string(),
@@ -50,32 +158,30 @@ impl EnvironmentMap {
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase)
             .unwrap_or_default();
+        let file_bytes = std::fs::metadata(path)
+            .map_err(|e| fail(format!("cannot read: {e}")))?
+            .len();
         let (width, height, texels) = match ext.as_str() {
             "exr" => {
-                let (w, h, rgba, _) =
-                    crate::output::read_exr(path).map_err(|e| fail(e.to_string()))?;
-                let texels = rgba
-                    .chunks_exact(4)
-                    .map(|c| Vec3::new(c[0], c[1], c[2]))
-                    .collect();
-                (w, h, texels)
+                let mut magic = [0u8; 4];
+                let read = std::fs::File::open(path)
+                    .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic));
+                if read.is_err() || magic != EXR_MAGIC {
+                    return Err(fail("not an OpenEXR file (no EXR signature)".into()));
+                }
+                read_exr(path, file_bytes).map_err(fail)?
             }
-            "hdr" => {
-                let img = image::ImageReader::open(path)
-                    .map_err(|e| fail(e.to_string()))?
-                    .with_guessed_format()
-                    .map_err(|e| fail(e.to_string()))?
-                    .decode()
-                    .map_err(|e| fail(format!("cannot decode: {e}")))?
-                    .into_rgb32f();
-                let (w, h) = img.dimensions();
-                let texels = img.pixels().map(|p| Vec3::from(p.0)).collect();
-                (w, h, texels)
-            }
+            "hdr" => read_hdr(path).map_err(fail)?,
             _ => return Err(fail("environment maps must be .exr or .hdr files".into())),
         };
         if width == 0 || height == 0 {
             return Err(fail("the image is empty".into()));
+        }
+        if texels.len() as u64 != u64::from(width) * u64::from(height) {
+            return Err(fail(format!(
+                "{} texels decoded for a {width}x{height} image",
+                texels.len()
+            )));
         }
         let map = EnvironmentMap {
             name: path.display().to_string(),
@@ -274,7 +380,7 @@ mod tests {
         let e = EnvironmentMap::load(&junk)
             .expect_err("junk must fail")
             .to_string();
-        assert!(e.contains("junk.hdr") && e.contains("cannot decode"), "{e}");
+        assert!(e.contains("junk.hdr") && e.contains("not a Radiance HDR"), "{e}");
         let png = temp("sky.png");
         std::fs::write(&png, b"").expect("write");
         let e = EnvironmentMap::load(&png)

@@ -1,4 +1,6 @@
-//! Images: PNG and JPEG from files, data URIs or buffer views, decoded to RGBA8 in parallel.
+//! Images: PNG and JPEG from files, data URIs or buffer views, decoded to RGBA8 in parallel. A
+//! header's claimed size is checked (at most `MAX_IMAGE_DIMENSION` a side, and no more pixels
+//! than the file's bytes can encode) before the decoder allocates anything for it.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -8,6 +10,7 @@ use gltf::json;
 
 use super::buffers::{describe_uri, read_uri};
 use super::error::{object_name, Fault, GltfErrorKind, Result};
+use crate::scene::texture::{check_claimed_size, DEFLATE_MAX_RATIO, MAX_IMAGE_DIMENSION};
 use crate::scene::Image;
 
 /// One image's encoded bytes and where they came from (for messages).
@@ -63,20 +66,105 @@ fn encoded(root: &json::Root, buffers: &[Vec<u8>], base: &Path, i: usize) -> Res
     })
 }
 
+/// The fewest bytes a PNG of `width` x `height` can be: its scanlines (a filter byte and the
+/// packed samples of the IHDR's bit depth and colour type each) deflated at deflate's maximum
+/// ratio.
+fn png_min_bytes(bytes: &[u8], width: u64, height: u64) -> u64 {
+    let depth = u64::from(bytes.get(24).copied().unwrap_or(1).max(1));
+    let channels = match bytes.get(25) {
+        Some(2) => 3,
+        Some(4) => 2,
+        Some(6) => 4,
+        _ => 1,
+    };
+    let row = 1 + (width * channels * depth).div_ceil(8);
+    (height * row).div_ceil(DEFLATE_MAX_RATIO)
+}
+
+/// The fewest bytes a JPEG of `width` x `height` can be: entropy coding spends at least a bit on
+/// each 8x8 block of a component (its DC difference), and the most subsampled of components has
+/// a sixteenth of the blocks of the full-resolution grid.
+fn jpeg_min_bytes(width: u64, height: u64) -> u64 {
+    (width.div_ceil(8) * height.div_ceil(8)).div_ceil(16 * 8)
+}
+
+fn format_name(f: image::ImageFormat) -> &'static str {
+    match f {
+        image::ImageFormat::Png => "PNG",
+        image::ImageFormat::Jpeg => "JPEG",
+        image::ImageFormat::Hdr => "Radiance HDR",
+        image::ImageFormat::OpenExr => "OpenEXR",
+        image::ImageFormat::WebP => "WebP",
+        image::ImageFormat::Gif => "GIF",
+        image::ImageFormat::Bmp => "BMP",
+        image::ImageFormat::Tiff => "TIFF",
+        image::ImageFormat::Tga => "TGA",
+        image::ImageFormat::Dds => "DDS",
+        image::ImageFormat::Ico => "ICO",
+        image::ImageFormat::Avif => "AVIF",
+        image::ImageFormat::Qoi => "QOI",
+        _ => "non-PNG, non-JPEG",
+    }
+}
+
+/// Decodes a PNG or JPEG after checking the size its header claims against
+/// [`MAX_IMAGE_DIMENSION`] and against what the file's bytes can hold, so a forged header
+/// costs an error, not an allocation of its claimed size.
 fn decode(e: Encoded) -> Result<Image> {
+    use image::ImageFormat;
     let fail = |m: String| Fault::new(GltfErrorKind::Image, e.object.clone(), m);
-    let format = match e.mime.as_deref() {
-        Some("image/png") => Some(image::ImageFormat::Png),
-        Some("image/jpeg") => Some(image::ImageFormat::Jpeg),
+    let claimed = match e.mime.as_deref() {
+        Some("image/png") => Some(ImageFormat::Png),
+        Some("image/jpeg") => Some(ImageFormat::Jpeg),
         _ => None,
     };
-    let guessed = image::guess_format(&e.bytes).ok();
     // The bytes win over a wrong mimeType; an unrecognisable file is tried as what it claims.
-    let decoded = match guessed.or(format) {
-        Some(f) => image::load_from_memory_with_format(&e.bytes, f),
-        None => image::load_from_memory(&e.bytes),
-    }
-    .map_err(|err| fail(format!("{}: cannot decode: {err}", e.source)))?;
+    let format = match image::guess_format(&e.bytes).ok().or(claimed) {
+        Some(f @ (ImageFormat::Png | ImageFormat::Jpeg)) => f,
+        Some(other) => {
+            return Err(fail(format!(
+                "{}: is a {} image; glTF textures are PNG or JPEG",
+                e.source,
+                format_name(other)
+            )))
+        }
+        None => {
+            let head: Vec<String> = e.bytes.iter().take(8).map(|b| format!("{b:02x}")).collect();
+            return Err(fail(format!(
+                "{}: not a PNG or JPEG image ({} bytes, starting {}); glTF textures are PNG or JPEG",
+                e.source,
+                e.bytes.len(),
+                if head.is_empty() { "with nothing".to_string() } else { head.join(" ") }
+            )));
+        }
+    };
+    let name = format_name(format);
+    let reader = || image::ImageReader::with_format(std::io::Cursor::new(&e.bytes[..]), format);
+    let (width, height) = reader()
+        .into_dimensions()
+        .map_err(|err| fail(format!("{}: cannot read the {name} header: {err}", e.source)))?;
+    check_claimed_size(
+        &format!("{name} header"),
+        u64::from(width),
+        u64::from(height),
+        e.bytes.len() as u64,
+        |w, h| match format {
+            ImageFormat::Png => png_min_bytes(&e.bytes, w, h),
+            _ => jpeg_min_bytes(w, h),
+        },
+    )
+    .map_err(|m| fail(format!("{}: {m}", e.source)))?;
+    // The decoder's own limits, in case it allocates beyond the checked size: 8 bytes a pixel
+    // (16-bit RGBA, the widest it decodes to) and some slack.
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_DIMENSION);
+    limits.max_image_height = Some(MAX_IMAGE_DIMENSION);
+    limits.max_alloc = Some(8 * u64::from(width) * u64::from(height) + (64 << 20));
+    let mut reader = reader();
+    reader.limits(limits);
+    let decoded = reader
+        .decode()
+        .map_err(|err| fail(format!("{}: cannot decode the {name} data: {err}", e.source)))?;
     let rgba = decoded.into_rgba8();
     let (width, height) = rgba.dimensions();
     if width == 0 || height == 0 {
