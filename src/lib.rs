@@ -9,6 +9,7 @@ pub mod gpu;
 pub mod graph;
 pub mod image_error;
 pub mod output;
+pub mod process_memory;
 pub mod render;
 pub mod scene;
 pub mod shaders;

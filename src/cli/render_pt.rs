@@ -16,6 +16,7 @@ use std::ops::Range;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use vkrt::output::{self, ExrLayer, ImageMeta, OutputFormat};
+use vkrt::process_memory::{mib, ProcessMemory};
 use vkrt::render::aov::Aov;
 use vkrt::render::part::{read_part, Part};
 use vkrt::render::pathtracer::{Progress, RenderEnd, RenderLimits};
@@ -72,7 +73,9 @@ pub(super) fn run(
     if all_cameras {
         scene_args.camera = None;
     }
+    let loading = Instant::now();
     let mut scene = load_scene(&scene_args, args.width as f32 / args.height as f32, true)?;
+    let load_time = loading.elapsed();
     let cameras: Vec<(Option<usize>, vkrt::scene::Camera)> = match all_cameras {
         false => vec![(None, scene.camera.clone())],
         true => (scene.cameras.iter().enumerate())
@@ -106,6 +109,8 @@ pub(super) fn run(
     let ctx = context(&args.device)?;
     let backend = resolve_backend(&ctx, args.backend)?;
     let scene_gpu = upload(&ctx, &scene)?;
+    let upload_timings = scene_gpu.timings;
+    let after_upload = (ProcessMemory::now().resident, ctx.allocated_bytes());
     let settings = PathTracerSettings {
         backend,
         width: args.width,
@@ -163,6 +168,21 @@ pub(super) fn run(
             }
         }
     }
+    let t = |d: Duration| d.as_secs_f64();
+    println!(
+        "vkrt: timings: load {:.3} s, upload {:.3} s (blas {:.3} s, tlas {:.3} s), first frame {:.3} s; memory: peak rss {:.1} MiB, rss after upload {:.1} MiB, device {:.1} MiB",
+        t(load_time),
+        t(upload_timings.total),
+        t(upload_timings.blas),
+        t(upload_timings.tlas),
+        tracer
+            .first_frame_done()
+            .map_or(f64::NAN, |f| t(f.duration_since(process_start()))),
+        mib(ProcessMemory::now().peak),
+        mib(after_upload.0),
+        mib(after_upload.1),
+    );
+    log::info!("textures uploaded in {:.3} s", t(upload_timings.textures));
     check_validation(&ctx)?;
     Ok(())
 }

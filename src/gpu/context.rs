@@ -177,6 +177,17 @@ pub struct Context {
 }
 
 impl Context {
+    /// Bytes of device memory vkrt holds (VMA's blocks, over every heap).
+    pub fn allocated_bytes(&self) -> u64 {
+        (self
+            .allocator()
+            .get_heap_budgets()
+            .unwrap_or_default()
+            .iter())
+        .map(|b| b.statistics.blockBytes)
+        .sum()
+    }
+
     /// The device's memory in words, for an out-of-memory message: in use and budget per
     /// device-local heap (VK_EXT_memory_budget's numbers where the device has it, else VMA's
     /// estimate), and the limit vkrt was given.

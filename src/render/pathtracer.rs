@@ -310,6 +310,8 @@ pub struct PathTracer {
     longest: Duration,
     checkpoint: Option<Checkpoint>,
     last_checkpoint: Instant,
+    /// When the first frame with samples was seen complete.
+    first_frame_done: Option<Instant>,
     batch: u32,
     totals: RenderStats,
 }
@@ -360,6 +362,7 @@ impl PathTracer {
             longest: Duration::ZERO,
             checkpoint: None,
             last_checkpoint: Instant::now(),
+            first_frame_done: None,
             batch: 1,
             totals: RenderStats::default(),
         };
@@ -380,6 +383,11 @@ impl PathTracer {
     /// was seen done): what a deadline can be overrun by, and what a GPU watchdog sees.
     pub fn longest_submission(&self) -> Duration {
         self.longest
+    }
+
+    /// When the first frame with samples completed (the time to the first pixel).
+    pub fn first_frame_done(&self) -> Option<Instant> {
+        self.first_frame_done
     }
 
     /// The newest checkpoint since the last reset or restore (`checkpoint_every`).
@@ -596,6 +604,7 @@ impl PathTracer {
             return Ok(());
         }
         self.dispatch_time = Some(elapsed / f.dispatches.max(1));
+        self.first_frame_done.get_or_insert(now);
         self.longest = self.longest.max(elapsed);
         let s: Vec<PathTraceStats> = self.runtime.read_frame(COUNTERS, f.frame, 1)?;
         call.rays += s[0].rays();

@@ -58,6 +58,18 @@ pub struct SceneGpu {
     pub draws: Vec<Draw>,
     pub light_count: usize,
     pub light_power: f32,
+    /// How long the upload's steps took.
+    pub timings: UploadTimings,
+}
+
+/// Wall time of `SceneGpu::upload`'s steps (each waits for its own GPU work).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct UploadTimings {
+    pub total: std::time::Duration,
+    /// The bottom-level acceleration structures, one per mesh.
+    pub blas: std::time::Duration,
+    pub tlas: std::time::Duration,
+    pub textures: std::time::Duration,
 }
 
 /// A rasterized draw of one primitive of one instance: 32-bit indices local to the primitive.
@@ -308,6 +320,8 @@ impl SceneGpu {
         scene: &Scene,
         order: InstanceOrder,
     ) -> GpuResult<SceneGpu> {
+        let started = std::time::Instant::now();
+        let mut timings = UploadTimings::default();
         scene
             .validate()
             .map_err(|e| GpuError::Invalid(format!("scene '{}': {e}", scene.name)))?;
@@ -383,7 +397,9 @@ impl SceneGpu {
             .iter()
             .map(|m| format!("blas '{}'", m.name))
             .collect();
+        let t = std::time::Instant::now();
         let blases = accel::build_blases(ctx, &geometries, &names)?;
+        timings.blas = t.elapsed();
 
         let mut tlas_instances: Vec<accel::Instance> = Vec::with_capacity(scene.instances.len());
         let mut geometry_rows = Vec::new();
@@ -428,9 +444,13 @@ impl SceneGpu {
             .into_iter()
             .map(|i| tlas_instances[i])
             .collect();
+        let t = std::time::Instant::now();
         let tlas = accel::build_tlas(ctx, &tlas_instances, "scene tlas")?;
+        timings.tlas = t.elapsed();
 
+        let t = std::time::Instant::now();
         let textures = TextureSet::upload(ctx, &scene)?;
+        timings.textures = t.elapsed();
         let materials: Vec<GpuMaterial> = scene
             .materials
             .iter()
@@ -508,6 +528,7 @@ impl SceneGpu {
             }
         );
         let _ = NO_TEXTURE;
+        timings.total = started.elapsed();
         Ok(SceneGpu {
             vertices: vertex_buffer,
             indices: index_buffer,
@@ -525,6 +546,7 @@ impl SceneGpu {
             draws,
             light_count,
             light_power: light_set.total_power,
+            timings,
         })
     }
 }

@@ -446,8 +446,5 @@ fn log_changes(before: &Settings, after: &Settings) {
 
 /// This process's resident memory (Linux /proc; 0 elsewhere), for the stats and the leak test.
 pub fn resident_mib() -> f64 {
-    std::fs::read_to_string("/proc/self/statm")
-        .ok()
-        .and_then(|s| s.split_whitespace().nth(1)?.parse::<f64>().ok())
-        .map_or(0.0, |pages| pages * 4096.0 / (1024.0 * 1024.0))
+    crate::process_memory::mib(crate::process_memory::ProcessMemory::now().resident)
 }
