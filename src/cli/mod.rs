@@ -112,7 +112,11 @@ fn load_scene(args: &SceneArgs, aspect: f32, lit: bool) -> anyhow::Result<Scene>
             loaded.scene.name,
         );
     }
-    Ok(loaded.scene)
+    // Sorted once here (the BVH builder wants Morton order), so the upload need not copy the
+    // scene to sort it; the content hash sees this order.
+    let mut scene = loaded.scene;
+    scene.sort_triangles_morton();
+    Ok(scene)
 }
 
 fn check_image(width: u32, height: u32, spp: u32) -> anyhow::Result<()> {

@@ -469,7 +469,21 @@ pub fn upload_buffer<T: bytemuck::Pod>(
     usage: vk::BufferUsageFlags,
     name: &str,
 ) -> GpuResult<Buffer> {
-    let bytes = std::mem::size_of_val(data) as u64;
+    upload_buffer_streamed(ctx, data.len(), usage, name, |emit| emit(data))
+}
+
+/// A device-local buffer of `count` elements that `fill` writes in order, in pieces of any size,
+/// through `emit` straight into the staging buffer: the caller never holds the whole buffer in
+/// host memory (the vertices of a 16M-triangle scene are 512 MiB). Fewer or more than `count`
+/// elements is an error.
+pub fn upload_buffer_streamed<T: bytemuck::Pod>(
+    ctx: &Arc<Context>,
+    count: usize,
+    usage: vk::BufferUsageFlags,
+    name: &str,
+    fill: impl FnOnce(&mut dyn FnMut(&[T]) -> GpuResult<()>) -> GpuResult<()>,
+) -> GpuResult<Buffer> {
+    let bytes = (count * std::mem::size_of::<T>()) as u64;
     let buffer = Buffer::new(ctx, bytes, usage, Location::Gpu, name)?;
     if bytes > 0 {
         let mut staging = Buffer::new(
@@ -479,7 +493,17 @@ pub fn upload_buffer<T: bytemuck::Pod>(
             Location::Upload,
             &format!("{name} staging"),
         )?;
-        staging.write(0, data)?;
+        let mut offset = 0u64;
+        fill(&mut |piece: &[T]| {
+            staging.write(offset, piece)?;
+            offset += std::mem::size_of_val(piece) as u64;
+            Ok(())
+        })?;
+        if offset != bytes {
+            return Err(GpuError::Invalid(format!(
+                "{name}: {offset} bytes written of {bytes}"
+            )));
+        }
         super::commands::one_shot(ctx, |cmd| {
             let region = [vk::BufferCopy {
                 src_offset: 0,

@@ -9,7 +9,9 @@ use super::gpu_types::{
 use super::textures::TextureSet;
 use crate::gpu::accel::{self, AccelerationStructure, TriangleGeometry};
 use crate::gpu::descriptors::Descriptor;
-use crate::gpu::memory::{upload_buffer, upload_image, Buffer, Image, Location};
+use crate::gpu::memory::{
+    upload_buffer, upload_buffer_streamed, upload_image, Buffer, Image, Location,
+};
 use crate::gpu::sampler::{Sampler, SamplerDesc};
 use crate::gpu::uniforms::UniformBinding;
 use crate::gpu::{Context, GpuError, GpuResult};
@@ -325,36 +327,30 @@ impl SceneGpu {
         scene
             .validate()
             .map_err(|e| GpuError::Invalid(format!("scene '{}': {e}", scene.name)))?;
-        let mut scene = scene.clone();
-        scene.sort_triangles_morton();
+        // Front ends sort at load (`Scene::sort_triangles_morton`); a scene that is not sorted
+        // yet is sorted in a copy, so the caller's is left as it is.
+        let sorted;
+        let scene = match scene.triangles_sorted_morton() {
+            true => scene,
+            false => {
+                let mut copy = scene.clone();
+                copy.sort_triangles_morton();
+                sorted = copy;
+                &sorted
+            }
+        };
         // Lights index triangles in their final (sorted) order: primitive ids must match.
         let light_set = LightSet::collect(&scene);
 
-        let mut vertices = Vec::new();
-        let mut indices = Vec::new();
         // Per mesh, per primitive: (first index, vertex offset).
         let mut prim_ranges: Vec<Vec<(u32, u32)>> = Vec::with_capacity(scene.meshes.len());
+        let (mut vertex_count, mut index_count) = (0usize, 0usize);
         for mesh in &scene.meshes {
             let mut ranges = Vec::with_capacity(mesh.primitives.len());
             for prim in &mesh.primitives {
-                let vertex_offset = vertices.len() as u32;
-                let first_index = indices.len() as u32;
-                for (i, p) in prim.positions.iter().enumerate() {
-                    let n = prim.normals.get(i).copied().unwrap_or_default();
-                    let t = prim.tangents.get(i).copied().unwrap_or_default();
-                    let uv = prim.uv0.get(i).copied().unwrap_or_default();
-                    let uv1 = prim.uv1.get(i).copied().unwrap_or_default();
-                    let [rg, ba] =
-                        pack_color(prim.colors.get(i).copied().unwrap_or(glam::Vec4::ONE));
-                    vertices.push(GpuVertex {
-                        position_u: [p.x, p.y, p.z, uv.x],
-                        normal_v: [n.x, n.y, n.z, uv.y],
-                        tangent: t.to_array(),
-                        uv1: [uv1.x, uv1.y, f32::from_bits(rg), f32::from_bits(ba)],
-                    });
-                }
-                indices.extend_from_slice(&prim.indices);
-                ranges.push((first_index, vertex_offset));
+                ranges.push((index_count as u32, vertex_count as u32));
+                vertex_count += prim.positions.len();
+                index_count += prim.indices.len();
             }
             prim_ranges.push(ranges);
         }
@@ -364,8 +360,43 @@ impl SceneGpu {
             // Rasterized too (the AO G-buffer).
             | vk::BufferUsageFlags::VERTEX_BUFFER
             | vk::BufferUsageFlags::INDEX_BUFFER;
-        let vertex_buffer = upload_buffer(ctx, &vertices, geometry_usage, "scene vertices")?;
-        let index_buffer = upload_buffer(ctx, &indices, geometry_usage, "scene indices")?;
+        // Straight into the staging buffers, a piece at a time: no host copy of the whole
+        // vertex or index buffer (they are most of a large scene's upload peak).
+        let primitives = || scene.meshes.iter().flat_map(|m| &m.primitives);
+        let vertex_buffer = upload_buffer_streamed(
+            ctx,
+            vertex_count,
+            geometry_usage,
+            "scene vertices",
+            |emit| {
+                let mut piece: Vec<GpuVertex> = Vec::with_capacity(1 << 16);
+                for prim in primitives() {
+                    for (i, p) in prim.positions.iter().enumerate() {
+                        let n = prim.normals.get(i).copied().unwrap_or_default();
+                        let t = prim.tangents.get(i).copied().unwrap_or_default();
+                        let uv = prim.uv0.get(i).copied().unwrap_or_default();
+                        let uv1 = prim.uv1.get(i).copied().unwrap_or_default();
+                        let [rg, ba] =
+                            pack_color(prim.colors.get(i).copied().unwrap_or(glam::Vec4::ONE));
+                        piece.push(GpuVertex {
+                            position_u: [p.x, p.y, p.z, uv.x],
+                            normal_v: [n.x, n.y, n.z, uv.y],
+                            tangent: t.to_array(),
+                            uv1: [uv1.x, uv1.y, f32::from_bits(rg), f32::from_bits(ba)],
+                        });
+                        if piece.len() == piece.capacity() {
+                            emit(&piece)?;
+                            piece.clear();
+                        }
+                    }
+                }
+                emit(&piece)
+            },
+        )?;
+        let index_buffer =
+            upload_buffer_streamed(ctx, index_count, geometry_usage, "scene indices", |emit| {
+                primitives().try_for_each(|prim| emit(&prim.indices))
+            })?;
 
         let stride = std::mem::size_of::<GpuVertex>() as u64;
         let geometries: Vec<Vec<TriangleGeometry>> = scene

@@ -109,7 +109,8 @@ pub fn sampler_desc(s: &scene::Sampler) -> SamplerDesc {
 /// [`MAX_IMAGE_DIMENSION`] a side (glTF import refuses larger ones; this catches scenes made
 /// otherwise before Vulkan sees an extent it may not support) and its pixels fill it.
 fn texture_image(scene: &Scene, texture: u32) -> GpuResult<(&scene::Texture, &scene::Image)> {
-    let invalid = |m: String| GpuError::Invalid(format!("scene '{}': texture {texture}: {m}", scene.name));
+    let invalid =
+        |m: String| GpuError::Invalid(format!("scene '{}': texture {texture}: {m}", scene.name));
     let tex = scene
         .textures
         .get(texture as usize)

@@ -51,7 +51,9 @@ fn check_exr_header(path: &Path, file_bytes: u64) -> Result<(), String> {
         .map_err(|e| format!("cannot read the OpenEXR header: {e}"))?;
     for (i, header) in meta.headers.iter().enumerate() {
         if header.deep {
-            return Err(format!("layer {i} holds deep data; environment maps are flat images"));
+            return Err(format!(
+                "layer {i} holds deep data; environment maps are flat images"
+            ));
         }
         let size = header.layer_size;
         let what = if meta.headers.len() > 1 {
@@ -137,7 +139,15 @@ fn read_hdr(path: &Path) -> Result<(u32, u32, Vec<Vec3>), String> {
     reader.limits(limits);
     let img = reader
         .decode()
-        .map_err(|e| format!("cannot decode the Radiance HDR data: {e}"))?
+        .map_err(|e| {
+            let e = e.to_string();
+            // The decoder's words for a short file (an io::ErrorKind::UnexpectedEof).
+            if e.contains("failed to fill whole buffer") {
+                "cannot decode the Radiance HDR data: the file ends before its last scanline (truncated?)".to_string()
+            } else {
+                format!("cannot decode the Radiance HDR data: {e}")
+            }
+        })?
         .into_rgb32f();
     let (w, h) = img.dimensions();
     let texels = img.pixels().map(|p| Vec3::from(p.0)).collect();
@@ -380,7 +390,10 @@ mod tests {
         let e = EnvironmentMap::load(&junk)
             .expect_err("junk must fail")
             .to_string();
-        assert!(e.contains("junk.hdr") && e.contains("not a Radiance HDR"), "{e}");
+        assert!(
+            e.contains("junk.hdr") && e.contains("not a Radiance HDR"),
+            "{e}"
+        );
         let png = temp("sky.png");
         std::fs::write(&png, b"").expect("write");
         let e = EnvironmentMap::load(&png)

@@ -317,6 +317,13 @@ impl Scene {
 
     /// Reorders every primitive's triangles along a Morton curve of their centroids. BVH builders
     /// that keep the given order (lavapipe's) trace hundreds of times slower on badly ordered meshes.
+    /// True when every primitive's triangles are in `sort_triangles_morton`'s order.
+    pub fn triangles_sorted_morton(&self) -> bool {
+        (self.meshes.iter())
+            .flat_map(|m| &m.primitives)
+            .all(|p| morton::triangles_sorted(&p.positions, &p.indices))
+    }
+
     pub fn sort_triangles_morton(&mut self) {
         for mesh in &mut self.meshes {
             for prim in &mut mesh.primitives {

@@ -60,6 +60,42 @@ pub fn morton_order(points: &[Vec3]) -> Vec<usize> {
     order.into_iter().map(|(_, i)| i).collect()
 }
 
+/// True when the triangles are already in `sort_triangles`' order (their centroids' Morton codes
+/// never decrease), checked without allocating: a scene sorted once at load is not copied to be
+/// sorted again at upload.
+pub fn triangles_sorted(positions: &[Vec3], indices: &[u32]) -> bool {
+    let centroid = |t: &[u32]| -> Option<Vec3> {
+        let p = |i: u32| positions.get(i as usize).copied();
+        Some((p(t[0])? + p(t[1])? + p(t[2])?) / 3.0)
+    };
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for t in indices.chunks_exact(3) {
+        match centroid(t) {
+            Some(c) if c.is_finite() => {
+                lo = lo.min(c);
+                hi = hi.max(c);
+            }
+            Some(_) => {}
+            None => return false,
+        }
+    }
+    let extent = hi - lo;
+    let inv = Vec3::select(extent.cmpgt(Vec3::ZERO), extent.recip(), Vec3::ZERO);
+    let mut last = 0u64;
+    for t in indices.chunks_exact(3) {
+        let Some(c) = centroid(t) else {
+            return false;
+        };
+        let code = morton_code((c - lo) * inv);
+        if code < last {
+            return false;
+        }
+        last = code;
+    }
+    true
+}
+
 /// Reorders the triangles (index triples, each kept intact so winding is preserved) by the Morton
 /// code of their centroids (`morton_order`).
 pub fn sort_triangles(positions: &[Vec3], indices: &mut [u32]) {
@@ -157,10 +193,24 @@ mod tests {
             "the input should start unsorted"
         );
 
+        assert!(!triangles_sorted(&positions, &indices));
         sort_triangles(&positions, &mut indices);
         assert!(codes(&positions, &indices).windows(2).all(|w| w[0] <= w[1]));
         // Comparing exact triples (not sorted within a triple) also checks winding is kept.
         assert_eq!(sorted_triples(&indices), before);
+        // Sorted is recognised, and sorting again changes nothing (the sort is stable): a scene
+        // sorted at load uploads without a second copy and with the same order.
+        assert!(triangles_sorted(&positions, &indices));
+        let again = {
+            let mut i = indices.clone();
+            sort_triangles(&positions, &mut i);
+            i
+        };
+        assert_eq!(again, indices);
+        // An index out of range is not "sorted": the upload's validation reports it.
+        let mut bad = indices.clone();
+        bad[0] = 600;
+        assert!(!triangles_sorted(&positions, &bad));
     }
 
     #[test]

@@ -24,7 +24,9 @@ pub fn check_claimed_size(
     min_bytes: impl FnOnce(u64, u64) -> u64,
 ) -> Result<(), String> {
     if width == 0 || height == 0 {
-        return Err(format!("{what} claims {width}x{height} pixels: the image is empty"));
+        return Err(format!(
+            "{what} claims {width}x{height} pixels: the image is empty"
+        ));
     }
     let max = u64::from(MAX_IMAGE_DIMENSION);
     if width > max || height > max {

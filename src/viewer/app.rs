@@ -38,7 +38,10 @@ pub fn load_scene(source: &str, aspect: f32) -> anyhow::Result<Scene> {
             loaded.scene.name
         );
     }
-    Ok(loaded.scene)
+    // Sorted once here, so the upload (and every re-upload) need not copy the scene to sort it.
+    let mut scene = loaded.scene;
+    scene.sort_triangles_morton();
+    Ok(scene)
 }
 
 /// The host buffer a screenshot frame copies the linear image into.

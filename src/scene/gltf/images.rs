@@ -81,6 +81,17 @@ fn png_min_bytes(bytes: &[u8], width: u64, height: u64) -> u64 {
     (height * row).div_ceil(DEFLATE_MAX_RATIO)
 }
 
+/// The width and height of a PNG's IHDR (the first chunk, right after the signature).
+fn png_ihdr_size(bytes: &[u8]) -> Option<(u64, u64)> {
+    let ihdr = bytes.get(8..24)?;
+    if &ihdr[4..8] != b"IHDR" {
+        return None;
+    }
+    let w = u32::from_be_bytes([ihdr[8], ihdr[9], ihdr[10], ihdr[11]]);
+    let h = u32::from_be_bytes([ihdr[12], ihdr[13], ihdr[14], ihdr[15]]);
+    Some((u64::from(w), u64::from(h)))
+}
+
 /// The fewest bytes a JPEG of `width` x `height` can be: entropy coding spends at least a bit on
 /// each 8x8 block of a component (its DC difference), and the most subsampled of components has
 /// a sixteenth of the blocks of the full-resolution grid.
@@ -107,6 +118,11 @@ fn format_name(f: image::ImageFormat) -> &'static str {
     }
 }
 
+fn with_article(name: &str) -> String {
+    let vowel = name.starts_with(['A', 'E', 'I', 'O', 'U']);
+    format!("{} {name}", if vowel { "an" } else { "a" })
+}
+
 /// Decodes a PNG or JPEG after checking the size its header claims against
 /// [`MAX_IMAGE_DIMENSION`] and against what the file's bytes can hold, so a forged header
 /// costs an error, not an allocation of its claimed size.
@@ -119,39 +135,44 @@ fn decode(e: Encoded) -> Result<Image> {
         _ => None,
     };
     // The bytes win over a wrong mimeType; an unrecognisable file is tried as what it claims.
-    let format = match image::guess_format(&e.bytes).ok().or(claimed) {
-        Some(f @ (ImageFormat::Png | ImageFormat::Jpeg)) => f,
-        Some(other) => {
+    let guessed = image::guess_format(&e.bytes);
+    let format = match (guessed, claimed) {
+        (Ok(f @ (ImageFormat::Png | ImageFormat::Jpeg)), _) => f,
+        (Ok(other), _) => {
             return Err(fail(format!(
-                "{}: is a {} image; glTF textures are PNG or JPEG",
+                "{}: is {} image; glTF textures are PNG or JPEG",
                 e.source,
-                format_name(other)
+                with_article(format_name(other))
             )))
         }
-        None => {
-            let head: Vec<String> = e.bytes.iter().take(8).map(|b| format!("{b:02x}")).collect();
-            return Err(fail(format!(
-                "{}: not a PNG or JPEG image ({} bytes, starting {}); glTF textures are PNG or JPEG",
-                e.source,
-                e.bytes.len(),
-                if head.is_empty() { "with nothing".to_string() } else { head.join(" ") }
-            )));
-        }
+        (Err(_), Some(f)) => f,
+        // The image crate's words ("The image format could not be determined").
+        (Err(err), None) => return Err(fail(format!("{}: cannot decode: {err}", e.source))),
     };
     let name = format_name(format);
+    let min_bytes = |w, h| match format {
+        ImageFormat::Png => png_min_bytes(&e.bytes, w, h),
+        _ => jpeg_min_bytes(w, h),
+    };
+    // A PNG's size is read here first: the png crate refuses a huge IHDR against its own
+    // memory limit, with a message ("Memory limit exceeded") that says neither size nor limit.
+    if let Some((w, h)) = png_ihdr_size(&e.bytes).filter(|_| format == ImageFormat::Png) {
+        check_claimed_size("PNG header", w, h, e.bytes.len() as u64, min_bytes)
+            .map_err(|m| fail(format!("{}: {m}", e.source)))?;
+    }
     let reader = || image::ImageReader::with_format(std::io::Cursor::new(&e.bytes[..]), format);
-    let (width, height) = reader()
-        .into_dimensions()
-        .map_err(|err| fail(format!("{}: cannot read the {name} header: {err}", e.source)))?;
+    let (width, height) = reader().into_dimensions().map_err(|err| {
+        fail(format!(
+            "{}: cannot decode: {err} (reading the {name} header)",
+            e.source
+        ))
+    })?;
     check_claimed_size(
         &format!("{name} header"),
         u64::from(width),
         u64::from(height),
         e.bytes.len() as u64,
-        |w, h| match format {
-            ImageFormat::Png => png_min_bytes(&e.bytes, w, h),
-            _ => jpeg_min_bytes(w, h),
-        },
+        min_bytes,
     )
     .map_err(|m| fail(format!("{}: {m}", e.source)))?;
     // The decoder's own limits, in case it allocates beyond the checked size: 8 bytes a pixel
@@ -162,9 +183,12 @@ fn decode(e: Encoded) -> Result<Image> {
     limits.max_alloc = Some(8 * u64::from(width) * u64::from(height) + (64 << 20));
     let mut reader = reader();
     reader.limits(limits);
-    let decoded = reader
-        .decode()
-        .map_err(|err| fail(format!("{}: cannot decode the {name} data: {err}", e.source)))?;
+    let decoded = reader.decode().map_err(|err| {
+        fail(format!(
+            "{}: cannot decode: {err} (in the {name} data)",
+            e.source
+        ))
+    })?;
     let rgba = decoded.into_rgba8();
     let (width, height) = rgba.dimensions();
     if width == 0 || height == 0 {

@@ -82,8 +82,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> std::result::Result<Scene, Gl
 fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>)> {
     let parse_fail = |m: String| Fault::new(GltfErrorKind::Parse, "", m);
     let (text, bin, chunk) = if bytes.starts_with(b"glTF") {
-        let (json, bin) = split_glb(bytes)
-            .map_err(|e| parse_fail(format!("not a valid GLB file: {e}")))?;
+        let (json, bin) =
+            split_glb(bytes).map_err(|e| parse_fail(format!("not a valid GLB file: {e}")))?;
         (
             std::borrow::Cow::Borrowed(json),
             bin.map(<[u8]>::to_vec),
@@ -112,14 +112,21 @@ fn split_glb(bytes: &[u8]) -> std::result::Result<(&[u8], Option<&[u8]>), String
         Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     };
     let (Some(version), Some(length)) = (u32_at(4), u32_at(8)) else {
-        return Err(format!("{} bytes is shorter than the 12-byte header", bytes.len()));
+        return Err(format!(
+            "{} bytes is shorter than the 12-byte header",
+            bytes.len()
+        ));
     };
     if version != 2 {
-        return Err(format!("GLB container version {version} (vkrt reads version 2)"));
+        return Err(format!(
+            "GLB container version {version} (vkrt reads version 2)"
+        ));
     }
     let length = length as usize;
     if length < 12 {
-        return Err(format!("the header's length {length} is shorter than the header"));
+        return Err(format!(
+            "the header's length {length} is shorter than the header"
+        ));
     }
     if length > bytes.len() {
         return Err(format!(
@@ -151,9 +158,8 @@ fn split_glb(bytes: &[u8]) -> std::result::Result<(&[u8], Option<&[u8]>), String
             String::from_utf8_lossy(&ty)
         ));
     }
+    // Right after the JSON chunk (whose length the spec pads to 4 bytes), as gltf 1.4 reads it.
     let next = 20 + json.len();
-    // The binary chunk starts 4-byte aligned after the JSON chunk (which is padded to 4).
-    let next = next.next_multiple_of(4);
     if next + 8 > body.len() {
         return Ok((json, None));
     }
@@ -417,4 +423,44 @@ fn choose_camera(scene: &Scene, options: &LoadOptions) -> Result<Camera> {
         scene.name
     );
     Ok(Camera::frame_bounds(lo, hi, options.aspect))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_glb;
+
+    fn glb(length: u32, chunks: &[(&[u8], &[u8; 4])]) -> Vec<u8> {
+        let mut out = b"glTF".to_vec();
+        out.extend_from_slice(&2u32.to_le_bytes());
+        out.extend_from_slice(&length.to_le_bytes());
+        for (data, ty) in chunks {
+            out.extend_from_slice(&(data.len() as u32).to_le_bytes());
+            out.extend_from_slice(*ty);
+            out.extend_from_slice(data);
+        }
+        out
+    }
+
+    #[test]
+    fn glb_containers_are_split_with_every_length_checked() {
+        let ok = glb(36, &[(b"{}  ", b"JSON"), (b"abcd", b"BIN\0")]);
+        assert_eq!(split_glb(&ok), Ok((&b"{}  "[..], Some(&b"abcd"[..]))));
+        let json_only = glb(24, &[(b"{}  ", b"JSON")]);
+        assert_eq!(split_glb(&json_only), Ok((&b"{}  "[..], None)));
+        // An unknown second chunk is ignored, as the spec says.
+        let other = glb(36, &[(b"{}  ", b"JSON"), (b"abcd", b"XTRA")]);
+        assert_eq!(split_glb(&other), Ok((&b"{}  "[..], None)));
+        let err = |b: &[u8]| split_glb(b).unwrap_err();
+        // The fuzzer's finding: a total length under the header's 12 bytes.
+        assert!(err(&glb(2, &[])).contains("shorter than the header"));
+        assert!(err(&glb(1000, &[(b"{}  ", b"JSON")])).contains("the file has 24"));
+        assert!(err(&glb(24, &[(b"{}  ", b"BIN\0")])).contains("not JSON"));
+        let mut long_chunk = glb(24, &[(b"{}  ", b"JSON")]);
+        long_chunk[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert!(err(&long_chunk).contains("reaches past the end"));
+        assert!(err(b"glTF\x02\0").contains("shorter than the 12-byte header"));
+        let mut v1 = ok.clone();
+        v1[4] = 1;
+        assert!(err(&v1).contains("version 1"));
+    }
 }
