@@ -340,7 +340,7 @@ impl SceneGpu {
             }
         };
         // Lights index triangles in their final (sorted) order: primitive ids must match.
-        let light_set = LightSet::collect(&scene);
+        let light_set = LightSet::collect(scene);
 
         // Per mesh, per primitive: (first index, vertex offset).
         let mut prim_ranges: Vec<Vec<(u32, u32)>> = Vec::with_capacity(scene.meshes.len());
@@ -471,7 +471,7 @@ impl SceneGpu {
         }
         // Each instance keeps its custom index (its first geometry row): only the build's input
         // order changes, never what the shaders look up.
-        let tlas_instances: Vec<accel::Instance> = tlas_order(&scene, order)
+        let tlas_instances: Vec<accel::Instance> = tlas_order(scene, order)
             .into_iter()
             .map(|i| tlas_instances[i])
             .collect();
@@ -480,7 +480,7 @@ impl SceneGpu {
         timings.tlas = t.elapsed();
 
         let t = std::time::Instant::now();
-        let textures = TextureSet::upload(ctx, &scene)?;
+        let textures = TextureSet::upload(ctx, scene)?;
         timings.textures = t.elapsed();
         let materials: Vec<GpuMaterial> = scene
             .materials
@@ -490,7 +490,7 @@ impl SceneGpu {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let geometry_buffer = upload_buffer(ctx, &geometry_rows, storage, "scene geometries")?;
         let materials = upload_buffer(ctx, &materials, storage, "scene materials")?;
-        let light_rows = light_table(&light_set, &scene);
+        let light_rows = light_table(&light_set, scene);
         let lights = upload_buffer(ctx, &light_rows, storage, "scene lights")?;
         let light_count = if light_set.table.is_some() {
             light_set.len()
@@ -498,7 +498,7 @@ impl SceneGpu {
             0
         };
         let (environment_map, environment_distribution, env_width, env_height) =
-            upload_environment(ctx, &scene)?;
+            upload_environment(ctx, scene)?;
         let environment_sampler = Sampler::new(
             ctx,
             &SamplerDesc {
