@@ -151,29 +151,29 @@ fn a_malformed_file_keeps_the_previous_scene() {
     let bad = dir.join("broken.gltf");
     std::fs::write(&bad, r#"{"asset": {"version": "2.0"}, "meshes": [{"primitives": [{"attributes": {"POSITION": 7}}]}]}"#)
         .unwrap();
-    let shot = dir.join("after.png");
-    let script = write_script(&dir, &format!("4 open {}\n", bad.display()));
-    let out = view(&[
-        "--width",
-        "400",
-        "--height",
-        "160",
-        "--frames",
-        "10",
-        "--script",
-        script.to_str().unwrap(),
-        "--screenshot",
-        shot.to_str().unwrap(),
-    ]);
-    let log = stderr(&out);
-    assert!(out.status.success(), "vkrt view failed:\n{log}");
+    let log = open_fails_and_cornell_stays(&dir, bad.to_str().unwrap(), &[]);
     assert!(
         log.contains("cannot open") && log.contains("broken.gltf"),
         "no error for the broken file:\n{log}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs the viewer on the Cornell box for 10 frames, opening `source` at frame 4, and checks
+/// that it went on with the Cornell box (every frame logged, the screenshot shows it); the log.
+fn open_fails_and_cornell_stays(dir: &Path, source: &str, extra: &[&str]) -> String {
+    let shot = dir.join("after.png");
+    let script = write_script(dir, &format!("4 open {source}\n"));
+    let mut args = vec!["--width", "400", "--height", "160", "--frames", "10"];
+    args.extend(extra);
+    args.extend(["--script", script.to_str().unwrap()]);
+    args.extend(["--screenshot", shot.to_str().unwrap()]);
+    let out = view(&args);
+    let log = stderr(&out);
+    assert!(out.status.success(), "vkrt view failed:\n{log}");
     assert_eq!(frames(&log).len(), 11, "frames after the failed open");
     assert_cornell_and_panels(&shot);
-    let _ = std::fs::remove_dir_all(&dir);
+    log
 }
 
 /// The screenshot is what is shown: the panels on the left (light text on a dark panel) and the
@@ -440,30 +440,11 @@ fn a_scene_too_big_for_the_memory_limit_keeps_the_previous_one() {
         env!("CARGO_MANIFEST_DIR"),
         "/../shared/assets/DamagedHelmet/DamagedHelmet.gltf"
     );
-    let shot = dir.join("after.png");
-    let script = write_script(&dir, &format!("4 open {helmet}\n"));
-    let out = view(&[
-        "--width",
-        "400",
-        "--height",
-        "160",
-        "--frames",
-        "10",
-        "--memory-limit",
-        "40M",
-        "--script",
-        script.to_str().unwrap(),
-        "--screenshot",
-        shot.to_str().unwrap(),
-    ]);
-    let log = stderr(&out);
-    assert!(out.status.success(), "vkrt view failed:\n{log}");
+    let log = open_fails_and_cornell_stays(&dir, helmet, &["--memory-limit", "40M"]);
     assert!(
         log.contains("cannot open") && log.contains("out of device memory allocating"),
         "no out-of-memory error for the helmet:\n{log}"
     );
     assert!(log.contains("--memory-limit 40.0 MiB"), "{log}");
-    assert_eq!(frames(&log).len(), 11, "frames after the failed open");
-    assert_cornell_and_panels(&shot);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -145,11 +145,7 @@ pub fn run(args: MergeArgs) -> anyhow::Result<()> {
         record.samples_done(),
         ranges_text(&record.done),
         first.scene,
-        outputs
-            .iter()
-            .map(|(p, _)| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
+        super::paths_text(&outputs)
     );
     Ok(())
 }

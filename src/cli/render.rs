@@ -160,11 +160,7 @@ fn render_ao(
             ""
         },
         secs,
-        outputs
-            .iter()
-            .map(|(p, _)| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
+        super::paths_text(outputs)
     );
     Ok(())
 }

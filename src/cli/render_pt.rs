@@ -496,11 +496,7 @@ impl Frame<'_> {
                 }
             }
         }
-        let written = outputs
-            .iter()
-            .map(|(p, _)| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ");
+        let written = super::paths_text(outputs);
         Ok((record, written))
     }
 }
