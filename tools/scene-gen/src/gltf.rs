@@ -13,6 +13,8 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
 
+use crate::vec3::{cross, normalize, sub, V3};
+
 /// glTF component types (the spec's `componentType` values).
 pub const FLOAT: u32 = 5126;
 pub const UNSIGNED_INT: u32 = 5125;
@@ -211,23 +213,6 @@ pub fn read_glb(bytes: &[u8]) -> Result<(Value, std::ops::Range<usize>)> {
         bail!("BIN chunk length {bin_len} does not end the file");
     }
     Ok((doc, bin_at + 8..bin_at + 8 + bin_len))
-}
-
-type V3 = [f64; 3];
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn normalize(a: V3) -> V3 {
-    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    [a[0] / l, a[1] / l, a[2] / l]
 }
 
 /// The column-major node matrix of an object at `eye` whose local -Z looks at `target`, +Y up

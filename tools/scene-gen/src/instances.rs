@@ -13,6 +13,8 @@ use serde_json::json;
 use std::io::Write;
 use std::path::Path;
 
+use crate::vec3::{cross, dot, sub, V3};
+
 /// SplitMix64: small, seedable, and good enough for placing boxes.
 pub struct Rng(u64);
 
@@ -75,21 +77,6 @@ impl Mesh {
     }
 }
 
-type V3 = [f64; 3];
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
 fn to_f32(a: V3) -> [f32; 3] {
     a.map(|x| x as f32)
 }

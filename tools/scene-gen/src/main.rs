@@ -13,6 +13,7 @@ mod gltf;
 mod heightfield;
 mod instances;
 mod textures;
+mod vec3;
 
 #[cfg(test)]
 mod check;
