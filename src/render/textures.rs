@@ -181,38 +181,49 @@ impl TextureSet {
         let mut images = Vec::with_capacity(wanted.len());
         let mut descriptors = Vec::with_capacity(wanted.len());
         let mut slots = HashMap::new();
+        let mut views: HashMap<(u32, bool), vk::ImageView> = HashMap::new();
         let mut bytes = 0u64;
         for (slot, &(texture, srgb)) in wanted.iter().enumerate() {
             let (tex, img) = texture_image(scene, texture)?;
-            let levels = mip_chain(img.width, img.height, &img.pixels, srgb);
-            let format = if srgb {
-                vk::Format::R8G8B8A8_SRGB
-            } else {
-                vk::Format::R8G8B8A8_UNORM
+            // One GPU image per (image, colour space), however many textures name it.
+            let view = match views.get(&(tex.image, srgb)) {
+                Some(&view) => view,
+                None => {
+                    let levels = mip_chain(img.width, img.height, &img.pixels, srgb);
+                    let format = if srgb {
+                        vk::Format::R8G8B8A8_SRGB
+                    } else {
+                        vk::Format::R8G8B8A8_UNORM
+                    };
+                    let name = format!(
+                        "texture {texture} '{}' ({})",
+                        img.name,
+                        if srgb { "sRGB" } else { "linear" }
+                    );
+                    let image = Image::with_mips(
+                        ctx,
+                        img.width,
+                        img.height,
+                        levels.len() as u32,
+                        format,
+                        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                        &name,
+                    )?;
+                    let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
+                    bytes += refs.iter().map(|l| l.len() as u64).sum::<u64>();
+                    upload_image(
+                        ctx,
+                        &image,
+                        &refs,
+                        // Uploaded once, before any frame: the widest wait costs nothing.
+                        vk::PipelineStageFlags2::ALL_COMMANDS,
+                    )?;
+                    let view = image.view;
+                    views.insert((tex.image, srgb), view);
+                    images.push(image);
+                    view
+                }
             };
-            let name = format!(
-                "texture {texture} '{}' ({})",
-                img.name,
-                if srgb { "sRGB" } else { "linear" }
-            );
-            let image = Image::with_mips(
-                ctx,
-                img.width,
-                img.height,
-                levels.len() as u32,
-                format,
-                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-                &name,
-            )?;
-            let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
-            bytes += refs.iter().map(|l| l.len() as u64).sum::<u64>();
-            upload_image(
-                ctx,
-                &image,
-                &refs,
-                // Uploaded once, before any frame: the widest wait costs nothing.
-                vk::PipelineStageFlags2::ALL_COMMANDS,
-            )?;
             let sampler = scene.samplers.get(tex.sampler as usize).ok_or_else(|| {
                 GpuError::Invalid(format!(
                     "scene '{}': texture {texture} uses sampler {}, which does not exist",
@@ -229,9 +240,8 @@ impl TextureSet {
                     i
                 }
             };
-            descriptors.push((image.view, samplers[s].raw));
+            descriptors.push((view, samplers[s].raw));
             slots.insert((texture, srgb), slot as u32);
-            images.push(image);
         }
         Ok(TextureSet {
             _images: images,

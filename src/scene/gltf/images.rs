@@ -2,6 +2,8 @@
 //! header's claimed size is checked (at most `MAX_IMAGE_DIMENSION` a side, and no more pixels
 //! than the file's bytes can encode) before the decoder allocates anything for it.
 
+use std::borrow::Cow;
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -13,22 +15,39 @@ use super::error::{object_name, Fault, GltfErrorKind, Result};
 use crate::scene::texture::{check_claimed_size, DEFLATE_MAX_RATIO, MAX_IMAGE_DIMENSION};
 use crate::scene::Image;
 
-/// One image's encoded bytes and where they came from (for messages).
-struct Encoded {
+/// One image's encoded bytes (borrowed from its buffer, or read from its URI) and where they
+/// came from (for messages).
+struct Encoded<'a> {
     object: String,
     name: String,
     source: String,
     mime: Option<String>,
-    bytes: Vec<u8>,
+    bytes: Cow<'a, [u8]>,
 }
 
-fn encoded(root: &json::Root, buffers: &[Vec<u8>], base: &Path, i: usize) -> Result<Encoded> {
+/// The name an image gets in the scene: its own, else its file's, else "image N".
+fn image_name(img: &json::Image, i: usize) -> String {
+    img.name.clone().unwrap_or_else(|| match &img.uri {
+        Some(u) if !u.starts_with("data:") => u.clone(),
+        _ => format!("image {i}"),
+    })
+}
+
+fn encoded<'a>(
+    root: &json::Root,
+    buffers: &'a [Vec<u8>],
+    base: &Path,
+    i: usize,
+) -> Result<Encoded<'a>> {
     let img = &root.images[i];
     let object = object_name("image", i, img.name.as_deref());
     let fail = |m: String| Fault::new(GltfErrorKind::Image, object.clone(), m);
     let mime = img.mime_type.as_ref().map(|m| m.0.clone());
     let (source, bytes) = match (&img.uri, img.buffer_view) {
-        (Some(uri), _) => (describe_uri(uri), read_uri(uri, base).map_err(fail)?),
+        (Some(uri), _) => (
+            describe_uri(uri),
+            Cow::Owned(read_uri(uri, base).map_err(fail)?),
+        ),
         (None, Some(v)) => {
             let source = format!("buffer view {}", v.value());
             let view = root
@@ -50,15 +69,12 @@ fn encoded(root: &json::Root, buffers: &[Vec<u8>], base: &Path, i: usize) -> Res
                         buffer.len()
                     ))
                 })?;
-            (source, bytes.to_vec())
+            (source, Cow::Borrowed(bytes))
         }
         (None, None) => return Err(fail("has neither a uri nor a buffer view".into())),
     };
     Ok(Encoded {
-        name: img.name.clone().unwrap_or_else(|| match &img.uri {
-            Some(u) if !u.starts_with("data:") => u.clone(),
-            _ => format!("image {i}"),
-        }),
+        name: image_name(img, i),
         object,
         source,
         mime,
@@ -123,10 +139,10 @@ fn with_article(name: &str) -> String {
     format!("{} {name}", if vowel { "an" } else { "a" })
 }
 
-/// Decodes a PNG or JPEG after checking the size its header claims against
+/// A PNG's or JPEG's format and the size its header claims, checked against
 /// [`MAX_IMAGE_DIMENSION`] and against what the file's bytes can hold, so a forged header
 /// costs an error, not an allocation of its claimed size.
-fn decode(e: Encoded) -> Result<Image> {
+fn probe(e: &Encoded) -> Result<(image::ImageFormat, u32, u32)> {
     use image::ImageFormat;
     let fail = |m: String| Fault::new(GltfErrorKind::Image, e.object.clone(), m);
     let claimed = match e.mime.as_deref() {
@@ -175,6 +191,14 @@ fn decode(e: Encoded) -> Result<Image> {
         min_bytes,
     )
     .map_err(|m| fail(format!("{}: {m}", e.source)))?;
+    Ok((format, width, height))
+}
+
+/// Decodes an image [`probe`] accepted, at most the size it checked.
+fn decode(e: Encoded, format: image::ImageFormat, width: u32, height: u32) -> Result<Image> {
+    let fail = |m: String| Fault::new(GltfErrorKind::Image, e.object.clone(), m);
+    let name = format_name(format);
+    let reader = || image::ImageReader::with_format(std::io::Cursor::new(&e.bytes[..]), format);
     // The decoder's own limits, in case it allocates beyond the checked size: 8 bytes a pixel
     // (16-bit RGBA, the widest it decodes to) and some slack.
     let mut limits = image::Limits::default();
@@ -202,55 +226,147 @@ fn decode(e: Encoded) -> Result<Image> {
     })
 }
 
-/// Every image of the file, index for index. Decoding runs on all cores; the first failing
-/// image (lowest index) is the error reported.
+/// Half the machine's memory (MemTotal in /proc/meminfo), else 16 GiB: the most that the
+/// decoded images of one file may take together.
+fn images_budget() -> u64 {
+    let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        let line = m.lines().find(|l| l.starts_with("MemTotal:"))?.to_string();
+        let kib: u64 = line["MemTotal:".len()..]
+            .trim()
+            .trim_end_matches("kB")
+            .trim()
+            .parse()
+            .ok()?;
+        Some(kib * 1024)
+    });
+    total.map_or(16 << 30, |t| t / 2)
+}
+
+fn gib(bytes: u64) -> String {
+    format!("{:.1} GiB", bytes as f64 / f64::from(1u32 << 30))
+}
+
+/// Every image of the file, index for index, and for each the image that textures should use
+/// (itself, or the first image with the same source or the same bytes). Only images that some
+/// texture uses (`used`) are read and decoded, each distinct one once: the others are left
+/// empty (0 x 0), so a file cannot multiply its memory by naming the same bytes many times.
+/// The decoded total is checked against [`images_budget`] from the headers, before decoding.
+/// Decoding runs on all cores; the first failing image (lowest index) is the error reported.
 pub(crate) fn load_images(
     root: &json::Root,
     buffers: &[Vec<u8>],
     base: &Path,
-) -> Result<Vec<Image>> {
-    let encoded = (0..root.images.len())
-        .map(|i| encoded(root, buffers, base, i))
-        .collect::<Result<Vec<_>>>()?;
-    let n = encoded.len();
+    used: &[bool],
+) -> Result<(Vec<Image>, Vec<u32>)> {
+    let n = root.images.len();
+    let mut images: Vec<Image> = root
+        .images
+        .iter()
+        .enumerate()
+        .map(|(i, img)| Image {
+            name: image_name(img, i),
+            ..Image::default()
+        })
+        .collect();
+    let mut canonical: Vec<u32> = (0..n as u32).collect();
+    // Images to decode: (index, bytes, format, width, height).
+    let mut jobs: Vec<(usize, Encoded, image::ImageFormat, u32, u32)> = Vec::new();
+    let mut by_uri: HashMap<&str, usize> = HashMap::new();
+    let mut by_content: HashMap<(usize, u64), Vec<usize>> = HashMap::new();
+    let (mut total, budget) = (0u64, images_budget());
+    for (i, img) in root.images.iter().enumerate() {
+        if !used.get(i).copied().unwrap_or(false) {
+            log::debug!(
+                "{}: no texture uses it; not decoded",
+                object_name("image", i, img.name.as_deref())
+            );
+            continue;
+        }
+        let external = img.uri.as_deref().filter(|u| !u.starts_with("data:"));
+        if let Some(&first) = external.and_then(|u| by_uri.get(u)) {
+            canonical[i] = canonical[first];
+            continue;
+        }
+        let e = encoded(root, buffers, base, i)?;
+        let key = (e.bytes.len(), xxhash_rust::xxh3::xxh3_64(&e.bytes));
+        let same = by_content.get(&key).and_then(|candidates| {
+            candidates
+                .iter()
+                .find(|&&j| jobs.iter().any(|job| job.0 == j && job.1.bytes == e.bytes))
+        });
+        if let Some(&first) = same {
+            canonical[i] = first as u32;
+            continue;
+        }
+        if let Some(u) = external {
+            by_uri.insert(u, i);
+        }
+        let (format, width, height) = probe(&e)?;
+        total = total.saturating_add(4 * u64::from(width) * u64::from(height));
+        if total > budget {
+            return Err(Fault::new(
+                GltfErrorKind::Image,
+                e.object.clone(),
+                format!(
+                    "{}: with it the file's images decode to {} of RGBA8 ({} images), more than half this machine's memory ({})",
+                    e.source,
+                    gib(total),
+                    jobs.len() + 1,
+                    gib(budget)
+                ),
+            ));
+        }
+        by_content.entry(key).or_default().push(i);
+        jobs.push((i, e, format, width, height));
+    }
+    let count = jobs.len();
     let threads = std::thread::available_parallelism()
         .map_or(1, |t| t.get())
-        .min(n);
-    if threads <= 1 {
-        return encoded.into_iter().map(decode).collect();
-    }
-    let work: Vec<Mutex<Option<Encoded>>> =
-        encoded.into_iter().map(|e| Mutex::new(Some(e))).collect();
-    let results: Vec<Mutex<Option<Result<Image>>>> = (0..n).map(|_| Mutex::new(None)).collect();
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                if i >= n {
-                    break;
-                }
-                let job = work[i].lock().map(|mut g| g.take()).unwrap_or(None);
-                if let Some(job) = job {
-                    let r = decode(job);
-                    if let Ok(mut slot) = results[i].lock() {
-                        *slot = Some(r);
+        .min(count);
+    let indices: Vec<usize> = jobs.iter().map(|j| j.0).collect();
+    let results: Vec<Result<Image>> = if threads <= 1 {
+        jobs.into_iter()
+            .map(|(_, e, f, w, h)| decode(e, f, w, h))
+            .collect()
+    } else {
+        type Job<'a> = (usize, Encoded<'a>, image::ImageFormat, u32, u32);
+        let work: Vec<Mutex<Option<Job>>> = jobs.into_iter().map(|j| Mutex::new(Some(j))).collect();
+        let results: Vec<Mutex<Option<Result<Image>>>> =
+            (0..count).map(|_| Mutex::new(None)).collect();
+        let next = AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..threads {
+                s.spawn(|| loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    if k >= count {
+                        break;
                     }
-                }
-            });
-        }
-    });
-    results
-        .into_iter()
-        .enumerate()
-        .map(|(i, r)| {
-            r.into_inner().ok().flatten().unwrap_or_else(|| {
-                Err(Fault::new(
-                    GltfErrorKind::Image,
-                    format!("image {i}"),
-                    "decoding failed (the decoder thread stopped)",
-                ))
+                    let job = work[k].lock().map(|mut g| g.take()).unwrap_or(None);
+                    if let Some((_, e, f, w, h)) = job {
+                        let r = decode(e, f, w, h);
+                        if let Ok(mut slot) = results[k].lock() {
+                            *slot = Some(r);
+                        }
+                    }
+                });
+            }
+        });
+        results
+            .into_iter()
+            .zip(&indices)
+            .map(|(r, &i)| {
+                r.into_inner().ok().flatten().unwrap_or_else(|| {
+                    Err(Fault::new(
+                        GltfErrorKind::Image,
+                        format!("image {i}"),
+                        "decoding failed (the decoder thread stopped)",
+                    ))
+                })
             })
-        })
-        .collect()
+            .collect()
+    };
+    for (r, i) in results.into_iter().zip(indices) {
+        images[i] = r?;
+    }
+    Ok((images, canonical))
 }

@@ -315,8 +315,20 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     let base = path.parent().unwrap_or(Path::new(""));
 
     let buffers = buffers::load_buffers(&root, base, blob)?;
-    let images = images::load_images(&root, &buffers, base)?;
-    let (samplers, textures) = materials::load_textures(&root)?;
+    let (samplers, mut textures) = materials::load_textures(&root)?;
+    let mut used = vec![false; root.images.len()];
+    for t in &textures {
+        if let Some(u) = used.get_mut(t.image as usize) {
+            *u = true;
+        }
+    }
+    let (images, canonical) = images::load_images(&root, &buffers, base, &used)?;
+    // Textures of images with the same source or bytes share the one decoded copy.
+    for t in &mut textures {
+        if let Some(&c) = canonical.get(t.image as usize) {
+            t.image = c;
+        }
+    }
     let mut materials = materials::load_materials(&root)?;
 
     let placed = nodes::walk(&root)?;
