@@ -149,6 +149,7 @@ pub(super) fn run(
         };
         let frame = Frame {
             args,
+            identity: identity(args, &scene),
             backend: tracer.backend(),
             scene: &scene,
             outputs: &frame_outputs,
@@ -224,6 +225,8 @@ fn identity(args: &RenderArgs, scene: &vkrt::scene::Scene) -> RenderIdentity {
 /// One image: a camera's sample range, saved with its record and state.
 struct Frame<'a> {
     args: &'a RenderArgs,
+    /// This camera's identity, hashed once: every checkpoint and the final image record it.
+    identity: RenderIdentity,
     backend: vkrt::render::Backend,
     scene: &'a vkrt::scene::Scene,
     outputs: &'a [(PathBuf, OutputFormat)],
@@ -448,7 +451,7 @@ impl Frame<'_> {
         } = *self;
         let asked = self.asked.clone();
         let record = RenderRecord {
-            identity: identity(args, scene),
+            identity: self.identity.clone(),
             samples_per_dispatch: args.samples_per_dispatch,
             backend: self.backend.name().into(),
             asked: asked.clone(),
