@@ -13,7 +13,7 @@ mod common;
 use common::{gpu, settings};
 use std::sync::Arc;
 use vkrt::render::scene_gpu::tlas_order;
-use vkrt::render::{InstanceOrder, PathTracer, SamplerKind, SceneGpu};
+use vkrt::render::{InstanceOrder, PathTracer, SamplerKind, SceneGpu, UploadOptions};
 use vkrt::scene::builtin::scattered_instances;
 use vkrt::scene::Scene;
 
@@ -23,7 +23,11 @@ const HEIGHT: u32 = 40;
 const SPP: u32 = 4;
 
 fn render(ctx: &Arc<vkrt::gpu::Context>, scene: &Scene, order: InstanceOrder) -> (Vec<f32>, u64) {
-    let scene_gpu = Arc::new(SceneGpu::upload_with(ctx, scene, order).expect("scene upload"));
+    let options = UploadOptions {
+        instance_order: order,
+        ..Default::default()
+    };
+    let scene_gpu = Arc::new(SceneGpu::upload_with(ctx, scene, &options).expect("scene upload"));
     let mut s = settings(WIDTH, HEIGHT, 2, 11);
     // The goldens' sampler: bit-exact arithmetic is the point here.
     s.sampler = SamplerKind::Independent;

@@ -141,7 +141,11 @@ fn upload_with(
     scene: &Scene,
     order: InstanceOrder,
 ) -> anyhow::Result<Arc<SceneGpu>> {
-    let scene_gpu = SceneGpu::upload_with(ctx, scene, order)
+    let options = vkrt::render::UploadOptions {
+        instance_order: order,
+        ..Default::default()
+    };
+    let scene_gpu = SceneGpu::upload_with(ctx, scene, &options)
         .with_context(|| format!("uploading scene '{}' ({})", scene.name, scene.totals()))?;
     Ok(Arc::new(scene_gpu))
 }

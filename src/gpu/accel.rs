@@ -11,7 +11,7 @@ pub struct AccelerationStructure {
     ctx: Arc<Context>,
     pub raw: vk::AccelerationStructureKHR,
     pub address: vk::DeviceAddress,
-    _buffer: Buffer,
+    storage: Buffer,
 }
 
 impl Drop for AccelerationStructure {
@@ -90,7 +90,7 @@ fn create_structure(
         ctx: ctx.clone(),
         raw,
         address,
-        _buffer: buffer,
+        storage: buffer,
     })
 }
 
@@ -121,12 +121,39 @@ fn triangles(g: &TriangleGeometry) -> vk::AccelerationStructureGeometryKHR<'stat
         })
 }
 
+/// The scratch memory one batch of BLAS builds may use by default. Building every BLAS of a large
+/// scene at once would hold all their scratch and all their uncompacted structures together.
+pub const DEFAULT_BLAS_SCRATCH_BUDGET: u64 = 256 << 20;
+
+/// Splits BLASes (their scratch sizes, in build order) into consecutive batches whose aligned
+/// scratch adds up to at most `budget`; a BLAS needing more than the budget is built alone.
+pub fn scratch_batches(scratch: &[u64], align: u64, budget: u64) -> Vec<std::ops::Range<usize>> {
+    let mut batches = Vec::new();
+    let (mut start, mut total) = (0, 0u64);
+    for (i, &s) in scratch.iter().enumerate() {
+        let need = align_up(s, align.max(1));
+        if i > start && total + need > budget {
+            batches.push(start..i);
+            (start, total) = (i, 0);
+        }
+        total += need;
+    }
+    if start < scratch.len() {
+        batches.push(start..scratch.len());
+    }
+    batches
+}
+
 /// Builds one BLAS per entry of `geometries` (each a list of geometries, whose order is the
-/// geometry index shaders see) in a single submission, then compacts them in a second one.
+/// geometry index shaders see), in batches whose scratch stays within `scratch_budget`. Each
+/// batch is built in one submission and compacted in a second, and its uncompacted structures
+/// are freed before the next batch: the peak is the compacted BLASes so far plus one batch. A
+/// BLAS that compaction would not shrink by a tenth is kept as built, without the copy.
 pub fn build_blases(
     ctx: &Arc<Context>,
     geometries: &[Vec<TriangleGeometry>],
     names: &[String],
+    scratch_budget: u64,
 ) -> GpuResult<Vec<AccelerationStructure>> {
     if geometries.is_empty() {
         return Ok(Vec::new());
@@ -138,36 +165,41 @@ pub fn build_blases(
         .map(|list| list.iter().map(triangles).collect())
         .collect();
     let scratch_align = ctx.limits.min_scratch_alignment;
-
-    let mut structures = Vec::with_capacity(geometries.len());
-    let mut scratch_offsets = Vec::with_capacity(geometries.len());
-    let mut scratch_total = 0u64;
-    for (i, g) in geometries.iter().enumerate() {
-        let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
-            .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
-            .flags(flags)
-            .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
-            .geometries(&geoms[i]);
-        let mut sizes = vk::AccelerationStructureBuildSizesInfoKHR::default();
-        // SAFETY: valid build info.
-        unsafe {
-            ctx.accel.get_acceleration_structure_build_sizes(
-                vk::AccelerationStructureBuildTypeKHR::DEVICE,
-                &info,
-                &g.iter().map(|g| g.triangle_count).collect::<Vec<_>>(),
-                &mut sizes,
-            )
-        };
-        let name = names.get(i).cloned().unwrap_or_else(|| format!("blas {i}"));
-        structures.push(create_structure(
-            ctx,
-            vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL,
-            sizes.acceleration_structure_size,
-            &name,
-        )?);
-        scratch_offsets.push(scratch_total);
-        scratch_total = align_up(scratch_total + sizes.build_scratch_size, scratch_align);
-    }
+    let sizes: Vec<vk::AccelerationStructureBuildSizesInfoKHR> = geometries
+        .iter()
+        .zip(&geoms)
+        .map(|(g, geoms)| {
+            let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
+                .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
+                .flags(flags)
+                .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
+                .geometries(geoms);
+            let mut sizes = vk::AccelerationStructureBuildSizesInfoKHR::default();
+            // SAFETY: valid build info.
+            unsafe {
+                ctx.accel.get_acceleration_structure_build_sizes(
+                    vk::AccelerationStructureBuildTypeKHR::DEVICE,
+                    &info,
+                    &g.iter().map(|g| g.triangle_count).collect::<Vec<_>>(),
+                    &mut sizes,
+                )
+            };
+            sizes
+        })
+        .collect();
+    let scratch_sizes: Vec<u64> = sizes.iter().map(|s| s.build_scratch_size).collect();
+    let batches = scratch_batches(&scratch_sizes, scratch_align, scratch_budget);
+    // One scratch buffer, as large as the largest batch needs, serves every batch in turn.
+    let scratch_total = batches
+        .iter()
+        .map(|b| {
+            scratch_sizes[b.clone()]
+                .iter()
+                .map(|&s| align_up(s, scratch_align))
+                .sum::<u64>()
+        })
+        .max()
+        .unwrap_or(0);
     let scratch = Buffer::with_alignment(
         ctx,
         scratch_total,
@@ -176,8 +208,63 @@ pub fn build_blases(
         scratch_align,
         "blas scratch",
     )?;
+    let name = |i: usize| names.get(i).cloned().unwrap_or_else(|| format!("blas {i}"));
+    let mut compact = Vec::with_capacity(geometries.len());
+    let (mut before, mut after) = (0u64, 0u64);
+    for batch in &batches {
+        let built = build_batch(
+            ctx,
+            batch.clone(),
+            &geoms,
+            geometries,
+            &sizes,
+            &scratch,
+            flags,
+            &name,
+        )?;
+        before += built.iter().map(|(s, _)| s.storage.size).sum::<u64>();
+        let compacted = compact_batch(ctx, batch.clone(), built, &name)?;
+        after += compacted.iter().map(|s| s.storage.size).sum::<u64>();
+        compact.extend(compacted);
+    }
+    log::info!(
+        "{} BLAS in {} batches: {} KiB, compacted to {} KiB, scratch {} KiB",
+        compact.len(),
+        batches.len(),
+        before / 1024,
+        after / 1024,
+        scratch_total / 1024
+    );
+    Ok(compact)
+}
 
-    let count = geometries.len() as u32;
+/// Builds the BLASes of `batch` in one submission; each comes with its compacted size.
+#[allow(clippy::too_many_arguments)]
+fn build_batch(
+    ctx: &Arc<Context>,
+    batch: std::ops::Range<usize>,
+    geoms: &[Vec<vk::AccelerationStructureGeometryKHR>],
+    geometries: &[Vec<TriangleGeometry>],
+    sizes: &[vk::AccelerationStructureBuildSizesInfoKHR],
+    scratch: &Buffer,
+    flags: vk::BuildAccelerationStructureFlagsKHR,
+    name: &dyn Fn(usize) -> String,
+) -> GpuResult<Vec<(AccelerationStructure, u64)>> {
+    let scratch_align = ctx.limits.min_scratch_alignment;
+    let mut structures = Vec::with_capacity(batch.len());
+    let mut scratch_offsets = Vec::with_capacity(batch.len());
+    let mut offset = 0u64;
+    for i in batch.clone() {
+        structures.push(create_structure(
+            ctx,
+            vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL,
+            sizes[i].acceleration_structure_size,
+            &name(i),
+        )?);
+        scratch_offsets.push(offset);
+        offset = align_up(offset + sizes[i].build_scratch_size, scratch_align);
+    }
+    let count = batch.len() as u32;
     let query_info = vk::QueryPoolCreateInfo::default()
         .query_type(vk::QueryType::ACCELERATION_STRUCTURE_COMPACTED_SIZE_KHR)
         .query_count(count);
@@ -187,37 +274,47 @@ pub fn build_blases(
     let result = (|| {
         let rec = Recorder::new(ctx, "blas build")?;
         let cmd = rec.begin()?;
-        let infos: Vec<_> = (0..geometries.len())
-            .map(|i| {
+        let infos: Vec<_> = batch
+            .clone()
+            .zip(&structures)
+            .zip(&scratch_offsets)
+            .map(|((i, s), &offset)| {
                 vk::AccelerationStructureBuildGeometryInfoKHR::default()
                     .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
                     .flags(flags)
                     .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
                     .geometries(&geoms[i])
-                    .dst_acceleration_structure(structures[i].raw)
+                    .dst_acceleration_structure(s.raw)
                     .scratch_data(vk::DeviceOrHostAddressKHR {
-                        device_address: scratch.address + scratch_offsets[i],
+                        device_address: scratch.address + offset,
                     })
             })
             .collect();
         let ranges: Vec<Vec<vk::AccelerationStructureBuildRangeInfoKHR>> = geometries
-            .iter()
-            .map(|list| {
-                list.iter()
-                    .map(|g| {
-                        vk::AccelerationStructureBuildRangeInfoKHR::default()
-                            .primitive_count(g.triangle_count)
-                    })
-                    .collect()
-            })
-            .collect();
+            [batch.clone()]
+        .iter()
+        .map(|list| {
+            list.iter()
+                .map(|g| {
+                    vk::AccelerationStructureBuildRangeInfoKHR::default()
+                        .primitive_count(g.triangle_count)
+                })
+                .collect()
+        })
+        .collect();
         let range_refs: Vec<&[vk::AccelerationStructureBuildRangeInfoKHR]> =
             ranges.iter().map(|r| &r[..]).collect();
         // SAFETY: scratch regions do not overlap, so the builds need no barriers between them.
         unsafe {
             ctx.device.cmd_reset_query_pool(cmd, query_pool, 0, count);
-            // Geometry came from transfers in earlier submissions.
-            memory_barrier(ctx, cmd, Access::TRANSFER_WRITE, Access::AS_BUILD_INPUT);
+            // Geometry came from transfers in earlier submissions, and the scratch buffer was
+            // last used by the previous batch's builds.
+            memory_barrier(
+                ctx,
+                cmd,
+                Access::TRANSFER_WRITE.and(Access::AS_BUILD_WRITE),
+                Access::AS_BUILD_INPUT.and(Access::AS_BUILD_WRITE),
+            );
             ctx.accel
                 .cmd_build_acceleration_structures(cmd, &infos, &range_refs);
             memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, Access::AS_BUILD_READ);
@@ -231,8 +328,7 @@ pub fn build_blases(
             );
         }
         rec.submit_and_wait()?;
-
-        let mut compacted = vec![0u64; geometries.len()];
+        let mut compacted = vec![0u64; batch.len()];
         // SAFETY: the queries were written by the submission that just finished.
         unsafe {
             ctx.device.get_query_pool_results(
@@ -243,41 +339,63 @@ pub fn build_blases(
             )
         }
         .vk("vkGetQueryPoolResults")?;
-
-        let mut compact = Vec::with_capacity(structures.len());
-        let cmd = rec.begin()?;
-        // A fence makes the builds' writes available to the host only; the copies need a barrier.
-        memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, Access::AS_BUILD_READ);
-        for (i, s) in structures.iter().enumerate() {
-            let name = names.get(i).cloned().unwrap_or_else(|| format!("blas {i}"));
-            let c = create_structure(
-                ctx,
-                vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL,
-                compacted[i].max(256),
-                &name,
-            )?;
-            let copy = vk::CopyAccelerationStructureInfoKHR::default()
-                .src(s.raw)
-                .dst(c.raw)
-                .mode(vk::CopyAccelerationStructureModeKHR::COMPACT);
-            // SAFETY: both structures are valid; the source build finished.
-            unsafe { ctx.accel.cmd_copy_acceleration_structure(cmd, &copy) };
-            compact.push(c);
-        }
-        rec.submit_and_wait()?;
-        let before: u64 = structures.iter().map(|s| s._buffer.size).sum();
-        let after: u64 = compact.iter().map(|s| s._buffer.size).sum();
-        log::info!(
-            "{} BLAS: {} KiB, compacted to {} KiB",
-            compact.len(),
-            before / 1024,
-            after / 1024
-        );
-        Ok(compact)
+        Ok(compacted)
     })();
     // SAFETY: no submission using the pool is in flight.
     unsafe { ctx.device.destroy_query_pool(query_pool, None) };
-    result
+    Ok(structures.into_iter().zip(result?).collect())
+}
+
+/// Whether compacting a structure of `built` bytes to `compacted` is worth a copy: the copy holds
+/// both at once, and some drivers (lavapipe) report no saving at all.
+fn worth_compacting(built: u64, compacted: u64) -> bool {
+    compacted.saturating_mul(10) < built.saturating_mul(9)
+}
+
+/// Copies each built BLAS of a batch that compaction shrinks by a tenth or more into a structure
+/// of its compacted size, and keeps the others as built; the copied ones are freed on return.
+fn compact_batch(
+    ctx: &Arc<Context>,
+    batch: std::ops::Range<usize>,
+    built: Vec<(AccelerationStructure, u64)>,
+    name: &dyn Fn(usize) -> String,
+) -> GpuResult<Vec<AccelerationStructure>> {
+    let copies = built
+        .iter()
+        .filter(|(s, size)| worth_compacting(s.storage.size, *size))
+        .count();
+    if copies == 0 {
+        return Ok(built.into_iter().map(|(s, _)| s).collect());
+    }
+    let rec = Recorder::new(ctx, "blas compaction")?;
+    let mut out = Vec::with_capacity(built.len());
+    let mut sources = Vec::with_capacity(copies);
+    let cmd = rec.begin()?;
+    // A fence makes the builds' writes available to the host only; the copies need a barrier.
+    memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, Access::AS_BUILD_READ);
+    for (i, (s, size)) in batch.zip(built) {
+        if !worth_compacting(s.storage.size, size) {
+            out.push(s);
+            continue;
+        }
+        let c = create_structure(
+            ctx,
+            vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL,
+            size.max(256),
+            &name(i),
+        )?;
+        let copy = vk::CopyAccelerationStructureInfoKHR::default()
+            .src(s.raw)
+            .dst(c.raw)
+            .mode(vk::CopyAccelerationStructureModeKHR::COMPACT);
+        // SAFETY: both structures are valid; the source build finished.
+        unsafe { ctx.accel.cmd_copy_acceleration_structure(cmd, &copy) };
+        out.push(c);
+        sources.push(s);
+    }
+    rec.submit_and_wait()?;
+    drop(sources);
+    Ok(out)
 }
 
 /// Builds the TLAS over `instances`.
@@ -371,4 +489,31 @@ pub fn build_tlas(
     }
     rec.submit_and_wait()?;
     Ok(tlas)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{scratch_batches, worth_compacting};
+
+    #[test]
+    fn compaction_copies_only_what_it_shrinks_by_a_tenth() {
+        assert!(worth_compacting(1000, 500));
+        assert!(worth_compacting(1000, 899));
+        assert!(!worth_compacting(1000, 900));
+        assert!(!worth_compacting(1000, 1000));
+        assert!(!worth_compacting(u64::MAX, u64::MAX));
+    }
+
+    #[test]
+    fn batches_stay_within_the_budget_and_cover_every_blas_in_order() {
+        let scratch = [100, 30, 70, 500, 1, 1, 99, 256];
+        let b = scratch_batches(&scratch, 1, 200);
+        assert_eq!(b, vec![0..3, 3..4, 4..7, 7..8]);
+        // Aligned sizes count: 4 x 65 is 4 x 128 with 128-byte alignment.
+        assert_eq!(scratch_batches(&[65; 4], 128, 256), vec![0..2, 2..4]);
+        // A budget of 0 builds each alone, an unlimited one all together.
+        assert_eq!(scratch_batches(&scratch, 1, 0).len(), scratch.len());
+        assert_eq!(scratch_batches(&scratch, 1, u64::MAX), vec![0..8]);
+        assert!(scratch_batches(&[], 1, 10).is_empty());
+    }
 }

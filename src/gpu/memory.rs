@@ -77,6 +77,13 @@ impl Buffer {
                     | vk_mem::AllocationCreateFlags::MAPPED,
             ),
         };
+        // Large staging and readback buffers are short-lived: in their own memory they go back
+        // to the system when dropped, where VMA would keep the emptied block for reuse.
+        let flags = if location != Location::Gpu && size >= DEDICATED_HOST_BYTES {
+            flags | vk_mem::AllocationCreateFlags::DEDICATED_MEMORY
+        } else {
+            flags
+        };
         let alloc_info = vk_mem::AllocationCreateInfo {
             usage: mem_usage,
             flags,
@@ -472,9 +479,17 @@ pub fn upload_buffer<T: bytemuck::Pod>(
     upload_buffer_streamed(ctx, data.len(), usage, name, |emit| emit(data))
 }
 
+/// Host-visible buffers this large or larger get memory of their own (see `Buffer::new`).
+const DEDICATED_HOST_BYTES: u64 = 16 << 20;
+
+/// The largest staging buffer a streamed upload holds: the upload goes through it a chunk at a
+/// time, so its host-visible memory does not grow with the scene.
+pub const STAGING_CHUNK: u64 = 64 << 20;
+
 /// A device-local buffer of `count` elements that `fill` writes in order, in pieces of any size,
-/// through `emit` straight into the staging buffer: the caller never holds the whole buffer in
-/// host memory (the vertices of a 16M-triangle scene are 512 MiB). Fewer or more than `count`
+/// through `emit` into a staging buffer of at most [`STAGING_CHUNK`] bytes, copied to the
+/// device each time it is full: neither the caller nor the upload holds the whole buffer in host
+/// memory (the vertices of a 16M-triangle scene are 512 MiB). Fewer or more than `count`
 /// elements is an error.
 pub fn upload_buffer_streamed<T: bytemuck::Pod>(
     ctx: &Arc<Context>,
@@ -483,39 +498,76 @@ pub fn upload_buffer_streamed<T: bytemuck::Pod>(
     name: &str,
     fill: impl FnOnce(&mut dyn FnMut(&[T]) -> GpuResult<()>) -> GpuResult<()>,
 ) -> GpuResult<Buffer> {
+    upload_buffer_in_chunks(ctx, count, usage, name, STAGING_CHUNK, fill)
+}
+
+/// [`upload_buffer_streamed`] through a staging buffer of at most `chunk` bytes (at least 1).
+pub fn upload_buffer_in_chunks<T: bytemuck::Pod>(
+    ctx: &Arc<Context>,
+    count: usize,
+    usage: vk::BufferUsageFlags,
+    name: &str,
+    chunk: u64,
+    fill: impl FnOnce(&mut dyn FnMut(&[T]) -> GpuResult<()>) -> GpuResult<()>,
+) -> GpuResult<Buffer> {
     let bytes = (count * std::mem::size_of::<T>()) as u64;
     let buffer = Buffer::new(ctx, bytes, usage, Location::Gpu, name)?;
-    if bytes > 0 {
-        let mut staging = Buffer::new(
-            ctx,
-            bytes,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            Location::Upload,
-            &format!("{name} staging"),
-        )?;
-        let mut offset = 0u64;
-        fill(&mut |piece: &[T]| {
-            staging.write(offset, piece)?;
-            offset += std::mem::size_of_val(piece) as u64;
-            Ok(())
-        })?;
-        if offset != bytes {
-            return Err(GpuError::Invalid(format!(
-                "{name}: {offset} bytes written of {bytes}"
-            )));
-        }
+    if bytes == 0 {
+        return Ok(buffer);
+    }
+    let chunk = bytes.min(chunk.max(1));
+    let mut staging = Buffer::new(
+        ctx,
+        chunk,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        Location::Upload,
+        &format!("{name} staging"),
+    )?;
+    // Bytes already on the device, and bytes waiting in the staging buffer.
+    let (mut copied, mut filled) = (0u64, 0u64);
+    let flush = |staging: &Buffer, copied: u64, filled: u64| {
         super::commands::one_shot(ctx, |cmd| {
             let region = [vk::BufferCopy {
                 src_offset: 0,
-                dst_offset: 0,
-                size: bytes,
+                dst_offset: copied,
+                size: filled,
             }];
-            // SAFETY: both buffers are valid and large enough.
+            // SAFETY: both buffers are valid and large enough; one_shot waits, so the staging
+            // buffer may be written again afterwards.
             unsafe {
                 ctx.device
                     .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region)
             };
-        })?;
+        })
+    };
+    fill(&mut |piece: &[T]| {
+        let mut rest: &[u8] = bytemuck::cast_slice(piece);
+        if copied + filled + rest.len() as u64 > bytes {
+            return Err(GpuError::Invalid(format!(
+                "{name}: more than the {bytes} bytes asked for"
+            )));
+        }
+        while !rest.is_empty() {
+            let n = (rest.len() as u64).min(chunk - filled) as usize;
+            staging.write(filled, &rest[..n])?;
+            filled += n as u64;
+            rest = &rest[n..];
+            if filled == chunk {
+                flush(&staging, copied, filled)?;
+                copied += filled;
+                filled = 0;
+            }
+        }
+        Ok(())
+    })?;
+    if filled > 0 {
+        flush(&staging, copied, filled)?;
+        copied += filled;
+    }
+    if copied != bytes {
+        return Err(GpuError::Invalid(format!(
+            "{name}: {copied} bytes written of {bytes}"
+        )));
     }
     Ok(buffer)
 }

@@ -42,6 +42,23 @@ pub enum InstanceOrder {
     Input,
 }
 
+/// How [`SceneGpu::upload_with`] builds the scene's acceleration structures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UploadOptions {
+    pub instance_order: InstanceOrder,
+    /// The scratch memory one batch of BLAS builds may use (a larger BLAS is built alone).
+    pub blas_scratch_budget: u64,
+}
+
+impl Default for UploadOptions {
+    fn default() -> Self {
+        UploadOptions {
+            instance_order: InstanceOrder::Morton,
+            blas_scratch_budget: accel::DEFAULT_BLAS_SCRATCH_BUDGET,
+        }
+    }
+}
+
 pub struct SceneGpu {
     pub vertices: Buffer,
     pub indices: Buffer,
@@ -241,6 +258,17 @@ fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
 fn upload_environment(ctx: &Arc<Context>, scene: &Scene) -> GpuResult<(Image, Buffer, u32, u32)> {
     let (w, h, texels, table) = match &scene.environment {
         Environment::Map(m) => {
+            // Checked before the RGBA copy and the image are made: maps built in code skip the
+            // loader's checks, and a device may allow less than the loader (`Scene::validate`
+            // has checked the texel count).
+            let max = ctx.limits.max_image_dimension_2d;
+            if m.width > max || m.height > max {
+                return Err(GpuError::Invalid(format!(
+                    "scene '{}': environment map '{}' is {}x{}; this device's images are at most \
+                     {max}x{max} (maxImageDimension2D)",
+                    scene.name, m.name, m.width, m.height
+                )));
+            }
             let rgba: Vec<f32> = m.texels.iter().flat_map(|t| [t.x, t.y, t.z, 1.0]).collect();
             let table: Vec<GpuEnvTexel> = match m.distribution() {
                 Some(t) => (0..t.len())
@@ -313,15 +341,17 @@ impl SceneGpu {
     }
 
     pub fn upload(ctx: &Arc<Context>, scene: &Scene) -> GpuResult<SceneGpu> {
-        SceneGpu::upload_with(ctx, scene, InstanceOrder::Morton)
+        SceneGpu::upload_with(ctx, scene, &UploadOptions::default())
     }
 
-    /// `upload` with the TLAS's instances in the order given (tests and benchmarks compare).
+    /// `upload` with the TLAS's instances in the order given, and BLAS batches under the
+    /// scratch budget given (tests and benchmarks compare).
     pub fn upload_with(
         ctx: &Arc<Context>,
         scene: &Scene,
-        order: InstanceOrder,
+        options: &UploadOptions,
     ) -> GpuResult<SceneGpu> {
+        let order = options.instance_order;
         let started = std::time::Instant::now();
         let mut timings = UploadTimings::default();
         scene
@@ -429,7 +459,7 @@ impl SceneGpu {
             .map(|m| format!("blas '{}'", m.name))
             .collect();
         let t = std::time::Instant::now();
-        let blases = accel::build_blases(ctx, &geometries, &names)?;
+        let blases = accel::build_blases(ctx, &geometries, &names, options.blas_scratch_budget)?;
         timings.blas = t.elapsed();
 
         let mut tlas_instances: Vec<accel::Instance> = Vec::with_capacity(scene.instances.len());
