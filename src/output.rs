@@ -300,6 +300,7 @@ pub struct ExrChannels {
 }
 
 pub fn read_exr_channels(path: &Path) -> Result<ExrChannels, OutputError> {
+    check_exr(path)?;
     let image = exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()
@@ -328,6 +329,19 @@ pub fn read_exr_channels(path: &Path) -> Result<ExrChannels, OutputError> {
     })
 }
 
+/// The header's claimed size against the file, before the exr crate allocates from it.
+fn check_exr(path: &Path) -> Result<(), OutputError> {
+    std::fs::metadata(path).map_err(|source| OutputError::Io {
+        path: path.to_owned(),
+        action: "reading",
+        source,
+    })?;
+    crate::scene::exr_header::check_exr_file(path).map_err(|message| OutputError::Decode {
+        path: path.to_owned(),
+        source: message.into(),
+    })
+}
+
 /// An exr-crate error as ours: I/O failures keep their io::Error; the rest are format errors.
 fn exr_error(path: &Path, action: &'static str, e: exr::error::Error) -> OutputError {
     match e {
@@ -352,6 +366,7 @@ fn exr_error(path: &Path, action: &'static str, e: exr::error::Error) -> OutputE
 pub type ExrImage = (u32, u32, Vec<f32>, HashMap<String, String>);
 
 pub fn read_exr(path: &Path) -> Result<ExrImage, OutputError> {
+    check_exr(path)?;
     let image = exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()

@@ -11,13 +11,12 @@
 //! The `vkrt render --env` cases run the binary and check its exit code (1, a broken file) and
 //! message, and its peak resident set from wait4's rusage.
 
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 #[path = "common/gltf_writer.rs"]
 mod gltf_writer;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use glam::{Vec2, Vec3};
@@ -25,71 +24,12 @@ use gltf_writer::GltfWriter;
 use serde_json::json;
 use vkrt::scene::load::{load, SceneOptions};
 
-struct Counting;
+#[global_allocator]
+static ALLOCATOR: counting_alloc::Counting = counting_alloc::Counting;
 
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
 /// Single allocations above this are refused (the process aborts, naming the size): no case
 /// here needs a hundredth of it.
 const REFUSE_ABOVE: usize = 1 << 30;
-
-fn admit(size: usize) -> bool {
-    if size > REFUSE_ABOVE {
-        let _ = std::io::stderr()
-            .write_all(b"bad_images: an allocation of more than 1 GiB refused (a header's claimed size allocated before it was checked?)\n");
-        return false;
-    }
-    true
-}
-
-fn added(size: usize) {
-    let live = LIVE.fetch_add(size, Ordering::Relaxed) + size;
-    PEAK.fetch_max(live, Ordering::Relaxed);
-    LARGEST.fetch_max(size, Ordering::Relaxed);
-}
-
-// SAFETY: forwards to System; the counters are plain atomics.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if !admit(layout.size()) {
-            return std::ptr::null_mut();
-        }
-        let p = System.alloc(layout);
-        if !p.is_null() {
-            added(layout.size());
-        }
-        p
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        if !admit(layout.size()) {
-            return std::ptr::null_mut();
-        }
-        let p = System.alloc_zeroed(layout);
-        if !p.is_null() {
-            added(layout.size());
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout);
-        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if !admit(new_size) {
-            return std::ptr::null_mut();
-        }
-        let p = System.realloc(ptr, layout, new_size);
-        if !p.is_null() {
-            LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
-            added(new_size);
-        }
-        p
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
 
 /// The tests of this file one at a time, so that each case's memory is its own.
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -118,15 +58,20 @@ struct Cost {
 }
 
 fn measured<T>(f: impl FnOnce() -> T) -> (T, Cost) {
-    let base = LIVE.load(Ordering::Relaxed);
-    PEAK.store(base, Ordering::Relaxed);
-    LARGEST.store(0, Ordering::Relaxed);
+    counting_alloc::set_caps(
+        REFUSE_ABOVE,
+        0,
+        b"bad_images: an allocation of more than 1 GiB refused (a header's claimed size allocated before it was checked?)\n",
+    );
+    let base = counting_alloc::live();
+    counting_alloc::reset();
     let _ = std::fs::write("/proc/self/clear_refs", "5");
     let rss = vm_kib("VmRSS:");
     let out = f();
+    let peak = counting_alloc::peak();
     let cost = Cost {
-        largest: LARGEST.load(Ordering::Relaxed) as u64,
-        peak: (PEAK.load(Ordering::Relaxed) - base.min(PEAK.load(Ordering::Relaxed))) as u64,
+        largest: counting_alloc::largest() as u64,
+        peak: (peak - base.min(peak)) as u64,
         resident: vm_kib("VmHWM:").saturating_sub(rss) * 1024,
     };
     (out, cost)
@@ -848,6 +793,79 @@ fn render_with_an_absurd_environment_map_exits_1() {
             rss >> 20
         );
         assert!(!out.exists(), "{name}: no image may be written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An error and its sources, as the CLI prints them.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        text += &format!(": {s}");
+        source = s.source();
+    }
+    text
+}
+
+/// The EXRs vkrt reads back (`vkrt merge` parts, `--resume` files, reference images) are
+/// checked like environment maps: a forged header fails naming the file before the exr crate
+/// allocates what it claims (4 x 10^12 pixels of f32 here, or 16384^2 with no pixel data).
+#[test]
+fn forged_render_exrs_are_refused_before_reading() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = temp_dir("read-back");
+    let good = exr(&dir, 16, 8);
+    let cases = [
+        (
+            "claims_1e6",
+            exr_claiming(good.clone(), 1_000_000, 1_000_000),
+        ),
+        (
+            "claims_i32_max",
+            exr_claiming(good.clone(), i32::MAX, i32::MAX),
+        ),
+        ("offsets_only", exr_offsets_only(&good)),
+        ("truncated", good[..good.len() / 2].to_vec()),
+    ];
+    for (name, bytes) in cases {
+        let path = dir.join(format!("{name}.exr"));
+        std::fs::write(&path, &bytes).expect("write case");
+        type Reader<'a> = &'a dyn Fn() -> Result<(), String>;
+        let readers: [(&str, Reader); 3] = [
+            ("read_exr", &|| {
+                vkrt::output::read_exr(&path)
+                    .map(|_| ())
+                    .map_err(|e| chain(&e))
+            }),
+            ("read_exr_channels", &|| {
+                vkrt::output::read_exr_channels(&path)
+                    .map(|_| ())
+                    .map_err(|e| chain(&e))
+            }),
+            ("read_part", &|| {
+                vkrt::render::part::read_part(&path)
+                    .map(|_| ())
+                    .map_err(|e| chain(&e))
+            }),
+        ];
+        for (reader, read) in readers {
+            let (result, cost) = measured(read);
+            assert!(
+                cost.largest <= MAX_COST && cost.peak <= MAX_COST && cost.resident <= MAX_COST,
+                "{name} through {reader}: {} KiB in one allocation, {} KiB at the peak, {} KiB \
+                 resident",
+                cost.largest >> 10,
+                cost.peak >> 10,
+                cost.resident >> 10
+            );
+            let message = result.expect_err(&format!("{name} through {reader} must fail"));
+            assert!(
+                message.contains(&format!("{name}.exr")),
+                "{name} through {reader}: the error does not name the file: {message}"
+            );
+            println!("{name} through {reader}: {message}");
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

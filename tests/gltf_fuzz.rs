@@ -31,94 +31,24 @@
 //! `fuzz_regressions` runs on every `cargo test`.
 
 mod common;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use vkrt::scene::load::{load, SceneOptions};
 
-// ---------------------------------------------------------------------------------------------
-// Memory accounting: every Rust allocation is counted (live bytes, the peak since the last
-// reset, the largest single request), and above a cap refused, so an allocation from a forged
-// header is a recorded abort instead of the machine's memory.
-
-struct Counting;
-
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
-/// 0: no cap (the default outside the fuzz worker).
-static CAP: AtomicUsize = AtomicUsize::new(0);
-static REFUSED: AtomicBool = AtomicBool::new(false);
-
-impl Counting {
-    fn admit(size: usize) -> bool {
-        let cap = CAP.load(Ordering::Relaxed);
-        if cap != 0 && (size > cap || LIVE.load(Ordering::Relaxed).saturating_add(size) > cap) {
-            REFUSED.store(true, Ordering::Relaxed);
-            // No formatting (it could allocate): the alloc error handler prints the size.
-            let _ = std::io::stderr()
-                .write_all(b"gltf_fuzz: allocation refused: over VKRT_FUZZ_ALLOC_CAP_MB\n");
-            return false;
-        }
-        true
-    }
-    fn added(size: usize) {
-        let live = LIVE.fetch_add(size, Ordering::Relaxed) + size;
-        PEAK.fetch_max(live, Ordering::Relaxed);
-        LARGEST.fetch_max(size, Ordering::Relaxed);
-    }
-}
-
-// SAFETY: forwards to System; the counters are plain atomics.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if !Self::admit(layout.size()) {
-            return std::ptr::null_mut();
-        }
-        let p = System.alloc(layout);
-        if !p.is_null() {
-            Self::added(layout.size());
-        }
-        p
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        if !Self::admit(layout.size()) {
-            return std::ptr::null_mut();
-        }
-        let p = System.alloc_zeroed(layout);
-        if !p.is_null() {
-            Self::added(layout.size());
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout);
-        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if new_size > layout.size() && !Self::admit(new_size - layout.size()) {
-            return std::ptr::null_mut();
-        }
-        let p = System.realloc(ptr, layout, new_size);
-        if !p.is_null() {
-            LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
-            Self::added(new_size);
-        }
-        p
-    }
-}
-
+// Memory accounting (tests/support/counting_alloc.rs): every Rust allocation is counted, and
+// above a cap refused, so an allocation from a forged header is a recorded abort instead of the
+// machine's memory.
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
+static ALLOCATOR: counting_alloc::Counting = counting_alloc::Counting;
 
 /// Peak and largest allocation from now on.
 fn reset_memory_counters() {
-    PEAK.store(LIVE.load(Ordering::Relaxed), Ordering::Relaxed);
-    LARGEST.store(0, Ordering::Relaxed);
+    counting_alloc::reset();
     // The kernel's peak resident set (VmHWM) too: it sees the Vulkan driver's allocations.
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
@@ -1378,7 +1308,7 @@ fn run_one(gpu: Option<&common::GpuTest>, main: &Path, kind: Kind, input_bytes: 
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let validation_before = gpu.map_or(0, |g| g.ctx.validation_messages().len());
-    let base_live = LIVE.load(Ordering::Relaxed) as u64;
+    let base_live = counting_alloc::live() as u64;
     let base_rss = status_kib("VmRSS:").unwrap_or(0) * 1024;
     reset_memory_counters();
     let mut outcome = match load(&options) {
@@ -1415,8 +1345,8 @@ fn run_one(gpu: Option<&common::GpuTest>, main: &Path, kind: Kind, input_bytes: 
             },
         },
     };
-    let peak = (PEAK.load(Ordering::Relaxed) as u64).saturating_sub(base_live);
-    let largest = LARGEST.load(Ordering::Relaxed) as u64;
+    let peak = (counting_alloc::peak() as u64).saturating_sub(base_live);
+    let largest = counting_alloc::largest() as u64;
     let rss = (status_kib("VmHWM:").unwrap_or(0) * 1024).saturating_sub(base_rss);
     let allowance = memory_allowance(input_bytes);
     if !matches!(outcome, Outcome::Finding(_)) && (peak > allowance || rss > allowance) {
@@ -1491,7 +1421,11 @@ fn fuzz_worker() {
     std::panic::set_hook(Box::new(|info| {
         let _ = writeln!(std::io::stderr(), "gltf_fuzz: panic: {info}");
     }));
-    CAP.store((cap_mb << 20) as usize, Ordering::Relaxed);
+    counting_alloc::set_caps(
+        (cap_mb << 20) as usize,
+        (cap_mb << 20) as usize,
+        b"gltf_fuzz: allocation refused: over VKRT_FUZZ_ALLOC_CAP_MB\n",
+    );
     let current = work.join("current");
     let mut out = std::io::stdout();
     for n in first..=last {
@@ -1527,7 +1461,7 @@ fn fuzz_worker() {
         let _ = writeln!(out, "END {n} {ms} {line}");
         let _ = out.flush();
     }
-    CAP.store(0, Ordering::Relaxed);
+    counting_alloc::set_caps(0, 0, b"");
     // Validation messages were findings of their cases; GpuTest's drop would fail on them again.
     if let Some(g) = gpu {
         let _ = g.ctx.validation_messages();

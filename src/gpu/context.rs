@@ -150,6 +150,8 @@ pub struct DeviceLimits {
     pub max_ray_recursion_depth: u32,
     /// Offsets of dynamic uniform-buffer bindings are multiples of this (a power of two).
     pub min_uniform_buffer_offset_alignment: u64,
+    /// The widest and tallest 2-D image the device can create (textures, environment maps).
+    pub max_image_dimension_2d: u32,
 }
 
 pub struct Context {
@@ -678,6 +680,7 @@ impl Context {
                 .min_uniform_buffer_offset_alignment
                 .max(1)
                 .next_power_of_two(),
+            max_image_dimension_2d: base_limits.max_image_dimension2_d,
         };
 
         // SAFETY: plain query.

@@ -106,9 +106,14 @@ pub fn sampler_desc(s: &scene::Sampler) -> SamplerDesc {
 }
 
 /// Texture `texture` and its image, checked: both exist, the image is no larger than
-/// [`MAX_IMAGE_DIMENSION`] a side (glTF import refuses larger ones; this catches scenes made
-/// otherwise before Vulkan sees an extent it may not support) and its pixels fill it.
-fn texture_image(scene: &Scene, texture: u32) -> GpuResult<(&scene::Texture, &scene::Image)> {
+/// [`MAX_IMAGE_DIMENSION`] a side nor than `max_side`, the device's limit (glTF import refuses
+/// larger ones; this catches scenes made otherwise, and devices with smaller limits, before
+/// Vulkan sees an extent it does not support) and its pixels fill it.
+fn texture_image(
+    scene: &Scene,
+    texture: u32,
+    max_side: u32,
+) -> GpuResult<(&scene::Texture, &scene::Image)> {
     let invalid =
         |m: String| GpuError::Invalid(format!("scene '{}': texture {texture}: {m}", scene.name));
     let tex = scene
@@ -119,11 +124,19 @@ fn texture_image(scene: &Scene, texture: u32) -> GpuResult<(&scene::Texture, &sc
         .images
         .get(tex.image as usize)
         .ok_or_else(|| invalid(format!("image {} does not exist", tex.image)))?;
-    let max = MAX_IMAGE_DIMENSION;
+    let max = MAX_IMAGE_DIMENSION.min(max_side);
     if img.width == 0 || img.height == 0 || img.width > max || img.height > max {
         return Err(invalid(format!(
-            "image {} ('{}') is {}x{}; textures are 1x1 to {max}x{max}",
-            tex.image, img.name, img.width, img.height
+            "image {} ('{}') is {}x{}; textures are 1x1 to {max}x{max}{}",
+            tex.image,
+            img.name,
+            img.width,
+            img.height,
+            if max < MAX_IMAGE_DIMENSION {
+                " on this device (maxImageDimension2D)"
+            } else {
+                ""
+            }
         )));
     }
     if img.pixels.len() as u64 != 4 * u64::from(img.width) * u64::from(img.height) {
@@ -184,7 +197,7 @@ impl TextureSet {
         let mut views: HashMap<(u32, bool), vk::ImageView> = HashMap::new();
         let mut bytes = 0u64;
         for (slot, &(texture, srgb)) in wanted.iter().enumerate() {
-            let (tex, img) = texture_image(scene, texture)?;
+            let (tex, img) = texture_image(scene, texture, ctx.limits.max_image_dimension_2d)?;
             // One GPU image per (image, colour space), however many textures name it.
             let view = match views.get(&(tex.image, srgb)) {
                 Some(&view) => view,

@@ -6,6 +6,7 @@ pub mod builtin;
 pub mod camera;
 pub mod environment;
 pub mod export;
+pub mod exr_header;
 pub mod gltf;
 pub mod hash;
 pub mod lights;
@@ -334,6 +335,20 @@ impl Scene {
 
     /// Checks everything the GPU will index; a broken scene must fail here, not in a shader.
     pub fn validate(&self) -> Result<(), String> {
+        if let Environment::Map(m) = &self.environment {
+            if m.width == 0
+                || m.height == 0
+                || m.texels.len() as u64 != u64::from(m.width) * u64::from(m.height)
+            {
+                return Err(format!(
+                    "environment map '{}' has {} texels, not {}x{}",
+                    m.name,
+                    m.texels.len(),
+                    m.width,
+                    m.height
+                ));
+            }
+        }
         for (m, mesh) in self.meshes.iter().enumerate() {
             if mesh.primitives.is_empty() {
                 return Err(format!("mesh {m} ('{}') has no primitives", mesh.name));
