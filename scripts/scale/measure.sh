@@ -75,15 +75,16 @@ fi
 # --- memory and disk estimates -------------------------------------------------------------
 mib=$((1024 * 1024))
 # Bytes a render of the scene is expected to need at its peak, deliberately generous: a fixed
-# ~1 GiB (driver, pipelines, images) plus a per-element cost. Per triangle: the GLB's 24 bytes,
-# the imported copy, lavapipe's BVH (host memory) and staging, taken as 600 bytes. Per instance:
-# 4 KiB. Per texel: RGBA8 with mip maps (4/3) held by the importer and again as the device's
-# image, plus staging: 4 x 4/3 x 3 = 16 bytes.
+# ~1 GiB (driver, pipelines, images) plus a per-element cost, from the peaks measured in issue
+# 19 (16M triangles: 2.8 GiB; 25 textures of 4096^2: 3.9 GiB) with a margin. Per triangle: the
+# imported copy, the device's vertices and indices and lavapipe's BVH (host memory), 250 bytes.
+# Per instance: 4 KiB. Per texel: RGBA8 held by the importer, and with mip maps (4/3) as the
+# device's image, 11 bytes.
 mem_estimate() { # kind count [size]
     case $1 in
-        hf) echo $((1024 * mib + $2 * 600)) ;;
+        hf) echo $((1024 * mib + $2 * 250)) ;;
         inst) echo $((1024 * mib + $2 * 4096)) ;;
-        tex) echo $((1024 * mib + $2 * $3 * $3 * 16)) ;;
+        tex) echo $((1024 * mib + $2 * $3 * $3 * 11)) ;;
     esac
 }
 # Bytes of the scene's files: 24 per triangle; PNGs at most the raw RGB (3 per texel).

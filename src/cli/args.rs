@@ -86,6 +86,10 @@ pub struct ViewArgs {
     /// Run this many frames, then exit (after the screenshot).
     #[arg(long)]
     pub frames: Option<u64>,
+    /// Exit after this many seconds of wall-clock time from the first frame, even if the
+    /// script goes on (with --frames, whichever comes first): for soaks and timed sessions.
+    #[arg(long, value_name = "SECONDS")]
+    pub seconds: Option<f64>,
     /// Save the last frame as a PNG of what is shown (and an EXR of the linear image beside it).
     #[arg(long, value_name = "OUT.png")]
     pub screenshot: Option<PathBuf>,

@@ -9,6 +9,13 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     if args.width == 0 || args.height == 0 {
         return Err(usage("--width and --height must be at least 1"));
     }
+    if let Some(s) = args.seconds {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(usage(format!(
+                "--seconds {s}: expected a positive number of seconds"
+            )));
+        }
+    }
     if let Some(path) = &args.screenshot {
         if path.extension().and_then(|e| e.to_str()) != Some("png") {
             return Err(usage(format!(
@@ -30,6 +37,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         width: args.width,
         height: args.height,
         frames: args.frames,
+        seconds: args.seconds,
         screenshot: args.screenshot,
         script: args.script,
         present: args.present,

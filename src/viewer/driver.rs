@@ -9,6 +9,7 @@ use super::ViewerOptions;
 use crate::gpu::Context;
 use anyhow::Context as _;
 use ash::vk;
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -29,10 +30,18 @@ pub struct Driver {
     pub options: ViewerOptions,
     /// The window's size changed to this at that time: the renderers follow once it is still.
     pub pending_size: Option<((u32, u32), Instant)>,
-    /// Per frame: whole frame, render, UI (layout + tessellation), present (CPU ms), and the
-    /// bytes the CPU read and wrote through mapped buffers.
-    timings: Vec<[f64; 6]>,
+    /// Per frame after the first few: whole frame, render, UI (layout + tessellation), present
+    /// (CPU ms), and the bytes the CPU read and wrote through mapped buffers. The latest
+    /// [`TIMED_FRAMES`] only, so that a viewer left open for days does not grow.
+    timings: VecDeque<[f64; 6]>,
+    /// When the first frame began: `--seconds` counts from it.
+    started: Option<Instant>,
 }
+
+/// Frames the closing timing medians cover (the latest ones).
+const TIMED_FRAMES: usize = 10_000;
+/// Frames left out of the timing medians: pipelines compile, renderers start.
+const WARMUP_FRAMES: u64 = 5;
 
 impl Driver {
     pub fn new(
@@ -56,11 +65,13 @@ impl Driver {
             screenshot: None,
             options,
             pending_size: None,
-            timings: Vec::new(),
+            timings: VecDeque::new(),
+            started: None,
         }
     }
 
-    /// The frames this run lasts: `--frames`, stretched to the script's last event.
+    /// The frames this run lasts: `--frames`, stretched to the script's last event. With
+    /// `--seconds` alone, the time ends the run, not the script.
     pub fn frame_limit(&self) -> Option<u64> {
         let script_end = self
             .scheduler
@@ -70,7 +81,24 @@ impl Driver {
         match (self.options.frames, script_end) {
             (Some(n), Some(s)) => Some(n.max(s)),
             (Some(n), None) => Some(n),
-            (None, s) => s.filter(|_| self.presenter.headless()),
+            (None, s) => s.filter(|_| self.presenter.headless() && self.options.seconds.is_none()),
+        }
+    }
+
+    /// Whether the run is over: quit, the frames done, or `--seconds` passed. A headless run
+    /// with neither frames, script nor seconds shows one frame.
+    pub fn done(&self) -> bool {
+        if self.quit {
+            return true;
+        }
+        if let (Some(seconds), Some(started)) = (self.options.seconds, self.started) {
+            if started.elapsed().as_secs_f64() >= seconds {
+                return true;
+            }
+        }
+        match self.frame_limit() {
+            Some(n) => self.frame >= n,
+            None => self.presenter.headless() && self.options.seconds.is_none() && self.frame >= 1,
         }
     }
 
@@ -182,6 +210,7 @@ impl Driver {
         dt: f32,
     ) -> anyhow::Result<egui::PlatformOutput> {
         let step_start = Instant::now();
+        self.started.get_or_insert(step_start);
         let (read0, written0) = crate::gpu::traffic::host_bytes();
         self.run_script()?;
         if let Some((size, since)) = self.pending_size {
@@ -256,8 +285,6 @@ impl Driver {
 
         let render_start = Instant::now();
         let screenshot = self.screenshot.take();
-        let rss = resident_mib();
-        log::debug!("frame {}: rss {:.1} MiB", self.frame, rss);
         let overlay = Overlay {
             target,
             primitives: &primitives,
@@ -296,14 +323,28 @@ impl Driver {
         // Presenting is part of the app's frame now; its share is the app's measurement of it.
         let presented = self.app.stats.present_ms;
         let present_ms = presented + present_start.elapsed().as_secs_f64() * 1e3;
-        self.timings.push([
-            step_start.elapsed().as_secs_f64() * 1e3,
-            render_ms - presented,
-            ui_ms,
-            present_ms,
-            (crate::gpu::traffic::host_bytes().0 - read0) as f64,
-            (crate::gpu::traffic::host_bytes().1 - written0) as f64,
-        ]);
+        let step_ms = step_start.elapsed().as_secs_f64() * 1e3;
+        // Soaks and leak tests read this line: memory after the frame, and its CPU time.
+        log::debug!(
+            "frame {}: rss {:.1} MiB, device {:.1} MiB, step {:.2} ms",
+            self.frame,
+            resident_mib(),
+            self.app.stats.gpu_memory_mib,
+            step_ms
+        );
+        if self.frame >= WARMUP_FRAMES {
+            if self.timings.len() == TIMED_FRAMES {
+                self.timings.pop_front();
+            }
+            self.timings.push_back([
+                step_ms,
+                render_ms - presented,
+                ui_ms,
+                present_ms,
+                (crate::gpu::traffic::host_bytes().0 - read0) as f64,
+                (crate::gpu::traffic::host_bytes().1 - written0) as f64,
+            ]);
+        }
         self.frame += 1;
         Ok(platform)
     }
@@ -345,9 +386,9 @@ impl Driver {
 }
 
 impl Driver {
-    /// Medians over the run after its first 5 frames (pipelines compile, renderers start).
+    /// Medians over the run's latest frames, after its first few.
     fn log_timings(&self) {
-        let steady = self.timings.get(5..).unwrap_or(&[]);
+        let steady = &self.timings;
         if steady.is_empty() {
             return;
         }

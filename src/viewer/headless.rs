@@ -19,8 +19,7 @@ pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
     let presenter = Presenter::new(&ctx, surface, size, options.present)?;
     let app = make_app(&ctx, &options)?;
     let mut driver = Driver::new(ctx, presenter, app, options, scheduler);
-    let limit = driver.frame_limit().unwrap_or(1);
-    while driver.frame < limit && !driver.quit {
+    while !driver.done() {
         driver.step(egui::RawInput::default(), HEADLESS_FRAME_DT as f32)?;
     }
     log::info!("headless: {} frames", driver.frame);

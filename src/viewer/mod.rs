@@ -28,6 +28,9 @@ pub struct ViewerOptions {
     pub height: u32,
     /// Run this many frames, then exit (after the `--screenshot`).
     pub frames: Option<u64>,
+    /// `--seconds`: exit once this much wall-clock time has passed since the first frame,
+    /// whatever the script still holds (soaks run a long script for a set time).
+    pub seconds: Option<f64>,
     pub screenshot: Option<PathBuf>,
     pub script: Option<PathBuf>,
     pub present: PresentMode,

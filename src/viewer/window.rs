@@ -216,9 +216,7 @@ impl ApplicationHandler for Handler {
             WindowEvent::RedrawRequested => r.redraw(),
             _ => Ok(()),
         };
-        let done = self.running.as_ref().is_some_and(|r| {
-            r.driver.quit || r.driver.frame_limit().is_some_and(|n| r.driver.frame >= n)
-        });
+        let done = self.running.as_ref().is_some_and(|r| r.driver.done());
         match result {
             Err(e) => self.fail(event_loop, e),
             Ok(()) if done => {
