@@ -10,6 +10,7 @@ mod common;
 use ash::vk;
 use common::gpu;
 use std::sync::Arc;
+use vkrt::gpu::accel::Compaction;
 use vkrt::gpu::memory::{upload_buffer_in_chunks, Buffer, Location};
 use vkrt::render::{PathTracer, SamplerKind, SceneGpu, UploadOptions};
 use vkrt::scene::builtin::cornell_box;
@@ -88,11 +89,12 @@ fn streamed_uploads_through_a_small_staging_buffer_arrive_whole() {
     t.assert_no_validation_messages();
 }
 
-fn render(ctx: &Arc<vkrt::gpu::Context>, budget: u64) -> Vec<f32> {
+fn render(ctx: &Arc<vkrt::gpu::Context>, budget: u64, compaction: Compaction) -> Vec<f32> {
     let mut scene = cornell_box();
     scene.sort_triangles_morton();
     let options = UploadOptions {
         blas_scratch_budget: budget,
+        blas_compaction: compaction,
         ..Default::default()
     };
     let scene_gpu = Arc::new(SceneGpu::upload_with(ctx, &scene, &options).expect("upload"));
@@ -110,15 +112,35 @@ fn blases_built_one_batch_each_render_like_one_batch() {
     };
     let meshes = cornell_box().meshes.len();
     assert!(meshes >= 3, "the Cornell box has {meshes} meshes");
-    // A budget of 0 puts every BLAS in a batch of its own, reusing one scratch buffer.
-    let alone = render(&t.ctx, 0);
-    let together = render(&t.ctx, u64::MAX);
-    let differ = alone
-        .iter()
-        .zip(&together)
-        .filter(|(a, b)| a.to_bits() != b.to_bits())
-        .count();
-    assert_eq!(differ, 0, "{differ} channels differ between batchings");
+    // A budget of 0 puts every BLAS in a batch of its own, reusing one scratch buffer. Lavapipe
+    // reports no saving from compaction, so by default nothing is copied there: `Always` makes
+    // the copies, which must change nothing either.
+    let alone = render(&t.ctx, 0, Compaction::WhereItSaves);
+    let cases = [
+        (
+            "one batch",
+            render(&t.ctx, u64::MAX, Compaction::WhereItSaves),
+        ),
+        (
+            "compacted, one batch each",
+            render(&t.ctx, 0, Compaction::Always),
+        ),
+        (
+            "compacted, one batch",
+            render(&t.ctx, u64::MAX, Compaction::Always),
+        ),
+    ];
+    for (name, image) in &cases {
+        let differ = alone
+            .iter()
+            .zip(image)
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(
+            differ, 0,
+            "{differ} channels differ: {name} against one batch each"
+        );
+    }
     let lit = alone.chunks_exact(4).filter(|p| p[0] > 0.01).count();
     assert!(lit > 40 * 40 / 2, "only {lit} pixels lit");
     t.assert_no_validation_messages();

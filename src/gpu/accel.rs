@@ -125,6 +125,17 @@ fn triangles(g: &TriangleGeometry) -> vk::AccelerationStructureGeometryKHR<'stat
 /// scene at once would hold all their scratch and all their uncompacted structures together.
 pub const DEFAULT_BLAS_SCRATCH_BUDGET: u64 = 256 << 20;
 
+/// When a built BLAS is copied into a structure of its compacted size.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Compaction {
+    /// Where that saves a tenth or more: the copy holds both at once, and some drivers
+    /// (lavapipe) report no saving at all.
+    #[default]
+    WhereItSaves,
+    /// Always (tests exercise the copy on drivers that never shrink).
+    Always,
+}
+
 /// Splits BLASes (their scratch sizes, in build order) into consecutive batches whose aligned
 /// scratch adds up to at most `budget`; a BLAS needing more than the budget is built alone.
 pub fn scratch_batches(scratch: &[u64], align: u64, budget: u64) -> Vec<std::ops::Range<usize>> {
@@ -154,6 +165,7 @@ pub fn build_blases(
     geometries: &[Vec<TriangleGeometry>],
     names: &[String],
     scratch_budget: u64,
+    compaction: Compaction,
 ) -> GpuResult<Vec<AccelerationStructure>> {
     if geometries.is_empty() {
         return Ok(Vec::new());
@@ -223,7 +235,7 @@ pub fn build_blases(
             &name,
         )?;
         before += built.iter().map(|(s, _)| s.storage.size).sum::<u64>();
-        let compacted = compact_batch(ctx, batch.clone(), built, &name)?;
+        let compacted = compact_batch(ctx, batch.clone(), built, compaction, &name)?;
         after += compacted.iter().map(|s| s.storage.size).sum::<u64>();
         compact.extend(compacted);
     }
@@ -346,24 +358,24 @@ fn build_batch(
     Ok(structures.into_iter().zip(result?).collect())
 }
 
-/// Whether compacting a structure of `built` bytes to `compacted` is worth a copy: the copy holds
-/// both at once, and some drivers (lavapipe) report no saving at all.
+/// Whether compacting a structure of `built` bytes to `compacted` saves a tenth or more.
 fn worth_compacting(built: u64, compacted: u64) -> bool {
     compacted.saturating_mul(10) < built.saturating_mul(9)
 }
 
-/// Copies each built BLAS of a batch that compaction shrinks by a tenth or more into a structure
-/// of its compacted size, and keeps the others as built; the copied ones are freed on return.
+/// Copies each built BLAS of a batch that `compaction` selects into a structure of its compacted
+/// size, and keeps the others as built; the copied ones are freed on return.
 fn compact_batch(
     ctx: &Arc<Context>,
     batch: std::ops::Range<usize>,
     built: Vec<(AccelerationStructure, u64)>,
+    compaction: Compaction,
     name: &dyn Fn(usize) -> String,
 ) -> GpuResult<Vec<AccelerationStructure>> {
-    let copies = built
-        .iter()
-        .filter(|(s, size)| worth_compacting(s.storage.size, *size))
-        .count();
+    let selected = |s: &AccelerationStructure, size: u64| {
+        compaction == Compaction::Always || worth_compacting(s.storage.size, size)
+    };
+    let copies = built.iter().filter(|(s, size)| selected(s, *size)).count();
     if copies == 0 {
         return Ok(built.into_iter().map(|(s, _)| s).collect());
     }
@@ -374,7 +386,7 @@ fn compact_batch(
     // A fence makes the builds' writes available to the host only; the copies need a barrier.
     memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, Access::AS_BUILD_READ);
     for (i, (s, size)) in batch.zip(built) {
-        if !worth_compacting(s.storage.size, size) {
+        if !selected(&s, size) {
             out.push(s);
             continue;
         }

@@ -48,6 +48,7 @@ pub struct UploadOptions {
     pub instance_order: InstanceOrder,
     /// The scratch memory one batch of BLAS builds may use (a larger BLAS is built alone).
     pub blas_scratch_budget: u64,
+    pub blas_compaction: accel::Compaction,
 }
 
 impl Default for UploadOptions {
@@ -55,6 +56,7 @@ impl Default for UploadOptions {
         UploadOptions {
             instance_order: InstanceOrder::Morton,
             blas_scratch_budget: accel::DEFAULT_BLAS_SCRATCH_BUDGET,
+            blas_compaction: accel::Compaction::default(),
         }
     }
 }
@@ -459,7 +461,13 @@ impl SceneGpu {
             .map(|m| format!("blas '{}'", m.name))
             .collect();
         let t = std::time::Instant::now();
-        let blases = accel::build_blases(ctx, &geometries, &names, options.blas_scratch_budget)?;
+        let blases = accel::build_blases(
+            ctx,
+            &geometries,
+            &names,
+            options.blas_scratch_budget,
+            options.blas_compaction,
+        )?;
         timings.blas = t.elapsed();
 
         let mut tlas_instances: Vec<accel::Instance> = Vec::with_capacity(scene.instances.len());
