@@ -142,27 +142,12 @@ fn exr(dir: &Path, w: u32, h: u32) -> Vec<u8> {
     std::fs::read(&path).expect("read exr")
 }
 
-fn crc32(data: &[u8]) -> u32 {
-    let mut crc = 0xffff_ffffu32;
-    for &b in data {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
-}
-
 /// The PNG with its IHDR claiming `w` x `h` (the CRC recomputed, so only the size is wrong).
 fn png_claiming(mut b: Vec<u8>, w: u32, h: u32) -> Vec<u8> {
     assert_eq!(&b[12..16], b"IHDR");
     b[16..20].copy_from_slice(&w.to_be_bytes());
     b[20..24].copy_from_slice(&h.to_be_bytes());
-    let crc = crc32(&b[12..29]);
+    let crc = crc32fast::hash(&b[12..29]);
     b[29..33].copy_from_slice(&crc.to_be_bytes());
     b
 }
@@ -541,7 +526,7 @@ fn images_beyond_the_memory_budget_are_refused_before_decoding() {
         b.extend_from_slice(&(idat_len as u32).to_be_bytes());
         b.extend_from_slice(b"IDAT");
         b.extend_from_slice(&idat);
-        b.extend_from_slice(&crc32(&[&b"IDAT"[..], &idat].concat()).to_be_bytes());
+        b.extend_from_slice(&crc32fast::hash(&[&b"IDAT"[..], &idat].concat()).to_be_bytes());
         b.extend_from_slice(&[0, 0, 0, 0, b'I', b'E', b'N', b'D', 0xae, 0x42, 0x60, 0x82]);
         let file = format!("big{i}.png");
         std::fs::write(dir.join(&file), &b).expect("write image");

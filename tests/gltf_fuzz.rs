@@ -747,21 +747,6 @@ const DIMENSIONS: &[u32] = &[
     0xffff_ffff,
 ];
 
-fn crc32(data: &[u8]) -> u32 {
-    let mut crc = 0xffff_ffffu32;
-    for &b in data {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
-}
-
 /// PNG chunks as (offset of the length field, data length, type).
 fn png_chunks(b: &[u8]) -> Vec<(usize, usize, [u8; 4])> {
     let mut out = Vec::new();
@@ -780,7 +765,7 @@ fn png_chunks(b: &[u8]) -> Vec<(usize, usize, [u8; 4])> {
 
 fn fix_png_crc(b: &mut [u8], at: usize, len: usize) {
     if at + 12 + len <= b.len() {
-        let crc = crc32(&b[at + 4..at + 8 + len]);
+        let crc = crc32fast::hash(&b[at + 4..at + 8 + len]);
         b[at + 8 + len..at + 12 + len].copy_from_slice(&crc.to_be_bytes());
     }
 }
