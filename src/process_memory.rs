@@ -1,5 +1,6 @@
 //! This process's host memory as Linux reports it (`/proc/self/status`): what scale
-//! measurements and the viewer's soak read. Zero where the file is not there.
+//! measurements and the viewer's soak read. Zero where the file is not there. And the machine's
+//! memory (`/proc/meminfo`), which bounds what a scene's images may decode to.
 
 /// Resident and peak resident set sizes, in bytes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -18,19 +19,26 @@ impl ProcessMemory {
     }
 
     fn parse(status: &str) -> ProcessMemory {
-        let field = |name: &str| -> u64 {
-            status
-                .lines()
-                .find_map(|l| l.strip_prefix(name))
-                .and_then(|rest| rest.trim().strip_suffix("kB"))
-                .and_then(|kb| kb.trim().parse::<u64>().ok())
-                .map_or(0, |kb| kb * 1024)
-        };
         ProcessMemory {
-            resident: field("VmRSS:"),
-            peak: field("VmHWM:"),
+            resident: kib_field(status, "VmRSS:").unwrap_or(0),
+            peak: kib_field(status, "VmHWM:").unwrap_or(0),
         }
     }
+}
+
+/// The machine's memory (MemTotal), in bytes; `None` where /proc/meminfo is not there.
+pub fn machine_total() -> Option<u64> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok()?;
+    kib_field(&meminfo, "MemTotal:")
+}
+
+/// A `NAME:   1234 kB` line of a /proc file, in bytes.
+fn kib_field(text: &str, name: &str) -> Option<u64> {
+    text.lines()
+        .find_map(|l| l.strip_prefix(name))
+        .and_then(|rest| rest.trim().strip_suffix("kB"))
+        .and_then(|kb| kb.trim().parse::<u64>().ok())
+        .map(|kb| kb * 1024)
 }
 
 /// Bytes as MiB.
@@ -52,6 +60,11 @@ mod tests {
                 peak: 200 << 20
             }
         );
+        assert_eq!(
+            kib_field("MemTotal:       24683520 kB\n", "MemTotal:"),
+            Some(24683520 * 1024)
+        );
+        assert!(machine_total().is_some_and(|t| t > 0));
         let now = ProcessMemory::now();
         assert!(now.resident > 0 && now.peak >= now.resident, "{now:?}");
     }

@@ -361,16 +361,14 @@ impl SceneGpu {
             .map_err(|e| GpuError::Invalid(format!("scene '{}': {e}", scene.name)))?;
         // Front ends sort at load (`Scene::sort_triangles_morton`); a scene that is not sorted
         // yet is sorted in a copy, so the caller's is left as it is.
-        let sorted;
-        let scene = match scene.triangles_sorted_morton() {
-            true => scene,
-            false => {
-                let mut copy = scene.clone();
-                copy.sort_triangles_morton();
-                sorted = copy;
-                &sorted
-            }
+        let scene: std::borrow::Cow<Scene> = if scene.triangles_sorted_morton() {
+            std::borrow::Cow::Borrowed(scene)
+        } else {
+            let mut copy = scene.clone();
+            copy.sort_triangles_morton();
+            std::borrow::Cow::Owned(copy)
         };
+        let scene = &*scene;
         // Lights index triangles in their final (sorted) order: primitive ids must match.
         let light_set = LightSet::collect(scene);
 

@@ -96,14 +96,14 @@ fn read_hdr(path: &Path) -> Result<(u32, u32, Vec<Vec3>), String> {
     reader.limits(limits);
     let img = reader
         .decode()
-        .map_err(|e| {
-            let e = e.to_string();
-            // The decoder's words for a short file (an io::ErrorKind::UnexpectedEof).
-            if e.contains("failed to fill whole buffer") {
-                "cannot decode the Radiance HDR data: the file ends before its last scanline (truncated?)".to_string()
-            } else {
-                format!("cannot decode the Radiance HDR data: {e}")
+        .map_err(|e| match e {
+            // The decoder's own words for it are "failed to fill whole buffer".
+            image::ImageError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+                "cannot decode the Radiance HDR data: the file ends before its last scanline \
+                 (truncated?)"
+                    .to_string()
             }
+            e => format!("cannot decode the Radiance HDR data: {e}"),
         })?
         .into_rgb32f();
     let (w, h) = img.dimensions();

@@ -316,8 +316,6 @@ impl Scene {
         material.emission * Vec3::from(peak.map(|b| texture::srgb_to_linear(b as f32 / 255.0)))
     }
 
-    /// Reorders every primitive's triangles along a Morton curve of their centroids. BVH builders
-    /// that keep the given order (lavapipe's) trace hundreds of times slower on badly ordered meshes.
     /// True when every primitive's triangles are in `sort_triangles_morton`'s order.
     pub fn triangles_sorted_morton(&self) -> bool {
         (self.meshes.iter())
@@ -325,6 +323,8 @@ impl Scene {
             .all(|p| morton::triangles_sorted(&p.positions, &p.indices))
     }
 
+    /// Reorders every primitive's triangles along a Morton curve of their centroids. BVH builders
+    /// that keep the given order (lavapipe's) trace hundreds of times slower on badly ordered meshes.
     pub fn sort_triangles_morton(&mut self) {
         for mesh in &mut self.meshes {
             for prim in &mut mesh.primitives {

@@ -39,22 +39,41 @@ pub fn morton_code(p: Vec3) -> u64 {
     interleave(quantise(p.x), quantise(p.y), quantise(p.z))
 }
 
+/// The bounding box of the finite points among `points`, as the map onto the unit cube that
+/// Morton codes are taken in. Sorting and checking a sort must quantise alike, so both use it.
+struct UnitCube {
+    lo: Vec3,
+    inv: Vec3,
+}
+
+impl UnitCube {
+    fn around(points: impl Iterator<Item = Vec3>) -> UnitCube {
+        let (lo, hi) = points.filter(|p| p.is_finite()).fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), c| (lo.min(c), hi.max(c)),
+        );
+        let extent = hi - lo;
+        // A flat axis (a planar mesh) has zero extent: map it to cell 0 instead of dividing by
+        // zero.
+        let inv = Vec3::select(extent.cmpgt(Vec3::ZERO), extent.recip(), Vec3::ZERO);
+        UnitCube { lo, inv }
+    }
+
+    fn code(&self, p: Vec3) -> u64 {
+        morton_code((p - self.lo) * self.inv)
+    }
+}
+
 /// The order that sorts `points` by Morton code, quantised to their bounding box: element k is
 /// the index of the k-th point along the curve. The sort is stable, so points in the same cell
 /// keep their relative order and the result is deterministic. Non-finite coordinates clamp to
 /// the ends of their axis.
 pub fn morton_order(points: &[Vec3]) -> Vec<usize> {
-    let (lo, hi) = points.iter().filter(|p| p.is_finite()).fold(
-        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-        |(lo, hi), &c| (lo.min(c), hi.max(c)),
-    );
-    let extent = hi - lo;
-    // A flat axis (a planar mesh) has zero extent: map it to cell 0 instead of dividing by zero.
-    let inv = Vec3::select(extent.cmpgt(Vec3::ZERO), extent.recip(), Vec3::ZERO);
+    let cube = UnitCube::around(points.iter().copied());
     let mut order: Vec<(u64, usize)> = points
         .iter()
         .enumerate()
-        .map(|(i, &c)| (morton_code((c - lo) * inv), i))
+        .map(|(i, &c)| (cube.code(c), i))
         .collect();
     order.sort_by_key(|&(code, _)| code);
     order.into_iter().map(|(_, i)| i).collect()
@@ -68,32 +87,17 @@ pub fn triangles_sorted(positions: &[Vec3], indices: &[u32]) -> bool {
         let p = |i: u32| positions.get(i as usize).copied();
         Some((p(t[0])? + p(t[1])? + p(t[2])?) / 3.0)
     };
-    let mut lo = Vec3::splat(f32::INFINITY);
-    let mut hi = Vec3::splat(f32::NEG_INFINITY);
-    for t in indices.chunks_exact(3) {
-        match centroid(t) {
-            Some(c) if c.is_finite() => {
-                lo = lo.min(c);
-                hi = hi.max(c);
-            }
-            Some(_) => {}
-            None => return false,
-        }
-    }
-    let extent = hi - lo;
-    let inv = Vec3::select(extent.cmpgt(Vec3::ZERO), extent.recip(), Vec3::ZERO);
+    let triangles = || indices.chunks_exact(3).map(centroid);
+    let cube = UnitCube::around(triangles().flatten());
     let mut last = 0u64;
-    for t in indices.chunks_exact(3) {
-        let Some(c) = centroid(t) else {
-            return false;
-        };
-        let code = morton_code((c - lo) * inv);
-        if code < last {
-            return false;
-        }
+    // An index out of range is not "sorted": the upload's validation reports it.
+    triangles().all(|c| {
+        let Some(c) = c else { return false };
+        let code = cube.code(c);
+        let in_order = code >= last;
         last = code;
-    }
-    true
+        in_order
+    })
 }
 
 /// Reorders the triangles (index triples, each kept intact so winding is preserved) by the Morton

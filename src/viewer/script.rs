@@ -439,7 +439,8 @@ impl Scheduler {
     /// The frame of the latest event, `None` for an empty script. Its event happens before that
     /// frame is rendered, so seeing its effect takes `last_frame + 1` frames.
     pub fn last_frame(&self) -> Option<u64> {
-        self.frames.iter().copied().max()
+        // `order` is sorted by frame: the viewer asks every frame, and a soak's script is long.
+        self.order.last().map(|&i| self.frames[i])
     }
 }
 

@@ -229,17 +229,7 @@ fn decode(e: Encoded, format: image::ImageFormat, width: u32, height: u32) -> Re
 /// Half the machine's memory (MemTotal in /proc/meminfo), else 16 GiB: the most that the
 /// decoded images of one file may take together.
 fn images_budget() -> u64 {
-    let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
-        let line = m.lines().find(|l| l.starts_with("MemTotal:"))?.to_string();
-        let kib: u64 = line["MemTotal:".len()..]
-            .trim()
-            .trim_end_matches("kB")
-            .trim()
-            .parse()
-            .ok()?;
-        Some(kib * 1024)
-    });
-    total.map_or(16 << 30, |t| t / 2)
+    crate::process_memory::machine_total().map_or(16 << 30, |t| t / 2)
 }
 
 fn gib(bytes: u64) -> String {
