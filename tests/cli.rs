@@ -383,6 +383,10 @@ fn bad_arguments_exit_2_with_a_message() {
     assert_usage_error(&[&ao[..], &["--ao-radius", "far"]].concat(), "--ao-radius");
     assert_usage_error(&[&ao[..], &["--ao-rays", "0"]].concat(), "--ao-rays");
     assert_usage_error(&[&ao[..], &["--ao-filter", "blur"]].concat(), "--ao-filter");
+    for seconds in ["0", "-1", "nan", "inf"] {
+        let arg = format!("--seconds={seconds}");
+        assert_usage_error(&["view", "--headless", &arg], "--seconds");
+    }
     // Nothing was written by any of them.
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
