@@ -15,6 +15,8 @@
 mod counting_alloc;
 #[path = "common/gltf_writer.rs"]
 mod gltf_writer;
+#[path = "support/strict.rs"]
+mod strict;
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -277,9 +279,20 @@ fn quad_with_image(image: serde_json::Value) -> GltfWriter {
     g
 }
 
-/// `VKRT_BAD_IMAGES_ONLY=NAME` runs the case of that name alone (the others pass untried).
+/// `VKRT_BAD_IMAGES_ONLY=NAME` runs the case of that name alone, for debugging one case. The
+/// others are reported skips, so where nothing may be skipped (CI=true or VKRT_REQUIRE_GPU=1)
+/// the variable fails the run instead of passing cases untried.
 fn selected(what: &str) -> bool {
-    std::env::var("VKRT_BAD_IMAGES_ONLY").map_or(true, |only| only == what)
+    match std::env::var("VKRT_BAD_IMAGES_ONLY") {
+        Ok(only) if only != what => {
+            strict::skip_or_fail(
+                what,
+                &format!("VKRT_BAD_IMAGES_ONLY={only} selects another case"),
+            );
+            false
+        }
+        _ => true,
+    }
 }
 
 /// Loads `options`, which must fail, and checks its message and cost.

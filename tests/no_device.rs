@@ -1,5 +1,5 @@
 //! With no ray-tracing device: `vkrt` names what it saw and what is missing; GPU tests skip
-//! unless VKRT_REQUIRE_GPU=1, which turns the skip into a failure.
+//! unless CI=true or VKRT_REQUIRE_GPU=1, either of which turns the skip into a failure.
 
 mod common;
 
@@ -14,10 +14,11 @@ fn without_drivers(cmd: &mut Command) -> &mut Command {
 
 #[test]
 fn render_without_a_device_explains_and_exits_3() {
+    let exr = common::cli::temp_dir("no-device").join("out.exr");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
     without_drivers(&mut cmd)
         .args(["render", "--spp", "1", "-o"])
-        .arg(std::env::temp_dir().join("vkrt-no-device.exr"));
+        .arg(&exr);
     let out = cmd.output().expect("run vkrt");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "stderr: {err}");
@@ -25,7 +26,8 @@ fn render_without_a_device_explains_and_exits_3() {
         err.contains("no Vulkan device supports hardware ray tracing"),
         "{err}"
     );
-    assert!(!std::env::temp_dir().join("vkrt-no-device.exr").exists());
+    assert!(!exr.exists());
+    let _ = std::fs::remove_dir_all(exr.parent().expect("dir"));
 }
 
 /// Runs only as the child of `gpu_tests_skip_or_fail_without_a_device`.
@@ -39,25 +41,32 @@ fn probe_child() {
     }
 }
 
+/// The strictness switch: with neither variable a GPU test skips and says so; with either one
+/// alone (CI=true is what GitHub Actions and most CI services set) it fails naming them.
 #[test]
 fn gpu_tests_skip_or_fail_without_a_device() {
-    let run = |require: bool| {
+    let run = |env: &[(&str, &str)]| {
         let mut cmd = Command::new(std::env::current_exe().expect("test binary"));
         without_drivers(&mut cmd)
             .args(["--exact", "probe_child", "--nocapture", "--test-threads=1"])
-            .env("VKRT_PROBE_CHILD", "1");
-        if require {
-            cmd.env("VKRT_REQUIRE_GPU", "1");
-        } else {
-            cmd.env_remove("VKRT_REQUIRE_GPU");
+            .env("VKRT_PROBE_CHILD", "1")
+            .env_remove("VKRT_REQUIRE_GPU")
+            .env_remove("CI");
+        for (k, v) in env {
+            cmd.env(k, v);
         }
-        cmd.output().expect("run the test binary")
+        let out = cmd.output().expect("run the test binary");
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (out.status.success(), text)
     };
-    let skipped = run(false);
-    let text = String::from_utf8_lossy(&skipped.stdout);
+    let (passed, text) = run(&[]);
     assert!(
-        skipped.status.success(),
-        "without VKRT_REQUIRE_GPU the test must skip, not fail: {text}"
+        passed,
+        "without CI or VKRT_REQUIRE_GPU the test must skip, not fail: {text}"
     );
     assert!(
         text.contains("SKIP probe_child"),
@@ -67,18 +76,18 @@ fn gpu_tests_skip_or_fail_without_a_device() {
         !text.contains("PROBE: device found"),
         "drivers were not hidden: {text}"
     );
-
-    let required = run(true);
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&required.stdout),
-        String::from_utf8_lossy(&required.stderr)
-    );
-    assert!(
-        !required.status.success(),
-        "with VKRT_REQUIRE_GPU=1 a missing device must fail: {text}"
-    );
-    assert!(text.contains("VKRT_REQUIRE_GPU=1"), "{text}");
+    for strict in [[("VKRT_REQUIRE_GPU", "1")], [("CI", "true")]] {
+        let (passed, text) = run(&strict);
+        assert!(
+            !passed,
+            "with {strict:?} alone a missing device must fail: {text}"
+        );
+        assert!(
+            text.contains("VKRT_REQUIRE_GPU=1 or CI=true"),
+            "{strict:?}: the failure must name the switch: {text}"
+        );
+        assert!(!text.contains("SKIP probe_child"), "{strict:?}: {text}");
+    }
 }
 
 #[test]

@@ -20,8 +20,11 @@ fn the_replay_traces_the_path_tracers_own_rays() {
     let scene = cornell_box();
     let scene_gpu = Arc::new(SceneGpu::upload(&t.ctx, &scene).expect("scene upload"));
     for backend in [Backend::Query, Backend::Pipeline] {
-        if backend.resolve(&t.ctx).is_err() {
-            println!("{}: not on this device", backend.name());
+        if let Err(e) = backend.resolve(&t.ctx) {
+            common::strict::skip_or_fail(
+                &format!("the_replay_traces_the_path_tracers_own_rays ({})", backend.name()),
+                &format!("the device lacks this backend: {e}"),
+            );
             continue;
         }
         let mut s = settings(24, 20, 32, 5);

@@ -24,7 +24,7 @@ use common::cli::{stderr, temp_dir, vkrt};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
-use vkrt::gpu::context::{env_flag, validation_layer_available};
+use vkrt::gpu::context::validation_layer_available;
 
 /// How long a test waits for its jobs: they take seconds here, so this is only a hang guard.
 const JOB_TIMEOUT: Duration = Duration::from_secs(300);
@@ -90,13 +90,13 @@ fn can_run(test: &str) -> bool {
     let missing = missing_for_slurm();
     if !missing.is_empty() {
         let why = missing.join("; ");
-        if env_flag("CI") || env_flag("VKRT_REQUIRE_GPU") {
-            panic!(
-                "{test}: {why}. Under CI or VKRT_REQUIRE_GPU=1 this is a failure: run as root \
-                 after `bash scripts/setup.sh` (apt-get install slurmctld slurmd slurm-client munge)"
-            );
-        }
-        println!("SKIP {test}: {why}");
+        common::strict::skip_or_fail(
+            test,
+            &format!(
+                "{why} (run as root after `bash scripts/setup.sh`, which installs slurmctld slurmd \
+                 slurm-client munge)"
+            ),
+        );
         return false;
     }
     // The jobs render on this machine's device: skip or fail by the rule of every GPU test.

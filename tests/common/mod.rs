@@ -1,25 +1,31 @@
 //! Shared by the GPU tests: a context with validation on whenever the layer is installed, the
-//! skip-or-fail rule of VKRT_REQUIRE_GPU, and image statistics.
+//! skip-or-fail rule of `strict` (CI=true or VKRT_REQUIRE_GPU=1), and image statistics.
 #![allow(dead_code)]
 
 pub mod cli;
 pub mod compute;
 pub mod dot;
+#[path = "../support/strict.rs"]
+pub mod strict;
 
 use std::sync::Arc;
-use vkrt::gpu::context::{env_flag, validation_layer_available};
+use vkrt::gpu::context::validation_layer_available;
 use vkrt::gpu::{Context, ContextOptions, GpuError, RayTracingPath};
 use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu};
 use vkrt::scene::Scene;
 
-/// A ray-query context for a test, or `None` (a reported skip) when there is no such device and
-/// VKRT_REQUIRE_GPU is not set. With VKRT_REQUIRE_GPU=1 a missing device or a missing validation
-/// layer fails the test, so a broken driver install cannot pass silently.
+/// A ray-query context for a test, or `None` (a reported skip) when there is no such device.
+/// Where the suite must run (`strict::must_run`: CI=true or VKRT_REQUIRE_GPU=1) a missing device
+/// or a missing validation layer fails the test instead, so a broken driver install cannot pass
+/// silently.
 pub fn gpu(test: &str) -> Option<GpuTest> {
-    let require = env_flag("VKRT_REQUIRE_GPU");
+    let require = strict::must_run();
     let validation = validation_layer_available();
     if require && !validation {
-        panic!("{test}: VKRT_REQUIRE_GPU=1 but VK_LAYER_KHRONOS_validation is not installed");
+        panic!(
+            "{test}: CI=true or VKRT_REQUIRE_GPU=1, but VK_LAYER_KHRONOS_validation is not installed \
+             (scripts/setup.sh installs it)"
+        );
     }
     let options = ContextOptions {
         validation,
@@ -30,10 +36,7 @@ pub fn gpu(test: &str) -> Option<GpuTest> {
     match Context::new(&options) {
         Ok(ctx) => Some(GpuTest { ctx }),
         Err(e @ (GpuError::NoSuitableDevice(_) | GpuError::Loading(_))) => {
-            if require {
-                panic!("{test}: VKRT_REQUIRE_GPU=1 but no ray-tracing device: {e}");
-            }
-            println!("SKIP {test}: no ray-tracing device: {e}");
+            strict::skip_or_fail(test, &format!("no ray-tracing device: {e}"));
             None
         }
         Err(e) => panic!("{test}: cannot create a Vulkan context: {e}"),
