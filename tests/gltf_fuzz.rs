@@ -2,8 +2,9 @@
 //! buffers, PNG/JPEG textures and EXR/HDR environment maps, through import
 //! (`vkrt::scene::load::load`) and, when import succeeds, upload (`SceneGpu::upload`).
 //!
-//! Seeds are the real models in `../shared/assets/` (DamagedHelmet as .gltf and .glb, Suzanne),
-//! the test scenes in `tests/data/` (their .gltf, .bin and .exr files) and a small generated HDR.
+//! Seeds are the real models in `tests/data/models/` (Beacon as .gltf and .glb, with JPEG and PNG
+//! textures; Suzanne), the test scenes in `tests/data/` (their .gltf, .bin and .exr files) and a
+//! small generated HDR.
 //! A case mutates one of a seed's files (the JSON by its structure: deleted, duplicated and
 //! retyped members, out-of-range indices, huge counts, negative and overflowing numbers, deep
 //! nesting; buffers by bit flips, truncation and extension; images by their headers' fields,
@@ -26,7 +27,8 @@
 //! `VKRT_FUZZ_SECONDS=3600 VKRT_FUZZ_SEED=1 cargo test --test gltf_fuzz -- --ignored --nocapture gltf_fuzz`
 //!
 //! (`VKRT_FUZZ_SECONDS` defaults to 3600; the seed, when not given, comes from the clock and is
-//! printed; `VKRT_FUZZ_DIR` moves the work directory from `$CARGO_TARGET_TMPDIR/gltf-fuzz`.)
+//! printed; `VKRT_FUZZ_DIR` moves the work directory from `$CARGO_TARGET_TMPDIR/gltf-fuzz-<pid>`,
+//! per supervisor process so that two runs at once keep their own findings; it is printed.)
 //! Findings, once fixed and minimised, go to `tests/data/fuzz/`, which the normal test
 //! `fuzz_regressions` runs on every `cargo test`.
 
@@ -166,15 +168,15 @@ fn write_hdr_seed(path: &Path) {
 }
 
 fn seeds(work: &Path) -> Vec<Seed> {
-    let assets = repo().join("../shared/assets");
     let data = repo().join("tests/data");
+    let models = data.join("models");
     let mut out = vec![
-        gltf_seed(assets.join("DamagedHelmet/DamagedHelmet.gltf")),
-        gltf_seed(assets.join("Suzanne/Suzanne.gltf")),
+        gltf_seed(models.join("Beacon/Beacon.gltf")),
+        gltf_seed(models.join("Suzanne/Suzanne.gltf")),
         gltf_seed(data.join("anisotropy/anisotropy.gltf")),
         gltf_seed(data.join("glass/glass.gltf")),
     ];
-    let glb = assets.join("DamagedHelmet/DamagedHelmet.glb");
+    let glb = models.join("Beacon/Beacon.glb");
     out.push(Seed {
         main: glb.clone(),
         files: vec![glb],
@@ -1367,10 +1369,13 @@ fn env_u64(name: &str) -> Option<u64> {
     std::env::var(name).ok().and_then(|s| s.trim().parse().ok())
 }
 
+/// The supervisor's (its children get it through VKRT_FUZZ_DIR).
 fn work_dir() -> PathBuf {
     std::env::var_os("VKRT_FUZZ_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf-fuzz"))
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("gltf-fuzz-{}", std::process::id()))
+        })
 }
 
 /// Copies a case directory (following links) to `findings/NAME`, with the reason.

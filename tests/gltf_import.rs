@@ -14,23 +14,30 @@ use serde_json::json;
 use vkrt::scene::gltf::{load, CameraChoice, GltfErrorKind, LoadOptions};
 use vkrt::scene::{AlphaMode, Camera, Filter, Projection, PunctualKind, Sampler, Scene, Wrap};
 
-const HELMET: &str = concat!(
+#[path = "data/models/Beacon/make_beacon.rs"]
+mod make_beacon;
+
+/// The repository's own models (tests/data/models/, each with its licence), so any clone runs
+/// these tests. Beacon (CC0, made here) has DamagedHelmet's features: one mesh without tangents,
+/// five textures (JPEG and PNG) with normal, occlusion and emissive maps, and a glow.
+const BEACON: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../shared/assets/DamagedHelmet/DamagedHelmet.gltf"
+    "/tests/data/models/Beacon/Beacon.gltf"
 );
-const HELMET_GLB: &str = concat!(
+const BEACON_GLB: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../shared/assets/DamagedHelmet/DamagedHelmet.glb"
+    "/tests/data/models/Beacon/Beacon.glb"
 );
 const SUZANNE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../shared/assets/Suzanne/Suzanne.gltf"
+    "/tests/data/models/Suzanne/Suzanne.gltf"
 );
 
 /// A fresh, empty folder for one test's files.
+/// Per process, so two runs at once do not write over each other's files.
 fn tmp(test: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("gltf_import")
+        .join(format!("gltf_import-{}", std::process::id()))
         .join(test);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -78,20 +85,20 @@ fn one_triangle() -> GltfWriter {
 // The real models
 
 #[test]
-fn damaged_helmet_gltf() {
-    let t = std::time::Instant::now();
-    let s = load_ok(Path::new(HELMET));
-    println!("DamagedHelmet.gltf loaded in {:?}", t.elapsed());
-    assert_eq!(s.name, "DamagedHelmet");
+fn beacon_gltf() {
+    let s = load_ok(Path::new(BEACON));
+    assert_eq!(s.name, "Beacon");
     assert_eq!(s.meshes.len(), 1);
     assert_eq!(s.meshes[0].primitives.len(), 1);
     assert_eq!(s.instances.len(), 1);
-    assert_eq!(s.triangle_count(), 15_452);
+    // A 48 x 32 UV sphere: 2 x 48 x 32 triangles less the 2 x 48 that collapse at the poles.
+    assert_eq!(s.triangle_count(), 2_976);
     let p = &s.meshes[0].primitives[0];
-    // 14,556 vertices in the file; MikkTSpace may split a few where corners disagree.
-    assert!(p.positions.len() >= 14_556, "{}", p.positions.len());
+    // 49 x 33 vertices in the file (the seam and the poles already split); MikkTSpace may split
+    // a few more where corners disagree.
+    assert!(p.positions.len() >= 1_617, "{}", p.positions.len());
     println!("vertices after tangent generation: {}", p.positions.len());
-    assert!(p.positions.len() < 14_556 + 200, "{}", p.positions.len());
+    assert!(p.positions.len() < 1_617 + 50, "{}", p.positions.len());
     assert_eq!(p.normals.len(), p.positions.len());
     assert_eq!(p.uv0.len(), p.positions.len());
     assert_eq!(p.tangents.len(), p.positions.len(), "tangents generated");
@@ -102,14 +109,20 @@ fn damaged_helmet_gltf() {
         (s.textures.len(), s.images.len(), s.samplers.len()),
         (5, 5, 1)
     );
-    for img in &s.images {
-        assert_eq!((img.width, img.height), (2048, 2048), "{}", img.name);
-        assert_eq!(img.pixels.len(), 2048 * 2048 * 4);
+    // Each image keeps its own size (JPEG and PNG alike), decoded to RGBA8.
+    for (img, size) in
+        s.images
+            .iter()
+            .zip([(256, 128), (128, 128), (128, 128), (128, 128), (128, 128)])
+    {
+        assert_eq!((img.width, img.height), size, "{}", img.name);
+        assert_eq!(img.pixels.len(), (size.0 * size.1 * 4) as usize);
     }
     let m = &s.materials[0];
-    assert_eq!(m.name, "Material_MR");
+    assert_eq!(m.name, "Beacon");
     assert_eq!(m.emission, Vec3::ONE);
     assert_eq!(m.emissive_texture.map(|r| r.texture), Some(2));
+    // Texture 3 is the occlusion map: loaded, and ignored (a path tracer computes occlusion).
     assert_eq!(m.normal_texture.map(|r| r.texture), Some(4));
     assert_eq!(m.base_color_texture.map(|r| r.texture), Some(0));
     assert_eq!(m.metallic_roughness_texture.map(|r| r.texture), Some(1));
@@ -117,8 +130,16 @@ fn damaged_helmet_gltf() {
         (m.metallic, m.roughness, m.base_color),
         (1.0, 1.0, Vec4::ONE)
     );
-    // The node turns the helmet +90 degrees about X.
-    let r = Mat4::from_quat(Quat::from_rotation_x(FRAC_PI_2));
+    // The emissive texture lights only the lamp windows: black on most of the sphere.
+    let lit = s.images[2]
+        .pixels
+        .chunks_exact(4)
+        .filter(|t| t[..3] != [0, 0, 0])
+        .count() as f64
+        / (128.0 * 128.0);
+    assert!((0.01..0.2).contains(&lit), "{lit}");
+    // The node turns the sphere 0.35 rad about X.
+    let r = Mat4::from_quat(Quat::from_rotation_x(0.35));
     assert!(mat_close(&s.instances[0].transform, &r, 1e-6));
     // No camera in the file: framed.
     assert!(s.cameras.is_empty());
@@ -127,19 +148,76 @@ fn damaged_helmet_gltf() {
 }
 
 #[test]
-fn damaged_helmet_glb_equals_gltf() {
-    let a = load_ok(Path::new(HELMET));
-    let b = load_ok(Path::new(HELMET_GLB));
-    assert_eq!(b.triangle_count(), 15_452);
+fn beacon_glb_equals_gltf() {
+    let a = load_ok(Path::new(BEACON));
+    let b = load_ok(Path::new(BEACON_GLB));
+    assert_eq!(b.triangle_count(), 2_976);
     let (pa, pb) = (&a.meshes[0].primitives[0], &b.meshes[0].primitives[0]);
     assert_eq!(pa.positions, pb.positions);
     assert_eq!(pa.indices, pb.indices);
     assert_eq!(pa.tangents, pb.tangents);
     assert_eq!(a.materials, b.materials);
     assert_eq!(a.textures.len(), b.textures.len());
+    assert_eq!(a.images.len(), 5);
     for (x, y) in a.images.iter().zip(&b.images) {
         assert_eq!((x.width, x.height), (y.width, y.height));
         assert!(x.pixels == y.pixels, "image {} differs", x.name);
+    }
+}
+
+/// Rewrites tests/data/models/Beacon/ from its generator (run by hand, then commit the files).
+#[test]
+#[ignore]
+fn regenerate_beacon() {
+    make_beacon::write(Path::new(BEACON).parent().unwrap());
+}
+
+/// The committed Beacon is what make_beacon.rs writes: same document, same geometry (to float
+/// rounding of sin and cos), same lossless PNGs, and JPEGs within an encoder's difference.
+#[test]
+fn beacon_files_are_what_the_generator_writes() {
+    let dir = tmp("beacon_generator");
+    make_beacon::write(&dir);
+    for name in ["Beacon.gltf", "Beacon.glb"] {
+        let (fresh, committed) = (
+            load_ok(&dir.join(name)),
+            load_ok(&Path::new(BEACON).with_file_name(name)),
+        );
+        let (f, c) = (
+            &fresh.meshes[0].primitives[0],
+            &committed.meshes[0].primitives[0],
+        );
+        assert_eq!(f.indices, c.indices, "{name}: regenerate_beacon and commit");
+        assert!(
+            f.positions
+                .iter()
+                .zip(&c.positions)
+                .all(|(x, y)| close(*x, *y, 1e-6))
+                && f.positions.len() == c.positions.len(),
+            "{name}: geometry differs: run regenerate_beacon and commit"
+        );
+        assert_eq!(fresh.materials, committed.materials, "{name}");
+        for (x, y) in fresh.images.iter().zip(&committed.images) {
+            assert_eq!(
+                (x.width, x.height),
+                (y.width, y.height),
+                "{name} {}",
+                x.name
+            );
+            let worst = x
+                .pixels
+                .iter()
+                .zip(&y.pixels)
+                .map(|(a, b)| a.abs_diff(*b))
+                .max()
+                .unwrap();
+            let allowed = if x.name.ends_with(".png") { 0 } else { 8 };
+            assert!(
+                worst <= allowed,
+                "{name} {}: texels differ by {worst}",
+                x.name
+            );
+        }
     }
 }
 
@@ -1466,10 +1544,17 @@ fn emitters_brighter_than_one_are_lights_and_glows_get_the_default_environment()
     // A built-in scene (not from a file) with a glow is lit by it alone.
     let scene = load_ok(&emitter_file(&dir, [0.5; 3], None, None));
     assert_eq!(scene.default_environment_reason(false), None);
-    // The DamagedHelmet's visor is emissive at most 1: a glow, so the helmet gets the sky.
-    let helmet = load_ok(Path::new(HELMET));
-    assert!(helmet.materials.iter().any(|m| m.is_emissive()));
-    assert!(helmet.default_environment_reason(true).is_some());
+    // Beacon's lamps (like DamagedHelmet's visor) are emissive at most 1: a glow, so it gets
+    // the sky.
+    let beacon = load_ok(Path::new(BEACON));
+    assert!(beacon.materials.iter().any(|m| m.is_emissive()));
+    let peak = beacon.peak_emission(&beacon.materials[0]);
+    assert_eq!(
+        peak.max_element(),
+        1.0,
+        "a glow as bright as a glow can be: {peak}"
+    );
+    assert!(beacon.default_environment_reason(true).is_some());
     // An emitter that no instance places lights nothing.
     let mut scene = load_ok(&emitter_file(&dir, [0.5; 3], None, None));
     scene.materials.push(vkrt::scene::Material {

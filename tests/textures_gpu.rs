@@ -758,9 +758,8 @@ struct Rendered {
 }
 
 fn output_dir() -> PathBuf {
-    let dir = std::env::temp_dir().join("vkrt_textures_gpu");
-    std::fs::create_dir_all(&dir).expect("output directory");
-    dir
+    // Per process: two runs at once must not overwrite each other's glTF files.
+    common::cli::temp_dir("textures_gpu")
 }
 
 /// Every case rendered on one device (None: no device, a reported skip).
