@@ -9,7 +9,11 @@
 //! - per sample, the GLSL's pdf is the model's, and bsdf_sample's pdf and weight are bsdf_pdf
 //!   and bsdf_eval / bsdf_pdf (MIS);
 //! - the layering's Schlick bound (ggx_albedo_bound) holds for anisotropic lobes, by f64
-//!   quadrature; white furnaces at most 1;
+//!   quadrature;
+//! - white furnaces over roughnesses, strengths and views, dielectric and metal, each within
+//!   z se + 1e-4 of the layered albedo in f64 (the stretched lobe by quadrature over the
+//!   bounded diffuse), z Sidak's at 0.01 over the cases: from above and from below; a planted
+//!   diffuse attenuated twice under the stretched lobe fails;
 //! - the anisotropic metal is reciprocal.
 
 mod common;
@@ -19,20 +23,23 @@ use common::compute::Program;
 mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
 mod lobe_bins;
+#[path = "support/material_f64.rs"]
+mod material_f64;
 #[path = "support/material_sampling.rs"]
 mod material_sampling;
 
 use ggx_f64::{dot, normalize, reflect, v64, V3};
-use lobe_bins::{bin_integrals, reflected_counts, LobeMap, PHI_BINS, V_BINS};
+use lobe_bins::{bin_integrals, reflected_counts, reflected_integral, LobeMap, PHI_BINS, V_BINS};
 use material_sampling::{
-    check_reflected_samples, worst_reciprocity, Params, MODE_FURNACE, MODE_LOBES, MODE_PAIRS,
-    MODE_SAMPLE,
+    check_reflected_samples, judge, worst_reciprocity, Estimate, Params, MODE_FURNACE, MODE_LOBES,
+    MODE_PAIRS, MODE_SAMPLE,
 };
 use std::f64::consts::PI;
 use std::sync::Arc;
 use vkrt::gpu::Context;
 use vkrt::shaders::{
-    Shader, TESTS_MATERIAL_SAMPLING_ANISO_UNSTRETCH_SWAPPED_COMP, TESTS_MATERIAL_SAMPLING_COMP,
+    Shader, TESTS_MATERIAL_SAMPLING_ANISO_DIFFUSE_TWICE_COMP,
+    TESTS_MATERIAL_SAMPLING_ANISO_UNSTRETCH_SWAPPED_COMP, TESTS_MATERIAL_SAMPLING_COMP,
 };
 use vkrt::stats::{chi_square_p, sidak};
 
@@ -340,40 +347,201 @@ fn the_schlick_albedo_bound_holds_for_anisotropic_lobes() {
     );
 }
 
-fn furnace(program: &Program, c: &Case) -> f64 {
-    material_sampling::furnace(program, &params(MODE_FURNACE, c, 0, 3))
+// ---------------------------------------------------------------------------------------------
+// Furnace
+
+/// The specular lobe's albedo with Schlick's F(f0, f90): the integral over wi of
+/// F(wo.h) D G2 / (4 wo.z), by quadrature over the half vector in the stretched map.
+fn specular_albedo(a: Aniso, wo: V3, f0: f64, f90: f64) -> f64 {
+    let map = StretchedMap::new(a);
+    reflected_integral(
+        &|v, phi| map.dir(v, phi),
+        wo,
+        &|wi, h| {
+            let fresnel = f0 + (f90 - f0) * (1.0 - dot(wo, h)).powi(5);
+            fresnel * a.d(h) * a.g2(wo, wi) / (4.0 * wo[2])
+        },
+        &|wi| wi[2] > 0.0,
+    )
 }
 
-#[test]
-fn anisotropy_never_adds_energy() {
-    let Some(gpu) = common::gpu("anisotropy_never_adds_energy") else {
-        return;
-    };
-    let shipped = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
-    for metallic in [0.0f32, 1.0] {
-        for roughness in [0.0f32, 0.3, 1.0] {
-            for strength in [0.5f32, 1.0] {
-                for theta in [0.0f32, 60.0, 85.0, 89.0] {
-                    for phi in [0.0f32, 45.0, 90.0] {
-                        let c = Case {
+/// The stretched lobe's albedos seen from the case's view: with F = 1 and with Schlick's
+/// weight (1 - wo.h)^5 alone (Schlick is linear in F0 and F90).
+#[derive(Clone, Copy, Debug)]
+struct LobeAlbedo {
+    e1: f64,
+    schlick: f64,
+}
+
+fn lobe_albedo(c: &Case) -> LobeAlbedo {
+    let (wo, a) = (v64(c.wo32()), Aniso::of(c.roughness, c.strength));
+    LobeAlbedo {
+        e1: specular_albedo(a, wo, 1.0, 1.0),
+        schlick: specular_albedo(a, wo, 0.0, 1.0),
+    }
+}
+
+/// The material's directional albedo (red), from the layering bsdf.glsl documents: the
+/// stretched specular lobe (glTF's dielectric F0 0.04, F90 1, or the metal's F0 = base), over a
+/// Lambert base weighted by 1 - F0 - (F90 - F0) ((1 - wo.z)^5 + 0.003 + 0.002), the last term
+/// only where the lobe is anisotropic, mixed by metallic.
+fn expected_albedo(c: &Case, e: LobeAlbedo) -> f64 {
+    let wo = v64(c.wo32());
+    let a = Aniso::of(c.roughness, c.strength);
+    let (base, metallic) = (c.base[0] as f64, c.metallic as f64);
+    let f0_dielectric = 0.04;
+    let mut bound = (1.0 - wo[2]).powi(5) + ALBEDO_MARGIN;
+    if a.ax != a.ay {
+        bound += ANISO_MARGIN;
+    }
+    let diffuse = base * (1.0 - f0_dielectric - (1.0 - f0_dielectric) * bound).max(0.0);
+    let specular = |f0: f64| f0 * e.e1 + (1.0 - f0) * e.schlick;
+    (1.0 - metallic) * (specular(f0_dielectric) + diffuse) + metallic * specular(base)
+}
+
+/// What separates the model from the shader other than the sampling under test, in absolute
+/// albedo: the stretched map's quadrature (its visible normals integrate to 1 within 1e-5 for
+/// every furnace lobe, and it is within 1e-5 of material_f64's quadrature where the lobe is
+/// isotropic, `the_stretched_quadrature_is_accurate`) and the shader's f32 arithmetic (~1e-5
+/// over a sample). 1e-4 covers these several times over.
+const MODEL_TOLERANCE: f64 = 1e-4;
+/// Family-wise significance over the furnace's cases.
+const FURNACE_ALPHA: f64 = 0.01;
+
+/// The furnace's lobes, both metallic values of each. A view along the normal has one azimuth,
+/// and roughness 1 is isotropic at any strength (alpha_x = mix(1, 1, s^2)): the shader draws the
+/// same numbers for the cases left out.
+fn furnace_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    for roughness in [0.0f32, 0.3, 1.0] {
+        let strengths: &[f32] = if roughness == 1.0 {
+            &[1.0]
+        } else {
+            &[0.5, 1.0]
+        };
+        for &strength in strengths {
+            for theta in [0.0f32, 60.0, 85.0, 89.0] {
+                let azimuths: &[f32] = if theta == 0.0 {
+                    &[0.0]
+                } else {
+                    &[0.0, 45.0, 90.0]
+                };
+                for &phi in azimuths {
+                    for metallic in [0.0f32, 1.0] {
+                        cases.push(Case {
                             base: [1.0; 3],
                             metallic,
                             roughness,
                             strength,
                             theta,
                             phi,
-                        };
-                        let albedo = furnace(&shipped, &c);
-                        assert!(albedo <= 1.0 + 5e-3, "{c:?}: albedo {albedo}");
-                        if phi == 45.0 {
-                            println!("{c:?}: albedo {albedo:.4}");
-                        }
+                        });
                     }
                 }
             }
         }
     }
+    cases
+}
+
+#[test]
+fn the_stretched_quadrature_is_accurate() {
+    let mut worst_vndf = 0.0f64;
+    for c in furnace_cases().iter().filter(|c| c.metallic == 1.0) {
+        let wo = v64(c.wo32());
+        let a = Aniso::of(c.roughness, c.strength);
+        let map = StretchedMap::new(a);
+        let vndf = reflected_integral(
+            &|v, phi| map.dir(v, phi),
+            wo,
+            &|_, h| a.g1(wo) * a.d(h) / (4.0 * wo[2]),
+            &|_| true,
+        );
+        worst_vndf = worst_vndf.max((vndf - 1.0).abs());
+    }
+    let mut worst_iso = 0.0f64;
+    for roughness in [0.0f64, 0.3, 0.7] {
+        let alpha = (roughness * roughness).max(ALPHA_MIN);
+        for degrees in [0.0f32, 60.0, 89.0] {
+            let t = degrees.to_radians();
+            let wo = [t.sin() as f64, 0.0, t.cos() as f64];
+            let iso = Aniso {
+                ax: alpha,
+                ay: alpha,
+            };
+            let e = material_f64::lobe_albedo(wo[2], alpha, material_f64::Variant::Exact);
+            worst_iso = worst_iso
+                .max((specular_albedo(iso, wo, 1.0, 1.0) - e.e1).abs())
+                .max((specular_albedo(iso, wo, 0.0, 1.0) - e.schlick).abs());
+        }
+    }
+    println!("visible normals integrate to 1 within {worst_vndf:.1e}; isotropic lobes agree within {worst_iso:.1e}");
+    assert!(worst_vndf < 1e-5 && worst_iso < 1e-5);
+}
+
+fn furnace(program: &Program, c: &Case) -> Estimate {
+    material_sampling::furnace_estimate(program, &params(MODE_FURNACE, c, 0, 3))
+}
+
+#[test]
+fn an_anisotropic_furnace_reflects_its_f64_albedo() {
+    let Some(gpu) = common::gpu("an_anisotropic_furnace_reflects_its_f64_albedo") else {
+        return;
+    };
+    let shipped = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
+    let cases = furnace_cases();
+    let z = material_sampling::two_sided_z(sidak(FURNACE_ALPHA, cases.len()));
+    let mut failures = Vec::new();
+    let mut lobe: Option<(Case, LobeAlbedo)> = None;
+    for c in &cases {
+        // Consecutive cases differ only in metallic: one quadrature serves both.
+        let e = match lobe {
+            Some((l, e))
+                if (l.roughness, l.strength, l.theta, l.phi)
+                    == (c.roughness, c.strength, c.theta, c.phi) =>
+            {
+                e
+            }
+            _ => lobe_albedo(c),
+        };
+        lobe = Some((*c, e));
+        let expected = expected_albedo(c, e);
+        let j = judge(furnace(&shipped, c), expected, z, MODEL_TOLERANCE);
+        println!(
+            "{c:?}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se, tolerance {:.1e})",
+            j.expected, j.estimate.mean, j.estimate.se, j.miss, j.tolerance
+        );
+        // The layering's promise, which the model must keep as well.
+        assert!(expected <= 1.0, "{c:?}: the model reflects {expected}");
+        if !j.pass {
+            failures.push(format!("{c:?}: {j:?}"));
+        }
+    }
+    // Planted too dark: the diffuse under the stretched lobe weighted by its 1 - E_bound twice,
+    // at normal incidence (where E_bound is least, 0.045) and at 60 degrees.
+    let twice = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_ANISO_DIFFUSE_TWICE_COMP);
+    for (theta, phi) in [(0.0f32, 0.0f32), (60.0, 45.0)] {
+        let c = Case {
+            base: [1.0; 3],
+            metallic: 0.0,
+            roughness: 0.3,
+            strength: 1.0,
+            theta,
+            phi,
+        };
+        let expected = expected_albedo(&c, lobe_albedo(&c));
+        let j = judge(furnace(&twice, &c), expected, z, MODEL_TOLERANCE);
+        println!(
+            "planted diffuse attenuated twice, {c:?}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se)",
+            j.expected, j.estimate.mean, j.estimate.se, j.miss
+        );
+        assert!(
+            !j.pass,
+            "the furnace passed a diffuse attenuated twice: {j:?}"
+        );
+    }
     gpu.assert_no_validation_messages();
+    assert!(failures.is_empty(), "rejected: {failures:#?}");
 }
 
 #[test]

@@ -7,8 +7,11 @@
 //!   rejected;
 //! - per sample, bsdf_sample's pdf and weight are bsdf_pdf and bsdf_eval / bsdf_pdf (MIS), also
 //!   with the coat's normal tilted away from the base's (a clearcoat normal map);
-//! - white furnaces at most 1 over roughnesses and angles, coated white dielectrics and metals;
-//!   a planted coat that takes nothing from the layers below fails.
+//! - white furnaces over roughnesses, tilts and angles, coated white dielectrics and metals, each
+//!   within z se + 1e-4 of the layered albedo in f64 (the coat lobe and the glTF base of
+//!   tests/support/material_f64.rs by quadrature, layered as bsdf.glsl documents), z Sidak's at
+//!   0.01 over the cases: from above and from below. A planted coat that attenuates the layers
+//!   below twice (too dark) and one that takes nothing from them (too bright) both fail.
 
 mod common;
 
@@ -17,18 +20,24 @@ use common::compute::Program;
 mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
 mod lobe_bins;
+#[path = "support/material_f64.rs"]
+mod material_f64;
 #[path = "support/material_sampling.rs"]
 mod material_sampling;
 
-use ggx_f64::{g1, ggx_d, normalize, V3};
-use lobe_bins::{reflected_counts, LobeMap, PHI_BINS, V_BINS};
-use material_sampling::{check_reflected_samples, Params, MODE_FURNACE, MODE_LOBES, MODE_SAMPLE};
+use ggx_f64::{dot, g1, g2, ggx_d, normalize, V3};
+use lobe_bins::{reflected_counts, reflected_integral, LobeMap, PHI_BINS, V_BINS};
+use material_f64 as model;
+use material_sampling::{
+    check_reflected_samples, judge, Estimate, Params, MODE_FURNACE, MODE_LOBES, MODE_SAMPLE,
+};
 use std::f64::consts::PI;
 use std::sync::Arc;
 use vkrt::gpu::Context;
 use vkrt::shaders::{
     Shader, TESTS_MATERIAL_SAMPLING_COAT_BASE_ALPHA_COMP,
-    TESTS_MATERIAL_SAMPLING_COAT_NO_LAYERING_COMP, TESTS_MATERIAL_SAMPLING_COMP,
+    TESTS_MATERIAL_SAMPLING_COAT_NO_LAYERING_COMP, TESTS_MATERIAL_SAMPLING_COAT_TWICE_COMP,
+    TESTS_MATERIAL_SAMPLING_COMP,
 };
 use vkrt::stats::{chi_square_p, sidak};
 
@@ -216,16 +225,134 @@ fn clearcoat_sampling_fits_its_pdf_and_agrees_with_eval() {
     );
 }
 
-fn furnace(program: &Program, m: &Coated, degrees: f32) -> f64 {
-    material_sampling::furnace(program, &params(MODE_FURNACE, degrees, m, 3))
+// ---------------------------------------------------------------------------------------------
+// Furnace
+
+/// The coat lobe's Fresnel (KHR_materials_clearcoat fixes IOR 1.5).
+const COAT_F0: f64 = 0.04;
+
+/// The view the shader gets: an f32 angle's f32 sine and cosine.
+fn wo_of(degrees: f32) -> V3 {
+    let t = degrees.to_radians();
+    [t.sin() as f64, 0.0, t.cos() as f64]
+}
+
+/// The coat's frame (t, b, n) in the local frame: its normal tilted about y, or the shading
+/// normal where the tilted one faces away from wo (as bsdf.glsl's layering documents). The lobe
+/// is isotropic, so any tangent serves.
+fn coat_frame(m: &Coated, wo: V3) -> [V3; 3] {
+    let (s, c) = (m.tilt.sin() as f64, m.tilt.cos() as f64);
+    if c > 0.0 && s * wo[0] + c * wo[2] > 0.0 {
+        [[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]]
+    } else {
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    }
+}
+
+/// The coat lobe's directional albedo without its factor: the integral over wi of
+/// F D G2 / (4 wo_c.z) (f times the cosine at the coat's normal, F Schlick's with F0 0.04),
+/// over directions above both the coat's and the shading normal's horizons.
+fn coat_lobe_albedo(m: &Coated, wo: V3) -> f64 {
+    let [t, b, n] = coat_frame(m, wo);
+    let local = |v: V3| [dot(v, t), dot(v, b), dot(v, n)];
+    let wo_c = local(wo);
+    let a = alpha(m.coat_roughness);
+    if n[2] == 1.0 {
+        // Untilted: no second horizon, and material_f64's quadrature in the lobe's own variable.
+        let e = model::lobe_albedo(wo_c[2], a, model::Variant::Exact);
+        return COAT_F0 * e.e1 + (1.0 - COAT_F0) * e.schlick;
+    }
+    // In the coat's frame, the shading normal's horizon is a cut through the lobe.
+    let up = local([0.0, 0.0, 1.0]);
+    let map = LobeMap { alpha: a };
+    reflected_integral(
+        &|v, phi| map.dir(v, phi),
+        wo_c,
+        &|wi, h| {
+            let fresnel = COAT_F0 + (1.0 - COAT_F0) * (1.0 - dot(wo_c, h)).powi(5);
+            fresnel * ggx_d(h, a) * g2(wo_c, wi, a) / (4.0 * wo_c[2])
+        },
+        &|wi| wi[2] > 0.0 && dot(wi, up) > 0.0,
+    )
+}
+
+/// The coated material's directional albedo (red), from the layering bsdf.glsl documents:
+/// coat E_lobe + (1 - min(1, coat E_bound(wo.n_c))) E_base, E_bound the Schlick bound
+/// F0 + (1 - F0) ((1 - cos)^5 + 0.003) and E_base material_f64's glTF base (diffuse under the
+/// specular lobe's bound, mixed with the metal by metallic).
+fn expected_albedo(m: &Coated, wo: V3) -> f64 {
+    let [_, _, n] = coat_frame(m, wo);
+    let coat = m.coat as f64;
+    let bound = (coat * model::albedo_bound(COAT_F0, 1.0, dot(wo, n))).min(1.0);
+    let base = model::Material {
+        base: ggx_f64::v64(m.base),
+        metallic: m.metallic as f64,
+        specular_color: [1.0; 3],
+        specular: 1.0,
+        roughness: m.roughness as f64,
+        ior: 1.5,
+    };
+    let lobe = model::lobe_albedo(wo[2], model::alpha(base.roughness), model::Variant::Exact);
+    let below = model::directional_albedo(&base, lobe, wo[2], model::Variant::Exact)[0];
+    coat * coat_lobe_albedo(m, wo) + (1.0 - bound) * below
+}
+
+/// What separates the model from the shader other than the sampling under test, in absolute
+/// albedo: the quadratures (material_f64's, converged to ~1e-9; reflected_integral's for the
+/// tilted coat, within 2e-5 of it untilted, `the_coat_albedo_quadratures_agree`), the shader's
+/// f32 arithmetic (relative ~1e-6 per operation, 1e-5 over a sample) and its f32 tilt
+/// (sin and cos within 1e-7). 1e-4 covers these many times over and is a tenth of a typical
+/// standard error; it is not what lets a defect through (the planted one misses by over 150 se).
+const MODEL_TOLERANCE: f64 = 1e-4;
+/// Family-wise significance over the furnace's cases.
+const FURNACE_ALPHA: f64 = 0.01;
+
+fn furnace(program: &Program, m: &Coated, degrees: f32) -> Estimate {
+    material_sampling::furnace_estimate(program, &params(MODE_FURNACE, degrees, m, 3))
 }
 
 #[test]
-fn a_clearcoat_never_adds_energy() {
-    let Some(gpu) = common::gpu("a_clearcoat_never_adds_energy") else {
+fn the_coat_albedo_quadratures_agree() {
+    // reflected_integral (used for tilted coats) against material_f64's quadrature untilted,
+    // where both apply: it bounds the former's error.
+    let mut worst = 0.0f64;
+    for coat_roughness in [0.0f32, 0.3, 1.0] {
+        for degrees in [0.0f32, 60.0, 89.0] {
+            let wo = wo_of(degrees);
+            let m = Coated {
+                base: [1.0; 3],
+                metallic: 0.0,
+                roughness: 0.5,
+                coat: 1.0,
+                coat_roughness,
+                tilt: 0.0,
+            };
+            let a = alpha(coat_roughness);
+            let map = LobeMap { alpha: a };
+            let binned = reflected_integral(
+                &|v, phi| map.dir(v, phi),
+                wo,
+                &|wi, h| {
+                    let fresnel = COAT_F0 + (1.0 - COAT_F0) * (1.0 - dot(wo, h)).powi(5);
+                    fresnel * ggx_d(h, a) * g2(wo, wi, a) / (4.0 * wo[2])
+                },
+                &|wi| wi[2] > 0.0,
+            );
+            let exact = coat_lobe_albedo(&m, wo);
+            println!("coat roughness {coat_roughness} at {degrees}: {exact:.7} and {binned:.7}");
+            worst = worst.max((binned - exact).abs());
+        }
+    }
+    assert!(worst < 2e-5, "the quadratures differ by {worst}");
+}
+
+#[test]
+fn a_clearcoat_furnace_reflects_its_f64_albedo() {
+    let Some(gpu) = common::gpu("a_clearcoat_furnace_reflects_its_f64_albedo") else {
         return;
     };
     let shipped = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
+    let mut cases = Vec::new();
     for metallic in [0.0f32, 1.0] {
         for roughness in [0.0f32, 0.5] {
             for coat_roughness in [0.0f32, 0.3, 1.0] {
@@ -239,17 +366,59 @@ fn a_clearcoat_never_adds_energy() {
                             coat_roughness,
                             tilt,
                         };
-                        let albedo = furnace(&shipped, &m, degrees);
-                        // 4096 x 256 samples of weights near 1: a standard error near 1e-3.
-                        assert!(albedo <= 1.0 + 5e-3, "{m:?} at {degrees}: albedo {albedo}");
-                        println!("{m:?} at {degrees}: albedo {albedo:.4}");
+                        cases.push((m, degrees));
                     }
                 }
             }
         }
     }
-    // The planted coat that leaves the base untouched: a smooth white metal under a smooth
-    // coat at 80 degrees reflects about 1 + the coat's Fresnel.
+    let z = material_sampling::two_sided_z(sidak(FURNACE_ALPHA, cases.len()));
+    let mut failures = Vec::new();
+    for (m, degrees) in &cases {
+        let expected = expected_albedo(m, wo_of(*degrees));
+        let j = judge(furnace(&shipped, m, *degrees), expected, z, MODEL_TOLERANCE);
+        println!(
+            "{m:?} at {degrees}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se, tolerance {:.1e})",
+            j.expected, j.estimate.mean, j.estimate.se, j.miss, j.tolerance
+        );
+        // The layering's promise, which the model must keep as well.
+        assert!(
+            expected <= 1.0,
+            "{m:?} at {degrees}: the model reflects {expected}"
+        );
+        if !j.pass {
+            failures.push(format!("{m:?} at {degrees}: {j:?}"));
+        }
+    }
+    // Planted too dark: the layers below the coat scaled by 1 - E_coat twice. At normal
+    // incidence, where E_coat is least (0.043), over a white dielectric and a white metal.
+    let twice = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COAT_TWICE_COMP);
+    for metallic in [0.0f32, 1.0] {
+        let m = Coated {
+            base: [1.0; 3],
+            metallic,
+            roughness: 0.5,
+            coat: 1.0,
+            coat_roughness: 0.3,
+            tilt: 0.0,
+        };
+        let j = judge(
+            furnace(&twice, &m, 0.0),
+            expected_albedo(&m, wo_of(0.0)),
+            z,
+            MODEL_TOLERANCE,
+        );
+        println!(
+            "planted coat attenuating twice, metallic {metallic}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se)",
+            j.expected, j.estimate.mean, j.estimate.se, j.miss
+        );
+        assert!(
+            !j.pass,
+            "the furnace passed a coat that attenuates the base twice: {j:?}"
+        );
+    }
+    // Planted too bright: the coat that leaves the base untouched; a smooth white metal under
+    // a smooth coat at 80 degrees reflects about 1 + the coat's Fresnel.
     let m = Coated {
         base: [1.0; 3],
         metallic: 1.0,
@@ -263,11 +432,20 @@ fn a_clearcoat_never_adds_energy() {
         &m,
         80.0,
     );
-    let shipped = furnace(&shipped, &m, 80.0);
-    println!("white metal under a coat at 80 degrees: albedo {shipped:.4}, planted without layering {planted:.4}");
+    let j = judge(
+        planted,
+        expected_albedo(&m, wo_of(80.0)),
+        z,
+        MODEL_TOLERANCE,
+    );
+    println!(
+        "planted coat without layering: f64 {:.5}, furnace {:.5} ({:+.1} se)",
+        j.expected, j.estimate.mean, j.miss
+    );
     assert!(
-        planted > 1.0 + 5e-3,
-        "the furnace passed a coat without layering (albedo {planted})"
+        planted.mean > 1.0 + 5e-3 && !j.pass,
+        "the furnace passed a coat without layering: {j:?}"
     );
     gpu.assert_no_validation_messages();
+    assert!(failures.is_empty(), "rejected: {failures:#?}");
 }

@@ -10,7 +10,11 @@
 //!   sampler that draws a cosine lobe for the uniform one it claims is rejected;
 //! - per sample, the GLSL's lobe matches the model, and bsdf_sample's pdf and weight are
 //!   bsdf_pdf and bsdf_eval / bsdf_pdf (MIS);
-//! - white furnaces at most 1, and a planted sheen without albedo scaling above 1;
+//! - white furnaces over sheen roughnesses, bases and angles, each within z se + 5e-4 of the
+//!   layered albedo in f64 (the Charlie lobe by quadrature over the glTF base of
+//!   tests/support/material_f64.rs, scaled by the shader's bound), z Sidak's at 0.01 over the
+//!   cases: from above and from below; a planted sheen that attenuates the layers below twice
+//!   fails from below, one without albedo scaling and the fit's Lambda alone exceed 1;
 //! - the lobe is reciprocal.
 
 mod common;
@@ -20,14 +24,17 @@ use common::compute::Program;
 mod ggx_f64;
 #[path = "support/lobe_bins.rs"]
 mod lobe_bins;
+#[path = "support/material_f64.rs"]
+mod material_f64;
 #[path = "support/material_sampling.rs"]
 mod material_sampling;
 
 use ggx_f64::{dot, g1, ggx_d, normalize, V3};
 use lobe_bins::{reflected_counts, LobeMap, PHI_BINS, V_BINS};
+use material_f64 as model;
 use material_sampling::{
-    check_reflected_samples, worst_reciprocity, Params, MODE_FURNACE, MODE_LOBES, MODE_PAIRS,
-    MODE_SAMPLE, MODE_SHEEN,
+    check_reflected_samples, judge, worst_reciprocity, Estimate, Params, MODE_FURNACE, MODE_LOBES,
+    MODE_PAIRS, MODE_SAMPLE, MODE_SHEEN,
 };
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -35,6 +42,7 @@ use vkrt::gpu::Context;
 use vkrt::shaders::{
     Shader, TESTS_MATERIAL_SAMPLING_COMP, TESTS_MATERIAL_SAMPLING_SHEEN_COSINE_COMP,
     TESTS_MATERIAL_SAMPLING_SHEEN_FIT_LAMBDA_COMP, TESTS_MATERIAL_SAMPLING_SHEEN_NO_SCALING_COMP,
+    TESTS_MATERIAL_SAMPLING_SHEEN_TWICE_COMP,
 };
 use vkrt::stats::{chi_square_p, sidak};
 
@@ -156,15 +164,22 @@ mod charlie {
     /// The directional albedo E(cos_o) with colour 1, by quadrature over wi: theta refined
     /// towards the horizon, where grazing views put the lobe.
     pub fn albedo(cos_o: f64, a: f64, bounded: bool) -> f64 {
+        albedo_on(cos_o, a, bounded, 600, 300)
+    }
+
+    /// albedo on `nt` rings of `np` azimuths (for the convergence test).
+    pub fn albedo_on(cos_o: f64, a: f64, bounded: bool, nt: usize, np: usize) -> f64 {
         let slope = slope(a);
         let wo = [(1.0 - cos_o * cos_o).sqrt(), 0.0, cos_o];
         let lambda_o = lambda(cos_o, a, slope, bounded);
-        let (nt, np) = (600, 300);
         let mut s = 0.0;
         for i in 0..nt {
             let q = (i as f64 + 0.5) / nt as f64;
             let theta = 0.5 * PI * (1.0 - q * q);
             let dtheta = PI * q / nt as f64;
+            // f_cos_from's G2, with Lambda(wi) once a ring.
+            let g2 = 1.0 / (1.0 + lambda_o + lambda(theta.cos(), a, slope, bounded));
+            let mut ring = 0.0;
             for j in 0..np {
                 // Symmetric about the plane of wo: half the azimuths, twice.
                 let phi = (j as f64 + 0.5) / np as f64 * PI;
@@ -173,8 +188,10 @@ mod charlie {
                     theta.sin() * phi.sin(),
                     theta.cos(),
                 ];
-                s += f_cos_from(wo, wi, a, slope, bounded, lambda_o) * theta.sin() * dtheta;
+                let h = super::normalize([wo[0] + wi[0], wo[1] + wi[1], wo[2] + wi[2]]);
+                ring += d(h, a);
             }
+            s += ring * g2 / (4.0 * wo[2]) * theta.sin() * dtheta;
         }
         s * 2.0 * PI / np as f64
     }
@@ -473,23 +490,97 @@ fn sheen_sampling_fits_its_pdf_and_agrees_with_eval() {
     );
 }
 
-fn furnace(program: &Program, m: &Sheened, degrees: f32) -> f64 {
-    material_sampling::furnace(program, &params(MODE_FURNACE, degrees, m, 3))
+// ---------------------------------------------------------------------------------------------
+// Furnace
+
+/// The cosine of the view the shader gets (an f32 angle's f32 cosine).
+fn cos_of(degrees: f32) -> f64 {
+    degrees.to_radians().cos() as f64
+}
+
+/// The sheened material's directional albedo (red), from the layering bsdf.glsl documents:
+/// sheen E_sheen + max(0, 1 - max(sheen) E_bound) E_base, with E_sheen the Charlie lobe's albedo
+/// by quadrature (`charlie::albedo`), E_base material_f64's glTF base, and E_bound the bound
+/// the shader scales by (`bound`, from MODE_SHEEN): a fitted polynomial that is part of the
+/// material's definition and that `the_sheen_albedo_bound_is_above_the_albedo` checks, so the
+/// model takes it rather than a copy of the fit.
+fn expected_albedo(m: &Sheened, cos_o: f64, bound: f64) -> f64 {
+    let sheen = m.sheen[0] as f64;
+    let sheen_max = m.sheen.iter().fold(0.0f32, |a, &b| a.max(b)) as f64;
+    let lobe = charlie::albedo(cos_o, charlie::alpha(m.sheen_roughness as f64), true);
+    let base = model::Material {
+        base: ggx_f64::v64(m.base),
+        metallic: m.metallic as f64,
+        specular_color: [1.0; 3],
+        specular: m.specular as f64,
+        roughness: m.roughness as f64,
+        ior: 1.5,
+    };
+    let ggx = model::lobe_albedo(cos_o, model::alpha(base.roughness), model::Variant::Exact);
+    let below = model::directional_albedo(&base, ggx, cos_o, model::Variant::Exact)[0];
+    sheen * lobe + (1.0 - sheen_max * bound).max(0.0) * below
+}
+
+/// The bound of the sheen's albedo the shader scales the layers below by, seen from `degrees`.
+fn shader_bound(program: &Program, m: &Sheened, degrees: f32) -> f64 {
+    program.draw(&params(MODE_SHEEN, degrees, m, 1), 1)[0][0] as f64 / m.sheen[0] as f64
+}
+
+/// What separates the model from the shader other than the sampling under test, in absolute
+/// albedo: the shader's Lambda slope from an asymptotic series (at most 3e-4 relative above the
+/// exact one, which moves Lambda by at most 3e-4 (Lambda + 1/2) and so G2 and the lobe's albedo,
+/// below 1, by at most 3e-4); f32's pow(sin^2, 1/(2a)) at exponents up to 500 (1e-7 in the
+/// logarithm, 5e-5 relative); charlie::albedo's quadrature (within 2e-6 of a grid twice as
+/// fine each way at the furnace's points, `the_sheen_albedo_quadrature_has_converged`) and
+/// material_f64's (~1e-9). 5e-4 covers their sum with room for the shader's other f32
+/// arithmetic (~1e-5); it is comparable to the standard errors near grazing and far below the
+/// planted defect's miss.
+const MODEL_TOLERANCE: f64 = 5e-4;
+/// Family-wise significance over the furnace's cases.
+const FURNACE_ALPHA: f64 = 0.01;
+const FURNACE_ROUGHNESS: [f32; 5] = [0.0, 0.1, 0.3, 0.6, 1.0];
+const FURNACE_DEGREES: [f32; 4] = [0.0, 60.0, 85.0, 89.0];
+
+#[test]
+fn the_sheen_albedo_quadrature_has_converged() {
+    let mut worst = (0.0f64, String::new());
+    for &roughness in &FURNACE_ROUGHNESS {
+        let a = charlie::alpha(roughness as f64);
+        for &degrees in &FURNACE_DEGREES {
+            let cos = cos_of(degrees);
+            let (coarse, fine) = (
+                charlie::albedo(cos, a, true),
+                charlie::albedo_on(cos, a, true, 1200, 600),
+            );
+            let d = (coarse - fine).abs();
+            println!("roughness {roughness} at {degrees}: {coarse:.6} and {fine:.6} finer");
+            if d > worst.0 {
+                worst = (d, format!("roughness {roughness} at {degrees}"));
+            }
+        }
+    }
+    println!("worst difference {:.1e} at {}", worst.0, worst.1);
+    assert!(worst.0 < 1e-5, "not converged: {worst:?}");
+}
+
+fn furnace(program: &Program, m: &Sheened, degrees: f32) -> Estimate {
+    material_sampling::furnace_estimate(program, &params(MODE_FURNACE, degrees, m, 3))
 }
 
 #[test]
-fn a_sheen_never_adds_energy() {
-    let Some(gpu) = common::gpu("a_sheen_never_adds_energy") else {
+fn a_sheen_furnace_reflects_its_f64_albedo() {
+    let Some(gpu) = common::gpu("a_sheen_furnace_reflects_its_f64_albedo") else {
         return;
     };
     let shipped = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
-    for sheen_roughness in [0.0f32, 0.1, 0.3, 0.6, 1.0] {
+    let mut cases = Vec::new();
+    for &sheen_roughness in &FURNACE_ROUGHNESS {
         for (base, metallic, specular) in [
             ([1.0f32; 3], 0.0f32, 1.0f32),
             ([1.0; 3], 1.0, 1.0),
             ([0.0; 3], 0.0, 0.0),
         ] {
-            for degrees in [0.0f32, 60.0, 85.0, 89.0] {
+            for &degrees in &FURNACE_DEGREES {
                 let m = Sheened {
                     base,
                     metallic,
@@ -498,11 +589,27 @@ fn a_sheen_never_adds_energy() {
                     sheen: [1.0; 3],
                     sheen_roughness,
                 };
-                let albedo = furnace(&shipped, &m, degrees);
-                println!("{m:?} at {degrees}: albedo {albedo:.4}");
-                // 4096 x 256 samples: a standard error of a few 1e-3 at most.
-                assert!(albedo <= 1.0 + 5e-3, "{m:?} at {degrees}: albedo {albedo}");
+                cases.push((m, degrees));
             }
+        }
+    }
+    let z = material_sampling::two_sided_z(sidak(FURNACE_ALPHA, cases.len()));
+    let mut failures = Vec::new();
+    for (m, degrees) in &cases {
+        let bound = shader_bound(&shipped, m, *degrees);
+        let expected = expected_albedo(m, cos_of(*degrees), bound);
+        let j = judge(furnace(&shipped, m, *degrees), expected, z, MODEL_TOLERANCE);
+        println!(
+            "{m:?} at {degrees}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se, tolerance {:.1e})",
+            j.expected, j.estimate.mean, j.estimate.se, j.miss, j.tolerance
+        );
+        // The layering's promise, which the model must keep as well.
+        assert!(
+            expected <= 1.0,
+            "{m:?} at {degrees}: the model reflects {expected}"
+        );
+        if !j.pass {
+            failures.push(format!("{m:?} at {degrees}: {j:?}"));
         }
     }
     let white_metal = Sheened {
@@ -513,6 +620,30 @@ fn a_sheen_never_adds_energy() {
         sheen: [1.0; 3],
         sheen_roughness: 0.5,
     };
+    // Planted too dark: the layers below the sheen scaled by 1 - E_bound twice, over a white
+    // dielectric at normal incidence, where the sheen's bound is least.
+    let dielectric = Sheened {
+        base: [1.0; 3],
+        metallic: 0.0,
+        roughness: 0.5,
+        specular: 1.0,
+        sheen: [1.0; 3],
+        sheen_roughness: 0.3,
+    };
+    let twice = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_SHEEN_TWICE_COMP);
+    for m in [dielectric, white_metal] {
+        let expected = expected_albedo(&m, cos_of(0.0), shader_bound(&shipped, &m, 0.0));
+        let j = judge(furnace(&twice, &m, 0.0), expected, z, MODEL_TOLERANCE);
+        println!(
+            "planted sheen attenuating twice, {m:?}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se)",
+            j.expected, j.estimate.mean, j.estimate.se, j.miss
+        );
+        assert!(
+            !j.pass,
+            "the furnace passed a sheen that attenuates the base twice: {j:?}"
+        );
+    }
+    // Planted too bright (the upper bound alone rejects these).
     let planted: [(&Shader, Sheened, f32, &str); 2] = [
         // Without albedo scaling, a white metal under a white sheen reflects 1 + E_sheen.
         (
@@ -530,12 +661,13 @@ fn a_sheen_never_adds_energy() {
         ),
     ];
     for (shader, m, degrees, what) in planted {
-        let wrong = furnace(&Program::new(&gpu.ctx, shader), &m, degrees);
-        let shipped = furnace(&shipped, &m, degrees);
+        let wrong = furnace(&Program::new(&gpu.ctx, shader), &m, degrees).mean;
+        let shipped = furnace(&shipped, &m, degrees).mean;
         println!("{what} at {degrees} degrees: albedo {wrong:.4}, shipped {shipped:.4}");
         assert!(wrong > 1.0 + 5e-3, "the furnace passed {what} ({wrong})");
     }
     gpu.assert_no_validation_messages();
+    assert!(failures.is_empty(), "rejected: {failures:#?}");
 }
 
 #[test]

@@ -1,5 +1,6 @@
-//! The GGX microfacet model in f64 for the sampling tests (tests/glass_bsdf.rs,
-//! tests/clearcoat_bsdf.rs), written from Walter et al. 2007 and Heitz 2014/2018.
+//! The GGX microfacet model in f64 for the sampling and furnace tests (tests/glass_bsdf.rs and
+//! the clearcoat, sheen and anisotropy tests), written from Walter et al. 2007 and Heitz
+//! 2014/2018.
 #![allow(dead_code)]
 
 use std::f64::consts::PI;
@@ -51,6 +52,14 @@ pub fn g1(v: V3, a: f64) -> f64 {
         return 0.0;
     }
     1.0 / (1.0 + lambda(v, a))
+}
+
+/// Smith's height-correlated masking-shadowing, 1 / (1 + Lambda(wo) + Lambda(wi)).
+pub fn g2(wo: V3, wi: V3, a: f64) -> f64 {
+    if wo[2] <= 0.0 || wi[2] <= 0.0 {
+        return 0.0;
+    }
+    1.0 / (1.0 + lambda(wo, a) + lambda(wi, a))
 }
 
 pub fn reflect(wo: V3, m: V3) -> V3 {

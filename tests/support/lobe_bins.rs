@@ -1,6 +1,7 @@
 //! Binning of directions for the chi-square fits of lobes (tests/bsdf_sampling.rs,
-//! tests/glass_bsdf.rs): a map of the hemisphere matched to a GGX lobe's width, and adaptive
-//! Gauss-Legendre integrals of a density over its bins.
+//! tests/glass_bsdf.rs and the layered materials' tests): a map of the hemisphere matched to a
+//! GGX lobe's width, and adaptive Gauss-Legendre integrals of a density over its bins (also the
+//! layered materials' directional albedos).
 #![allow(dead_code)]
 
 use std::f64::consts::PI;
@@ -139,4 +140,35 @@ pub fn reflected_counts(
         dot(wo, h) > 0.0 && reflect(h)[2] > 0.0
     };
     expected_counts(&density, &inside, n)
+}
+
+/// The integral over wi of `f_cos(wi, h)` (a BSDF times its cosine) for directions reflected
+/// about half vectors h = dir(v, phi) that face wo and give a wi that `keep` accepts, by
+/// bin_integrals: d omega_i = 4 (wo.h) d omega_h. The cut where wi leaves what `keep` accepts is
+/// resolved by bin_integrals' subdivision; a map matched to the lobe resolves the lobe.
+pub fn reflected_integral(
+    dir: &dyn Fn(f64, f64) -> (V3, f64),
+    wo: V3,
+    f_cos: &dyn Fn(V3, V3) -> f64,
+    keep: &dyn Fn(V3) -> bool,
+) -> f64 {
+    let dot = |a: V3, b: V3| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let reflect = |h: V3| {
+        let c = 2.0 * dot(wo, h);
+        [c * h[0] - wo[0], c * h[1] - wo[1], c * h[2] - wo[2]]
+    };
+    let inside = |v: f64, phi: f64| {
+        let h = dir(v, phi).0;
+        dot(wo, h) > 0.0 && keep(reflect(h))
+    };
+    let density = |v: f64, phi: f64| {
+        let (h, jac) = dir(v, phi);
+        let c = dot(wo, h);
+        let wi = reflect(h);
+        if c <= 0.0 || !keep(wi) {
+            return 0.0;
+        }
+        f_cos(wi, h) * 4.0 * c * jac
+    };
+    bin_integrals(&density, &inside).iter().sum()
 }

@@ -82,11 +82,78 @@ pub fn check_reflected_samples(
     s
 }
 
+/// The cells of a MODE_FURNACE draw, each the mean of FURNACE_SAMPLES (256) samples.
+pub const FURNACE_CELLS: u32 = 4096;
+
 /// The mean MODE_FURNACE albedo (red) over 4096 cells of 256 samples.
 pub fn furnace(program: &Program, params: &Params) -> f64 {
-    let cells = 4096u32;
-    let records = program.draw(params, cells);
-    records.iter().map(|r| r[0] as f64).sum::<f64>() / cells as f64
+    furnace_estimate(program, params).mean
+}
+
+/// A furnace's albedo and the standard error of it, measured from the spread of the cells'
+/// means (independent: the generator is seeded by the cell's index).
+#[derive(Clone, Copy, Debug)]
+pub struct Estimate {
+    pub mean: f64,
+    pub se: f64,
+}
+
+pub fn furnace_estimate(program: &Program, params: &Params) -> Estimate {
+    let records = program.draw(params, FURNACE_CELLS);
+    let n = records.len() as f64;
+    let mean = records.iter().map(|r| r[0] as f64).sum::<f64>() / n;
+    let var = records
+        .iter()
+        .map(|r| (r[0] as f64 - mean).powi(2))
+        .sum::<f64>()
+        / (n - 1.0);
+    Estimate {
+        mean,
+        se: (var / n).sqrt(),
+    }
+}
+
+/// z with P(|Z| > z) = alpha for a standard normal Z (bisection on the chi-square-1 tail).
+pub fn two_sided_z(alpha: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..200 {
+        let z = 0.5 * (lo + hi);
+        if vkrt::stats::gamma_q(0.5, 0.5 * z * z) > alpha {
+            lo = z;
+        } else {
+            hi = z;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A furnace judged from both sides against an f64 expectation: it passes where
+/// |mean - expected| <= z se + model_tolerance. `miss` is (mean - expected) / se.
+#[derive(Clone, Copy, Debug)]
+pub struct Judged {
+    pub expected: f64,
+    pub estimate: Estimate,
+    pub tolerance: f64,
+    pub miss: f64,
+    pub pass: bool,
+}
+
+pub fn judge(estimate: Estimate, expected: f64, z: f64, model_tolerance: f64) -> Judged {
+    let tolerance = z * estimate.se + model_tolerance;
+    let error = estimate.mean - expected;
+    Judged {
+        expected,
+        estimate,
+        tolerance,
+        miss: if estimate.se > 0.0 {
+            error / estimate.se
+        } else if error == 0.0 {
+            0.0
+        } else {
+            error.signum() * f64::INFINITY
+        },
+        pass: error.abs() <= tolerance,
+    }
 }
 
 /// From MODE_PAIRS records, the worst relative difference between f(wo, wi) and f(wi, wo)
