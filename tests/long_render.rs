@@ -12,7 +12,7 @@ use common::cli::{stderr, temp_dir, vkrt};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use vkrt::output::{read_exr_channels, ExrChannels};
 
 const SIZE: [&str; 4] = ["--width", "24", "--height", "24"];
@@ -21,18 +21,12 @@ fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
 }
 
-/// Starts `vkrt render ARGS` and returns once it says it is rendering (its first stdout line),
-/// with the rest of stdout collected by a thread.
-fn start_render(args: &[&str]) -> (Child, std::thread::JoinHandle<String>) {
-    let (child, lines) = start_render_lines(args);
-    let rest = std::thread::spawn(move || lines.iter().map(|l| l + "\n").collect());
-    (child, rest)
-}
-
-/// `start_render`, with stdout's further lines as they come.
-fn start_render_lines(args: &[&str]) -> (Child, std::sync::mpsc::Receiver<String>) {
+/// Starts `vkrt render ARGS` with the test hold `VKRT_TEST_HOLD=hold` (src/cli/render_pt.rs)
+/// and returns once it is held after its first submission with samples (so it is partway
+/// whatever the device's speed), with stdout's further lines as they come.
+fn start_held(args: &[&str], hold: &str) -> (Child, std::sync::mpsc::Receiver<String>) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
-    cmd.arg("render").args(args);
+    cmd.arg("render").args(args).env("VKRT_TEST_HOLD", hold);
     if vkrt::gpu::context::validation_layer_available() {
         cmd.env("VKRT_VALIDATION", "1");
     }
@@ -47,24 +41,40 @@ fn start_render_lines(args: &[&str]) -> (Child, std::sync::mpsc::Receiver<String
         first.starts_with("vkrt: rendering samples"),
         "vkrt did not start rendering: {first:?}"
     );
+    let held = lines.next().and_then(Result::ok).unwrap_or_default();
+    assert!(
+        held.contains("test hold:") && held.contains("waiting for a signal"),
+        "vkrt was not held after its first samples: {held:?}"
+    );
     let (send, receive) = std::sync::mpsc::channel();
-    let _ = send.send(first);
+    // Drains stdout to its end even once no one listens: a closed pipe would fail vkrt's prints.
     std::thread::spawn(move || {
         for l in lines.map_while(Result::ok) {
-            if send.send(l).is_err() {
-                break;
-            }
+            let _ = send.send(l);
         }
     });
     (child, receive)
 }
 
-fn kill(child: &Child, signal: &str) {
-    let status = Command::new("kill")
-        .args([&format!("-{signal}"), &child.id().to_string()])
-        .status()
-        .expect("run kill");
-    assert!(status.success(), "kill -{signal} failed");
+/// `start_held`, with the rest of stdout collected by a thread.
+fn start_held_collected(args: &[&str]) -> (Child, std::thread::JoinHandle<String>) {
+    let (child, lines) = start_held(args, "samples");
+    let rest = std::thread::spawn(move || lines.iter().map(|l| l + "\n").collect());
+    (child, rest)
+}
+
+/// Sends `signal` to the child itself (no `kill` program, no spawn between the decision and the
+/// signal).
+fn kill(child: &Child, signal: libc::c_int) {
+    let pid = libc::pid_t::try_from(child.id()).expect("pid");
+    // SAFETY: kill(2) takes plain integers; the pid is our own unreaped child.
+    let r = unsafe { libc::kill(pid, signal) };
+    assert_eq!(
+        r,
+        0,
+        "kill({pid}, {signal}): {}",
+        std::io::Error::last_os_error()
+    );
 }
 
 fn read(path: &Path) -> ExrChannels {
@@ -106,13 +116,12 @@ fn a_signal_saves_the_samples_done_and_exits_130_or_143() {
         return;
     };
     let dir = temp_dir("signal");
-    for (signal, status) in [("INT", 130), ("TERM", 143)] {
-        let exr = dir.join(format!("{signal}.exr"));
-        let png = dir.join(format!("{signal}.png"));
+    for (signal, name, status) in [(libc::SIGINT, "INT", 130), (libc::SIGTERM, "TERM", 143)] {
+        let exr = dir.join(format!("{name}.exr"));
+        let png = dir.join(format!("{name}.png"));
         let mut args = SIZE.to_vec();
         args.extend(["--spp", "100000", "-o", s(&exr), "-o", s(&png)]);
-        let (child, stdout) = start_render(&args);
-        std::thread::sleep(Duration::from_millis(1500));
+        let (child, stdout) = start_held_collected(&args);
         kill(&child, signal);
         let out = child.wait_with_output().expect("wait");
         let stdout = stdout.join().expect("stdout");
@@ -120,13 +129,13 @@ fn a_signal_saves_the_samples_done_and_exits_130_or_143() {
         assert_eq!(
             out.status.code(),
             Some(status),
-            "SIG{signal}: {stdout}\n{err}"
+            "SIG{name}: {stdout}\n{err}"
         );
         let e = read(&exr);
         let done = assert_partial(&e, 100000);
         assert!(
             err.contains(&format!(
-                "interrupted by SIG{signal}: saved {done} of 100000 samples per pixel"
+                "interrupted by SIG{name}: saved {done} of 100000 samples per pixel"
             )),
             "{err}"
         );
@@ -146,16 +155,22 @@ fn a_second_signal_exits_at_once_and_leaves_the_output_untouched() {
     std::fs::write(&exr, b"an earlier output").expect("write");
     let mut args = SIZE.to_vec();
     args.extend(["--spp", "100000", "-o", s(&exr)]);
-    let (child, lines) = start_render_lines(&args);
-    std::thread::sleep(Duration::from_millis(1000));
-    // The first asks for a save that waits for the frames in flight; once vkrt says it heard
-    // it (two signals sent at once would arrive as one), the second ends the run before that.
-    kill(&child, "INT");
-    let heard = lines
-        .iter()
-        .find(|l| l.contains("SIGINT: finishing the submissions in flight"));
-    assert!(heard.is_some(), "vkrt did not say it heard SIGINT");
-    kill(&child, "INT");
+    // The first signal asks for a save, which the hold keeps from starting; once vkrt says it
+    // heard the first (two signals sent at once would arrive as one) and that the save waits,
+    // the second ends the run before it.
+    let (child, lines) = start_held(&args, "samples,save");
+    kill(&child, libc::SIGINT);
+    let (mut heard, mut waits) = (false, false);
+    for l in lines.iter() {
+        heard |= l.contains("SIGINT: finishing the submissions in flight");
+        waits |= l.contains("test hold: saving waits for a second signal");
+        if heard && waits {
+            break;
+        }
+    }
+    assert!(heard, "vkrt did not say it heard SIGINT");
+    assert!(waits, "vkrt did not hold its save");
+    kill(&child, libc::SIGINT);
     let out = child.wait_with_output().expect("wait");
     assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
     assert_eq!(std::fs::read(&exr).expect("read"), b"an earlier output");
@@ -179,6 +194,12 @@ fn time_limit_line(stdout: &str) -> (f64, f64, f64) {
     )
 }
 
+/// The limit counts from vkrt's start (as a batch system counts), and the verdict is in the
+/// times vkrt reports itself: it stopped within one submission of the limit, and used the time.
+/// Far more samples are asked for than any device renders in the limit. A start-up slower than
+/// the limit (validation and shader compilation on loaded cores) is its own correct outcome,
+/// "no sample fits": vkrt must then say it ran past the limit before the first sample, and the
+/// render is tried again with a limit past that start-up.
 #[test]
 fn a_time_limit_stops_within_one_batch_and_writes_a_valid_image() {
     let Some(_gpu) = common::gpu("a_time_limit_stops_within_one_batch_and_writes_a_valid_image")
@@ -187,14 +208,42 @@ fn a_time_limit_stops_within_one_batch_and_writes_a_valid_image() {
     };
     let dir = temp_dir("time-limit");
     let exr = dir.join("out.exr");
-    let mut args = vec!["render"];
-    args.extend(SIZE);
-    args.extend(["--spp", "100000", "--time-limit", "3", "-o", s(&exr)]);
-    let out = vkrt(&args);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}\n{}", stderr(&out));
-    let (limit, at, batch) = time_limit_line(&stdout);
-    assert_eq!(limit, 3.0);
+    let asked = 1_000_000_000u32;
+    let mut limit = 3.0f64;
+    let stdout = loop {
+        let limit_text = format!("{limit}");
+        let mut args = vec!["render"];
+        args.extend(SIZE);
+        args.extend([
+            "--spp",
+            "1000000000",
+            "--time-limit",
+            &limit_text,
+            "-o",
+            s(&exr),
+        ]);
+        let out = vkrt(&args);
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        if out.status.success() {
+            break stdout;
+        }
+        let err = stderr(&out);
+        let key = "no sample fits (vkrt had run ";
+        let ran: f64 = err
+            .find(key)
+            .and_then(|i| err[i + key.len()..].split(' ').next()?.parse().ok())
+            .unwrap_or_else(|| panic!("{stdout}\n{err}"));
+        println!("--time-limit {limit}: start-up took {ran:.3} s; again with more");
+        assert!(
+            ran >= limit,
+            "no sample fitted, yet vkrt had run only {ran} s: {err}"
+        );
+        assert!(limit < 30.0, "start-up keeps outgrowing the limit: {err}");
+        assert!(!exr.exists(), "nothing is written");
+        limit = (2.0 * ran).ceil();
+    };
+    let (reported, at, batch) = time_limit_line(&stdout);
+    assert_eq!(reported, limit);
     println!("stopped at {at:.3} s of {limit} s; longest submission {batch:.3} s");
     assert!(
         at <= limit + batch,
@@ -204,7 +253,7 @@ fn a_time_limit_stops_within_one_batch_and_writes_a_valid_image() {
         at >= limit - 2.0 * batch,
         "stopped at {at} s: the time was not used"
     );
-    assert_partial(&read(&exr), 100000);
+    assert_partial(&read(&exr), asked);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -241,7 +290,7 @@ fn a_resumed_render_equals_the_render_never_stopped_bit_for_bit() {
         "--height",
         "32",
         "--spp",
-        "400",
+        "100",
         "--aov",
         "albedo,depth,variance",
         "--samples-per-dispatch",
@@ -257,18 +306,24 @@ fn a_resumed_render_equals_the_render_never_stopped_bit_for_bit() {
         assert!(out.status.success(), "vkrt {args:?}: {}", stderr(&out));
         String::from_utf8_lossy(&out.stdout).into_owned()
     };
-    run(&["--time-limit", "1.5", "-o", s(&part)]);
+    // Stopped partway on any device: held after its first samples, then SIGTERM.
+    let mut args = common_args.to_vec();
+    args.extend(["-o", s(&part)]);
+    let (child, _) = start_held(&args, "samples");
+    kill(&child, libc::SIGTERM);
+    let out = child.wait_with_output().expect("wait");
+    assert_eq!(out.status.code(), Some(143), "{}", stderr(&out));
     let partial = read(&part);
-    let done = assert_partial(&partial, 400);
+    let done = assert_partial(&partial, 100);
     // In place: the output is the file resumed from.
     let resumed = run(&["--resume", s(&part), "-o", s(&part)]);
     assert!(
-        resumed.contains(&format!("rendering samples {done}..400")),
+        resumed.contains(&format!("rendering samples {done}..100")),
         "{resumed}"
     );
     run(&["-o", s(&full)]);
     let (a, b) = (read(&part), read(&full));
-    assert_eq!(spp(&a), 400);
+    assert_eq!(spp(&a), 100);
     assert_identical(&a, &b);
     // Not vacuous: the partial image differs from the finished one.
     let differ = (partial.channels["R"].iter().zip(&b.channels["R"]))
@@ -644,9 +699,12 @@ fn a_denoised_render_resumes_from_its_noisy_layer() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A device lost mid-render (injected: waiting for frame 40 fails with VK_ERROR_DEVICE_LOST)
+/// A device lost mid-render (injected: waiting for frame 8 fails with VK_ERROR_DEVICE_LOST)
 /// is exit 1 with a message, and the last checkpoint is saved in the partial format: resuming
-/// it gives the render that never failed, bit for bit.
+/// it gives the render that never failed, bit for bit. The loss is deterministic on any device:
+/// a checkpoint interval of 1 ns makes every frame that may take one a checkpoint (one in flight
+/// at a time), so the first frame with samples is one, long before frame 8; and batches at
+/// most double per frame, so fewer than 64 of the 100 samples can be done by then.
 #[test]
 fn a_lost_device_saves_the_last_checkpoint_which_resumes_exactly() {
     let Some(_gpu) = common::gpu("a_lost_device_saves_the_last_checkpoint_which_resumes_exactly")
@@ -662,16 +720,16 @@ fn a_lost_device_saves_the_last_checkpoint_which_resumes_exactly() {
         "--height",
         "32",
         "--spp",
-        "600",
+        "100",
         "--aov",
         "albedo",
         "--checkpoint",
-        "0.5",
+        "1e-9",
     ];
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vkrt"));
     cmd.args(base)
         .args(["-o", s(&part)])
-        .env("VKRT_INJECT_DEVICE_LOST", "40");
+        .env("VKRT_INJECT_DEVICE_LOST", "8");
     if vkrt::gpu::context::validation_layer_available() {
         cmd.env("VKRT_VALIDATION", "1");
     }
@@ -680,10 +738,10 @@ fn a_lost_device_saves_the_last_checkpoint_which_resumes_exactly() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("device has been lost"), "{err}");
     let e = read(&part);
-    let done = assert_partial(&e, 600);
+    let done = assert_partial(&e, 100);
     assert!(
         err.contains(&format!(
-            "saved its last checkpoint, {done} of 600 samples per pixel"
+            "saved its last checkpoint, {done} of 100 samples per pixel"
         )),
         "{err}"
     );
@@ -701,44 +759,74 @@ fn a_lost_device_saves_the_last_checkpoint_which_resumes_exactly() {
 
 /// Submissions stay near `target_submission` (adaptive batching: a batch doubles only after a
 /// frame shorter than half the target, and halves after one longer than twice it), so a driver's
-/// watchdog (2 s on Windows, more on Linux) never fires on one. Planted: a target of 10 s lets batches grow until a
-/// submission is far beyond the bound, so the bound is not met by every renderer.
+/// watchdog (2 s on Windows, more on Linux) never fires on one. Judged in this run's own units:
+/// the largest submission's samples times the run's time per sample (its wall time over its
+/// samples, so a loaded machine slows both alike), over the target. The target and the sample
+/// count come from a speed measured first: 40 ms, or 256 samples' time on a device so fast that
+/// the batch cap (4096 dispatches) would bound submissions below the check; and 64 targets'
+/// worth of samples, room for batches to grow to their bound and well past it. Planted: a target
+/// of 10 s, at the same sample count, lets batches grow far beyond the bound.
 #[test]
 fn submissions_stay_within_the_bound_of_their_target() {
     let Some(gpu) = common::gpu("submissions_stay_within_the_bound_of_their_target") else {
         return;
     };
     let scene = vkrt::scene::builtin::cornell_box();
-    let longest = |target: Duration| {
+    let scene_gpu =
+        std::sync::Arc::new(vkrt::render::SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
+    let tracer = |target: Duration| {
         let settings = vkrt::render::PathTracerSettings {
             target_submission: target,
             ..common::settings(32, 32, 8, 0)
         };
-        let scene_gpu =
-            std::sync::Arc::new(vkrt::render::SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
-        let mut t = vkrt::render::PathTracer::new(&gpu.ctx, scene_gpu, &scene.camera, settings)
-            .expect("path tracer");
+        let mut t =
+            vkrt::render::PathTracer::new(&gpu.ctx, scene_gpu.clone(), &scene.camera, settings)
+                .expect("path tracer");
         // The first frame builds pipelines' caches; the bound is for the render after it.
         t.render(1, |_| {}).expect("render");
-        let first = t.longest_submission();
-        let stats = t.render(1500, |_| {}).expect("render");
-        (t.longest_submission(), first, stats.submissions)
+        t
     };
-    let target = Duration::from_millis(40);
-    let (bounded, first, submissions) = longest(target);
-    println!(
-        "target {target:?}: longest {bounded:?} over {submissions} submissions (first {first:?})"
-    );
-    // A frame may take up to twice the target before its batch halves; the rest is margin for
-    // a loaded 2-core machine (tests run in parallel), still far below a 2 s watchdog.
+    let mut t = tracer(Duration::from_millis(40));
+    let start = Instant::now();
+    t.render(8, |_| {}).expect("render");
+    let measured = start.elapsed() / 8;
+    let target = Duration::from_millis(40).min(measured * 256);
+    let samples = ((64.0 * target.as_secs_f64() / measured.as_secs_f64()).ceil() as u32).max(64);
+    // (largest submission's samples x this run's time per sample) / target.
+    let judge = |target_submission: Duration| {
+        let mut t = tracer(target_submission);
+        let (mut largest, mut last) = (0, 0);
+        let start = Instant::now();
+        let stats = t
+            .render(samples, |done| {
+                largest = largest.max(done - last);
+                last = done;
+            })
+            .expect("render");
+        let per_sample = start.elapsed().as_secs_f64() / samples as f64;
+        let ratio = largest as f64 * per_sample / target.as_secs_f64();
+        println!(
+            "target {target_submission:?}: {samples} samples in {} submissions, the largest {largest} \
+             samples = {ratio:.2} targets at {:.3} ms a sample (longest {:?})",
+            stats.submissions,
+            per_sample * 1e3,
+            t.longest_submission()
+        );
+        ratio
+    };
+    // A batch may grow to 4 times one that took under half the target (it doubles at each
+    // completion, and the frame after it is already in flight): 2 targets at a steady speed;
+    // 3 times that for the speed varying within the run (tests share the cores). Seen here:
+    // about 2.3 bounded, about 26 planted.
+    const BOUND: f64 = 6.0;
+    let bounded = judge(target);
     assert!(
-        bounded <= 10 * target || bounded <= first,
-        "a submission took {bounded:?}, beyond 10 x {target:?}"
+        bounded <= BOUND,
+        "a submission took {bounded:.2} x the target {target:?}"
     );
-    let (unbounded, _, submissions) = longest(Duration::from_secs(10));
-    println!("target 10 s: longest {unbounded:?} over {submissions} submissions");
+    let unbounded = judge(Duration::from_secs(10));
     assert!(
-        unbounded > 10 * target,
-        "the planted target did not grow batches: {unbounded:?}"
+        unbounded > BOUND,
+        "the planted target did not grow batches: {unbounded:.2} x {target:?}"
     );
 }

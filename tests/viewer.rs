@@ -4,6 +4,8 @@
 //! `frame N: view V, S spp, ...` and `frame N: rss R MiB`.
 
 mod common;
+#[path = "common/gltf_writer.rs"]
+mod gltf_writer;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -316,7 +318,7 @@ fn the_viewer_warns_when_it_adds_the_default_environment() {
     };
     let suzanne = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/assets/Suzanne/Suzanne.gltf"
+        "/tests/data/models/Suzanne/Suzanne.gltf"
     );
     let warning = "lighting it with a uniform environment of radiance 1";
     let out = view(&[
@@ -386,45 +388,166 @@ fn svgf_views_and_a_denoised_screenshot() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// (frame, CPU wall time of its step in ms): the driver's `frame N: rss ..., step S ms`.
+fn steps(log: &str) -> Vec<(u64, f64)> {
+    log.lines()
+        .filter_map(|l| {
+            let rest = &l[l.find("] frame ")? + 8..];
+            let (n, rest) = rest.split_once(": rss ")?;
+            let step = rest.split_once(", step ")?.1.split_once(" ms")?.0;
+            Some((n.parse().ok()?, step.parse().ok()?))
+        })
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Where a time target stopped the accumulation, in the run's own frame times: the restart
+/// frame `from`, the frame `k` that first added no sample, and the steps' sum from `from` up
+/// to k's check and up to the check before (the viewer measures from the dispatch of the first
+/// sample, and headless frames follow each other at once, so elapsed = the steps' sum).
+fn time_target_stop(log: &str, from: u64) -> (u64, f64, f64) {
+    let spp: std::collections::BTreeMap<u64, u32> =
+        frames(log).into_iter().map(|f| (f.0, f.2)).collect();
+    let step: std::collections::BTreeMap<u64, f64> = steps(log).into_iter().collect();
+    assert_eq!(
+        spp[&from], 1,
+        "the accumulation did not restart at frame {from}: {spp:?}"
+    );
+    let k = (from + 1..)
+        .take_while(|n| spp.contains_key(n))
+        .find(|n| spp[n] == spp[&(n - 1)])
+        .unwrap_or_else(|| panic!("the accumulation never stopped: {spp:?}"));
+    let sum = |to: u64| -> f64 { (from..to).map(|n| step[&n]).sum::<f64>() / 1e3 };
+    (k, sum(k), sum(k - 1))
+}
+
 /// The path tracer's target can be a time: the accumulation stops once it has run that long,
-/// short of the target spp; with the time target off it goes on, one sample a frame.
+/// short of the target spp; with the time target off it goes on, one sample a frame. No verdict
+/// from the clock: the target is 30 frames of the untimed run, and the timed run must stop within
+/// two of its own frames of the target as its frame times add up. Planted: the same stop judged
+/// against half and twice the target (a target read in the wrong unit) is rejected.
 #[test]
 fn a_time_target_stops_the_accumulation() {
     let Some(_gpu) = common::gpu("a_time_target_stops_the_accumulation") else {
         return;
     };
     let dir = temp_dir("time-target");
-    let run = |target: &str| -> Vec<u32> {
-        let script = write_script(
-            &dir,
-            &format!("0 set pt.target_spp 100000\n0 set pt.target_time {target}\n"),
-        );
+    let run = |script: &str, frames: &str| -> String {
+        let script = write_script(&dir, script);
         let out = view(&[
             "--width",
             "340",
             "--height",
             "80",
             "--frames",
-            "200",
+            frames,
             "--script",
             script.to_str().unwrap(),
         ]);
         let log = stderr(&out);
         assert!(out.status.success(), "vkrt view failed:\n{log}");
-        frames(&log).iter().map(|f| f.2).collect()
+        log
     };
-    // Frames take about 30 ms here with validation, so 0.5 s is a few dozen samples.
-    let timed = run("0.5");
-    assert_eq!(timed.len(), 200);
-    let last = *timed.last().unwrap();
-    assert!(last > 0 && last < 150, "{timed:?}");
-    assert!(
-        timed[150..].iter().all(|&s| s == last),
-        "the accumulation went on: {timed:?}"
+    let untimed = run(
+        "0 set pt.target_spp 100000\n0 set pt.target_time off\n",
+        "100",
     );
-    let untimed = run("off");
-    assert_eq!(untimed.last(), Some(&200), "{untimed:?}");
+    let spp: Vec<u32> = frames(&untimed).iter().map(|f| f.2).collect();
+    assert_eq!(spp, (1..=100).collect::<Vec<u32>>(), "{spp:?}");
+    // After the first frames (pipelines, the first uploads).
+    let frame = median(
+        steps(&untimed)
+            .iter()
+            .filter(|s| s.0 >= 10)
+            .map(|s| s.1)
+            .collect(),
+    ) / 1e3;
+    let target = 30.0 * frame;
+    // The max-depth change at frame 10 restarts the accumulation, after the first frames.
+    let timed = run(
+        &format!(
+            "0 set pt.target_spp 100000\n0 set pt.target_time {target:.4}\n10 set pt.max_depth 7\n"
+        ),
+        "160",
+    );
+    let spp: Vec<u32> = frames(&timed).iter().map(|f| f.2).collect();
+    assert_eq!(spp.len(), 160);
+    let (k, at, before) = time_target_stop(&timed, 10);
+    // Two of the run's own accumulating frames (the frames after the stop are cheaper).
+    let accumulating = steps(&timed).into_iter().filter(|s| (10..k).contains(&s.0));
+    let slack = 2.0 * median(accumulating.map(|s| s.1 / 1e3).collect());
+    println!(
+        "target {target:.3} s (30 frames of {:.1} ms): stopped at frame {k}, {at:.3} s of frames after the restart ({before:.3} s the frame before); slack {slack:.3} s",
+        frame * 1e3
+    );
+    let judge = |target: f64| at >= target - slack && before <= target + slack;
+    assert!(
+        judge(target),
+        "stopped at {at:.3} s (the frame before: {before:.3} s) for a target of {target:.3} s"
+    );
+    assert!(
+        spp[k as usize..].iter().all(|&s| s == spp[k as usize]) && spp[k as usize] > 1,
+        "the accumulation went on: {spp:?}"
+    );
+    assert!(
+        k + 10 < 160,
+        "the stop at frame {k} leaves too few frames to see it hold"
+    );
+    for planted in [0.5 * target, 2.0 * target] {
+        assert!(
+            !judge(planted),
+            "the stop also fits a target of {planted:.3} s"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A quad with one 4096 x 4096 base colour texture: 64 MiB of RGBA8 on the device, more than the
+/// memory-limit test's 40 MiB, while its PNG (a smooth pattern) is a few hundred KiB.
+fn big_texture_scene(dir: &Path) -> PathBuf {
+    use glam::{Vec2, Vec3};
+    const SIDE: u32 = 4096;
+    let mut pixels = Vec::with_capacity((SIDE * SIDE * 4) as usize);
+    for y in 0..SIDE {
+        for x in 0..SIDE {
+            pixels.extend_from_slice(&[(x >> 4) as u8, (y >> 4) as u8, 128, 255]);
+        }
+    }
+    let mut w = gltf_writer::GltfWriter::new();
+    let image = w.png_image(SIDE, SIDE, &pixels);
+    let sampler = w.sampler(
+        gltf_writer::LINEAR,
+        gltf_writer::LINEAR,
+        gltf_writer::REPEAT,
+        gltf_writer::REPEAT,
+    );
+    let texture = w.texture(image, sampler);
+    let material = w.add(
+        "materials",
+        serde_json::json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": texture } } }),
+    );
+    let p = [
+        Vec3::new(-1.0, -1.0, 0.0),
+        Vec3::new(1.0, -1.0, 0.0),
+        Vec3::new(1.0, 1.0, 0.0),
+        Vec3::new(-1.0, 1.0, 0.0),
+    ];
+    let uv = [
+        Vec2::new(0.0, 1.0),
+        Vec2::new(1.0, 1.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::ZERO,
+    ];
+    let mesh = w.quad_mesh(p, Vec3::Z, uv, None, material);
+    let node = w.node(serde_json::json!({ "mesh": mesh }));
+    w.scene(&[node]);
+    let path = dir.join("big texture.gltf");
+    w.write_embedded(&path);
+    path
 }
 
 /// Under `--memory-limit`, opening a scene that does not fit reports the allocation that failed
@@ -436,15 +559,86 @@ fn a_scene_too_big_for_the_memory_limit_keeps_the_previous_one() {
         return;
     };
     let dir = temp_dir("memory-limit");
-    let helmet = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/assets/DamagedHelmet/DamagedHelmet.gltf"
-    );
-    let log = open_fails_and_cornell_stays(&dir, helmet, &["--memory-limit", "40M"]);
+    let big = big_texture_scene(&dir);
+    let log = open_fails_and_cornell_stays(&dir, big.to_str().unwrap(), &["--memory-limit", "40M"]);
     assert!(
         log.contains("cannot open") && log.contains("out of device memory allocating"),
-        "no out-of-memory error for the helmet:\n{log}"
+        "no out-of-memory error for a 64 MiB texture under a 40 MiB limit:\n{log}"
     );
     assert!(log.contains("--memory-limit 40.0 MiB"), "{log}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The viewer's `host traffic per frame (median bytes): read R, written W`, over its frames
+/// after the first few.
+fn host_traffic(log: &str) -> (f64, f64) {
+    let key = "host traffic per frame (median bytes): read ";
+    let line = log
+        .lines()
+        .find(|l| l.contains(key))
+        .unwrap_or_else(|| panic!("no host traffic line:\n{log}"));
+    let rest = &line[line.find(key).unwrap() + key.len()..];
+    let (read, written) = rest.split_once(", written ").expect("written");
+    (
+        read.trim().parse().expect("read"),
+        written.trim().parse().expect("written"),
+    )
+}
+
+/// In the steady state a frame moves at most a few KiB between host and device: the uniform
+/// rings' camera and settings and the counters (hundreds of bytes), never an image. 4 KiB is
+/// far below the smallest image here (340x80 RGBA8 is 106 KiB; the linear image 425 KiB), so
+/// any per-frame readback or re-upload of one fails. Both renderers, the camera moving (so the
+/// uniforms change) and still. Planted: the same run with a screenshot every frame (a readback
+/// of the shown image and the linear one) must fail the same bound.
+#[test]
+fn steady_state_host_traffic_is_a_few_kib_per_frame() {
+    let Some(_gpu) = common::gpu("steady_state_host_traffic_is_a_few_kib_per_frame") else {
+        return;
+    };
+    const BOUND: f64 = 4096.0;
+    let dir = temp_dir("host-traffic");
+    let shot = dir.join("every frame.png");
+    let run = |every_frame: &str| -> (f64, f64) {
+        let mut script = String::from("0 set pt.target_spp 1000\n");
+        for f in 1..40 {
+            if f == 20 {
+                script.push_str("20 view ao\n");
+            }
+            if f % 2 == 0 {
+                script.push_str(&format!("{f} orbit 4 0\n"));
+            }
+            script.push_str(&every_frame.replace("{f}", &f.to_string()));
+        }
+        let script = write_script(&dir, &script);
+        let out = view(&[
+            "--width",
+            "340",
+            "--height",
+            "80",
+            "--frames",
+            "40",
+            "--script",
+            script.to_str().unwrap(),
+        ]);
+        let log = stderr(&out);
+        assert!(out.status.success(), "vkrt view failed:\n{log}");
+        host_traffic(&log)
+    };
+    let (read, written) = run("");
+    println!("host traffic per frame: read {read} B, written {written} B");
+    assert!(
+        read <= BOUND && written <= BOUND,
+        "read {read} B, written {written} B a frame"
+    );
+    let planted = run(&format!("{{f}} screenshot {}\n", shot.display()));
+    println!(
+        "with a screenshot every frame: read {} B, written {} B",
+        planted.0, planted.1
+    );
+    assert!(
+        planted.0 > BOUND || planted.1 > BOUND,
+        "a readback every frame stays within the bound: {planted:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,8 +9,7 @@
 //! among them) is killed at its own deadline.
 
 mod common;
-#[path = "support/strict.rs"]
-mod strict;
+use common::strict;
 
 use std::io::{BufRead, BufReader, Read};
 use std::os::unix::net::UnixStream;
@@ -110,9 +109,12 @@ impl Drop for Xvfb {
     /// SIGTERM first, so the server removes its lock file and socket (a SIGKILL leaves them);
     /// `Killed` still kills it if it lingers.
     fn drop(&mut self) {
-        let pid = self.server.0.id().to_string();
-        if Command::new("kill").args(["-TERM", &pid]).status().is_ok() {
-            let _ = exit_status_within(&mut self.server.0, Duration::from_secs(3));
+        // The signal goes to the child itself: no `kill` program (procps) is needed.
+        if let Ok(pid) = libc::pid_t::try_from(self.server.0.id()) {
+            // SAFETY: kill(2) takes plain integers; the pid is our own unreaped child.
+            if unsafe { libc::kill(pid, libc::SIGTERM) } == 0 {
+                let _ = exit_status_within(&mut self.server.0, Duration::from_secs(3));
+            }
         }
     }
 }
@@ -120,7 +122,8 @@ impl Drop for Xvfb {
 /// Starts Xvfb with `-displayfd`, so the server itself takes the first display with no lock
 /// file or socket (no clash with another test run or a desktop) and reports it when it is ready
 /// to connect. Then proves it: the process is alive, its socket accepts a connection, and
-/// `xdpyinfo` (when installed) completes an X handshake. Any failure shows the server's stderr.
+/// `xdpyinfo` completes an X handshake (without xdpyinfo, a `strict` skip of the handshake: a
+/// failure where nothing may be skipped). Any failure shows the server's stderr.
 fn start_xvfb(dir: &Path) -> Xvfb {
     let log = dir.join("xvfb.stderr");
     let stderr = std::fs::File::create(&log).expect("Xvfb's log file");
@@ -173,7 +176,12 @@ fn start_xvfb(dir: &Path) -> Xvfb {
         fail(format!("{socket} refuses connections: {e}"));
     }
     let display = format!(":{n}");
-    if strict::have("xdpyinfo") {
+    if !strict::have("xdpyinfo") {
+        strict::skip_or_fail(
+            "window_under_xvfb_clicks_drags_and_resizes",
+            "no xdpyinfo (x11-utils) to check the X handshake",
+        );
+    } else {
         let out = output_within(
             Command::new("xdpyinfo").env("DISPLAY", &display),
             "xdpyinfo",
@@ -367,7 +375,17 @@ fn window_under_xvfb_clicks_drags_and_resizes() {
     wait_for(&log, "the slider's new value", long, |l| {
         l.contains("setting pt.max_depth = ")
     });
-    std::thread::sleep(Duration::from_millis(500));
+    // The checkbox's new state is on screen once frames after the click's have been presented:
+    // a few more than the frames in flight.
+    let clicked_at = {
+        let l = log.lock().unwrap();
+        l[..l.find("setting ao.half_res = true").unwrap()]
+            .matches("] frame ")
+            .count()
+    };
+    wait_for(&log, "frames after the click", long, |l| {
+        l.matches("] frame ").count() > clicked_at + 4
+    });
     let after = dir.join("after.png");
     x(
         &display,

@@ -149,6 +149,7 @@ pub(super) fn run(
         };
         let frame = Frame {
             args,
+            hold: TestHold::from_env(),
             identity: identity(args, &scene),
             backend: tracer.backend(),
             scene: &scene,
@@ -222,9 +223,42 @@ fn identity(args: &RenderArgs, scene: &vkrt::scene::Scene) -> RenderIdentity {
     }
 }
 
+/// Tests only (`VKRT_TEST_HOLD=samples[,save]`, like `VKRT_INJECT_DEVICE_LOST`): places where
+/// the render waits for a signal, so tests/long_render.rs signals a render that is known to be
+/// partway (`samples`: after the first submission with samples, until the first signal) and to
+/// be still saving (`save`: after a signal stopped it, before anything is read or written, until
+/// a second signal ends the process). Each says so on stdout; the wait is bounded so a test
+/// that sends nothing fails rather than hangs.
+#[derive(Clone, Copy, Default)]
+struct TestHold {
+    samples: bool,
+    save: bool,
+}
+
+impl TestHold {
+    const LIMIT: Duration = Duration::from_secs(60);
+
+    fn from_env() -> TestHold {
+        let value = std::env::var("VKRT_TEST_HOLD").unwrap_or_default();
+        let has = |w: &str| value.split(',').any(|v| v.trim() == w);
+        TestHold {
+            samples: has("samples"),
+            save: has("save"),
+        }
+    }
+
+    fn wait(until: impl Fn() -> bool) {
+        let start = Instant::now();
+        while !until() && start.elapsed() < Self::LIMIT {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
 /// One image: a camera's sample range, saved with its record and state.
 struct Frame<'a> {
     args: &'a RenderArgs,
+    hold: TestHold,
     /// This camera's identity, hashed once: every checkpoint and the final image record it.
     identity: RenderIdentity,
     backend: vkrt::render::Backend,
@@ -282,8 +316,13 @@ impl Frame<'_> {
         let pixels = args.width as f64 * args.height as f64;
         let start = Instant::now();
         let mut checkpoint_error = None;
+        let mut hold_samples = self.hold.samples;
         let rendered = tracer.render_limited(todo, limits, |p| match p {
             Progress::Samples(done) => {
+                if std::mem::take(&mut hold_samples) {
+                    println!("vkrt: test hold: {done} samples done, waiting for a signal");
+                    TestHold::wait(|| interrupt.received().is_some());
+                }
                 let secs = start.elapsed().as_secs_f64().max(1e-9);
                 bar.set_message(format!(
                     "{:.2} Msamples/s",
@@ -312,6 +351,10 @@ impl Frame<'_> {
         let stopped_at = process_start().elapsed();
         let done = before + stats.samples_per_pixel;
         let signal = interrupt.received();
+        if signal.is_some() && self.hold.save {
+            println!("vkrt: test hold: saving waits for a second signal");
+            TestHold::wait(|| false);
+        }
         if done == 0 {
             return match signal {
                 Some((name, status)) => Err(Interrupted {
