@@ -5,7 +5,7 @@ mod common;
 #[path = "common/gltf_writer.rs"]
 mod gltf_writer;
 
-use common::cli::{stderr, temp_dir, vkrt};
+use common::cli::{stderr, table_rows, temp_dir, vkrt};
 use std::path::Path;
 
 #[test]
@@ -109,28 +109,6 @@ fn render_dumps_its_graph_as_dot() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn bench_reports_per_frame_graph_counts() {
-    let Some(_gpu) = common::gpu("bench_reports_per_frame_graph_counts") else {
-        return;
-    };
-    let out = vkrt(&["bench", "--width", "16", "--height", "16", "--spp", "4"]);
-    assert!(out.status.success(), "vkrt bench failed: {}", stderr(&out));
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        text.contains("per frame") && text.contains("MiB with aliasing"),
-        "{text}"
-    );
-}
-
-/// A Markdown table's rows whose first cell is `first`, as cells.
-fn table_rows<'t>(text: &'t str, first: &str) -> Vec<Vec<&'t str>> {
-    text.lines()
-        .filter(|l| l.starts_with(&format!("| {first} |")))
-        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
-        .collect()
-}
-
 /// `--raw-rays` adds the traversal ceiling per backend: every logged ray replayed, and a
 /// positive rate ratio. `--samplers` gives relMSE at 16, 64 and 256 spp per
 /// sampler, falling as samples grow, and the efficiency ratio.
@@ -207,7 +185,7 @@ fn bench_measures_the_traversal_ceiling_and_the_samplers() {
 }
 
 /// `vkrt export` writes the Cornell box for another renderer (no device needed); a scene it
-/// cannot write exactly (the textured helmet) is exit 2 naming the material, with nothing
+/// cannot write exactly (the textured Beacon) is exit 2 naming the material, with nothing
 /// written.
 #[test]
 fn export_writes_a_scene_for_another_renderer_or_says_why_not() {
@@ -241,22 +219,22 @@ fn export_writes_a_scene_for_another_renderer_or_says_why_not() {
         .count();
     assert_eq!(objs, 4, "one OBJ per placed primitive");
 
-    let helmet = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/assets/DamagedHelmet/DamagedHelmet.glb"
+    let beacon = model("Beacon/Beacon.glb");
+    let material = gltf_json("Beacon/Beacon.gltf")["materials"][0]["name"]
+        .as_str()
+        .expect("Beacon's material has a name")
+        .to_string();
+    let refused = dir.join("beacon");
+    let run = vkrt(&["export", &beacon, "-o", refused.to_str().unwrap()]);
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    assert!(
+        stderr(&run).contains(&format!(
+            "material 0 ('{material}') cannot be exported exactly: it is textured"
+        )),
+        "{}",
+        stderr(&run)
     );
-    if std::path::Path::new(helmet).exists() {
-        let refused = dir.join("helmet");
-        let run = vkrt(&["export", helmet, "-o", refused.to_str().unwrap()]);
-        assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
-        assert!(
-            stderr(&run)
-                .contains("material 0 ('Material_MR') cannot be exported exactly: it is textured"),
-            "{}",
-            stderr(&run)
-        );
-        assert!(!refused.exists(), "nothing written");
-    }
+    assert!(!refused.exists(), "nothing written");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -416,12 +394,24 @@ fn info_lists_devices() {
     }
 }
 
+/// A model of tests/data/models: part of the repository, so a missing one fails the test.
+fn model(path: &str) -> String {
+    let full = format!("{}/tests/data/models/{path}", env!("CARGO_MANIFEST_DIR"));
+    assert!(
+        Path::new(&full).is_file(),
+        "{full} is missing: the test models are committed with the repository"
+    );
+    full
+}
+
+/// A .gltf model's JSON.
+fn gltf_json(path: &str) -> serde_json::Value {
+    let text = std::fs::read_to_string(model(path)).expect("read the model");
+    serde_json::from_str(&text).expect("the model is JSON")
+}
+
 fn suzanne() -> String {
-    concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/assets/Suzanne/Suzanne.gltf"
-    )
-    .to_string()
+    model("Suzanne/Suzanne.gltf")
 }
 
 #[test]
@@ -518,8 +508,8 @@ fn gltf_files_render_with_a_default_or_given_environment() {
 }
 
 #[test]
-fn both_backends_render_and_bench_compares_them() {
-    let Some(_gpu) = common::gpu("both_backends_render_and_bench_compares_them") else {
+fn both_backends_render_the_same_pixels() {
+    let Some(_gpu) = common::gpu("both_backends_render_the_same_pixels") else {
         return;
     };
     let dir = temp_dir("backends");
@@ -550,14 +540,7 @@ fn both_backends_render_and_bench_compares_them() {
         images[0], images[1],
         "same seed, different backends, different pixels"
     );
-    let out = vkrt(&["bench", "--width", "16", "--height", "16", "--spp", "2"]);
-    assert!(out.status.success(), "bench: {}", stderr(&out));
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        text.contains("| ray query |") && text.contains("| ray-tracing pipeline |"),
-        "{text}"
-    );
-    assert!(text.contains("time ratio"), "{text}");
+    // `bench` timing both: tests/cli_flags.rs.
     let out = vkrt(&["info"]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("--backend auto: ray query"));
     let _ = std::fs::remove_dir_all(&dir);
@@ -701,6 +684,8 @@ fn the_sampler_is_chosen_and_recorded() {
 
 /// A scene larger than `--memory-limit` allows fails with what was being allocated, the scene's
 /// totals and the device's budget: exit 1, and no output file. The same scene renders with room.
+/// Beacon's totals are read from its files: the triangles its one node's mesh indexes, and its
+/// images decoded to RGBA8.
 #[test]
 fn a_scene_beyond_the_memory_limit_exits_1_saying_what_did_not_fit() {
     let Some(_gpu) = common::gpu("a_scene_beyond_the_memory_limit_exits_1_saying_what_did_not_fit")
@@ -708,15 +693,35 @@ fn a_scene_beyond_the_memory_limit_exits_1_saying_what_did_not_fit() {
         return;
     };
     let dir = temp_dir("memory-limit");
-    let exr = dir.join("helmet.exr");
-    let helmet = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/assets/DamagedHelmet/DamagedHelmet.gltf"
+    let exr = dir.join("beacon.exr");
+    let beacon = model("Beacon/Beacon.gltf");
+    let json = gltf_json("Beacon/Beacon.gltf");
+    let nodes = json["nodes"].as_array().expect("nodes");
+    assert_eq!(
+        nodes.len(),
+        1,
+        "Beacon is one node: the count below assumes it"
     );
+    let mesh = &json["meshes"][nodes[0]["mesh"].as_u64().expect("a mesh") as usize];
+    let triangles: u64 = (mesh["primitives"].as_array().unwrap().iter())
+        .map(|p| {
+            json["accessors"][p["indices"].as_u64().unwrap() as usize]["count"]
+                .as_u64()
+                .unwrap()
+                / 3
+        })
+        .sum();
+    let images = json["images"].as_array().expect("images");
+    let folder = Path::new(&beacon).parent().unwrap();
+    let decoded: u64 = (images.iter())
+        .map(|i| image::image_dimensions(folder.join(i["uri"].as_str().unwrap())).expect("image"))
+        .map(|(w, h)| 4 * u64::from(w) * u64::from(h))
+        .sum();
+    let name = Path::new(&beacon).file_stem().unwrap().to_str().unwrap();
     let args = |limit: &'static str| {
         vec![
             "render",
-            helmet,
+            beacon.as_str(),
             "--env",
             "1",
             "--width",
@@ -731,19 +736,24 @@ fn a_scene_beyond_the_memory_limit_exits_1_saying_what_did_not_fit() {
             exr.to_str().unwrap(),
         ]
     };
-    let out = vkrt(&args("48M"));
+    // The least limit vkrt takes; Beacon's upload needs about 1 MiB.
+    let out = vkrt(&args("1M"));
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     for needle in [
-        "uploading scene 'DamagedHelmet'",
-        "15452 triangles",
-        "5 images of 80.0 MiB decoded",
-        "out of device memory allocating",
-        "budget 48.0 MiB",
-        "--memory-limit 48.0 MiB",
+        format!("uploading scene '{name}'"),
+        format!("{triangles} triangles"),
+        format!(
+            "{} images of {:.1} MiB decoded",
+            images.len(),
+            decoded as f64 / f64::from(1 << 20)
+        ),
+        "out of device memory allocating".into(),
+        "budget 1.0 MiB".into(),
+        "--memory-limit 1.0 MiB".into(),
     ] {
         assert!(
-            err.contains(needle),
+            err.contains(&needle),
             "the message must say {needle:?}: {err}"
         );
     }
