@@ -1,12 +1,13 @@
 //! The viewer soak (issue 19): `vkrt view --headless` under validation runs a scripted session of
-//! cycles. Each cycle orbits, goes through every view, resizes, opens scenes (DamagedHelmet,
+//! cycles. Each cycle orbits, goes through every view, resizes, opens scenes (tests/data's Beacon,
 //! the glass scene, the Cornell box), tries a broken and a missing file (both refused, the scene
 //! kept), and takes a screenshot. Every cycle ends in the same state (the Cornell box, just
 //! reopened, path traced at the first size), so the memory at each cycle's last frame is
 //! compared across cycles, and the frame times of each cycle's first segment (the Cornell box
 //! path traced while orbiting) are compared too. Cycle 0 warms up and is not judged.
 //!
-//! - `soak_cycles_hold_memory_and_frame_time` runs 3 cycles in the normal suite.
+//! - `soak_cycles_hold_memory_and_frame_time` runs 3 cycles in the normal suite, with a looser
+//!   frame-time bound (`SUITE_RUN`) than the long run's.
 //! - `viewer_soak` is ignored: it runs for `VKRT_SOAK_SECONDS` (1800) of wall time, prints
 //!   start, middle and end, and writes every cycle to `VKRT_SOAK_OUT` (a CSV) when set:
 //!   `CI=true VKRT_REQUIRE_GPU=1 VKRT_VALIDATION=1 cargo test --test viewer_soak -- --ignored
@@ -33,10 +34,6 @@ const STEADY: std::ops::Range<u64> = 5..40;
 const SMALL: (u32, u32) = (400, 120);
 const LARGE: (u32, u32) = (480, 160);
 const MAX_FPS: f64 = 200.0;
-
-fn assets(rel: &str) -> String {
-    format!("{}/../shared/assets/{rel}", env!("CARGO_MANIFEST_DIR"))
-}
 
 fn data(rel: &str) -> String {
     format!("{}/tests/data/{rel}", env!("CARGO_MANIFEST_DIR"))
@@ -74,7 +71,7 @@ fn script(cycles: u64, dir: &Path, small: (u32, u32), large: (u32, u32)) -> Stri
         line(b + 90, &format!("resize {} {}", large.0, large.1));
         line(
             b + 95,
-            &format!("open {}", assets("DamagedHelmet/DamagedHelmet.glb")),
+            &format!("open {}", data("models/Beacon/Beacon.glb")),
         );
         for f in (96..125).step_by(2) {
             line(b + f, "orbit 4 1");
@@ -210,9 +207,23 @@ fn windows(judged: &[CycleSample]) -> [(String, CycleSample); 3] {
     [window(0), window(mid), window(n - w)]
 }
 
-/// What must hold over the judged cycles; each failure is one line. Frame times are judged only
-/// when asked: over a few cycles a busy machine moves them more than any drift would.
-fn judge(judged: &[CycleSample], frame_times: bool) -> Vec<String> {
+/// How far a window's steady frame time may rise above the start's before it counts as drift:
+/// `factor` times the start's plus 1 ms.
+#[derive(Clone, Copy, Debug)]
+struct FrameTimeBound {
+    factor: f64,
+}
+
+/// The half-hour run's bound: over 60 cycles the windows are medians of six, steady enough
+/// that a 50% rise is drift.
+const LONG_RUN: FrameTimeBound = FrameTimeBound { factor: 1.5 };
+/// The suite's three cycles: the windows are single cycles, and on a loaded 2-core machine one
+/// cycle's median moved 1.9x from the next (28 to 52 ms). A rise of 3x still catches what a
+/// leak of work per frame does over a cycle: a frame that redoes every earlier frame's work.
+const SUITE_RUN: FrameTimeBound = FrameTimeBound { factor: 3.0 };
+
+/// What must hold over the judged cycles; each failure is one line.
+fn judge(judged: &[CycleSample], frame_time: FrameTimeBound) -> Vec<String> {
     let mut failures = Vec::new();
     let first = judged[0];
     let rss_bound = first.rss + (0.1 * first.rss).max(32.0);
@@ -232,17 +243,12 @@ fn judge(judged: &[CycleSample], frame_times: bool) -> Vec<String> {
         }
     }
     let [(_, start), (_, middle), (_, end)] = windows(judged);
-    let compared = if frame_times {
-        &[("middle", middle), ("end", end)][..]
-    } else {
-        &[]
-    };
-    for &(name, w) in compared {
+    for (name, w) in [("middle", middle), ("end", end)] {
         // A frame time may vary with the machine's load, not drift upwards.
-        if w.steady_ms > 1.5 * start.steady_ms + 1.0 {
+        if w.steady_ms > frame_time.factor * start.steady_ms + 1.0 {
             failures.push(format!(
-                "the {name}'s steady frames take {:.2} ms, the start's {:.2} ms",
-                w.steady_ms, start.steady_ms
+                "the {name}'s steady frames take {:.2} ms, the start's {:.2} ms (bound {:?})",
+                w.steady_ms, start.steady_ms, frame_time
             ));
         }
     }
@@ -370,7 +376,7 @@ fn soak_cycles_hold_memory_and_frame_time() {
     assert_eq!(soak.frames.len() as u64, 3 * CYCLE, "frames logged");
     assert_eq!(soak.cycles.len(), 3, "complete cycles: {:?}", soak.cycles);
     let judged = report(&soak);
-    let failures = judge(judged, false);
+    let failures = judge(judged, SUITE_RUN);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
@@ -406,7 +412,7 @@ fn viewer_soak() {
         }
         std::fs::write(&out, csv).expect("write VKRT_SOAK_OUT");
     }
-    let failures = judge(judged, true);
+    let failures = judge(judged, LONG_RUN);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
@@ -427,24 +433,30 @@ mod judging {
     #[test]
     fn steady_cycles_pass_and_each_kind_of_drift_fails() {
         let steady: Vec<CycleSample> = (1..=20).map(|c| sample(c, 400.0, 60.0, 5.0)).collect();
-        assert!(judge(&steady, true).is_empty());
+        assert!(judge(&steady, LONG_RUN).is_empty());
         let mut device = steady.clone();
         device[15].device += 2.0;
         assert_eq!(
-            judge(&device, false).len(),
+            judge(&device, LONG_RUN).len(),
             1,
             "{:?}",
-            judge(&device, false)
+            judge(&device, LONG_RUN)
         );
         let rss: Vec<CycleSample> = (1..=20)
             .map(|c| sample(c, 400.0 + 3.0 * c as f64, 60.0, 5.0))
             .collect();
-        assert!(!judge(&rss, false).is_empty());
+        assert!(!judge(&rss, LONG_RUN).is_empty());
+        // The long run's bound sees a drift from 5.5 to 15 ms; the suite's looser one does not.
         let slow: Vec<CycleSample> = (1..=20)
             .map(|c| sample(c, 400.0, 60.0, 5.0 + 0.5 * c as f64))
             .collect();
-        assert!(!judge(&slow, true).is_empty());
-        assert!(judge(&slow, false).is_empty());
+        assert!(!judge(&slow, LONG_RUN).is_empty());
+        assert!(judge(&slow, SUITE_RUN).is_empty());
+        // The suite's three cycles (two judged): load noise of 1.9x passes, a 3.5x rise fails.
+        let noisy = [sample(1, 400.0, 6.0, 28.0), sample(2, 400.0, 6.0, 52.0)];
+        assert!(judge(&noisy, SUITE_RUN).is_empty());
+        let drift = [sample(1, 400.0, 6.0, 28.0), sample(2, 400.0, 6.0, 100.0)];
+        assert!(!judge(&drift, SUITE_RUN).is_empty());
     }
 
     #[test]

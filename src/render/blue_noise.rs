@@ -449,15 +449,4 @@ mod tests {
             assert_eq!(rgba[i * 4..i * 4 + 4], [texel[0], texel[1], 0.0, 1.0]);
         }
     }
-
-    /// Not an assertion: prints how long load-time generation costs (run with --nocapture).
-    #[test]
-    fn generation_time() {
-        let start = std::time::Instant::now();
-        let r = void_and_cluster(SIZE, SEED_R);
-        let g = void_and_cluster(SIZE, SEED_G);
-        let elapsed = start.elapsed();
-        assert_eq!(r.len() + g.len(), 2 * N);
-        println!("two {SIZE}x{SIZE} void-and-cluster textures: {elapsed:.2?}");
-    }
 }
