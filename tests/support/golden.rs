@@ -3,7 +3,9 @@
 //! when the variable is exactly `1`, and a rewriting run writes its files and then fails, so a CI
 //! that inherits the variable can never pass while rewriting what it should be checking. Any
 //! other value is refused rather than guessed at ("0" and "true" mean opposite things to
-//! different people). std only: tools/shader-reflect's tests include it too.
+//! different people). Goldens that depend on the machine (the renderer's reference images) are
+//! not rewritten in place: the run writes candidates elsewhere for a person to review and copy
+//! (`candidates_written`). std only: tools/shader-reflect's tests include it too.
 #![allow(dead_code)]
 
 use std::ffi::OsStr;
@@ -42,6 +44,19 @@ pub fn rewritten(var: &str, file: &Path, note: &str) -> ! {
     panic!(
         "golden rewritten; rerun without {var}: {} ({note})",
         file.display()
+    )
+}
+
+/// Ends a rewriting test that wrote a candidate beside, not over, the checked-in file: the run
+/// fails all the same, and `review` says how the candidate compares with what is checked in.
+#[track_caller]
+pub fn candidates_written(var: &str, candidate: &Path, review: &str) -> ! {
+    let dir = candidate.parent().unwrap_or(candidate);
+    panic!(
+        "candidate written, nothing under tests/data changed; rerun without {var}: {} ({review}). \
+         Copy what passes review from {} into tests/data/ and commit it on its own",
+        candidate.display(),
+        dir.display()
     )
 }
 
