@@ -2,8 +2,11 @@
 //! relMSE against a reference is a clear factor below the noisy one's at the same samples, and the
 //! same comparison rejects a planted wrong call (width and height swapped). `vkrt render
 //! --denoise` writes the denoised RGB with the noisy image as the layer `noisy` and says so in
-//! `vkrt.denoiser`. Built without the `denoise` feature (`.ci/run` builds that too), `--denoise`
-//! exits 2 naming what is missing, before anything is rendered.
+//! `vkrt.denoiser`; so does `vkrt merge --denoise` for the merge of sample-range parts, whose
+//! denoised image is closer to a higher-spp reference than the noisy merge. `vkrt bench --denoise`
+//! must show the denoised image beating the noisy one at equal samples (checked on its numbers,
+//! with a planted table where it does not). Built without the `denoise` feature (`.ci/run` builds
+//! that too), `--denoise` exits 2 naming what is missing, before anything is rendered or merged.
 
 mod common;
 
@@ -12,6 +15,8 @@ use common::cli::{temp_dir, vkrt};
 #[cfg(feature = "denoise")]
 mod with_oidn {
     use super::*;
+    use common::cli::stderr;
+    use std::path::Path;
     use std::sync::Arc;
     use vkrt::image_error::Reference;
     use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu};
@@ -133,11 +138,11 @@ mod with_oidn {
             "bench",
             "--denoise",
             "--width",
-            "16",
+            "32",
             "--height",
-            "16",
+            "32",
             "--reference-spp",
-            "64",
+            "128",
         ]);
         let text = String::from_utf8_lossy(&out.stdout);
         assert!(out.status.success(), "vkrt bench --denoise failed: {text}");
@@ -182,7 +187,221 @@ mod with_oidn {
             text.contains("the noisy image reaches the denoised 16-spp relMSE"),
             "{text}"
         );
+        if let Err(e) = denoised_beats_noisy(&text) {
+            panic!("{e}\n{text}");
+        }
+        // Planted: the same table with each denoised row's errors swapped with the noisy ones'.
+        let swapped = swap_noisy_and_denoised(&text);
+        let e = denoised_beats_noisy(&swapped).expect_err("a table where noisy wins passed");
+        println!("planted (columns swapped): {e}");
     }
+
+    /// The parts' render: two sample ranges of one render, with the AOVs the denoiser needs.
+    const PART: [&str; 6] = ["--width", "32", "--height", "24", "--aov", "albedo,normal"];
+
+    fn rgba_of(file: &vkrt::output::ExrChannels, layer: &str) -> Vec<f32> {
+        let c = |n: &str| &file.channels[&format!("{layer}{n}")];
+        (0..c("R").len())
+            .flat_map(|i| [c("R")[i], c("G")[i], c("B")[i], 1.0])
+            .collect()
+    }
+
+    #[test]
+    fn merge_denoise_denoises_the_merged_parts_and_keeps_the_noisy_merge() {
+        let Some(_gpu) =
+            common::gpu("merge_denoise_denoises_the_merged_parts_and_keeps_the_noisy_merge")
+        else {
+            return;
+        };
+        let dir = temp_dir("merge");
+        let path = |n: &str| dir.join(n).to_str().unwrap().to_string();
+        let render = |extra: &[&str], out: &str| {
+            let mut args = vec!["render"];
+            args.extend(PART);
+            args.extend(extra);
+            args.extend(["-o", out]);
+            let o = vkrt(&args);
+            assert!(o.status.success(), "vkrt {args:?}: {}", stderr(&o));
+        };
+        let (a, b) = (path("a.exr"), path("b.exr"));
+        render(&["--seed", "3", "--samples", "0..4"], &a);
+        render(&["--seed", "3", "--samples", "4..8"], &b);
+        // The reference: two independent 128-spp halves (another sampler's numbers, so none of
+        // the parts' samples), whose own noise Reference takes away.
+        let halves: Vec<Vec<f32>> = ["101", "102"]
+            .iter()
+            .map(|seed| {
+                let out = path(&format!("reference-{seed}.exr"));
+                render(
+                    &["--sampler", "independent", "--spp", "128", "--seed", seed],
+                    &out,
+                );
+                let file = vkrt::output::read_exr_channels(Path::new(&out)).expect("reference");
+                rgba_of(&file, "")
+            })
+            .collect();
+        let reference = Reference::from_halves(&halves[0], &halves[1]);
+        let merge = |extra: &[&str], out: &str| {
+            let mut args = vec!["merge", a.as_str(), b.as_str()];
+            args.extend(extra);
+            args.extend(["-o", out]);
+            let o = vkrt(&args);
+            assert!(o.status.success(), "vkrt {args:?}: {}", stderr(&o));
+        };
+        let (plain, denoised) = (path("plain.exr"), path("denoised.exr"));
+        merge(&[], &plain);
+        merge(&["--denoise"], &denoised);
+        let plain = vkrt::output::read_exr_channels(Path::new(&plain)).expect("plain merge");
+        let file = vkrt::output::read_exr_channels(Path::new(&denoised)).expect("denoised merge");
+        for name in [
+            "R", "G", "B", "noisy.R", "noisy.G", "noisy.B", "albedo.R", "normal.X",
+        ] {
+            assert!(file.channels.contains_key(name), "no channel {name}");
+        }
+        assert!(
+            (file.attributes.get("vkrt.denoiser")).is_some_and(|d| d == vkrt::denoise::DENOISER),
+            "vkrt.denoiser: {:?}",
+            file.attributes.get("vkrt.denoiser")
+        );
+        assert!(file.attributes.contains_key("vkrt.layer.noisy"));
+        assert_eq!(
+            file.attributes.get("vkrt.spp").map(String::as_str),
+            Some("8")
+        );
+        // The noisy layer is the merge of all 8 samples, as the plain merge writes it.
+        let noisy = rgba_of(&file, "noisy.");
+        assert!(
+            noisy == rgba_of(&plain, ""),
+            "the noisy layer is not the plain merge"
+        );
+        let clean = rgba_of(&file, "");
+        assert!(clean.iter().all(|v| v.is_finite()));
+
+        // 8 spp of the Cornell box at 32x24: measured 3.4x lower (in-process at 4 spp, 48x32:
+        // 4.7x). 2x leaves room for other drivers' noise and the reference's own (taken away only
+        // on average), and is far from what the planted defects below give (1x, 0.7x).
+        let judge = |image: &[f32]| {
+            reference.relmse_against(image) * 2.0 < reference.relmse_against(&noisy)
+        };
+        let (e_noisy, e_clean) = (
+            reference.relmse_against(&noisy),
+            reference.relmse_against(&clean),
+        );
+        println!(
+            "merge --denoise, 8 spp: relMSE noisy {e_noisy:.4e}, denoised {e_clean:.4e} ({:.1}x)",
+            e_noisy / e_clean
+        );
+        assert!(
+            judge(&clean),
+            "denoising the merge lowered relMSE only from {e_noisy:.4e} to {e_clean:.4e}"
+        );
+        // Planted: RGB left noisy, and the merged state denoised as H x W; both must fail.
+        let part = vkrt::render::part::read_part(Path::new(&denoised)).expect("the merged state");
+        let aov = part.state.aov_images().expect("AOV state");
+        let transposed = vkrt::denoise::denoise(24, 32, &noisy, &aov).expect("denoise");
+        println!(
+            "planted (H x W): relMSE {:.4e}",
+            reference.relmse_against(&transposed)
+        );
+        assert!(!judge(&noisy), "the noisy image passed as denoised");
+        assert!(!judge(&transposed), "a transposed denoise passed");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// From `vkrt bench --denoise`'s first table (| scene | size | spp | render (s) | relMSE noisy |
+/// FLIP noisy | relMSE OIDN | FLIP OIDN | denoise (s) |): each denoised row's spp and its
+/// (relMSE, FLIP) noisy and denoised.
+fn denoise_rows(text: &str) -> Vec<(u32, [f64; 2], [f64; 2])> {
+    let cells = |l: &str| -> Vec<String> {
+        (l.trim().trim_matches('|').split('|'))
+            .map(|c| c.trim().to_string())
+            .collect()
+    };
+    (text.lines().map(cells))
+        .filter(|r| r.len() == 9)
+        .filter_map(|r| {
+            let n = |c: usize| r[c].parse::<f64>().ok();
+            Some((r[2].parse().ok()?, [n(4)?, n(5)?], [n(6)?, n(7)?]))
+        })
+        .collect()
+}
+
+/// Err naming the first row where the denoised image does not clearly beat the noisy one. On
+/// the bench test's 32x32 Cornell box (reference 2 x 64 spp) OIDN cuts relMSE 7.1x at 4 spp,
+/// 3.4x at 16 and 2.3x at 64 (at 16x16 it loses: the image is too small for its filter), so:
+/// half the noisy relMSE at 4 and 16 spp, below it at 64. FLIP is judged at 4 spp only (0.117
+/// against 0.149): it does not take away the reference's own noise, which from 16 spp on is most
+/// of what it sees, in the denoised image (smoother than the reference) more than the noisy one.
+fn denoised_beats_noisy(text: &str) -> Result<(), String> {
+    let rows = denoise_rows(text);
+    let spp: Vec<u32> = rows.iter().map(|r| r.0).collect();
+    if spp != [4, 16, 64] {
+        return Err(format!("denoised rows at spp {spp:?}, not [4, 16, 64]"));
+    }
+    for (spp, [noisy, noisy_flip], [clean, clean_flip]) in rows {
+        let ok = match spp {
+            4 => 2.0 * clean <= noisy && clean_flip < noisy_flip,
+            16 => 2.0 * clean <= noisy,
+            _ => clean < noisy,
+        };
+        if !ok {
+            return Err(format!(
+                "at {spp} spp the denoised image (relMSE {clean:.4e}, FLIP {clean_flip:.4}) does \
+                 not beat the noisy one (relMSE {noisy:.4e}, FLIP {noisy_flip:.4})"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The table with each denoised row's noisy and denoised errors swapped.
+fn swap_noisy_and_denoised(text: &str) -> String {
+    (text.lines())
+        .map(|l| {
+            let mut c: Vec<&str> = l.split('|').collect();
+            // "| a | b |" splits into ["", " a ", " b ", ""]: cells 1..=9.
+            if c.len() == 11 && c[7].trim().parse::<f64>().is_ok() {
+                c.swap(5, 7);
+                c.swap(6, 8);
+            }
+            c.join("|") + "\n"
+        })
+        .collect()
+}
+
+const BENCH_TABLE: &str = "\
+| scene | size | spp | render (s) | relMSE noisy | FLIP noisy | relMSE OIDN | FLIP OIDN | denoise (s) |
+|---|---|---|---|---|---|---|---|---|
+| cornell | 32x32 | 4 | 0.14 | 8.9517e-2 | 0.1488 | 1.2680e-2 | 0.1165 | 0.051 |
+| cornell | 32x32 | 16 | 0.32 | 1.6117e-2 | 0.0790 | 4.7312e-3 | 0.0792 | 0.020 |
+| cornell | 32x32 | 64 | 1.03 | 2.6166e-3 | 0.0548 | 1.1340e-3 | 0.0563 | 0.009 |
+| cornell | 32x32 | 256 | 3.75 | 3.5499e-4 | 0.0440 | - | - | - |
+";
+
+/// The judge of the bench's numbers on a table of the bench's form (numbers from a real run):
+/// it passes, and rejects it planted with noisy and denoised swapped, with the 16-spp denoise at
+/// 0.6x the noisy relMSE (OIDN doing too little), with a worse FLIP at 4 spp, and with a row
+/// missing.
+#[test]
+fn the_bench_judge_rejects_a_table_where_denoising_does_not_win() {
+    assert_eq!(denoised_beats_noisy(BENCH_TABLE), Ok(()));
+    let e = denoised_beats_noisy(&swap_noisy_and_denoised(BENCH_TABLE)).expect_err("swapped");
+    assert!(e.contains("at 4 spp"), "{e}");
+    for (planted, at) in [
+        ("4.7312e-3 | 0.0792", "at 16 spp"),
+        ("1.2680e-2 | 0.1165", "at 4 spp"),
+    ] {
+        let with = |s: &str| BENCH_TABLE.replace(planted, s);
+        let bad = match at {
+            "at 16 spp" => with("9.6700e-3 | 0.0792"),
+            _ => with("1.2680e-2 | 0.1490"),
+        };
+        let e = denoised_beats_noisy(&bad).expect_err(planted);
+        assert!(e.contains(at), "{e}");
+    }
+    let missing = BENCH_TABLE.replace("| 64 | 1.03 |", "| 65 | 1.03 |");
+    assert!(denoised_beats_noisy(&missing).is_err());
 }
 
 #[test]
@@ -224,4 +443,44 @@ fn without_oidn_denoise_exits_2_naming_what_is_missing() {
         "the message does not name what is missing: {err}"
     );
     assert!(!exr.exists(), "a file was written");
+}
+
+/// Only in a build without the feature: `merge --denoise` exits 2 naming what is missing, and
+/// writes nothing; the same parts merge without it.
+#[cfg(not(feature = "denoise"))]
+#[test]
+fn without_oidn_merge_denoise_exits_2_naming_what_is_missing() {
+    let Some(_gpu) = common::gpu("without_oidn_merge_denoise_exits_2_naming_what_is_missing")
+    else {
+        return;
+    };
+    let dir = temp_dir("merge-missing");
+    let (part, out) = (dir.join("part.exr"), dir.join("merged.exr"));
+    let (part, out) = (part.to_str().unwrap(), out.to_str().unwrap());
+    let o = vkrt(&[
+        "render",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "--samples",
+        "0..2",
+        "--aov",
+        "albedo,normal",
+        "-o",
+        part,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = vkrt(&["merge", part, "--denoise", "-o", out]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--denoise")
+            && err.contains("Open Image Denoise")
+            && err.contains("`denoise`"),
+        "the message does not name what is missing: {err}"
+    );
+    assert!(!std::path::Path::new(out).exists(), "a file was written");
+    let o = vkrt(&["merge", part, "-o", out]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
