@@ -617,12 +617,16 @@ fn filters_on_a_still_camera_keep_the_mean() {
         let surface = (0..a.ao.len()).filter(|&i| !a.background[i]);
         surface.clone().map(|i| a.ao[i] as f64).sum::<f64>() / surface.count() as f64
     };
+    // The unfiltered reference of each frame count is rendered once and shared by its filters.
+    let mut unfiltered_of: std::collections::HashMap<u32, AoImage> = Default::default();
     for (filter, frames, max_shift) in [
         (AoFilter::Temporal, 32, 1e-4),
         (AoFilter::Full, 32, 0.03),
         (AoFilter::Full, 160, 0.002),
     ] {
-        let unfiltered = ao_image(&gpu.ctx, &scene_gpu, &s.camera, base.clone(), frames);
+        let unfiltered = unfiltered_of
+            .entry(frames)
+            .or_insert_with(|| ao_image(&gpu.ctx, &scene_gpu, &s.camera, base.clone(), frames));
         let image = ao_image(
             &gpu.ctx,
             &scene_gpu,
@@ -633,12 +637,12 @@ fn filters_on_a_still_camera_keep_the_mean() {
             },
             frames,
         );
-        let shift = mean(&image) - mean(&unfiltered);
+        let shift = mean(&image) - mean(unfiltered);
         println!(
             "still camera, {frames} frames, filter {filter}: mean {:.4} vs unfiltered {:.4} \
              (shift {shift:+.4})",
             mean(&image),
-            mean(&unfiltered),
+            mean(unfiltered),
         );
         assert!(
             shift.abs() < max_shift,

@@ -53,54 +53,58 @@ fn glossy_cornell() -> Scene {
     s
 }
 
-fn backends_agree(test: &str, scene: Scene, planted: bool) -> (usize, usize) {
-    let Some(gpu) = gpu(test) else {
-        return (0, 1);
+/// 16 blocks of 256 samples per pixel on 12 x 12 pixels: enough power to see a biased
+/// estimator at the Sidak-corrected level (7e-5 per pixel), in seconds on lavapipe.
+const RUNS: u32 = 16;
+const SPP: u32 = 256;
+
+fn base() -> PathTracerSettings {
+    settings(12, 12, 3, 1000)
+}
+
+/// The ray-query runs every comparison of a scene is made against.
+fn query_runs(gpu: &common::GpuTest, scene: &Scene) -> Vec<Vec<f64>> {
+    let s = PathTracerSettings {
+        backend: Backend::Query,
+        ..base()
     };
-    // 16 blocks of 256 samples per pixel on 12 x 12 pixels: enough power to see a biased
-    // estimator at the Sidak-corrected level (7e-5 per pixel), in seconds on lavapipe.
-    const RUNS: u32 = 16;
-    const SPP: u32 = 256;
-    let base = settings(12, 12, 3, 1000);
-    let query = runs(
-        &gpu.ctx,
-        &scene,
-        PathTracerSettings {
-            backend: Backend::Query,
-            ..base.clone()
-        },
-        RUNS,
-        SPP,
-    );
-    let pipeline = runs(
-        &gpu.ctx,
-        &scene,
-        PathTracerSettings {
-            backend: Backend::Pipeline,
-            raygen_override: planted.then_some(&TESTS_TRACE_NO_MIS_RGEN),
-            seed: 5000,
-            ..base
-        },
-        RUNS,
-        SPP,
-    );
+    runs(&gpu.ctx, scene, s, RUNS, SPP)
+}
+
+/// The pipeline's runs (independent seeds), with the planted raygen when `planted`.
+fn pipeline_runs(gpu: &common::GpuTest, scene: &Scene, planted: bool) -> Vec<Vec<f64>> {
+    let s = PathTracerSettings {
+        backend: Backend::Pipeline,
+        raygen_override: planted.then_some(&TESTS_TRACE_NO_MIS_RGEN),
+        seed: 5000,
+        ..base()
+    };
+    runs(&gpu.ctx, scene, s, RUNS, SPP)
+}
+
+fn compare(test: &str, query: &[Vec<f64>], pipeline: &[Vec<f64>]) -> (usize, usize) {
     let mean = |r: &[Vec<f64>]| r.iter().flatten().sum::<f64>() / (r.len() * r[0].len()) as f64;
     println!(
         "{test}: mean luminance query {:.4}, pipeline {:.4}",
-        mean(&query),
-        mean(&pipeline)
+        mean(query),
+        mean(pipeline)
     );
-    let (rejected, pixels) = rejected_fraction(&query, &pipeline);
+    let (rejected, pixels) = rejected_fraction(query, pipeline);
     println!("{test}: {rejected} of {pixels} pixels rejected at family-wise alpha {ALPHA}");
     (rejected, pixels)
 }
 
 #[test]
 fn cornell_box_agrees_between_backends() {
-    let (rejected, pixels) = backends_agree(
-        "cornell_box_agrees_between_backends",
-        builtin::cornell_box(),
-        false,
+    let test = "cornell_box_agrees_between_backends";
+    let Some(gpu) = gpu(test) else {
+        return;
+    };
+    let scene = builtin::cornell_box();
+    let (rejected, pixels) = compare(
+        test,
+        &query_runs(&gpu, &scene),
+        &pipeline_runs(&gpu, &scene, false),
     );
     assert!(
         (rejected as f64) / (pixels as f64) <= ALPHA,
@@ -108,27 +112,28 @@ fn cornell_box_agrees_between_backends() {
     );
 }
 
+/// The glossy scene agrees between backends, and the same comparison against the same
+/// ray-query runs rejects a pipeline without MIS: the negative control shares the reference
+/// runs instead of rendering them again.
 #[test]
-fn glossy_scene_agrees_between_backends() {
-    let (rejected, pixels) = backends_agree(
-        "glossy_scene_agrees_between_backends",
-        glossy_cornell(),
-        false,
-    );
+fn glossy_scene_agrees_between_backends_and_a_pipeline_without_mis_does_not() {
+    let test = "glossy_scene_agrees_between_backends_and_a_pipeline_without_mis_does_not";
+    let Some(gpu) = gpu(test) else {
+        return;
+    };
+    let scene = glossy_cornell();
+    let query = query_runs(&gpu, &scene);
+    let (rejected, pixels) = compare(test, &query, &pipeline_runs(&gpu, &scene, false));
     assert!(
         (rejected as f64) / (pixels as f64) <= ALPHA,
         "{rejected} of {pixels} pixels differ"
     );
-}
-
-#[test]
-fn a_pipeline_without_mis_is_caught() {
-    let (rejected, pixels) =
-        backends_agree("a_pipeline_without_mis_is_caught", glossy_cornell(), true);
-    if pixels == 1 {
-        return; // skipped: no device
-    }
-    // It must fail the very criterion the equivalence tests pass, and by a wide margin.
+    let (rejected, pixels) = compare(
+        &format!("{test} (planted: no MIS)"),
+        &query,
+        &pipeline_runs(&gpu, &scene, true),
+    );
+    // It must fail the very criterion the equivalence test passes, and by a wide margin.
     assert!(
         (rejected as f64) / (pixels as f64) > 10.0 * ALPHA,
         "only {rejected} of {pixels} pixels rejected: the test cannot see a missing MIS"
