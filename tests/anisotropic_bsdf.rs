@@ -16,17 +16,13 @@
 //!   diffuse attenuated twice under the stretched lobe fails;
 //! - the anisotropic metal is reciprocal.
 
-mod common;
+use crate::common;
 
+use crate::ggx_f64;
+use crate::lobe_bins;
+use crate::material_f64;
+use crate::material_sampling;
 use common::compute::Program;
-#[path = "support/ggx_f64.rs"]
-mod ggx_f64;
-#[path = "support/lobe_bins.rs"]
-mod lobe_bins;
-#[path = "support/material_f64.rs"]
-mod material_f64;
-#[path = "support/material_sampling.rs"]
-mod material_sampling;
 
 use ggx_f64::{dot, normalize, reflect, v64, V3};
 use lobe_bins::{bin_integrals, reflected_counts, reflected_integral, LobeMap, PHI_BINS, V_BINS};

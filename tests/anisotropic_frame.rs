@@ -9,7 +9,7 @@
 //!
 //! Per pixel, Welch's t-test over 16 blocks, Sidak-corrected.
 
-mod common;
+use crate::common;
 
 use common::{gpu, luminance_blocks, pixels_that_differ, settings};
 use glam::{Vec2, Vec3};

@@ -11,9 +11,8 @@
 //! height-correlated G2 against its own model). It must reject a planted integrator that turns
 //! the anisotropy direction clockwise.
 
-mod common;
-#[path = "support/mitsuba_compare.rs"]
-mod mitsuba_compare;
+use crate::common;
+use crate::mitsuba_compare;
 
 use vkrt::shaders::{TESTS_TRACE_ANISO_CLOCKWISE_RGEN, TESTS_TRACE_SEPARABLE_G_RGEN};
 

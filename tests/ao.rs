@@ -11,7 +11,7 @@
 //! - Motion: a filtered orbit stays close to a reference and flickers far less than no reuse.
 //!   History images (depth, normal, AO history) are carried across every one of these frames.
 
-mod common;
+use crate::common;
 
 use glam::{Mat4, Vec3, Vec4Swizzles};
 use std::sync::Arc;

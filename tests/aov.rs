@@ -13,9 +13,8 @@
 //! likeliest wrong answer (sRGB values not decoded, ray length for depth, camera-space normals,
 //! the samples' variance for the mean's).
 
-mod common;
-#[path = "common/gltf_writer.rs"]
-mod gltf_writer;
+use crate::common;
+use crate::gltf_writer;
 
 use glam::{Mat4, Vec2, Vec3};
 use gltf_writer::GltfWriter;

@@ -2,9 +2,8 @@
 //! OpenImageIO's oiiotool (an independent reader: layer names, sizes and per-channel means must
 //! agree), and bad uses of the flag refused with exit 2 before anything is rendered.
 
-mod common;
-#[path = "support/strict.rs"]
-mod strict;
+use crate::common;
+use crate::common::strict;
 
 use common::cli::{temp_dir, vkrt};
 use std::collections::BTreeSet;

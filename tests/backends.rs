@@ -3,7 +3,7 @@
 //! pixel's mean over several runs, Sidak-corrected over pixels), a planted difference (the
 //! pipeline without MIS) is caught, and alpha-masked geometry is cut out identically.
 
-mod common;
+use crate::common;
 
 use common::{gpu, luminance_blocks as runs, pixels_that_differ, settings};
 use glam::{Mat4, Vec2, Vec3};

@@ -23,11 +23,9 @@
 //! bins are as fine as the lobe is narrow at every alpha. Full-BSDF samples wi are binned by their
 //! half vector h = normalize(wo + wi) in the same map, so the specular peak spreads over many bins.
 
-mod common;
-#[path = "support/lobe_bins.rs"]
-mod lobe_bins;
-#[path = "support/material_f64.rs"]
-mod material_f64;
+use crate::common;
+use crate::lobe_bins;
+use crate::material_f64;
 
 use ash::vk;
 use lobe_bins::{bin_integrals, LobeMap, PHI_BINS, V_BINS};

@@ -13,17 +13,13 @@
 //!   0.01 over the cases: from above and from below. A planted coat that attenuates the layers
 //!   below twice (too dark) and one that takes nothing from them (too bright) both fail.
 
-mod common;
+use crate::common;
 
+use crate::ggx_f64;
+use crate::lobe_bins;
+use crate::material_f64;
+use crate::material_sampling;
 use common::compute::Program;
-#[path = "support/ggx_f64.rs"]
-mod ggx_f64;
-#[path = "support/lobe_bins.rs"]
-mod lobe_bins;
-#[path = "support/material_f64.rs"]
-mod material_f64;
-#[path = "support/material_sampling.rs"]
-mod material_sampling;
 
 use ggx_f64::{dot, g1, g2, ggx_d, normalize, V3};
 use lobe_bins::{reflected_counts, reflected_integral, LobeMap, PHI_BINS, V_BINS};

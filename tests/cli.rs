@@ -1,9 +1,8 @@
 //! The command-line contract: outputs of the asked size with finite values, and bad arguments
 //! rejected with exit code 2 and a message, before any rendering and without leaving files.
 
-mod common;
-#[path = "common/gltf_writer.rs"]
-mod gltf_writer;
+use crate::common;
+use crate::gltf_writer;
 
 use common::cli::{stderr, table_rows, temp_dir, vkrt};
 use std::path::Path;

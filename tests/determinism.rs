@@ -1,7 +1,7 @@
 //! The same scene, seed and sample count give the same image bit for bit, however the samples
 //! are split into submissions; another seed gives another image.
 
-mod common;
+use crate::common;
 
 use common::{gpu, settings};
 use std::sync::Arc;

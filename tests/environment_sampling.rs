@@ -17,7 +17,7 @@
 //!   unbiased variants must agree with the closed-form irradiance; a planted wrong rotation sign
 //!   (a sampler whose pdf no longer describes its samples) must fail that mean check.
 
-mod common;
+use crate::common;
 
 use ash::vk;
 use common::{gpu, luminance_blocks, settings};

@@ -7,7 +7,7 @@
 //! samples do exceed L (the Cornell box's light and its caustic-free but bright first bounces).
 //! The same comparison must reject a per-channel clamp (which bleaches colours) and no clamp.
 
-mod common;
+use crate::common;
 
 use common::{gpu, render};
 use vkrt::render::PathTracerSettings;

@@ -4,7 +4,7 @@
 //! the pass, the shader and the binding, with nothing added to the graph. Pipelines need a
 //! device; nothing here is recorded or submitted.
 
-mod common;
+use crate::common;
 
 use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::uniforms::UniformBinding;

@@ -5,7 +5,7 @@
 //! never after a later frame of its slot wrote over it. Frames in flight: 2, under validation
 //! with synchronization validation.
 
-mod common;
+use crate::common;
 
 use ash::vk;
 use std::sync::Arc;

@@ -12,9 +12,8 @@
 //! sphere at most MAX_VIEW_DEGREES from the normal: silhouette pixels mix in the environment
 //! itself, and towards grazing the tessellation matters (see `SPHERE_LEVELS`).
 
-mod common;
-#[path = "support/material_f64.rs"]
-mod material_f64;
+use crate::common;
+use crate::material_f64;
 
 use glam::{Mat4, Vec3, Vec4};
 use material_f64 as model;

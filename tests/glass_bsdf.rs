@@ -18,13 +18,10 @@
 //!   f(wi -> wo) = eta^2 f(wo -> wi) (radiance's generalised reciprocity); the planted glass
 //!   without 1/eta^2 fails it.
 
-mod common;
-#[path = "support/ggx_f64.rs"]
-mod ggx_f64;
-#[path = "support/lobe_bins.rs"]
-mod lobe_bins;
-#[path = "support/material_sampling.rs"]
-mod material_sampling;
+use crate::common;
+use crate::ggx_f64;
+use crate::lobe_bins;
+use crate::material_sampling;
 
 use ggx_f64::{add, dot, ggx_d, lambda, normalize, reflect, scale, v64, vndf, V3};
 use lobe_bins::{bin_integrals, integrate, LobeMap, PHI_BINS, V_BINS};

@@ -14,9 +14,8 @@
 //! masking alone (the scene has no other microfacet lobe); tests/glass_bsdf.rs tests the shipped G2 against its own model. The same
 //! comparison must reject a planted integrator without Beer-Lambert absorption.
 
-mod common;
-#[path = "support/mitsuba_compare.rs"]
-mod mitsuba_compare;
+use crate::common;
+use crate::mitsuba_compare;
 
 use vkrt::shaders::{TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN, TESTS_TRACE_SEPARABLE_G_RGEN};
 

@@ -2,8 +2,7 @@
 //! layouts, materials, every malformed-file error with its exact message, and a round trip of
 //! the built-in Cornell box through `gltf_writer::export_scene`.
 
-#[path = "common/gltf_writer.rs"]
-mod gltf_writer;
+use crate::gltf_writer;
 
 use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
 use std::path::{Path, PathBuf};
@@ -14,8 +13,7 @@ use serde_json::json;
 use vkrt::scene::gltf::{load, CameraChoice, GltfErrorKind, LoadOptions};
 use vkrt::scene::{AlphaMode, Camera, Filter, Projection, PunctualKind, Sampler, Scene, Wrap};
 
-#[path = "data/models/Beacon/make_beacon.rs"]
-mod make_beacon;
+use crate::make_beacon;
 
 /// The repository's own models (tests/data/models/, each with its licence), so any clone runs
 /// these tests. Beacon (CC0, made here) has DamagedHelmet's features: one mesh without tangents,

@@ -3,9 +3,8 @@
 //! model predicts, and a glTF export of the built-in Cornell box renders to the same image as the
 //! built-in one. Images go to a per-process temporary folder for looking at.
 
-mod common;
-#[path = "common/gltf_writer.rs"]
-mod gltf_writer;
+use crate::common;
+use crate::gltf_writer;
 
 use common::{gpu, render, settings};
 use glam::{Vec2, Vec3};

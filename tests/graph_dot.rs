@@ -4,9 +4,8 @@
 //! (tests/common/dot.rs) keeps that structural test free of graphviz; a second test has graphviz
 //! render the file, and fails without it under VKRT_REQUIRE_GPU=1 or CI=true.
 
-mod common;
-#[path = "support/strict.rs"]
-mod strict;
+use crate::common;
+use crate::common::strict;
 
 use ash::vk;
 use common::dot::parse;

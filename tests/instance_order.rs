@@ -8,7 +8,7 @@
 //! reorders them (it is far from the identity), and the comparison sees an instance that found
 //! another's row: the same cloud with the meshes turned by one renders differently.
 
-mod common;
+use crate::common;
 
 use common::{gpu, settings};
 use std::sync::Arc;

@@ -1,6 +1,6 @@
 //! Analytic scenes with closed-form answers: the furnace and a plane under a square light.
 
-mod common;
+use crate::common;
 
 use common::{assert_converges_to, gpu, render, settings};
 use vkrt::scene::builtin;

@@ -1,7 +1,7 @@
 //! Punctual lights, the environment, alpha coverage, emissive textures, orthographic cameras and
 //! the normal transform, each against a closed form (or an exact quadrature) on lavapipe.
 
-mod common;
+use crate::common;
 
 use common::{assert_converges_to, gpu, render, settings};
 use glam::{Mat4, Vec2, Vec3};

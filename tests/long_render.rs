@@ -4,9 +4,8 @@
 //! single render of their range (within f32 rounding), and bad sets of parts are refused.
 //! Everything runs the `vkrt` binary on lavapipe with validation on.
 
-mod common;
-#[path = "common/gltf_writer.rs"]
-mod gltf_writer;
+use crate::common;
+use crate::gltf_writer;
 
 use common::cli::{stderr, temp_dir, vkrt};
 use std::io::{BufRead, BufReader};

@@ -14,7 +14,7 @@
 //! from surface.glsl (`VKRT_PLANTED_IGNORE_MIRROR`), and a scene whose left copy is translated
 //! instead of mirrored (same handedness), must both be rejected.
 
-mod common;
+use crate::common;
 
 use common::{gpu, luminance_blocks, pixels_that_differ, settings};
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -245,8 +245,9 @@ fn asymmetric_pixels(test: &str, left: LeftCopy, planted: bool) -> Option<(usize
     };
     let (rejected, pixels) = pixels_that_differ(&half(&blocks), &half(&flipped(&blocks)), ALPHA);
     let mean = blocks.iter().flatten().sum::<f64>() / (blocks.len() * blocks[0].len()) as f64;
-    // The mean luminance as a picture to look at (target/tmp/mirrored_instances/<test>.png).
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("mirrored_instances");
+    // The mean luminance as a picture to look at (target/tmp/mirrored_instances-PID/<test>.png).
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("mirrored_instances-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("tmp dir");
     let grey: Vec<f32> = (0..blocks[0].len())
         .flat_map(|p| {

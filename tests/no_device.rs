@@ -1,7 +1,7 @@
 //! With no ray-tracing device: `vkrt` names what it saw and what is missing; GPU tests skip
 //! unless CI=true or VKRT_REQUIRE_GPU=1, either of which turns the skip into a failure.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 
@@ -30,6 +30,17 @@ fn render_without_a_device_explains_and_exits_3() {
     let _ = std::fs::remove_dir_all(exr.parent().expect("dir"));
 }
 
+/// The probe's name as the test harness knows it: its module path within the suite binary.
+fn probe_name() -> String {
+    let path = module_path!();
+    let within = path.split_once("::").map_or("", |(_, rest)| rest);
+    if within.is_empty() {
+        "probe_child".into()
+    } else {
+        format!("{within}::probe_child")
+    }
+}
+
 /// Runs only as the child of `gpu_tests_skip_or_fail_without_a_device`.
 #[test]
 fn probe_child() {
@@ -48,7 +59,7 @@ fn gpu_tests_skip_or_fail_without_a_device() {
     let run = |env: &[(&str, &str)]| {
         let mut cmd = Command::new(std::env::current_exe().expect("test binary"));
         without_drivers(&mut cmd)
-            .args(["--exact", "probe_child", "--nocapture", "--test-threads=1"])
+            .args(["--exact", &probe_name(), "--nocapture", "--test-threads=1"])
             .env("VKRT_PROBE_CHILD", "1")
             .env_remove("VKRT_REQUIRE_GPU")
             .env_remove("CI");

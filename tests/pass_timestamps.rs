@@ -7,9 +7,8 @@
 //! which grows the query pools). `--nocapture` prints the times. A queue without timestamps is a
 //! reported skip, except under VKRT_REQUIRE_GPU=1 or CI=true, where it fails.
 
-mod common;
-#[path = "support/strict.rs"]
-mod strict;
+use crate::common;
+use crate::common::strict;
 
 use common::{gpu, settings};
 use std::sync::Arc;

@@ -4,7 +4,7 @@
 //! early, would not), some of them hit and some miss (the box is open towards the camera), and
 //! both passes were timed.
 
-mod common;
+use crate::common;
 
 use common::{gpu, settings};
 use std::sync::Arc;
@@ -22,7 +22,10 @@ fn the_replay_traces_the_path_tracers_own_rays() {
     for backend in [Backend::Query, Backend::Pipeline] {
         if let Err(e) = backend.resolve(&t.ctx) {
             common::strict::skip_or_fail(
-                &format!("the_replay_traces_the_path_tracers_own_rays ({})", backend.name()),
+                &format!(
+                    "the_replay_traces_the_path_tracers_own_rays ({})",
+                    backend.name()
+                ),
                 &format!("the device lacks this backend: {e}"),
             );
             continue;

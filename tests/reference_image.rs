@@ -14,9 +14,8 @@
 //! reviews and copies them (tests/data/README.md is the policy). Any value but exactly `1` is an
 //! error (tests/support/golden.rs).
 
-mod common;
-#[path = "support/golden.rs"]
-mod golden;
+use crate::common;
+use crate::golden;
 
 use common::{gpu, settings};
 use serde_json::Value;
@@ -199,7 +198,7 @@ fn driver_check(recorded: &DriverRecord, running: &DriverRecord) -> Result<(), S
     Err(format!(
         "the goldens were made on another driver or CPU (tests/data/{RECORD}), so they cannot \
          match bit for bit here:\n{}\n\
-         Review new goldens (tests/data/README.md): `{WRITE}=1 cargo test --test reference_image` \
+         Review new goldens (tests/data/README.md): `{WRITE}=1 cargo test --test suite -- reference_image::` \
          writes candidates under target/tmp/golden-candidates-PID/ (never over tests/data) and \
          prints each one's relMSE, FLIP and tolerance verdict against the committed golden; \
          copy them into tests/data only if every verdict passes and the images look right.",

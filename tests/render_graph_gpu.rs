@@ -7,7 +7,7 @@
 //! - uniform ring versions and growth, static uniforms' gathered upload, static descriptor
 //!   groups with compaction into a new generation.
 
-mod common;
+use crate::common;
 
 use ash::vk;
 use common::{gpu, settings};

@@ -2,7 +2,7 @@
 //! their pdfs integrated over bins (the method of pbrt-v4's bsdfs_test and Mitsuba 3's chi2.py):
 //! 1e6 samples, bins expected under 5 pooled, significance 0.01 with a Sidak correction.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 use std::sync::Arc;

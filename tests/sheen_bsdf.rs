@@ -17,17 +17,13 @@
 //!   fails from below, one without albedo scaling and the fit's Lambda alone exceed 1;
 //! - the lobe is reciprocal.
 
-mod common;
+use crate::common;
 
+use crate::ggx_f64;
+use crate::lobe_bins;
+use crate::material_f64;
+use crate::material_sampling;
 use common::compute::Program;
-#[path = "support/ggx_f64.rs"]
-mod ggx_f64;
-#[path = "support/lobe_bins.rs"]
-mod lobe_bins;
-#[path = "support/material_f64.rs"]
-mod material_f64;
-#[path = "support/material_sampling.rs"]
-mod material_sampling;
 
 use ggx_f64::{dot, g1, ggx_d, normalize, V3};
 use lobe_bins::{reflected_counts, LobeMap, PHI_BINS, V_BINS};

@@ -16,9 +16,8 @@
 //! The jobs run with VKRT_VALIDATION=1 when the validation layer is installed (any message fails
 //! vkrt, so the job). `vkrt_slurm_*` tests check the scripts without a cluster.
 
-mod common;
-#[path = "common/gltf_writer.rs"]
-mod gltf_writer;
+use crate::common;
+use crate::gltf_writer;
 
 use common::cli::{stderr, temp_dir, vkrt};
 use std::path::{Path, PathBuf};

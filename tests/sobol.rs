@@ -8,7 +8,7 @@
 //!
 //! Significance 0.01 with a Sidak correction over the statistical cases of this file.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 use vkrt::gpu::Context;

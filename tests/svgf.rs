@@ -9,7 +9,7 @@
 //!
 //! Every test runs under the validation layer (common::gpu), which fails it on any message.
 
-mod common;
+use crate::common;
 
 use glam::{Vec3, Vec4Swizzles};
 use std::sync::Arc;

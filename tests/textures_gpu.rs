@@ -29,9 +29,8 @@
 //! mipmapped min filters some cases declare check exactly that: a LOD that went up would blend in
 //! the 2x2 mip level and fail.
 
-mod common;
-#[path = "common/gltf_writer.rs"]
-mod gltf_writer;
+use crate::common;
+use crate::gltf_writer;
 
 use std::f64::consts::PI;
 use std::path::PathBuf;

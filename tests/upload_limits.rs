@@ -5,7 +5,7 @@
 //! limits: an environment map larger than the device's images is an error naming it, before
 //! Vulkan sees the extent.
 
-mod common;
+use crate::common;
 
 use ash::vk;
 use common::gpu;

@@ -1,9 +1,8 @@
 //! The validation helper really catches messages: a deliberate misuse must be reported, or the
 //! "no validation message" checks of every other GPU test would prove nothing.
 
-mod common;
-#[path = "support/strict.rs"]
-mod strict;
+use crate::common;
+use crate::common::strict;
 
 use ash::vk;
 

@@ -3,9 +3,8 @@
 //! viewer exits non-zero). Frames are read back from the viewer's debug log:
 //! `frame N: view V, S spp, ...` and `frame N: rss R MiB`.
 
-mod common;
-#[path = "common/gltf_writer.rs"]
-mod gltf_writer;
+use crate::common;
+use crate::gltf_writer;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -10,13 +10,13 @@
 //!   frame-time bound (`SUITE_RUN`) than the long run's.
 //! - `viewer_soak` is ignored: it runs for `VKRT_SOAK_SECONDS` (1800) of wall time, prints
 //!   start, middle and end, and writes every cycle to `VKRT_SOAK_OUT` (a CSV) when set:
-//!   `CI=true VKRT_REQUIRE_GPU=1 VKRT_VALIDATION=1 cargo test --test viewer_soak -- --ignored
-//!   --nocapture`.
+//!   `CI=true VKRT_VALIDATION=1 cargo test --test suite -- --ignored --nocapture --exact
+//!   viewer_soak::viewer_soak`.
 //!
 //! `VKRT_SOAK_KEEP=1` keeps the run's directory (the script, the viewer's log, the screenshot).
 //! Any validation message fails the viewer's run, so a clean exit is the validation check.
 
-mod common;
+use crate::common;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

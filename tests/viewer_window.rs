@@ -8,7 +8,7 @@
 //! itself and must answer within a deadline, and every X tool call (xdotool's `--sync` waits
 //! among them) is killed at its own deadline.
 
-mod common;
+use crate::common;
 use common::strict;
 
 use std::io::{BufRead, BufReader, Read};

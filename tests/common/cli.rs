@@ -28,13 +28,14 @@ pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-/// An empty directory named for the test binary, `name` and this process.
+/// An empty directory named for the calling test file, `name` and this process: the suite's
+/// files share one binary, so the file's name keeps their directories apart.
+#[track_caller]
 pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "vkrt-{}-{name}-{}",
-        env!("CARGO_CRATE_NAME"),
-        std::process::id()
-    ));
+    let file = std::path::Path::new(std::panic::Location::caller().file())
+        .file_stem()
+        .map_or_else(|| "tests".into(), |s| s.to_string_lossy().into_owned());
+    let dir = std::env::temp_dir().join(format!("vkrt-{file}-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir

@@ -7,7 +7,7 @@
 //!
 //! It is included by tests/gltf_import.rs, which runs it by hand:
 //!
-//! `cargo test --test gltf_import -- --ignored --exact regenerate_beacon`
+//! `cargo test --test suite -- --ignored --exact gltf_import::regenerate_beacon`
 //!
 //! rewrites the committed files in this folder; `beacon_files_are_what_the_generator_writes`
 //! checks on every run that they still match this code.
