@@ -3,7 +3,7 @@
 //! against each other within the precision they are printed with (`common::cli::Iv`); each check
 //! also runs on a copy of the real output with a planted defect, which it must reject.
 
-mod common;
+use crate::common;
 
 use common::cli::{command, stderr, stdout, table_rows, temp_dir, vkrt, Iv};
 
@@ -270,16 +270,36 @@ fn bench_mode_ao_times_the_four_tracing_configurations() {
     }
 }
 
-/// `--instance-order` picks the TLAS build's order. The order changes no ray, so the deterministic
-/// thing both orders must agree on is the ray count; which order was built leaves nothing
-/// deterministic in the output (only speed: lavapipe builds in input order, and the 100,000
-/// scattered instances trace far slower unsorted), so the speed-up is printed, not judged.
+/// The bench's `TLAS: N instances in ORDER order, D between consecutive instance centres on
+/// average` line: D, after checking it names `order`.
+fn tlas_spread(text: &str, order: &str) -> f64 {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("TLAS: "))
+        .unwrap_or_else(|| panic!("no TLAS line:\n{text}"));
+    assert!(
+        line.contains(&format!(" instances in {order} order, ")),
+        "{line}"
+    );
+    let after = line.split(" order, ").nth(1).expect("spread");
+    after
+        .split(' ')
+        .next()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no number in {line}"))
+}
+
+/// `--instance-order` picks the TLAS build's order. The order changes no ray, so both orders
+/// must agree on the ray count; which order was built shows in the bench's TLAS line (the mean
+/// distance between consecutive instances), and in speed (lavapipe builds in input order, and
+/// the 100,000 scattered instances trace far slower unsorted), which is printed, not judged.
 #[test]
 fn bench_instance_order_changes_no_ray() {
     let Some(_gpu) = common::gpu("bench_instance_order_changes_no_ray") else {
         return;
     };
     let mut rows = Vec::new();
+    let mut spreads = Vec::new();
     for order in ["morton", "input"] {
         let out = vkrt(&[
             "bench",
@@ -301,6 +321,7 @@ fn bench_instance_order_changes_no_ray() {
             stderr(&out)
         );
         let text = stdout(&out);
+        spreads.push(tlas_spread(&text, order));
         let mut r = check_pt_bench(&text, "instances", 16, 16, 2)
             .unwrap_or_else(|e| panic!("{e}:\n{text}"));
         assert_eq!(r.len(), 1, "{text}");
@@ -313,6 +334,19 @@ fn bench_instance_order_changes_no_ray() {
         rows[1].time.mid() / rows[0].time.mid()
     );
     assert_eq!(rows[0].rays_per_sample, rows[1].rays_per_sample, "{rows:?}");
+    // The flag's deterministic effect: the build order's locality. The 10^5 instances are
+    // scattered in scene order, so consecutive ones are far apart; along the Morton curve they
+    // are neighbours.
+    println!(
+        "mean distance between consecutive TLAS instances: morton {:.4}, input {:.4}",
+        spreads[0], spreads[1]
+    );
+    assert!(
+        spreads[1] > 20.0 * spreads[0] && spreads[0] > 0.0,
+        "input order's spread {} is not far above morton's {}",
+        spreads[1],
+        spreads[0]
+    );
     let bad = vkrt(&["bench", "--instance-order", "random"]);
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
     assert!(stderr(&bad).contains("random"), "{}", stderr(&bad));

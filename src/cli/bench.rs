@@ -6,6 +6,7 @@ use super::report::{frame_summary, mega_rate};
 use super::{
     check_image, check_validation, context, load_scene, resolve_backend, upload, upload_with, usage,
 };
+use clap::ValueEnum as _;
 use std::sync::Arc;
 use std::time::Instant;
 use vkrt::gpu::Context;
@@ -51,6 +52,17 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     }
     let pixels = args.width as f64 * args.height as f64;
     println!("device: {} ({})", ctx.report.name, ctx.report.driver);
+    if scene.instances.len() > 1 {
+        let order = args.instance_order;
+        println!(
+            "TLAS: {} instances in {} order, {:.4} between consecutive instance centres on average",
+            scene.instances.len(),
+            order
+                .to_possible_value()
+                .map_or("?".into(), |v| v.get_name().to_owned()),
+            vkrt::render::tlas_order_spread(&scene, order)
+        );
+    }
     println!("| scene | backend | size | spp | time (s) | Msamples/s | Mrays/s | rays/sample |");
     println!("|---|---|---|---|---|---|---|---|");
     let mut times = Vec::new();

@@ -23,4 +23,4 @@ pub mod textures;
 pub mod tracer;
 
 pub use pathtracer::{Backend, PathTracer, PathTracerSettings, RenderStats, SamplerKind, Vndf};
-pub use scene_gpu::{InstanceOrder, SceneGpu, UploadOptions};
+pub use scene_gpu::{tlas_order_spread, InstanceOrder, SceneGpu, UploadOptions};
