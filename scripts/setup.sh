@@ -43,6 +43,9 @@ pkgs="$pkgs graphviz"
 # independent of the exr crate that writes them (and, like `dot`, required in CI).
 pkgs="$pkgs openimageio-tools"
 pkgs="$pkgs slurmctld slurmd slurm-client munge" # tests/slurm_cluster.rs: a one-node Slurm cluster (scripts/slurm/local-cluster.sh), required in CI
+# python3: scripts/oidn.sh unpacks and checks the Open Image Denoise wheel with it. procps (kill,
+# ps, pgrep): minimal images lack it, and finding a hung test's processes needs it.
+pkgs="$pkgs python3 procps"
 
 installed() {
   [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]
