@@ -1,6 +1,5 @@
 //! The suite's one test binary: every file of tests/ but those that need a process of their own
-//! (Cargo.toml's other [[test]] targets: a counting global allocator, or the build without Open
-//! Image Denoise). One binary links once instead of once per file, and its tests share the test
+//! (Cargo.toml's other [[test]] targets, which count allocations with a global allocator). One binary links once instead of once per file, and its tests share the test
 //! threads instead of waiting, file by file, for each file's slowest test. Each file is a module
 //! (`cargo test --test suite -- long_render::` runs one); the helpers they share are declared
 //! here once.
@@ -49,6 +48,9 @@ mod clearcoat_bsdf;
 mod cli;
 #[path = "../cli_flags.rs"]
 mod cli_flags;
+// Also a target of its own (Cargo.toml: `test = false`), built without Open Image Denoise.
+#[path = "../denoise.rs"]
+mod denoise;
 #[path = "../determinism.rs"]
 mod determinism;
 #[path = "../environment_sampling.rs"]
@@ -120,6 +122,8 @@ mod viewer_window;
 
 /// Every file of tests/ is a module above or a test target of its own in Cargo.toml: cargo's
 /// automatic discovery is off (`autotests = false`), so a new file listed nowhere would never run.
+/// The one file that is both is denoise.rs, whose own target `cargo test` skips (`test = false`):
+/// it exists for the build without Open Image Denoise.
 #[test]
 fn every_test_file_runs_in_some_test_binary() {
     let root = env!("CARGO_MANIFEST_DIR");
@@ -136,7 +140,8 @@ fn every_test_file_runs_in_some_test_binary() {
             continue;
         }
         let folded = here.contains(&format!("#[path = \"../{name}\"]"));
-        let own = manifest.contains(&format!("path = \"tests/{name}\""));
+        let own = manifest.contains(&format!("path = \"tests/{name}\""))
+            && !manifest.contains(&format!("path = \"tests/{name}\"\ntest = false"));
         if folded == own {
             lost.push(format!(
                 "{name} (in the suite: {folded}, a target of its own: {own})"
