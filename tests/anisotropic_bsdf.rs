@@ -27,8 +27,8 @@ use common::compute::Program;
 use ggx_f64::{dot, normalize, reflect, v64, V3};
 use lobe_bins::{bin_integrals, reflected_counts, reflected_integral, LobeMap, PHI_BINS, V_BINS};
 use material_sampling::{
-    check_reflected_samples, judge, worst_reciprocity, Estimate, Params, MODE_FURNACE, MODE_LOBES,
-    MODE_PAIRS, MODE_SAMPLE,
+    check_reflected_samples, worst_reciprocity, Estimate, FurnaceJudge, Params, MODE_FURNACE,
+    MODE_LOBES, MODE_PAIRS, MODE_SAMPLE,
 };
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -486,8 +486,7 @@ fn an_anisotropic_furnace_reflects_its_f64_albedo() {
     };
     let shipped = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_COMP);
     let cases = furnace_cases();
-    let z = material_sampling::two_sided_z(sidak(FURNACE_ALPHA, cases.len()));
-    let mut failures = Vec::new();
+    let mut judge = FurnaceJudge::new(FURNACE_ALPHA, cases.len(), MODEL_TOLERANCE);
     let mut lobe: Option<(Case, LobeAlbedo)> = None;
     for c in &cases {
         // Consecutive cases differ only in metallic: one quadrature serves both.
@@ -502,16 +501,7 @@ fn an_anisotropic_furnace_reflects_its_f64_albedo() {
         };
         lobe = Some((*c, e));
         let expected = expected_albedo(c, e);
-        let j = judge(furnace(&shipped, c), expected, z, MODEL_TOLERANCE);
-        println!(
-            "{c:?}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se, tolerance {:.1e})",
-            j.expected, j.estimate.mean, j.estimate.se, j.miss, j.tolerance
-        );
-        // The layering's promise, which the model must keep as well.
-        assert!(expected <= 1.0, "{c:?}: the model reflects {expected}");
-        if !j.pass {
-            failures.push(format!("{c:?}: {j:?}"));
-        }
+        judge.case(&format!("{c:?}"), furnace(&shipped, c), expected);
     }
     // Planted too dark: the diffuse under the stretched lobe weighted by its 1 - E_bound twice,
     // at normal incidence (where E_bound is least, 0.045) and at 60 degrees.
@@ -526,18 +516,14 @@ fn an_anisotropic_furnace_reflects_its_f64_albedo() {
             phi,
         };
         let expected = expected_albedo(&c, lobe_albedo(&c));
-        let j = judge(furnace(&twice, &c), expected, z, MODEL_TOLERANCE);
-        println!(
-            "planted diffuse attenuated twice, {c:?}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se)",
-            j.expected, j.estimate.mean, j.estimate.se, j.miss
-        );
-        assert!(
-            !j.pass,
-            "the furnace passed a diffuse attenuated twice: {j:?}"
+        judge.planted(
+            &format!("a diffuse attenuated twice, {c:?}"),
+            furnace(&twice, &c),
+            expected,
         );
     }
     gpu.assert_no_validation_messages();
-    assert!(failures.is_empty(), "rejected: {failures:#?}");
+    judge.assert_shipped_cases_passed();
 }
 
 #[test]

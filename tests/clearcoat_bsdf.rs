@@ -25,7 +25,7 @@ use ggx_f64::{dot, g1, g2, ggx_d, normalize, V3};
 use lobe_bins::{reflected_counts, reflected_integral, LobeMap, PHI_BINS, V_BINS};
 use material_f64 as model;
 use material_sampling::{
-    check_reflected_samples, judge, Estimate, Params, MODE_FURNACE, MODE_LOBES, MODE_SAMPLE,
+    check_reflected_samples, Estimate, FurnaceJudge, Params, MODE_FURNACE, MODE_LOBES, MODE_SAMPLE,
 };
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -368,23 +368,14 @@ fn a_clearcoat_furnace_reflects_its_f64_albedo() {
             }
         }
     }
-    let z = material_sampling::two_sided_z(sidak(FURNACE_ALPHA, cases.len()));
-    let mut failures = Vec::new();
+    let mut judge = FurnaceJudge::new(FURNACE_ALPHA, cases.len(), MODEL_TOLERANCE);
     for (m, degrees) in &cases {
         let expected = expected_albedo(m, wo_of(*degrees));
-        let j = judge(furnace(&shipped, m, *degrees), expected, z, MODEL_TOLERANCE);
-        println!(
-            "{m:?} at {degrees}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se, tolerance {:.1e})",
-            j.expected, j.estimate.mean, j.estimate.se, j.miss, j.tolerance
+        judge.case(
+            &format!("{m:?} at {degrees}"),
+            furnace(&shipped, m, *degrees),
+            expected,
         );
-        // The layering's promise, which the model must keep as well.
-        assert!(
-            expected <= 1.0,
-            "{m:?} at {degrees}: the model reflects {expected}"
-        );
-        if !j.pass {
-            failures.push(format!("{m:?} at {degrees}: {j:?}"));
-        }
     }
     // Planted too dark: the layers below the coat scaled by 1 - E_coat twice. At normal
     // incidence, where E_coat is least (0.043), over a white dielectric and a white metal.
@@ -398,19 +389,10 @@ fn a_clearcoat_furnace_reflects_its_f64_albedo() {
             coat_roughness: 0.3,
             tilt: 0.0,
         };
-        let j = judge(
+        judge.planted(
+            &format!("a coat that attenuates the base twice, metallic {metallic}"),
             furnace(&twice, &m, 0.0),
             expected_albedo(&m, wo_of(0.0)),
-            z,
-            MODEL_TOLERANCE,
-        );
-        println!(
-            "planted coat attenuating twice, metallic {metallic}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se)",
-            j.expected, j.estimate.mean, j.estimate.se, j.miss
-        );
-        assert!(
-            !j.pass,
-            "the furnace passed a coat that attenuates the base twice: {j:?}"
         );
     }
     // Planted too bright: the coat that leaves the base untouched; a smooth white metal under
@@ -428,20 +410,16 @@ fn a_clearcoat_furnace_reflects_its_f64_albedo() {
         &m,
         80.0,
     );
-    let j = judge(
+    judge.planted(
+        "a coat without layering",
         planted,
         expected_albedo(&m, wo_of(80.0)),
-        z,
-        MODEL_TOLERANCE,
-    );
-    println!(
-        "planted coat without layering: f64 {:.5}, furnace {:.5} ({:+.1} se)",
-        j.expected, j.estimate.mean, j.miss
     );
     assert!(
-        planted.mean > 1.0 + 5e-3 && !j.pass,
-        "the furnace passed a coat without layering: {j:?}"
+        planted.mean > 1.0 + 5e-3,
+        "the coat without layering is not brighter than white: {}",
+        planted.mean
     );
     gpu.assert_no_validation_messages();
-    assert!(failures.is_empty(), "rejected: {failures:#?}");
+    judge.assert_shipped_cases_passed();
 }

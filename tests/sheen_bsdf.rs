@@ -29,8 +29,8 @@ use ggx_f64::{dot, g1, ggx_d, normalize, V3};
 use lobe_bins::{reflected_counts, LobeMap, PHI_BINS, V_BINS};
 use material_f64 as model;
 use material_sampling::{
-    check_reflected_samples, judge, worst_reciprocity, Estimate, Params, MODE_FURNACE, MODE_LOBES,
-    MODE_PAIRS, MODE_SAMPLE, MODE_SHEEN,
+    check_reflected_samples, worst_reciprocity, Estimate, FurnaceJudge, Params, MODE_FURNACE,
+    MODE_LOBES, MODE_PAIRS, MODE_SAMPLE, MODE_SHEEN,
 };
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -589,24 +589,15 @@ fn a_sheen_furnace_reflects_its_f64_albedo() {
             }
         }
     }
-    let z = material_sampling::two_sided_z(sidak(FURNACE_ALPHA, cases.len()));
-    let mut failures = Vec::new();
+    let mut judge = FurnaceJudge::new(FURNACE_ALPHA, cases.len(), MODEL_TOLERANCE);
     for (m, degrees) in &cases {
         let bound = shader_bound(&shipped, m, *degrees);
         let expected = expected_albedo(m, cos_of(*degrees), bound);
-        let j = judge(furnace(&shipped, m, *degrees), expected, z, MODEL_TOLERANCE);
-        println!(
-            "{m:?} at {degrees}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se, tolerance {:.1e})",
-            j.expected, j.estimate.mean, j.estimate.se, j.miss, j.tolerance
+        judge.case(
+            &format!("{m:?} at {degrees}"),
+            furnace(&shipped, m, *degrees),
+            expected,
         );
-        // The layering's promise, which the model must keep as well.
-        assert!(
-            expected <= 1.0,
-            "{m:?} at {degrees}: the model reflects {expected}"
-        );
-        if !j.pass {
-            failures.push(format!("{m:?} at {degrees}: {j:?}"));
-        }
     }
     let white_metal = Sheened {
         base: [1.0; 3],
@@ -629,14 +620,10 @@ fn a_sheen_furnace_reflects_its_f64_albedo() {
     let twice = Program::new(&gpu.ctx, &TESTS_MATERIAL_SAMPLING_SHEEN_TWICE_COMP);
     for m in [dielectric, white_metal] {
         let expected = expected_albedo(&m, cos_of(0.0), shader_bound(&shipped, &m, 0.0));
-        let j = judge(furnace(&twice, &m, 0.0), expected, z, MODEL_TOLERANCE);
-        println!(
-            "planted sheen attenuating twice, {m:?}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se)",
-            j.expected, j.estimate.mean, j.estimate.se, j.miss
-        );
-        assert!(
-            !j.pass,
-            "the furnace passed a sheen that attenuates the base twice: {j:?}"
+        judge.planted(
+            &format!("a sheen that attenuates the base twice, {m:?}"),
+            furnace(&twice, &m, 0.0),
+            expected,
         );
     }
     // Planted too bright (the upper bound alone rejects these).
@@ -663,7 +650,7 @@ fn a_sheen_furnace_reflects_its_f64_albedo() {
         assert!(wrong > 1.0 + 5e-3, "the furnace passed {what} ({wrong})");
     }
     gpu.assert_no_validation_messages();
-    assert!(failures.is_empty(), "rejected: {failures:#?}");
+    judge.assert_shipped_cases_passed();
 }
 
 #[test]

@@ -26,6 +26,26 @@ fn view(args: &[&str]) -> Output {
     cmd.output().expect("run vkrt view")
 }
 
+/// Runs the headless viewer at `size` for `frames` frames of `script` (written into `dir`) and
+/// returns its log, which must end in success.
+fn run_script(dir: &Path, script: &str, size: (u32, u32), frames: u32) -> String {
+    let script = write_script(dir, script);
+    let (w, h, n) = (size.0.to_string(), size.1.to_string(), frames.to_string());
+    let out = view(&[
+        "--width",
+        &w,
+        "--height",
+        &h,
+        "--frames",
+        &n,
+        "--script",
+        script.to_str().unwrap(),
+    ]);
+    let log = stderr(&out);
+    assert!(out.status.success(), "vkrt view failed:\n{log}");
+    log
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -77,19 +97,7 @@ fn scripted_orbit_through_both_views_does_not_leak() {
             script.push_str(&format!("{f} view {v}\n"));
         }
     }
-    let script = write_script(&dir, &script);
-    let out = view(&[
-        "--width",
-        "400",
-        "--height",
-        "120",
-        "--frames",
-        "200",
-        "--script",
-        script.to_str().unwrap(),
-    ]);
-    let log = stderr(&out);
-    assert!(out.status.success(), "vkrt view failed:\n{log}");
+    let log = run_script(&dir, &script, (400, 120), 200);
     let frames = frames(&log);
     assert_eq!(frames.len(), 200, "frames logged: {}", frames.len());
     assert!(frames.iter().any(|f| f.1 == "ao") && frames.iter().any(|f| f.1 == "pt"));
@@ -609,20 +617,7 @@ fn steady_state_host_traffic_is_a_few_kib_per_frame() {
             }
             script.push_str(&every_frame.replace("{f}", &f.to_string()));
         }
-        let script = write_script(&dir, &script);
-        let out = view(&[
-            "--width",
-            "340",
-            "--height",
-            "80",
-            "--frames",
-            "40",
-            "--script",
-            script.to_str().unwrap(),
-        ]);
-        let log = stderr(&out);
-        assert!(out.status.success(), "vkrt view failed:\n{log}");
-        host_traffic(&log)
+        host_traffic(&run_script(&dir, &script, (340, 80), 40))
     };
     let (read, written) = run("");
     println!("host traffic per frame: read {read} B, written {written} B");

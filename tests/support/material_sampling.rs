@@ -156,6 +156,55 @@ pub fn judge(estimate: Estimate, expected: f64, z: f64, model_tolerance: f64) ->
     }
 }
 
+/// One material's furnace cases judged against their f64 expectations with one z (two-sided,
+/// Sidak-corrected over the cases). Shipped cases' misses are collected, so that every case is
+/// printed before the test fails; planted cases must be rejected at once.
+pub struct FurnaceJudge {
+    pub z: f64,
+    model_tolerance: f64,
+    failures: Vec<String>,
+}
+
+impl FurnaceJudge {
+    pub fn new(alpha: f64, cases: usize, model_tolerance: f64) -> FurnaceJudge {
+        FurnaceJudge {
+            z: two_sided_z(vkrt::stats::sidak(alpha, cases)),
+            model_tolerance,
+            failures: Vec::new(),
+        }
+    }
+
+    fn judged(&self, what: &str, estimate: Estimate, expected: f64) -> Judged {
+        let j = judge(estimate, expected, self.z, self.model_tolerance);
+        println!(
+            "{what}: f64 {:.5}, furnace {:.5} se {:.1e} ({:+.1} se, tolerance {:.1e})",
+            j.expected, j.estimate.mean, j.estimate.se, j.miss, j.tolerance
+        );
+        j
+    }
+
+    /// A shipped case. The model must keep the layering's promise (at most 1) as well.
+    pub fn case(&mut self, what: &str, estimate: Estimate, expected: f64) -> Judged {
+        assert!(expected <= 1.0, "{what}: the model reflects {expected}");
+        let j = self.judged(what, estimate, expected);
+        if !j.pass {
+            self.failures.push(format!("{what}: {j:?}"));
+        }
+        j
+    }
+
+    /// A planted defect, which the same check must reject.
+    pub fn planted(&self, what: &str, estimate: Estimate, expected: f64) -> Judged {
+        let j = self.judged(&format!("planted {what}"), estimate, expected);
+        assert!(!j.pass, "the furnace passed {what}: {j:?}");
+        j
+    }
+
+    pub fn assert_shipped_cases_passed(&self) {
+        assert!(self.failures.is_empty(), "rejected: {:#?}", self.failures);
+    }
+}
+
 /// From MODE_PAIRS records, the worst relative difference between f(wo, wi) and f(wi, wo)
 /// (red, each without its cosine) over pairs both above the surface by more than 0.01 and not
 /// both near zero, and how many pairs were compared.
