@@ -1,7 +1,7 @@
 //! The one rule for a test that needs something outside Rust (a tool such as `dot` or Xvfb, a
 //! device feature such as timestamps, the validation layer): on a developer's machine a missing
 //! piece is a reported skip; where the suite must really run, it is a failure, so a broken
-//! install can never pass CI silently. `.ci/run` sets both variables.
+//! install can never pass CI silently. `.ci/run` sets CI=true.
 #![allow(dead_code)]
 
 use std::process::Command;
@@ -15,6 +15,7 @@ pub fn must_run() -> bool {
 /// Prints `SKIP test: why` and returns, or panics where the suite must run.
 #[track_caller]
 pub fn skip_or_fail(test: &str, why: &str) {
+    let why = why.trim_end_matches('.');
     assert!(
         !must_run(),
         "{test}: {why}, and VKRT_REQUIRE_GPU=1 or CI=true forbids skipping (scripts/setup.sh installs the tools)"
