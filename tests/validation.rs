@@ -12,8 +12,8 @@ fn a_deliberate_misuse_is_reported() {
         return;
     };
     if !gpu.ctx.validation_enabled() {
-        // common::gpu already refuses a missing layer under VKRT_REQUIRE_GPU=1; this also
-        // catches a layer that is installed but did not come up.
+        // common::gpu already refuses a missing layer under CI=true or VKRT_REQUIRE_GPU=1; this
+        // also catches a layer that is installed but did not come up.
         strict::skip_or_fail(
             "a_deliberate_misuse_is_reported",
             "the validation layer is not enabled",
