@@ -210,10 +210,7 @@ fn main() {
             host_blocks.extend(layout.push_constants.as_ref().map(|p| p.block.clone()));
         }
         if kind != shaderc::ShaderKind::Compute {
-            let stem = rel
-                .rsplit_once('.')
-                .map_or(rel, |(s, _)| s)
-                .to_owned();
+            let stem = rel.rsplit_once('.').map_or(rel, |(s, _)| s).to_owned();
             groups
                 .entry(stem)
                 .or_default()
