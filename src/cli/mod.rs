@@ -16,6 +16,7 @@ pub mod merge;
 pub mod render;
 mod render_pt;
 mod report;
+mod test_hold;
 pub mod view;
 
 use anyhow::Context as _;

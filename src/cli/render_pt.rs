@@ -10,6 +10,7 @@
 use super::args::RenderArgs;
 use super::interrupt::{Interrupt, Interrupted};
 use super::report::{frame_summary, mega_rate, pass_summary};
+use super::test_hold::TestHold;
 use super::{check_validation, context, load_scene, process_start, resolve_backend, upload, usage};
 use anyhow::Context as _;
 use std::ops::Range;
@@ -220,38 +221,6 @@ fn identity(args: &RenderArgs, scene: &vkrt::scene::Scene) -> RenderIdentity {
         max_depth: args.max_depth,
         clamp: args.clamp,
         vndf: vndf_name(args.vndf).into(),
-    }
-}
-
-/// Tests only (`VKRT_TEST_HOLD=samples[,save]`, like `VKRT_INJECT_DEVICE_LOST`): places where
-/// the render waits for a signal, so tests/long_render.rs signals a render that is known to be
-/// partway (`samples`: after the first submission with samples, until the first signal) and to
-/// be still saving (`save`: after a signal stopped it, before anything is read or written, until
-/// a second signal ends the process). Each says so on stdout; the wait is bounded so a test
-/// that sends nothing fails rather than hangs.
-#[derive(Clone, Copy, Default)]
-struct TestHold {
-    samples: bool,
-    save: bool,
-}
-
-impl TestHold {
-    const LIMIT: Duration = Duration::from_secs(60);
-
-    fn from_env() -> TestHold {
-        let value = std::env::var("VKRT_TEST_HOLD").unwrap_or_default();
-        let has = |w: &str| value.split(',').any(|v| v.trim() == w);
-        TestHold {
-            samples: has("samples"),
-            save: has("save"),
-        }
-    }
-
-    fn wait(until: impl Fn() -> bool) {
-        let start = Instant::now();
-        while !until() && start.elapsed() < Self::LIMIT {
-            std::thread::sleep(Duration::from_millis(2));
-        }
     }
 }
 

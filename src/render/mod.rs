@@ -9,6 +9,7 @@ pub mod ao;
 pub mod aov;
 pub mod blue_noise;
 pub mod gpu_types;
+pub mod instance_order;
 pub mod part;
 pub mod pathtrace;
 pub mod pathtracer;
