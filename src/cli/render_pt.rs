@@ -372,8 +372,9 @@ impl Frame<'_> {
             written
         );
         println!(
-            "vkrt: {} submissions; last frame: {}",
+            "vkrt: {} submissions, {:.0} bytes copied to the host per submission; last frame: {}",
             stats.submissions,
+            stats.host_bytes as f64 / stats.submissions.max(1) as f64,
             frame_summary(&tracer.last_frame_report())
         );
         if let Some(times) = tracer.pass_times() {

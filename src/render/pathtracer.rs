@@ -223,6 +223,8 @@ pub struct RenderStats {
     pub invalid_samples: u64,
     pub gpu_time: Duration,
     pub submissions: u32,
+    /// Bytes the submissions copied into host-visible memory.
+    pub host_bytes: u64,
 }
 
 impl RenderStats {
@@ -236,6 +238,7 @@ struct InFlight {
     frame: u64,
     samples: u32,
     dispatches: u32,
+    host_bytes: u64,
     submitted: Instant,
     /// Its readback holds the whole state (the AOVs' too): a checkpoint once it completes.
     checkpoint: bool,
@@ -558,6 +561,7 @@ impl PathTracer {
         self.totals.invalid_samples += call.invalid_samples;
         self.totals.gpu_time += call.gpu_time;
         self.totals.submissions += call.submissions;
+        self.totals.host_bytes += call.host_bytes;
         if call.invalid_samples > 0 {
             log::warn!("{} NaN/Inf samples were discarded", call.invalid_samples);
         }
@@ -611,6 +615,7 @@ impl PathTracer {
         call.invalid_samples += s[0].invalid_samples as u64;
         call.gpu_time += elapsed;
         call.submissions += 1;
+        call.host_bytes += f.host_bytes;
         call.samples_per_pixel += f.samples;
         // Grow batches while submissions are short; shrink them if one ran long.
         let target = self.settings.target_submission;
@@ -689,6 +694,7 @@ impl PathTracer {
             frame: submitted.frame,
             samples: added,
             dispatches: params.len() as u32,
+            host_bytes: submitted.host_bytes,
             submitted: Instant::now(),
             checkpoint: false,
             next_sample: self.next_sample(),

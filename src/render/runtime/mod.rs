@@ -94,6 +94,8 @@ pub struct Submitted {
     pub frame: u64,
     pub slot: usize,
     pub report: FrameReport,
+    /// Bytes the frame copied into host-visible buffers (its read-backs and counters).
+    pub host_bytes: u64,
 }
 
 impl FrameRuntime {
@@ -301,8 +303,10 @@ impl FrameRuntime {
                 h.frames += 1;
             }
         }
+        let mut host_bytes = 0;
         for key in host {
             if let Some(b) = self.host.get_mut(&key) {
+                host_bytes += b.size;
                 b.latest = Some(submitted);
                 b.written[start.slot] = Some(submitted);
             }
@@ -313,6 +317,7 @@ impl FrameRuntime {
             frame: submitted,
             slot: start.slot,
             report,
+            host_bytes,
         })
     }
 
