@@ -4,6 +4,8 @@
 //! `ao/gbuffer.vert` + `ao/gbuffer.frag`, `pathtrace/trace.rgen` + `.rmiss` + `.rchit`), and
 //! $OUT_DIR/shader_blocks.rs: a `#[repr(C)]` struct for every uniform and push-constant block of
 //! the renderer's shaders (not of shaders_glsl/tests/), with const checks of size and offsets.
+//! shaders_glsl/tests/ is compiled only with the `test-support` feature, which every test build
+//! has (Cargo.toml): `cargo build` holds none of these probes and planted-bug variants.
 //! Any compile, reflection or convention error fails the build with the GLSL file and line.
 
 use std::fmt::Write as _;
@@ -12,7 +14,8 @@ use std::path::{Path, PathBuf};
 const SHADER_DIR: &str = "shaders_glsl";
 /// Included files only; never compiled on their own.
 const LIB_DIR: &str = "lib";
-/// Shaders only tests dispatch: their blocks get no host structs in `vkrt::shaders::blocks`.
+/// Shaders only tests dispatch: compiled only with the `test-support` feature, and their blocks
+/// get no host structs in `vkrt::shaders::blocks`.
 const TESTS_DIR: &str = "tests/";
 
 fn stage_of(path: &Path) -> Option<shaderc::ShaderKind> {
@@ -134,6 +137,9 @@ fn link_oidn() {
 
 fn main() {
     link_oidn();
+    // Cargo sets CARGO_FEATURE_* and runs the script once per feature set, each with an OUT_DIR of
+    // its own, so no rerun-if-env-changed is needed for it. No shader outside tests/ depends on it.
+    let test_support = std::env::var_os("CARGO_FEATURE_TEST_SUPPORT").is_some();
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
     let shader_root = root.join(SHADER_DIR);
     let lib_root = shader_root.join(LIB_DIR);
@@ -167,6 +173,9 @@ fn main() {
                 .expect("under shaders_glsl")
                 .to_string_lossy()
                 .replace('\\', "/");
+            if rel.starts_with(TESTS_DIR) && !test_support {
+                return None;
+            }
             Some((path, rel, kind))
         })
         .collect();
@@ -204,7 +213,7 @@ fn main() {
                 continue;
             }
         }
-        let name = const_name(&rel);
+        let name = const_name(rel);
         if !rel.starts_with(TESTS_DIR) {
             host_blocks.extend(layout.uniform_blocks().map(|b| b.block.clone()));
             host_blocks.extend(layout.push_constants.as_ref().map(|p| p.block.clone()));
@@ -289,6 +298,9 @@ fn main() {
         .expect("cannot write shader_blocks.rs");
 }
 
+/// One shader's SPIR-V words, or its error naming the file.
+type Compiled = Result<Vec<u32>, String>;
+
 /// Compiles every job to SPIR-V on all cores, in the jobs' order. glslang and spirv-opt take
 /// nearly all of the build script's time, and the build waits on it: one shader at a time, it
 /// was 46 s of a fresh build's critical path. Warnings are printed; errors name the file.
@@ -296,10 +308,10 @@ fn compile_all(
     jobs: &[(&PathBuf, String, shaderc::ShaderKind)],
     shader_root: &Path,
     lib_root: &Path,
-) -> Vec<Result<Vec<u32>, String>> {
+) -> Vec<Compiled> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<std::sync::Mutex<Option<Result<Vec<u32>, String>>>> =
+    let results: Vec<std::sync::Mutex<Option<Compiled>>> =
         jobs.iter().map(|_| Default::default()).collect();
     std::thread::scope(|scope| {
         for _ in 0..threads.min(jobs.len()) {
@@ -329,7 +341,7 @@ fn compile_one(
     kind: shaderc::ShaderKind,
     shader_root: &Path,
     lib_root: &Path,
-) -> Result<Vec<u32>, String> {
+) -> Compiled {
     let source = std::fs::read_to_string(path).map_err(|e| format!("{SHADER_DIR}/{rel}: {e}"))?;
     let mut options = shaderc::CompileOptions::new().expect("shaderc options");
     options.set_target_env(

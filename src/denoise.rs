@@ -1,10 +1,10 @@
 //! Final-frame denoising with Intel Open Image Denoise 2.x (the `denoise` feature, crate `oidn`):
 //! its `RT` filter on the beauty, guided by the albedo and normal AOVs of the same samples
-//! (render/aov.rs gives them as OIDN asks: first non-mirror hit, same pixel filter). It runs on the
+//! (output/aov.rs gives them as OIDN asks: first non-mirror hit, same pixel filter). It runs on the
 //! CPU device, so it is the same on every machine vkrt runs on.
 
+use crate::output::aov::AovImages;
 use crate::output::ExrLayer;
-use crate::render::aov::AovImages;
 
 /// What the denoiser is called in the EXR's `vkrt.denoiser`.
 pub const DENOISER: &str = "Open Image Denoise 2.5 RT filter (hdr, albedo and normal)";

@@ -1,7 +1,7 @@
 //! vkrt: a raw-Vulkan hardware ray-tracing renderer.
 //!
 //! Data flows one way: `scene` (CPU) -> `render::SceneGpu` (buffers, BLAS/TLAS) -> a technique
-//! (`render::PathTracer`) -> an image -> `output` (EXR/PNG). `gpu` never imports `scene` or
+//! (`render::techniques`, composed by `render::compose` and driven by a `session`) -> an image -> `output` (EXR/PNG). `gpu` never imports `scene` or
 //! `render`; `scene` never imports `gpu`.
 
 pub mod denoise;
@@ -12,6 +12,12 @@ pub mod output;
 pub mod process_memory;
 pub mod render;
 pub mod scene;
+pub mod session;
 pub mod shaders;
-pub mod stats;
 pub mod viewer;
+
+// Test statistics live with the tests; the lib's own unit tests (scene::lights) use them too.
+#[cfg(test)]
+#[allow(dead_code)]
+#[path = "../tests/support/stats.rs"]
+mod stats;

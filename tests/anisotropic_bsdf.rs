@@ -24,6 +24,7 @@ use crate::material_f64;
 use crate::material_sampling;
 use common::compute::Program;
 
+use crate::common::stats::{chi_square_p, sidak};
 use ggx_f64::{dot, normalize, reflect, v64, V3};
 use lobe_bins::{bin_integrals, reflected_counts, reflected_integral, LobeMap, PHI_BINS, V_BINS};
 use material_sampling::{
@@ -37,7 +38,6 @@ use vkrt::shaders::{
     Shader, TESTS_MATERIAL_SAMPLING_ANISO_DIFFUSE_TWICE_COMP,
     TESTS_MATERIAL_SAMPLING_ANISO_UNSTRETCH_SWAPPED_COMP, TESTS_MATERIAL_SAMPLING_COMP,
 };
-use vkrt::stats::{chi_square_p, sidak};
 
 const N: u32 = 1_000_000;
 const ALPHA_MIN: f64 = 1e-3;

@@ -15,9 +15,10 @@ use crate::common;
 
 use glam::{Mat4, Vec3, Vec4Swizzles};
 use std::sync::Arc;
-use vkrt::render::ao::{AoFilter, AoImage, AoRenderer, AoSettings};
+use vkrt::render::techniques::ao::{AoFilter, AoSettings};
 use vkrt::render::SceneGpu;
 use vkrt::scene::{Camera, Instance, Material, Mesh, Primitive, Projection, Scene};
+use vkrt::session::{AoImage, AoSession};
 
 /// A quad with corners `o`, `o + u`, `o + u + v`, `o + v`, front face towards u x v.
 fn quad(o: Vec3, u: Vec3, v: Vec3) -> Primitive {
@@ -71,7 +72,7 @@ fn render_ao(
     frames: u32,
 ) -> Vec<f32> {
     let gpu = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
-    let mut ao = AoRenderer::new(ctx, gpu, &scene.camera, settings).expect("ao renderer");
+    let mut ao = AoSession::new(ctx, gpu, &scene.camera, settings).expect("ao renderer");
     ao.render(frames, |_| {}).expect("render");
     assert_eq!(ao.frames_done(), frames);
     ao.read_image().expect("readback")
@@ -114,7 +115,7 @@ fn unoccluded_plane_is_one_everywhere() {
                 interleave,
                 ..Default::default()
             };
-            let mut ao = AoRenderer::new(&gpu.ctx, scene_gpu.clone(), &s.camera, settings)
+            let mut ao = AoSession::new(&gpu.ctx, scene_gpu.clone(), &s.camera, settings)
                 .expect("ao renderer");
             ao.render(4, |_| {}).expect("render");
             let image = ao.read_ao().expect("readback");
@@ -271,7 +272,7 @@ fn ao_image(
     settings: AoSettings,
     frames: u32,
 ) -> AoImage {
-    let mut ao = AoRenderer::new(ctx, scene_gpu.clone(), camera, settings).expect("ao renderer");
+    let mut ao = AoSession::new(ctx, scene_gpu.clone(), camera, settings).expect("ao renderer");
     ao.render(frames, |_| {}).expect("render");
     ao.read_ao().expect("readback")
 }
@@ -522,7 +523,7 @@ fn filtered_orbit_stays_close_to_the_reference_and_does_not_flicker() {
     let poses: Vec<Camera> = (0..frames).map(|k| orbit(&s.camera, k)).collect();
     let sequence = |settings: AoSettings, per_pose: u32, warm_up: u32| -> Vec<AoImage> {
         let mut ao =
-            AoRenderer::new(&gpu.ctx, scene_gpu.clone(), &poses[0], settings).expect("ao renderer");
+            AoSession::new(&gpu.ctx, scene_gpu.clone(), &poses[0], settings).expect("ao renderer");
         if warm_up > 0 {
             ao.render(warm_up, |_| {}).expect("warm-up");
         }
@@ -651,7 +652,7 @@ fn filters_on_a_still_camera_keep_the_mean() {
     }
 }
 
-/// AO's display encoding runs on the GPU (post/encode_srgb.comp, a pass of the AO frame): the
+/// AO's display encoding runs on the GPU (post/display.comp with no tone map, the end of the AO chain): the
 /// normal view of the Cornell box (every channel different) encoded there matches the CPU's
 /// exact sRGB encoding of the same linear image within one step of 255. Negative controls on
 /// the same bytes: no sRGB curve, and red and blue swapped, are both far outside one step.
@@ -668,8 +669,8 @@ fn ao_display_encoding_on_the_gpu_matches_the_cpu_srgb() {
         rays: 1,
         ..Default::default()
     };
-    let mut ao = AoRenderer::new(&gpu.ctx, scene_gpu, &s.camera, settings).expect("ao");
-    ao.set_output(vkrt::render::ao::AoOutput::Normal);
+    let mut ao = AoSession::new(&gpu.ctx, scene_gpu, &s.camera, settings).expect("ao");
+    ao.set_output(vkrt::render::techniques::ao::AoOutput::Normal);
     ao.render(2, |_| {}).expect("render");
     let rgba = ao.read_rgba().expect("linear");
     let gpu_bytes = ao.read_display().expect("display");

@@ -1,4 +1,4 @@
-//! The AOVs against closed forms (render/aov.rs, shaders_glsl/lib/path_aov.glsl):
+//! The AOVs against closed forms (output/aov.rs, shaders_glsl/lib/path_aov.glsl):
 //! - the albedo of a textured Lambert plane is its texture, texel by texel, and its depth,
 //!   normal and position are the plane's;
 //! - the normal of a sphere is the analytic one, in world space;
@@ -20,14 +20,15 @@ use glam::{Mat4, Vec2, Vec3};
 use gltf_writer::GltfWriter;
 use serde_json::json;
 use std::sync::Arc;
-use vkrt::render::aov::AovImages;
-use vkrt::render::{Backend, PathTracer, PathTracerSettings, SamplerKind, SceneGpu};
+use vkrt::output::aov::AovImages;
+use vkrt::render::{Backend, SamplerKind, SceneGpu};
 use vkrt::scene::builtin::sphere;
 use vkrt::scene::gltf::{load, LoadOptions};
 use vkrt::scene::{Camera, Environment, Instance, Material, Mesh, Primitive, Projection, Scene};
+use vkrt::session::{Progressive, RenderSettings};
 
-fn aov_settings(size: u32, max_depth: u32) -> PathTracerSettings {
-    PathTracerSettings {
+fn aov_settings(size: u32, max_depth: u32) -> RenderSettings {
+    RenderSettings {
         aov: true,
         ..common::settings(size, size, max_depth, 3)
     }
@@ -37,12 +38,12 @@ fn aov_settings(size: u32, max_depth: u32) -> PathTracerSettings {
 fn render_aovs(
     gpu: &common::GpuTest,
     scene: &Scene,
-    settings: PathTracerSettings,
+    settings: RenderSettings,
     spp: u32,
 ) -> (Vec<f32>, AovImages) {
     let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, scene).expect("upload"));
     let mut tracer =
-        PathTracer::new(&gpu.ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
+        Progressive::new(&gpu.ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
     tracer.render(spp, |_| {}).expect("render");
     let rgba = tracer.read_image().expect("image");
     (rgba, tracer.read_aovs().expect("aovs"))
@@ -405,7 +406,7 @@ fn through_a_mirror_albedo_and_normal_are_the_reflected_objects() {
     }
 
     // Planted: the mirror taken as the surface (tests/trace_aov_no_mirror_chain.rgen).
-    let planted = PathTracerSettings {
+    let planted = RenderSettings {
         backend: Backend::Pipeline,
         raygen_override: Some(&vkrt::shaders::TESTS_TRACE_AOV_NO_MIRROR_CHAIN_RGEN),
         ..aov_settings(SIZE, 2)
@@ -417,7 +418,7 @@ fn through_a_mirror_albedo_and_normal_are_the_reflected_objects() {
         "a shader that stops at the mirror passed (albedo {albedo}, normal {normal})"
     );
     // And the real pipeline backend agrees with ray queries.
-    let pipeline = PathTracerSettings {
+    let pipeline = RenderSettings {
         backend: Backend::Pipeline,
         ..aov_settings(SIZE, 2)
     };
@@ -443,14 +444,14 @@ fn the_variance_aov_predicts_the_spread_of_independent_renders() {
     const SIZE: u32 = 64;
     const SPP: u32 = 16;
     for per_dispatch in [1, 4] {
-        let settings = PathTracerSettings {
+        let settings = RenderSettings {
             sampler: SamplerKind::Independent,
             samples_per_dispatch: per_dispatch,
             ..aov_settings(SIZE, 16)
         };
         let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
         let mut tracer =
-            PathTracer::new(&gpu.ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
+            Progressive::new(&gpu.ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
         tracer.render(SPP, |_| {}).expect("render");
         let first = tracer.read_image().expect("image");
         let v1 = tracer.read_aovs().expect("aovs").variance;
@@ -491,12 +492,12 @@ fn aovs_leave_the_beauty_bit_for_bit_unchanged() {
     };
     let scene = vkrt::scene::builtin::cornell_box();
     for backend in [Backend::Query, Backend::Pipeline] {
-        let plain = PathTracerSettings {
+        let plain = RenderSettings {
             backend,
             samples_per_dispatch: 2,
             ..common::settings(24, 24, 6, 11)
         };
-        let with_aovs = PathTracerSettings {
+        let with_aovs = RenderSettings {
             aov: true,
             ..plain.clone()
         };

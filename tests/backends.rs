@@ -8,11 +8,12 @@ use crate::common;
 use common::{gpu, luminance_blocks as runs, pixels_that_differ, settings};
 use glam::{Mat4, Vec2, Vec3};
 use std::sync::Arc;
-use vkrt::render::{Backend, PathTracer, PathTracerSettings, SceneGpu};
+use vkrt::render::{Backend, SceneGpu};
 use vkrt::scene::{
     builtin, AlphaMode, Filter, Image, Instance, Material, Mesh, Primitive, Sampler, Scene,
     Texture, TextureRef, Wrap,
 };
+use vkrt::session::{Progressive, RenderSettings};
 use vkrt::shaders::TESTS_TRACE_NO_MIS_RGEN;
 
 /// Family-wise significance over all pixels of one comparison.
@@ -22,10 +23,10 @@ fn render(
     ctx: &Arc<vkrt::gpu::Context>,
     scene: &Arc<SceneGpu>,
     camera: &vkrt::scene::Camera,
-    s: PathTracerSettings,
+    s: RenderSettings,
     spp: u32,
 ) -> Vec<f32> {
-    let mut t = PathTracer::new(ctx, scene.clone(), camera, s).expect("path tracer");
+    let mut t = Progressive::new(ctx, scene.clone(), camera, s).expect("path tracer");
     let stats = t.render(spp, |_| {}).expect("render");
     assert_eq!(stats.invalid_samples, 0, "NaN/Inf samples");
     t.read_image().expect("readback")
@@ -58,13 +59,13 @@ fn glossy_cornell() -> Scene {
 const RUNS: u32 = 16;
 const SPP: u32 = 256;
 
-fn base() -> PathTracerSettings {
+fn base() -> RenderSettings {
     settings(12, 12, 3, 1000)
 }
 
 /// The ray-query runs every comparison of a scene is made against.
 fn query_runs(gpu: &common::GpuTest, scene: &Scene) -> Vec<Vec<f64>> {
-    let s = PathTracerSettings {
+    let s = RenderSettings {
         backend: Backend::Query,
         ..base()
     };
@@ -73,7 +74,7 @@ fn query_runs(gpu: &common::GpuTest, scene: &Scene) -> Vec<Vec<f64>> {
 
 /// The pipeline's runs (independent seeds), with the planted raygen when `planted`.
 fn pipeline_runs(gpu: &common::GpuTest, scene: &Scene, planted: bool) -> Vec<Vec<f64>> {
-    let s = PathTracerSettings {
+    let s = RenderSettings {
         backend: Backend::Pipeline,
         raygen_override: planted.then_some(&TESTS_TRACE_NO_MIS_RGEN),
         seed: 5000,
@@ -183,7 +184,7 @@ fn same_seed_same_image(test: &str, scene: Scene) {
         &gpu.ctx,
         &gpu_scene,
         &scene.camera,
-        PathTracerSettings {
+        RenderSettings {
             backend: Backend::Query,
             ..base.clone()
         },
@@ -193,7 +194,7 @@ fn same_seed_same_image(test: &str, scene: Scene) {
         &gpu.ctx,
         &gpu_scene,
         &scene.camera,
-        PathTracerSettings {
+        RenderSettings {
             backend: Backend::Pipeline,
             ..base
         },
@@ -300,7 +301,7 @@ fn alpha_masked_geometry_is_cut_out_identically() {
             &gpu.ctx,
             &gpu_scene,
             &scene.camera,
-            PathTracerSettings {
+            RenderSettings {
                 backend: Backend::Query,
                 ..base.clone()
             },
@@ -310,7 +311,7 @@ fn alpha_masked_geometry_is_cut_out_identically() {
             &gpu.ctx,
             &gpu_scene,
             &scene.camera,
-            PathTracerSettings {
+            RenderSettings {
                 backend: Backend::Pipeline,
                 ..base
             },

@@ -842,7 +842,7 @@ fn forged_render_exrs_are_refused_before_reading() {
                     .map_err(|e| chain(&e))
             }),
             ("read_part", &|| {
-                vkrt::render::part::read_part(&path)
+                vkrt::output::saved::part::read_part(&path)
                     .map(|_| ())
                     .map_err(|e| chain(&e))
             }),

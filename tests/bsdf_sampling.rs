@@ -27,6 +27,7 @@ use crate::common;
 use crate::lobe_bins;
 use crate::material_f64;
 
+use crate::common::stats::{chi_square_p, gamma_q, sidak};
 use ash::vk;
 use lobe_bins::{bin_integrals, LobeMap, PHI_BINS, V_BINS};
 use material_f64 as model;
@@ -40,7 +41,6 @@ use vkrt::gpu::memory::{Buffer, Location};
 use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::Context;
 use vkrt::shaders::TESTS_BSDF_SAMPLING_COMP;
-use vkrt::stats::{chi_square_p, gamma_q, sidak};
 
 const N: u32 = 1_000_000;
 

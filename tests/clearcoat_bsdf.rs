@@ -21,6 +21,7 @@ use crate::material_f64;
 use crate::material_sampling;
 use common::compute::Program;
 
+use crate::common::stats::{chi_square_p, sidak};
 use ggx_f64::{dot, g1, g2, ggx_d, normalize, V3};
 use lobe_bins::{reflected_counts, reflected_integral, LobeMap, PHI_BINS, V_BINS};
 use material_f64 as model;
@@ -35,7 +36,6 @@ use vkrt::shaders::{
     TESTS_MATERIAL_SAMPLING_COAT_NO_LAYERING_COMP, TESTS_MATERIAL_SAMPLING_COAT_TWICE_COMP,
     TESTS_MATERIAL_SAMPLING_COMP,
 };
-use vkrt::stats::{chi_square_p, sidak};
 
 const N: u32 = 1_000_000;
 const ALPHA_MIN: f64 = 1e-3;

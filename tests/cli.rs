@@ -89,20 +89,18 @@ fn render_dumps_its_graph_as_dot() {
     let text = std::fs::read_to_string(&dot).expect("DOT written");
     let parsed = common::dot::parse(&text);
     assert!(parsed.clusters.contains_key("cluster_level_0"));
-    for pass in [
-        "clear counters",
-        "trace 0",
-        "accumulate 0",
-        "tonemap",
-        "readback",
-    ] {
-        assert!(
-            parsed
-                .nodes
-                .values()
-                .any(|(a, c)| c.is_some() && a.get("label").is_some_and(|l| l.starts_with(pass))),
-            "pass {pass} is not in a level cluster"
-        );
+    let has = |pass: &str| {
+        (parsed.nodes.values())
+            .filter(|(_, c)| c.as_deref().is_some_and(|c| c.starts_with("cluster_level")))
+            .any(|(a, _)| a.get("label").is_some_and(|l| l.starts_with(pass)))
+    };
+    // The last frame with samples: it traces and folds; it copies only its counters to the host,
+    // so no read-back is in it and its display pass is culled (drawn outside every level).
+    for pass in ["clear counters", "trace 0", "accumulate 0"] {
+        assert!(has(pass), "pass {pass} is not in a level cluster");
+    }
+    for pass in ["display", "readback"] {
+        assert!(!has(pass), "pass {pass} runs in the steady state");
     }
     assert!(parsed.nodes.contains_key("memory"));
     let _ = std::fs::remove_dir_all(&dir);

@@ -19,7 +19,8 @@ mod with_oidn {
     use std::path::Path;
     use std::sync::Arc;
     use vkrt::image_error::Reference;
-    use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu};
+    use vkrt::render::SceneGpu;
+    use vkrt::session::{Progressive, RenderSettings};
 
     const W: u32 = 48;
     const H: u32 = 32;
@@ -39,13 +40,13 @@ mod with_oidn {
             .collect();
         let reference = Reference::from_halves(&halves[0], &halves[1]);
 
-        let settings = PathTracerSettings {
+        let settings = RenderSettings {
             aov: true,
             ..common::settings(W, H, 32, 7)
         };
         let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
         let mut tracer =
-            PathTracer::new(&gpu.ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
+            Progressive::new(&gpu.ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
         tracer.render(4, |_| {}).expect("render");
         let noisy = tracer.read_image().expect("image");
         let aov = tracer.read_aovs().expect("aovs");
@@ -296,7 +297,8 @@ mod with_oidn {
             "denoising the merge lowered relMSE only from {e_noisy:.4e} to {e_clean:.4e}"
         );
         // Planted: RGB left noisy, and the merged state denoised as H x W; both must fail.
-        let part = vkrt::render::part::read_part(Path::new(&denoised)).expect("the merged state");
+        let part =
+            vkrt::output::saved::part::read_part(Path::new(&denoised)).expect("the merged state");
         let aov = part.state.aov_images().expect("AOV state");
         let transposed = vkrt::denoise::denoise(24, 32, &noisy, &aov).expect("denoise");
         println!(

@@ -6,8 +6,9 @@ use crate::common;
 use common::{gpu, settings};
 use std::sync::Arc;
 use std::time::Duration;
-use vkrt::render::{PathTracer, SceneGpu};
+use vkrt::render::SceneGpu;
 use vkrt::scene::builtin;
+use vkrt::session::Progressive;
 
 fn bits(rgba: &[f32]) -> Vec<u32> {
     rgba.iter().map(|v| v.to_bits()).collect()
@@ -23,7 +24,8 @@ fn same_seed_same_bits_other_seed_other_image() {
     let run = |seed: u32, chunks: &[u32], batch_time: Duration| {
         let mut s = settings(32, 32, 8, seed);
         s.target_submission = batch_time;
-        let mut t = PathTracer::new(&gpu.ctx, scene_gpu.clone(), &scene.camera, s).expect("tracer");
+        let mut t =
+            Progressive::new(&gpu.ctx, scene_gpu.clone(), &scene.camera, s).expect("tracer");
         for &c in chunks {
             t.render(c, |_| {}).expect("render");
         }

@@ -19,6 +19,7 @@
 
 use crate::common;
 
+use crate::common::stats::{chi_square_p, sidak};
 use ash::vk;
 use common::{gpu, luminance_blocks, settings};
 use glam::{Mat4, Vec2, Vec3};
@@ -31,16 +32,16 @@ use vkrt::gpu::memory::{upload_buffer, Buffer, Location};
 use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::Context;
 use vkrt::render::gpu_types::GpuEnvTexel;
-use vkrt::render::{Backend, PathTracerSettings, SceneGpu};
+use vkrt::render::{Backend, SceneGpu};
 use vkrt::scene::environment::EnvironmentMap;
 use vkrt::scene::lights::AliasTable;
 use vkrt::scene::{Camera, Environment, Instance, Material, Mesh, Primitive, Scene};
+use vkrt::session::RenderSettings;
 use vkrt::shaders::{
     Shader, TESTS_ENV_SAMPLING_COMP, TESTS_ENV_SAMPLING_ROTATION_SIGN_COMP,
     TESTS_ENV_SAMPLING_UNIFORM_COMP, TESTS_TRACE_BSDF_ONLY_RGEN,
     TESTS_TRACE_ENV_ROTATION_SIGN_RGEN, TESTS_TRACE_UNIFORM_ENV_RGEN,
 };
-use vkrt::stats::{chi_square_p, sidak};
 
 // ---------------------------------------------------------------------------------------------
 // The chi-square fit
@@ -632,7 +633,7 @@ struct Estimate {
 /// integrator, summarised.
 fn estimate(ctx: &Arc<Context>, scene: &Scene, integrator: Integrator) -> Estimate {
     let started = Instant::now();
-    let s = PathTracerSettings {
+    let s = RenderSettings {
         backend: Backend::Pipeline,
         raygen_override: integrator.raygen(),
         ..settings(PIXELS, PIXELS, 1, 23)

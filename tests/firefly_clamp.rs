@@ -1,4 +1,4 @@
-//! The firefly clamp (`--clamp L`, `PathTracerSettings::clamp`): each accepted sample is scaled
+//! The firefly clamp (`--clamp L`, `RenderSettings::clamp`): each accepted sample is scaled
 //! so its largest component is at most L, keeping its hue, and nothing else changes.
 //!
 //! At one sample per pixel and one sample per dispatch, a pixel is one path's sample, and the
@@ -10,13 +10,13 @@
 use crate::common;
 
 use common::{gpu, render};
-use vkrt::render::PathTracerSettings;
 use vkrt::scene::builtin;
+use vkrt::session::RenderSettings;
 
 const L: f32 = 0.4;
 
-fn settings(clamp: Option<f32>, spp_per_dispatch: u32) -> PathTracerSettings {
-    PathTracerSettings {
+fn settings(clamp: Option<f32>, spp_per_dispatch: u32) -> RenderSettings {
+    RenderSettings {
         clamp,
         samples_per_dispatch: spp_per_dispatch,
         ..common::settings(32, 32, 6, 21)

@@ -9,7 +9,7 @@ use crate::common;
 use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::uniforms::UniformBinding;
 use vkrt::graph::{Access, FrameGraph, ImageDesc, ImageId, PassId, ResourceId};
-use vkrt::render::scene_layout::impose;
+use vkrt::render::scene_gpu::layout::impose;
 use vkrt::shaders;
 
 fn pipeline(ctx: &std::sync::Arc<vkrt::gpu::Context>, s: &shaders::Shader) -> ComputePipeline {
@@ -47,7 +47,7 @@ fn the_access_of_each_binding_follows_the_shaders_read_and_write_use() {
     else {
         return;
     };
-    let tonemap = pipeline(&gpu.ctx, &shaders::POST_TONEMAP_COMP);
+    let display = pipeline(&gpu.ctx, &shaders::POST_DISPLAY_COMP);
     let accumulate = pipeline(&gpu.ctx, &shaders::POST_ACCUMULATE_COMP);
     let mut g = FrameGraph::new();
     let (samples, acc, out) = (
@@ -63,12 +63,12 @@ fn the_access_of_each_binding_follows_the_shaders_read_and_write_use() {
         .image("accumulation", acc)
         .dispatch_2d(8, 8)
         .expect("declared");
-    // tonemap.comp: `readonly image2D accumulation`, `writeonly image2D tonemapped`.
+    // display.comp: `readonly image2D linear_image`, `writeonly image2D display`.
     let t = g
-        .compute("tonemap", &tonemap)
-        .uniform("post", UNIFORM)
-        .image("accumulation", acc)
-        .image("tonemapped", out)
+        .compute("display", &display)
+        .image("linear_image", acc)
+        .image("display", out)
+        .push(&[0u32; 2])
         .dispatch_2d(8, 8)
         .expect("declared");
     assert_eq!(
@@ -168,65 +168,65 @@ fn a_declaration_that_does_not_match_the_shader_is_an_error_naming_pass_shader_a
     ) else {
         return;
     };
-    let tonemap = pipeline(&gpu.ctx, &shaders::POST_TONEMAP_COMP);
+    let accumulate = pipeline(&gpu.ctx, &shaders::POST_ACCUMULATE_COMP);
     let atrous = pipeline(&gpu.ctx, &shaders::AO_ATROUS_COMP);
     let mut g = FrameGraph::new();
     let (a, b) = (image(&mut g, "a"), image(&mut g, "b"));
     let before = g.declared().passes().len();
     let cases: Vec<(&str, String)> = vec![
         (
-            "no binding named 'tonemaped'",
-            g.compute("tonemap", &tonemap)
+            "no binding named 'acumulation'",
+            g.compute("accumulate", &accumulate)
                 .uniform("post", UNIFORM)
                 .image("accumulation", a)
-                .image("tonemaped", b)
+                .image("acumulation", b)
                 .dispatch_2d(8, 8)
                 .unwrap_err()
                 .to_string(),
         ),
         (
             "'post' is a uniform buffer in the shader, not a storage image",
-            g.compute("tonemap", &tonemap)
+            g.compute("accumulate", &accumulate)
                 .image("post", a)
-                .image("accumulation", a)
-                .image("tonemapped", b)
+                .image("samples", a)
+                .image("accumulation", b)
                 .dispatch_2d(8, 8)
                 .unwrap_err()
                 .to_string(),
         ),
         (
-            "'accumulation' is a storage image in the shader, not a sampled image",
-            g.compute("tonemap", &tonemap)
+            "'samples' is a storage image in the shader, not a sampled image",
+            g.compute("accumulate", &accumulate)
                 .uniform("post", UNIFORM)
-                .sampled("accumulation", a, ash::vk::Sampler::null())
-                .image("tonemapped", b)
+                .sampled("samples", a, ash::vk::Sampler::null())
+                .image("accumulation", b)
                 .dispatch_2d(8, 8)
                 .unwrap_err()
                 .to_string(),
         ),
         (
-            "'accumulation' is bound twice",
-            g.compute("tonemap", &tonemap)
+            "'samples' is bound twice",
+            g.compute("accumulate", &accumulate)
                 .uniform("post", UNIFORM)
-                .image("accumulation", a)
-                .image("accumulation", a)
-                .image("tonemapped", b)
+                .image("samples", a)
+                .image("samples", a)
+                .image("accumulation", b)
                 .dispatch_2d(8, 8)
                 .unwrap_err()
                 .to_string(),
         ),
         (
-            "left unbound: 'tonemapped' (set 2, binding 1)",
-            g.compute("tonemap", &tonemap)
+            "left unbound: 'accumulation' (set 2, binding 1)",
+            g.compute("accumulate", &accumulate)
                 .uniform("post", UNIFORM)
-                .image("accumulation", a)
+                .image("samples", a)
                 .dispatch_2d(8, 8)
                 .unwrap_err()
                 .to_string(),
         ),
         (
             "push constants of 8 bytes; the shader's block has 4",
-            g.compute("tonemap", &atrous)
+            g.compute("accumulate", &atrous)
                 .push(&[0u32; 2])
                 .dispatch_2d(8, 8)
                 .unwrap_err()
@@ -234,10 +234,10 @@ fn a_declaration_that_does_not_match_the_shader_is_an_error_naming_pass_shader_a
         ),
         (
             "the shader has no push constants",
-            g.compute("tonemap", &tonemap)
+            g.compute("accumulate", &accumulate)
                 .uniform("post", UNIFORM)
-                .image("accumulation", a)
-                .image("tonemapped", b)
+                .image("samples", a)
+                .image("accumulation", b)
                 .push(&1u32)
                 .dispatch_2d(8, 8)
                 .unwrap_err()
@@ -245,7 +245,7 @@ fn a_declaration_that_does_not_match_the_shader_is_an_error_naming_pass_shader_a
         ),
         (
             "push constants are not given",
-            g.compute("tonemap", &atrous)
+            g.compute("accumulate", &atrous)
                 .uniform("camera", UNIFORM)
                 .uniform("ao_view", UNIFORM)
                 .sampled("source", a, ash::vk::Sampler::null())
@@ -258,9 +258,9 @@ fn a_declaration_that_does_not_match_the_shader_is_an_error_naming_pass_shader_a
         ),
     ];
     for (want, got) in &cases {
-        assert!(got.contains("pass 'tonemap'"), "names the pass: {got}");
+        assert!(got.contains("pass 'accumulate'"), "names the pass: {got}");
         assert!(
-            got.contains("post/tonemap.comp") || got.contains("ao/atrous.comp"),
+            got.contains("post/accumulate.comp") || got.contains("ao/atrous.comp"),
             "names the shader: {got}"
         );
         assert!(got.contains(want), "wanted `{want}` in: {got}");

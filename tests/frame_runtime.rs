@@ -10,7 +10,7 @@ use crate::common;
 use ash::vk;
 use std::sync::Arc;
 use vkrt::graph::ImageDesc;
-use vkrt::render::runtime::FrameRuntime;
+use vkrt::render::runtime::{FrameRuntime, HostKey};
 use vkrt::render::SceneGpu;
 
 fn runtime(ctx: &Arc<vkrt::gpu::Context>) -> FrameRuntime {
@@ -29,6 +29,11 @@ fn desc(size: u32) -> ImageDesc {
     ImageDesc::new_2d(size, size, vk::Format::R32G32B32A32_SFLOAT)
 }
 
+const PREVIOUS: HostKey<f32> = HostKey::new("previous");
+const P: HostKey<f32> = HostKey::new("p");
+const P8: HostKey<f32> = HostKey::new("p8");
+const OUT: HostKey<f32> = HostKey::new("out");
+
 #[test]
 fn history_pairs_swap_and_previous_holds_what_the_last_frame_wrote() {
     let Some(gpu) = common::gpu("history_pairs_swap_and_previous_holds_what_the_last_frame_wrote")
@@ -43,13 +48,16 @@ fn history_pairs_swap_and_previous_holds_what_the_last_frame_wrote() {
         frame
             .graph()
             .clear_image("write current", pair.current, [k as f32, 0.0, 0.0, 1.0]);
-        frame
-            .read_back("read previous", &[("previous", pair.previous)])
+        // The runtime says whether `previous` holds a frame's output: not before the first.
+        assert_eq!(pair.valid, k > 0, "frame {k}");
+        let read = frame
+            .read_back("read previous", PREVIOUS, pair.previous)
             .unwrap();
         frame.submit().unwrap();
         assert_eq!(rt.history_frames("h"), k as u64 + 1);
         if k > 0 {
-            let texels: Vec<f32> = rt.read_latest("previous", 4 * 4 * 4).unwrap();
+            let texels = rt.read(&read).unwrap();
+            assert_eq!(texels.len(), 4 * 4 * 4);
             assert!(texels.chunks_exact(4).all(|t| t == texels[..4].as_ref()));
             seen.push(texels[0]);
         }
@@ -72,10 +80,11 @@ fn a_persistent_image_keeps_its_contents_and_is_remade_when_its_description_chan
     frame.graph().clear_image("fill", p, [0.25, 0.5, 0.75, 1.0]);
     frame.submit().unwrap();
     // Two frames later (the other slot in between), it still holds the clear.
+    let mut last = None;
     for _ in 0..2 {
         let mut frame = rt.begin().unwrap();
         let p = frame.persistent_image("p", desc(4), USAGE).unwrap();
-        frame.read_back("read", &[("p", p)]).unwrap();
+        last = Some(frame.read_back("read", P, p).unwrap());
         frame.submit().unwrap();
         // Imported in the state the last frame left it in: no barrier treats it as UNDEFINED
         // (which would let the driver discard the contents; lavapipe happens to keep them).
@@ -91,7 +100,7 @@ fn a_persistent_image_keeps_its_contents_and_is_remade_when_its_description_chan
             "the persistent image lost its state between frames"
         );
     }
-    let texels: Vec<f32> = rt.read_latest("p", 64).unwrap();
+    let texels = rt.read(&last.expect("read")).unwrap();
     assert!(
         texels.chunks_exact(4).all(|t| t == [0.25, 0.5, 0.75, 1.0]),
         "{texels:?}"
@@ -100,9 +109,10 @@ fn a_persistent_image_keeps_its_contents_and_is_remade_when_its_description_chan
     let mut frame = rt.begin().unwrap();
     let p = frame.persistent_image("p", desc(8), USAGE).unwrap();
     frame.graph().clear_image("fill", p, [1.0; 4]);
-    frame.read_back("read", &[("p8", p)]).unwrap();
+    let read = frame.read_back("read", P8, p).unwrap();
     frame.submit().unwrap();
-    let texels: Vec<f32> = rt.read_latest("p8", 8 * 8 * 4).unwrap();
+    let texels = rt.read(&read).unwrap();
+    assert_eq!(texels.len(), 8 * 8 * 4);
     assert!(texels.iter().all(|&v| v == 1.0));
     gpu.assert_no_validation_messages();
 }
@@ -119,33 +129,24 @@ fn a_host_buffer_is_read_without_waiting_only_when_its_frame_is_done_and_not_ove
         let mut frame = rt.begin().unwrap();
         let p = frame.persistent_image("p", desc(2), USAGE).unwrap();
         frame.graph().clear_image("fill", p, [value; 4]);
-        frame.read_back("read", &[("out", p)]).unwrap();
-        frame.submit().unwrap().frame
+        let read = frame.read_back("read", OUT, p).unwrap();
+        frame.submit().unwrap();
+        read
     };
     let first = submit(&mut rt, 3.0);
     // Not known complete: nothing waited for it yet.
-    assert!(rt
-        .read_completed::<f32>("out", first, 16)
-        .unwrap()
-        .is_none());
-    rt.wait(first).unwrap();
-    let texels = rt
-        .read_completed::<f32>("out", first, 16)
-        .unwrap()
-        .expect("done");
+    assert!(rt.try_read(&first).unwrap().is_none());
+    rt.wait(first.frame()).unwrap();
+    let texels = rt.try_read(&first).unwrap().expect("done");
     assert!(texels.iter().all(|&v| v == 3.0));
     // Two frames later the slot's buffer holds the newer frame: the old one is gone.
     submit(&mut rt, 4.0);
     let third = submit(&mut rt, 5.0);
-    rt.wait(third).unwrap();
-    assert!(rt
-        .read_completed::<f32>("out", first, 16)
-        .unwrap()
-        .is_none());
-    let texels = rt
-        .read_completed::<f32>("out", third, 16)
-        .unwrap()
-        .expect("done");
+    rt.wait(third.frame()).unwrap();
+    assert!(rt.try_read(&first).unwrap().is_none());
+    // Waiting reads are refused too: the handle's frame was written over.
+    assert!(rt.read(&first).is_err());
+    let texels = rt.try_read(&third).unwrap().expect("done");
     assert!(texels.iter().all(|&v| v == 5.0));
     gpu.assert_no_validation_messages();
 }

@@ -15,13 +15,14 @@
 use crate::common;
 use crate::material_f64;
 
+use crate::common::stats::{gamma_q, sidak};
 use glam::{Mat4, Vec3, Vec4};
 use material_f64 as model;
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
-use vkrt::render::{PathTracer, SceneGpu};
+use vkrt::render::SceneGpu;
 use vkrt::scene::{builtin, Camera, Environment, Instance, Material, Mesh, Projection, Scene};
-use vkrt::stats::{gamma_q, sidak};
+use vkrt::session::Progressive;
 
 const SIZE: u32 = 48;
 /// Independent blocks of BLOCK_SPP samples (disjoint sample indices of one render): the spread
@@ -132,7 +133,7 @@ fn render_blocks(ctx: &Arc<vkrt::gpu::Context>, scene: &Scene, seed: u32) -> Pix
     // Depth 1: the bounce off the sphere and the escape to the environment, all there is.
     let settings = common::settings(SIZE, SIZE, 1, seed);
     let gpu_scene = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
-    let mut t = PathTracer::new(ctx, gpu_scene, &scene.camera, settings).expect("path tracer");
+    let mut t = Progressive::new(ctx, gpu_scene, &scene.camera, settings).expect("path tracer");
     let pixels = (SIZE * SIZE) as usize;
     let mut blocks: Vec<Vec<[f64; 3]>> = Vec::new();
     let mut previous: Option<Vec<f32>> = None;

@@ -23,6 +23,7 @@ use crate::ggx_f64;
 use crate::lobe_bins;
 use crate::material_sampling;
 
+use crate::common::stats::{chi_square_p, sidak};
 use ggx_f64::{add, dot, ggx_d, lambda, normalize, reflect, scale, v64, vndf, V3};
 use lobe_bins::{bin_integrals, integrate, LobeMap, PHI_BINS, V_BINS};
 use material_sampling::{Params, MODE_FURNACE, MODE_PAIRS, MODE_SAMPLE};
@@ -31,7 +32,6 @@ use vkrt::shaders::{
     Shader, TESTS_GLASS_SAMPLING_NO_ETA2_COMP, TESTS_GLASS_SAMPLING_SNELL_INVERTED_COMP,
     TESTS_MATERIAL_SAMPLING_COMP,
 };
-use vkrt::stats::{chi_square_p, sidak};
 
 const N: u32 = 1_000_000;
 const VNDF_HEITZ: u32 = 0;

@@ -308,7 +308,7 @@ fn history_frame(state: &HistoryState) -> (Graph, History, ImageId) {
 
 #[test]
 fn history_pair_reads_last_frame_and_writes_this_one_without_a_cycle() {
-    let (g, hist, swap) = history_frame(&HistoryState::first_frame());
+    let (g, hist, swap) = history_frame(&HistoryState::default());
     let plan = compile(&g);
     assert_eq!(
         level_names(&g, &plan),
@@ -362,9 +362,13 @@ fn history_pair_reads_last_frame_and_writes_this_one_without_a_cycle() {
 
 #[test]
 fn history_states_swap_into_the_next_frame() {
-    let (g, hist, _) = history_frame(&HistoryState::first_frame());
+    let (g, hist, _) = history_frame(&HistoryState::default());
     let plan = compile(&g);
-    let next = HistoryState::next(&plan, hist);
+    // The runtime's swap (src/render/runtime): each image starts where this frame left it.
+    let next = HistoryState {
+        previous: plan.exit_state(hist.current.0).cloned().unwrap(),
+        current: plan.exit_state(hist.previous.0).cloned().unwrap(),
+    };
     // Next frame's previous image is this frame's current one, last sampled by display.
     assert_eq!(next.previous.layout, L::SHADER_READ_ONLY_OPTIMAL);
     assert_eq!(next.current.layout, L::SHADER_READ_ONLY_OPTIMAL);
@@ -397,7 +401,7 @@ fn history_states_swap_into_the_next_frame() {
 #[test]
 fn writing_the_previous_history_is_rejected() {
     let mut g = Graph::new();
-    let h = g.history("h", rgba(8), &HistoryState::first_frame());
+    let h = g.history("h", rgba(8), &HistoryState::default());
     g.pass("bad", PassKind::Compute)
         .image(h.previous, Access::StorageWrite);
     let err = g

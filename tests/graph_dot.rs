@@ -21,7 +21,7 @@ fn frame() -> (Graph, Plan) {
     let albedo = g.transient_image("albedo \"base\" colour", desc);
     let filtered = g.transient_image("filtered", desc);
     let debug = g.transient_image("debug", desc);
-    let hist = g.history("accum", desc, &HistoryState::first_frame());
+    let hist = g.history("accum", desc, &HistoryState::default());
     let tlas = g.import_accel(
         "tlas",
         ImportedBuffer {

@@ -1,4 +1,4 @@
-//! The TLAS build takes its instances along a Morton curve (render/scene_gpu.rs): lavapipe
+//! The TLAS build takes its instances along a Morton curve (render/scene_gpu/instance_order.rs): lavapipe
 //! builds in input order, so a scattered scene in its own order traces many times slower. The
 //! sort must change nothing but speed: each instance keeps its custom index, the row of its
 //! geometry, material and lights.
@@ -13,9 +13,10 @@ use crate::common;
 use common::{gpu, settings};
 use std::sync::Arc;
 use vkrt::render::scene_gpu::tlas_order;
-use vkrt::render::{InstanceOrder, PathTracer, SamplerKind, SceneGpu, UploadOptions};
+use vkrt::render::{InstanceOrder, SamplerKind, SceneGpu, UploadOptions};
 use vkrt::scene::builtin::scattered_instances;
 use vkrt::scene::Scene;
+use vkrt::session::Progressive;
 
 const COUNT: u32 = 3000;
 const WIDTH: u32 = 48;
@@ -31,7 +32,7 @@ fn render(ctx: &Arc<vkrt::gpu::Context>, scene: &Scene, order: InstanceOrder) ->
     let mut s = settings(WIDTH, HEIGHT, 2, 11);
     // The goldens' sampler: bit-exact arithmetic is the point here.
     s.sampler = SamplerKind::Independent;
-    let mut tracer = PathTracer::new(ctx, scene_gpu, &scene.camera, s).expect("path tracer");
+    let mut tracer = Progressive::new(ctx, scene_gpu, &scene.camera, s).expect("path tracer");
     let stats = tracer.render(SPP, |_| {}).expect("render");
     (tracer.read_image().expect("readback"), stats.rays)
 }

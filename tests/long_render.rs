@@ -774,12 +774,12 @@ fn submissions_stay_within_the_bound_of_their_target() {
     let scene_gpu =
         std::sync::Arc::new(vkrt::render::SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
     let tracer = |target: Duration| {
-        let settings = vkrt::render::PathTracerSettings {
+        let settings = vkrt::session::RenderSettings {
             target_submission: target,
             ..common::settings(32, 32, 8, 0)
         };
         let mut t =
-            vkrt::render::PathTracer::new(&gpu.ctx, scene_gpu.clone(), &scene.camera, settings)
+            vkrt::session::Progressive::new(&gpu.ctx, scene_gpu.clone(), &scene.camera, settings)
                 .expect("path tracer");
         // The first frame builds pipelines' caches; the bound is for the render after it.
         t.render(1, |_| {}).expect("render");

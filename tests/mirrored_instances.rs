@@ -18,11 +18,12 @@ use crate::common;
 
 use common::{gpu, luminance_blocks, pixels_that_differ, settings};
 use glam::{Mat4, Vec2, Vec3, Vec4};
-use vkrt::render::{Backend, PathTracerSettings};
+use vkrt::render::Backend;
 use vkrt::scene::{
     Camera, Environment, Filter, Image, Instance, Material, Mesh, Primitive, Sampler, Scene,
     Texture, TextureRef, Wrap,
 };
+use vkrt::session::RenderSettings;
 use vkrt::shaders::TESTS_TRACE_IGNORE_MIRROR_RGEN;
 
 /// Family-wise significance over the pixels of one comparison.
@@ -222,7 +223,7 @@ fn flipped(blocks: &[Vec<f64>]) -> Vec<Vec<f64>> {
 fn asymmetric_pixels(test: &str, left: LeftCopy, planted: bool) -> Option<(usize, usize)> {
     let gpu = gpu(test)?;
     let s = scene(left);
-    let base = PathTracerSettings {
+    let base = RenderSettings {
         backend: if planted {
             Backend::Pipeline
         } else {

@@ -15,9 +15,11 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use vkrt::gpu::timestamps::TimestampClock;
 use vkrt::graph::PassTimes;
-use vkrt::render::ao::{AoFilter, AoRenderer, AoSettings};
-use vkrt::render::{PathTracer, SceneGpu};
+use vkrt::render::techniques::ao::{AoFilter, AoSettings};
+use vkrt::render::SceneGpu;
 use vkrt::scene::builtin;
+use vkrt::session::AoSession;
+use vkrt::session::Progressive;
 
 /// The live passes of a plan with their levels, from its DOT export (`pass_N` nodes inside
 /// the `cluster_level_L` clusters; a label is "name\nkind[\nroot]").
@@ -98,7 +100,7 @@ fn path_tracer(test: &str, size: u32, calls: &[u32]) {
     let supported = TimestampClock::of(&gpu.ctx).is_some();
     let scene = builtin::cornell_box();
     let gpu_scene = Arc::new(SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
-    let mut t = PathTracer::new(
+    let mut t = Progressive::new(
         &gpu.ctx,
         gpu_scene,
         &scene.camera,
@@ -160,7 +162,7 @@ fn ao(test: &str, size: u32, filter: AoFilter, frames: &[u32]) {
         filter,
         ..Default::default()
     };
-    let mut ao = AoRenderer::new(&gpu.ctx, gpu_scene, &scene.camera, s).expect("ao renderer");
+    let mut ao = AoSession::new(&gpu.ctx, gpu_scene, &scene.camera, s).expect("ao renderer");
     for (i, &n) in frames.iter().enumerate() {
         let began = Instant::now();
         ao.render(n, |_| {}).expect("render");

@@ -1,4 +1,4 @@
-//! `vkrt bench --raw-rays` (render/raw_rays.rs): the bare replay traces exactly the rays the
+//! `vkrt bench --raw-rays` (render/techniques/pathtrace/raw_rays.rs): the bare replay traces exactly the rays the
 //! path tracer traced. On each backend, over a few samples of the Cornell box: the replay's ray
 //! count equals the path tracer's (a log that missed the shadow rays, or a replay that stopped
 //! early, would not), some of them hit and some miss (the box is open towards the camera), and
@@ -8,9 +8,9 @@ use crate::common;
 
 use common::{gpu, settings};
 use std::sync::Arc;
-use vkrt::render::raw_rays::RawRayBench;
 use vkrt::render::{Backend, SceneGpu};
 use vkrt::scene::builtin::cornell_box;
+use vkrt::session::raw_rays::RawRayBench;
 
 #[test]
 fn the_replay_traces_the_path_tracers_own_rays() {

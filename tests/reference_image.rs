@@ -23,8 +23,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use vkrt::gpu::Context;
 use vkrt::output::{read_exr, write_exr, ImageMeta};
-use vkrt::render::{PathTracer, SceneGpu};
+use vkrt::render::SceneGpu;
 use vkrt::scene::{builtin, Scene};
+use vkrt::session::Progressive;
 
 const SIZE: u32 = 32;
 const SPP: u32 = 8;
@@ -298,12 +299,12 @@ fn same_expectation(golden: &[f32], image: &[f32], blocks: &[Vec<f64>]) -> Toler
             (0..n * n).map(|p| p * 4 + c).collect(),
         ));
     }
-    let level = vkrt::stats::sidak(ALPHA, regions.len());
+    let level = crate::common::stats::sidak(ALPHA, regions.len());
     // The |z| whose two-sided p is `level` (bisection; thousands of dof: normal).
     let (mut lo, mut hi) = (0.0, 20.0);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if vkrt::stats::student_t_two_sided_p(mid, 1e4) > level {
+        if crate::common::stats::student_t_two_sided_p(mid, 1e4) > level {
             lo = mid;
         } else {
             hi = mid;
@@ -356,7 +357,7 @@ fn same_expectation(golden: &[f32], image: &[f32], blocks: &[Vec<f64>]) -> Toler
 /// One golden's render: the image, and a way to measure its noise.
 struct Run {
     rgba: Vec<f32>,
-    tracer: PathTracer,
+    tracer: Progressive,
     /// The running mean so far and its sample count.
     last: Vec<f64>,
     done: u32,
@@ -369,7 +370,7 @@ impl Run {
         s.samples_per_dispatch = samples_per_dispatch;
         // The references were rendered with independent numbers; that sampler stays bit-exact.
         s.sampler = vkrt::render::SamplerKind::Independent;
-        let mut tracer = PathTracer::new(gpu, scene_gpu, &scene.camera, s).expect("tracer");
+        let mut tracer = Progressive::new(gpu, scene_gpu, &scene.camera, s).expect("tracer");
         tracer.render(SPP, |_| {}).expect("render");
         let rgba = tracer.read_image().expect("read");
         let counts = tracer.read_sample_counts().expect("counts");

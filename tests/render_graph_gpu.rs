@@ -20,8 +20,12 @@ use vkrt::gpu::pipeline::ComputePipeline;
 use vkrt::gpu::sampler::{Sampler, SamplerDesc};
 use vkrt::gpu::uniforms::{DynamicUniforms, StaticUniforms};
 use vkrt::graph::*;
-use vkrt::render::{PathTracer, SceneGpu};
+use vkrt::render::compose::Compose;
+use vkrt::render::runtime::{FrameRuntime, HostKey};
+use vkrt::render::techniques::pathtrace::PathTrace;
+use vkrt::render::{Backend, SceneGpu};
 use vkrt::scene::builtin;
+use vkrt::session::Progressive;
 
 /// clear t1 -> copy t1 to b1 -> (after b1) clear t2 -> copy t2 to b2, where t1 (RGBA32F) and t2
 /// (RGBA8) have disjoint lifetimes and so share memory.
@@ -148,14 +152,18 @@ fn aliased_transients_share_memory_keep_their_contents_and_are_pooled() {
     );
 }
 
-fn cornell_tracer(ctx: &Arc<vkrt::gpu::Context>, size: u32, frames_in_flight: usize) -> PathTracer {
+fn cornell_tracer(
+    ctx: &Arc<vkrt::gpu::Context>,
+    size: u32,
+    frames_in_flight: usize,
+) -> Progressive {
     let scene = builtin::cornell_box();
     let scene_gpu = Arc::new(SceneGpu::upload(ctx, &scene).expect("upload"));
     let mut s = settings(size, size, 8, 3);
     s.frames_in_flight = frames_in_flight;
     // One dispatch per submission: many frames, so several are really in flight.
     s.target_submission = std::time::Duration::ZERO;
-    PathTracer::new(ctx, scene_gpu, &scene.camera, s).expect("tracer")
+    Progressive::new(ctx, scene_gpu, &scene.camera, s).expect("tracer")
 }
 
 #[test]
@@ -224,34 +232,74 @@ fn frames_in_flight_change_no_bit_and_count_every_ray() {
     assert!(results[0].1 > 24 * 24 * 7);
 }
 
+/// The path-traced chain (`Compose::path_traced`) of one frame of three dispatches: with its
+/// picture read back, the picture aliases the sample images' memory (dispatches two apart share
+/// one image); without, the display pass is culled and the frame copies only its counters.
 #[test]
 fn the_path_tracer_graph_dumps_as_dot_and_aliases_its_transients() {
     let Some(gpu) = gpu("the_path_tracer_graph_dumps_as_dot_and_aliases_its_transients") else {
         return;
     };
-    let mut tracer = cornell_tracer(&gpu.ctx, 16, 2);
-    tracer.render(2, |_| {}).unwrap();
-    let report = tracer.last_frame_report();
-    // clear counters, trace, accumulate, tonemap, readback.
-    assert_eq!((report.passes, report.levels), (5, 5));
-    assert!(report.barrier_calls as usize <= report.levels + 1);
-    // The tonemapped image lives in the sample image's memory.
-    assert!(
-        report.memory.allocated < report.memory.physical,
-        "{report:?}"
-    );
-    let dot = tracer.graph_dot().unwrap();
-    let parsed = common::dot::parse(&dot);
-    for pass in ["trace 0", "accumulate 0", "tonemap", "readback"] {
-        assert!(
-            parsed
-                .nodes
-                .values()
-                .any(|(a, _)| a.get("label").is_some_and(|l| l.starts_with(pass))),
-            "no node for pass {pass}"
-        );
+    let ctx = &gpu.ctx;
+    let scene = builtin::cornell_box();
+    let scene_gpu = Arc::new(SceneGpu::upload(ctx, &scene).expect("upload"));
+    let mut runtime = FrameRuntime::new(ctx, scene_gpu, 2, "graph test").expect("runtime");
+    let backend = Backend::Auto.resolve(ctx).expect("backend");
+    let mut pt = PathTrace::new(ctx, backend, None, false, &scene.camera, 16, 16).expect("pt");
+    let mut compose = Compose::new(ctx).expect("compose");
+    let s = settings(16, 16, 8, 3);
+    let dispatches: Vec<_> = (0..3).map(|k| s.params(k, 1)).collect();
+    const PICTURE: HostKey<u8> = HostKey::new("picture");
+    for read_picture in [true, false] {
+        let mut frame = runtime.begin().unwrap();
+        let declared = compose
+            .path_traced(&mut frame, &mut pt, &dispatches, false)
+            .and_then(|out| match read_picture {
+                true => frame.read_back("readback", PICTURE, out.picture).map(Some),
+                false => Ok(None),
+            });
+        let submitted = frame.submit().unwrap();
+        declared.unwrap();
+        let report = submitted.report;
+        let dot = runtime.graph_dot().unwrap();
+        let parsed = common::dot::parse(&dot);
+        let has = |pass: &str| {
+            (parsed.nodes.values())
+                .filter(|(_, c)| c.as_deref().is_some_and(|c| c.starts_with("cluster_level")))
+                .any(|(a, _)| a.get("label").is_some_and(|l| l.starts_with(pass)))
+        };
+        for pass in [
+            "clear counters",
+            "trace 0",
+            "accumulate 0",
+            "trace 2",
+            "accumulate 2",
+        ] {
+            assert!(has(pass), "no node for pass {pass}");
+        }
+        assert!(report.barrier_calls as usize <= report.levels + 1);
+        if read_picture {
+            // The first frame: clear counters and the accumulation, three traces and
+            // accumulates, display, readback.
+            assert_eq!(report.passes, 10, "{report:?}");
+            assert!(has("display") && has("readback"));
+            assert!(
+                report.memory.allocated < report.memory.physical,
+                "the picture and the samples do not share memory: {report:?}"
+            );
+            assert_eq!(submitted.host_bytes, 12 + 16 * 16 * 4);
+        } else {
+            assert_eq!(
+                report.passes, 7,
+                "the display pass is not culled: {report:?}"
+            );
+            assert!(!has("display"));
+            assert_eq!(submitted.host_bytes, 12, "only the counters leave the GPU");
+        }
     }
-    assert!(parsed.clusters.contains_key("cluster_level_4"));
+    // The techniques' pipelines go before the runtime: its frames must be done.
+    runtime.wait_all().unwrap();
+    gpu.assert_no_validation_messages();
 }
 
 #[test]

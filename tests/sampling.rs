@@ -4,11 +4,11 @@
 
 use crate::common;
 
+use crate::common::stats::chi_square_p;
 use std::f64::consts::PI;
 use std::sync::Arc;
 use vkrt::gpu::Context;
 use vkrt::shaders::TESTS_SAMPLING_COMP;
-use vkrt::stats::chi_square_p;
 
 const N: u32 = 1_000_000;
 /// Cases tested in this file, for the Sidak correction.

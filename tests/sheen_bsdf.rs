@@ -25,6 +25,7 @@ use crate::material_f64;
 use crate::material_sampling;
 use common::compute::Program;
 
+use crate::common::stats::{chi_square_p, sidak};
 use ggx_f64::{dot, g1, ggx_d, normalize, V3};
 use lobe_bins::{reflected_counts, LobeMap, PHI_BINS, V_BINS};
 use material_f64 as model;
@@ -40,7 +41,6 @@ use vkrt::shaders::{
     TESTS_MATERIAL_SAMPLING_SHEEN_FIT_LAMBDA_COMP, TESTS_MATERIAL_SAMPLING_SHEEN_NO_SCALING_COMP,
     TESTS_MATERIAL_SAMPLING_SHEEN_TWICE_COMP,
 };
-use vkrt::stats::{chi_square_p, sidak};
 
 const N: u32 = 1_000_000;
 const SHEEN_ALPHA_MIN: f64 = 1e-3;

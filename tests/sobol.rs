@@ -10,10 +10,10 @@
 
 use crate::common;
 
+use crate::common::stats::{chi_square_p, sidak};
 use std::sync::Arc;
 use vkrt::gpu::Context;
 use vkrt::shaders::{Shader, TESTS_SOBOL_COMP, TESTS_SOBOL_SHARED_SEED_COMP};
-use vkrt::stats::{chi_square_p, sidak};
 
 /// Statistical cases in this file that must pass (the Sidak correction).
 const CASES: usize = 7;

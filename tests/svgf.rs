@@ -14,15 +14,17 @@ use crate::common;
 use glam::{Vec3, Vec4Swizzles};
 use std::sync::Arc;
 use vkrt::image_error::Reference;
-use vkrt::render::svgf::{SvgfOutput, SvgfRenderer, SvgfSettings, TemporalShader};
-use vkrt::render::{PathTracer, SceneGpu};
+use vkrt::render::techniques::svgf::{SvgfOutput, SvgfSettings, TemporalShader};
+use vkrt::render::SceneGpu;
 use vkrt::scene::{Camera, Scene};
+use vkrt::session::Progressive;
+use vkrt::session::SvgfSession;
 
 const W: u32 = 48;
 const H: u32 = 48;
 const DEPTH: u32 = 8;
 
-fn pt(seed: u32) -> vkrt::render::PathTracerSettings {
+fn pt(seed: u32) -> vkrt::session::RenderSettings {
     common::settings(W, H, DEPTH, seed)
 }
 
@@ -39,8 +41,8 @@ fn renderer(
     scene: &Arc<SceneGpu>,
     camera: &Camera,
     temporal: Option<TemporalShader>,
-) -> SvgfRenderer {
-    SvgfRenderer::new(
+) -> SvgfSession {
+    SvgfSession::new(
         &gpu.ctx,
         scene.clone(),
         camera,
@@ -168,8 +170,8 @@ fn orbit_references(
     let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, scene).expect("upload"));
     let mut halves: Vec<Vec<Vec<f32>>> = Vec::new();
     for seed in [101, 202] {
-        let mut tracer =
-            PathTracer::new(&gpu.ctx, scene_gpu.clone(), &poses[0], pt(seed)).expect("path tracer");
+        let mut tracer = Progressive::new(&gpu.ctx, scene_gpu.clone(), &poses[0], pt(seed))
+            .expect("path tracer");
         halves.push(
             poses
                 .iter()

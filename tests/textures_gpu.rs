@@ -25,7 +25,7 @@
 //!
 //! Level of detail: every texture is magnified (at most half a texel per pixel, asserted per
 //! case), so the ray-cone LOD of lib/material.glsl is negative, Vulkan picks the magnification
-//! filter and level 0, and the mip chain built by src/render/textures.rs is never read. The
+//! filter and level 0, and the mip chain built by src/render/scene_gpu/textures.rs is never read. The
 //! mipmapped min filters some cases declare check exactly that: a LOD that went up would blend in
 //! the 2x2 mip level and fail.
 

@@ -12,9 +12,10 @@ use common::gpu;
 use std::sync::Arc;
 use vkrt::gpu::accel::Compaction;
 use vkrt::gpu::memory::{upload_buffer_in_chunks, Buffer, Location};
-use vkrt::render::{PathTracer, SamplerKind, SceneGpu, UploadOptions};
+use vkrt::render::{SamplerKind, SceneGpu, UploadOptions};
 use vkrt::scene::builtin::cornell_box;
 use vkrt::scene::environment::{Environment, EnvironmentMap};
+use vkrt::session::Progressive;
 
 #[test]
 fn streamed_uploads_through_a_small_staging_buffer_arrive_whole() {
@@ -100,7 +101,7 @@ fn render(ctx: &Arc<vkrt::gpu::Context>, budget: u64, compaction: Compaction) ->
     let scene_gpu = Arc::new(SceneGpu::upload_with(ctx, &scene, &options).expect("upload"));
     let mut s = common::settings(40, 40, 2, 5);
     s.sampler = SamplerKind::Independent;
-    let mut tracer = PathTracer::new(ctx, scene_gpu, &scene.camera, s).expect("path tracer");
+    let mut tracer = Progressive::new(ctx, scene_gpu, &scene.camera, s).expect("path tracer");
     tracer.render(4, |_| {}).expect("render");
     tracer.read_image().expect("readback")
 }

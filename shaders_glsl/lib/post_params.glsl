@@ -3,12 +3,12 @@
 
 #include "bindings.glsl"
 
-// The view's post-processing constants, shared by post/accumulate.comp and post/tonemap.comp:
-// one per-frame uniform (the dynamic ring uploads it once however many passes bind it).
+// The view's constants, shared by post/accumulate.comp and post/accumulate_aov.comp: one per-frame
+// uniform (the dynamic ring uploads it once however many passes bind it).
 layout(set = SET_VIEW, binding = 0, std140) uniform PostParams {
     uint width;
     uint height;
-    float exposure; // linear scale before tonemapping (1 = none)
+    float exposure; // unused by the accumulation (the display pass takes its own)
     uint post_pad;
 } post;
 

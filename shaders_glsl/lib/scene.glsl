@@ -1,4 +1,4 @@
-// Scene data in set 0, as uploaded by render/scene_gpu.rs (the Rust mirror structs live in
+// Scene data in set 0, as uploaded by render/scene_gpu/ (the Rust mirror structs live in
 // src/render/gpu_types.rs and are checked against this layout by reflection).
 #ifndef VKRT_SCENE_GLSL
 #define VKRT_SCENE_GLSL

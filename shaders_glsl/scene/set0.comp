@@ -1,6 +1,6 @@
 #version 460
 // Set 0's one layout. Every pipeline that uses the scene gets this set-0 layout imposed
-// (render/scene_layout.rs), whatever subset of it the pipeline's own shaders use, so one set
+// (render/scene_gpu/layout.rs), whatever subset of it the pipeline's own shaders use, so one set
 // written at upload is bound by every technique. Reflection keeps only what a shader uses, so
 // this shader uses every binding of lib/scene.glsl once; it is never dispatched.
 #extension GL_GOOGLE_include_directive : require

@@ -3,8 +3,8 @@
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
-use vkrt::render::ao::AoFilter;
-use vkrt::render::aov::Aov;
+use vkrt::output::aov::Aov;
+use vkrt::render::techniques::ao::AoFilter;
 use vkrt::render::{Backend, InstanceOrder, SamplerKind, Vndf};
 
 #[derive(Parser)]

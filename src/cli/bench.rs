@@ -10,10 +10,12 @@ use clap::ValueEnum as _;
 use std::sync::Arc;
 use std::time::Instant;
 use vkrt::gpu::Context;
-use vkrt::render::ao::{AoRenderer, AoSettings};
-use vkrt::render::raw_rays::RawRayBench;
-use vkrt::render::{Backend, PathTracer, PathTracerSettings};
+use vkrt::render::techniques::ao::AoSettings;
+use vkrt::render::Backend;
 use vkrt::scene::Scene;
+use vkrt::session::raw_rays::RawRayBench;
+use vkrt::session::AoSession;
+use vkrt::session::{Progressive, RenderSettings};
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     check_image(args.width, args.height, args.spp)?;
@@ -68,13 +70,13 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let mut times = Vec::new();
     let mut last_report = None;
     for backend in backends {
-        let settings = PathTracerSettings {
+        let settings = RenderSettings {
             backend,
             width: args.width,
             height: args.height,
             ..Default::default()
         };
-        let mut tracer = PathTracer::new(&ctx, scene_gpu.clone(), &scene.camera, settings)?;
+        let mut tracer = Progressive::new(&ctx, scene_gpu.clone(), &scene.camera, settings)?;
         tracer.render(2, |_| {})?;
         let start = Instant::now();
         let stats = tracer.render(args.spp, |_| {})?;
@@ -119,7 +121,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
 }
 
 /// `--raw-rays`: per backend, the path tracer's trace pass against the bare replay of its own
-/// rays, both timed on the device in the same frames (render/raw_rays.rs).
+/// rays, both timed on the device in the same frames (render/techniques/pathtrace/raw_rays.rs).
 fn bench_raw_rays(
     args: &BenchArgs,
     ctx: &Arc<Context>,
@@ -132,7 +134,7 @@ fn bench_raw_rays(
     println!("| scene | backend | size | path tracer Mrays/s | bare Mrays/s | path / bare | rays replayed | bare hits |");
     println!("|---|---|---|---|---|---|---|---|");
     for &(backend, _) in backends {
-        let settings = PathTracerSettings {
+        let settings = RenderSettings {
             backend,
             width: args.width,
             height: args.height,
@@ -178,7 +180,7 @@ fn bench_ao(args: &BenchArgs, ctx: &Arc<Context>, scene: &Scene) -> anyhow::Resu
         };
         let (aw, ah) = settings.ao_size();
         let rays = aw as f64 * ah as f64 / if interleave { 4.0 } else { 1.0 };
-        let mut ao = AoRenderer::new(ctx, scene_gpu.clone(), &scene.camera, settings)?;
+        let mut ao = AoSession::new(ctx, scene_gpu.clone(), &scene.camera, settings)?;
         ao.render(4, |_| {})?;
         let start = Instant::now();
         ao.render(args.spp, |_| {})?;

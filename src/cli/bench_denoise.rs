@@ -10,9 +10,11 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use vkrt::gpu::Context;
 use vkrt::image_error::flip;
-use vkrt::render::svgf::{SvgfRenderer, SvgfSettings};
-use vkrt::render::{PathTracer, PathTracerSettings, SamplerKind, SceneGpu};
+use vkrt::render::techniques::svgf::SvgfSettings;
+use vkrt::render::{SamplerKind, SceneGpu};
 use vkrt::scene::{Camera, Scene};
+use vkrt::session::SvgfSession;
+use vkrt::session::{Progressive, RenderSettings};
 
 /// The noisy image's sample counts, and those also denoised.
 const NOISY: [u32; 4] = [4, 16, 64, 256];
@@ -31,12 +33,12 @@ pub fn run(
     scene_gpu: &Arc<SceneGpu>,
 ) -> anyhow::Result<()> {
     let reference = reference(args, ctx, scene, scene_gpu)?;
-    let settings = PathTracerSettings {
+    let settings = RenderSettings {
         aov: true,
         ..settings(args, SamplerKind::default(), 0)
     };
     let (w, h) = (args.width, args.height);
-    let mut t = PathTracer::new(ctx, scene_gpu.clone(), &scene.camera, settings.clone())?;
+    let mut t = Progressive::new(ctx, scene_gpu.clone(), &scene.camera, settings.clone())?;
     let reference_image = reference.mean_rgba();
     let errors = |image: &[f32]| {
         (
@@ -97,7 +99,7 @@ fn svgf(
     ctx: &Arc<Context>,
     scene: &Scene,
     scene_gpu: &Arc<SceneGpu>,
-    pt: &PathTracerSettings,
+    pt: &RenderSettings,
     errors: &dyn Fn(&[f32]) -> (f64, f64),
 ) -> anyhow::Result<()> {
     let (w, h) = (args.width, args.height);
@@ -107,7 +109,7 @@ fn svgf(
         ..SvgfSettings::default()
     };
     let make = || {
-        SvgfRenderer::new(
+        SvgfSession::new(
             ctx,
             scene_gpu.clone(),
             &scene.camera,

@@ -7,15 +7,16 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use vkrt::gpu::Context;
 use vkrt::image_error::{efficiency, Reference};
-use vkrt::render::{PathTracer, PathTracerSettings, SamplerKind, SceneGpu};
+use vkrt::render::{SamplerKind, SceneGpu};
 use vkrt::scene::Scene;
+use vkrt::session::{Progressive, RenderSettings};
 
 /// The sample counts the error is read at.
 pub const CHECKPOINTS: [u32; 3] = [16, 64, 256];
 
 /// What `args` renders with `sampler` and `seed`.
-pub fn settings(args: &BenchArgs, sampler: SamplerKind, seed: u32) -> PathTracerSettings {
-    PathTracerSettings {
+pub fn settings(args: &BenchArgs, sampler: SamplerKind, seed: u32) -> RenderSettings {
+    RenderSettings {
         width: args.width,
         height: args.height,
         sampler,
@@ -39,7 +40,7 @@ pub fn reference(
     let half = args.reference_spp / 2;
     let mut halves = Vec::new();
     for seed in [0x5eed_0001, 0x5eed_0002] {
-        let mut t = PathTracer::new(
+        let mut t = Progressive::new(
             ctx,
             scene_gpu.clone(),
             &scene.camera,
@@ -68,7 +69,7 @@ pub fn run(
     println!("|---|---|---|---|---|---|---|");
     let mut independent = Vec::new();
     for sampler in [SamplerKind::Independent, SamplerKind::Sobol] {
-        let mut t = PathTracer::new(
+        let mut t = Progressive::new(
             ctx,
             scene_gpu.clone(),
             &scene.camera,

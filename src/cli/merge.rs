@@ -8,11 +8,11 @@ use super::args::MergeArgs;
 use super::usage;
 use std::collections::BTreeSet;
 use std::ops::Range;
+use vkrt::output::aov::Aov;
+use vkrt::output::saved::part::{read_part, Part};
+use vkrt::output::saved::record::{ranges_text, union, RenderRecord};
+use vkrt::output::saved::state::RenderState;
 use vkrt::output::{self, ExrLayer, ImageMeta, OutputFormat};
-use vkrt::render::aov::Aov;
-use vkrt::render::part::{read_part, Part};
-use vkrt::render::record::{ranges_text, union, RenderRecord};
-use vkrt::render::state::RenderState;
 
 pub fn run(args: MergeArgs) -> anyhow::Result<()> {
     let mut outputs = Vec::new();

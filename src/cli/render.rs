@@ -10,11 +10,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use vkrt::gpu::Context;
+use vkrt::output::aov::Aov;
 use vkrt::output::{self, ImageMeta, OutputFormat};
-use vkrt::render::ao::{AoRenderer, AoSettings};
-use vkrt::render::aov::Aov;
+use vkrt::render::techniques::ao::AoSettings;
 use vkrt::render::SceneGpu;
 use vkrt::scene::Scene;
+use vkrt::session::AoSession;
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     check_image(
@@ -106,7 +107,7 @@ fn render_ao(
         blue_noise: !args.ao_white_noise,
         ..AoSettings::default()
     };
-    let mut ao = AoRenderer::new(ctx, scene_gpu, &scene.camera, settings)?;
+    let mut ao = AoSession::new(ctx, scene_gpu, &scene.camera, settings)?;
     let start = Instant::now();
     let frames = args.spp.unwrap_or(render_pt::DEFAULT_SPP);
     ao.render(frames, |_| {})?;

@@ -16,15 +16,16 @@ use anyhow::Context as _;
 use std::ops::Range;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use vkrt::output::{self, ExrLayer, ImageMeta, OutputFormat};
+use vkrt::output::aov::Aov;
+use vkrt::output::saved::part::{read_part, Part};
+use vkrt::output::saved::record::{parse_range, ranges_text, RenderIdentity};
+use vkrt::output::OutputFormat;
 use vkrt::process_memory::{mib, ProcessMemory};
-use vkrt::render::aov::Aov;
-use vkrt::render::part::{read_part, Part};
-use vkrt::render::pathtracer::{Progress, RenderEnd, RenderLimits};
-use vkrt::render::record::{parse_range, ranges_text, RenderIdentity, RenderRecord};
-use vkrt::render::state::RenderState;
-use vkrt::render::{PathTracer, PathTracerSettings, Vndf};
+use vkrt::render::Vndf;
 use vkrt::scene::hash::content_hash;
+use vkrt::session::job::RenderJob;
+use vkrt::session::{Progress, RenderEnd, RenderLimits};
+use vkrt::session::{Progressive, RenderSettings};
 
 pub const DEFAULT_SPP: u32 = 256;
 
@@ -90,7 +91,10 @@ pub(super) fn run(
         )));
     }
     if let Some(part) = &resume {
-        check_resume(part, &identity(args, &scene), args, &asked, asked_aovs)?;
+        let needs_aovs = !asked_aovs.is_empty() || args.denoise;
+        job(args, &scene, outputs.to_vec(), asked_aovs, &asked, None)
+            .check_resume(part, needs_aovs)
+            .map_err(|e| usage(e.to_string()))?;
     }
     // The union of the AOVs asked for and those the resumed file has, each once, in order.
     let mut aovs: Vec<Aov> = asked_aovs.to_vec();
@@ -112,7 +116,7 @@ pub(super) fn run(
     let scene_gpu = upload(&ctx, &scene)?;
     let upload_timings = scene_gpu.timings;
     let after_upload = (ProcessMemory::now().resident, ctx.allocated_bytes());
-    let settings = PathTracerSettings {
+    let settings = RenderSettings {
         backend,
         width: args.width,
         height: args.height,
@@ -124,13 +128,15 @@ pub(super) fn run(
         sampler: args.sampler,
         aov: trace_aovs,
         checkpoint_every: Some(checkpoint_every(args)),
-        // The suite's stand-in for a lost device (tests/long_render.rs).
+        // The suite's stand-in for a lost device (tests/long_render.rs); only the tests' build
+        // reads it.
+        #[cfg(feature = "test-support")]
         fail_at_frame: std::env::var("VKRT_INJECT_DEVICE_LOST")
             .ok()
             .and_then(|v| v.parse().ok()),
         ..Default::default()
     };
-    let mut tracer = PathTracer::new(&ctx, scene_gpu, &cameras[0].1, settings)?;
+    let mut tracer = Progressive::new(&ctx, scene_gpu, &cameras[0].1, settings)?;
     let interrupt = Interrupt::install()?;
     let limits = RenderLimits {
         deadline: time_limit.map(|t| process_start() + t),
@@ -151,12 +157,15 @@ pub(super) fn run(
         let frame = Frame {
             args,
             hold: TestHold::from_env(),
-            identity: identity(args, &scene),
-            backend: tracer.backend(),
+            job: job(
+                args,
+                &scene,
+                frame_outputs,
+                &aovs,
+                &asked,
+                Some(tracer.backend()),
+            ),
             scene: &scene,
-            outputs: &frame_outputs,
-            aovs: &aovs,
-            asked: asked.clone(),
             time_limit,
         };
         let end = frame.render(&mut tracer, resume.take(), &limits, &interrupt)?;
@@ -224,17 +233,33 @@ fn identity(args: &RenderArgs, scene: &vkrt::scene::Scene) -> RenderIdentity {
     }
 }
 
+/// The job of `scene` through its current camera (hashed once: every checkpoint and the final
+/// image record it).
+fn job(
+    args: &RenderArgs,
+    scene: &vkrt::scene::Scene,
+    outputs: Vec<(PathBuf, OutputFormat)>,
+    aovs: &[Aov],
+    asked: &Range<u32>,
+    backend: Option<vkrt::render::Backend>,
+) -> RenderJob {
+    RenderJob {
+        identity: identity(args, scene),
+        scene_name: scene.name.clone(),
+        samples_per_dispatch: args.samples_per_dispatch,
+        backend: backend.map_or("", |b| b.name()).into(),
+        outputs,
+        aovs: aovs.to_vec(),
+        asked: asked.clone(),
+    }
+}
+
 /// One image: a camera's sample range, saved with its record and state.
 struct Frame<'a> {
     args: &'a RenderArgs,
     hold: TestHold,
-    /// This camera's identity, hashed once: every checkpoint and the final image record it.
-    identity: RenderIdentity,
-    backend: vkrt::render::Backend,
+    job: RenderJob,
     scene: &'a vkrt::scene::Scene,
-    outputs: &'a [(PathBuf, OutputFormat)],
-    aovs: &'a [Aov],
-    asked: Range<u32>,
     time_limit: Option<Duration>,
 }
 
@@ -243,7 +268,7 @@ impl Frame<'_> {
     /// signal is the error `Interrupted` once the samples are saved.
     fn render(
         &self,
-        tracer: &mut PathTracer,
+        tracer: &mut Progressive,
         resume: Option<Part>,
         limits: &RenderLimits<'_>,
         interrupt: &Interrupt,
@@ -254,7 +279,7 @@ impl Frame<'_> {
             time_limit,
             ..
         } = *self;
-        let asked = self.asked.clone();
+        let asked = self.job.asked.clone();
         let before = resume.as_ref().map_or(0, |p| p.record.samples_done());
         match resume {
             Some(part) => tracer.restore(part.state, asked.start + before)?,
@@ -302,7 +327,7 @@ impl Frame<'_> {
             // With --checkpoint, every checkpoint is also written, so a killed run can resume.
             Progress::Checkpoint(c) if args.checkpoint.is_some() && checkpoint_error.is_none() => {
                 let done = c.next_sample - asked.start;
-                if let Err(e) = self.save(&c.state, done, None, false) {
+                if let Err(e) = self.job.save(&c.state, done, None, false) {
                     checkpoint_error = Some(e);
                 }
             }
@@ -341,14 +366,13 @@ impl Frame<'_> {
             };
         }
 
-        let state = tracer.read_state()?;
-        let tonemapped = tracer.read_tonemapped()?;
+        let (state, tonemapped) = tracer.read_state_and_picture()?;
         // A render cut short by a signal saves at once: the denoise is for the finished one.
         let denoise = args.denoise && signal.is_none();
         if args.denoise && !denoise {
             println!("vkrt: not denoised: the render was interrupted (resume it, or denoise after vkrt merge)");
         }
-        let (record, written) = self.save(&state, done, Some(tonemapped), denoise)?;
+        let (record, written) = self.job.save(&state, done, Some(tonemapped), denoise)?;
         if let Some(path) = &args.dump_graph {
             let dot = tracer.graph_dot().context("no frame was rendered")?;
             std::fs::write(path, dot).with_context(|| format!("writing {}", path.display()))?;
@@ -407,7 +431,11 @@ impl Frame<'_> {
 
     /// `; go on with --resume FILE.exr`, or why the samples cannot be resumed.
     fn how_to_go_on(&self) -> String {
-        let exr = self.outputs.iter().find(|(_, f)| *f == OutputFormat::Exr);
+        let exr = self
+            .job
+            .outputs
+            .iter()
+            .find(|(_, f)| *f == OutputFormat::Exr);
         exr.map_or(
             " (no .exr output: the samples cannot be resumed)".to_string(),
             |(p, _)| format!("; go on with --resume {}", p.display()),
@@ -418,7 +446,7 @@ impl Frame<'_> {
     /// written, from host memory, without touching the device again.
     fn save_after_failure(
         &self,
-        tracer: &PathTracer,
+        tracer: &Progressive,
         error: anyhow::Error,
         before: u32,
     ) -> anyhow::Error {
@@ -432,88 +460,17 @@ impl Frame<'_> {
                 checkpoint_every(self.args).as_secs_f64()
             ));
         };
-        let done = c.next_sample - self.asked.start;
+        let done = c.next_sample - self.job.asked.start;
         let age = c.taken.elapsed().as_secs_f64();
-        match self.save(&c.state, done, None, false) {
+        match self.job.save(&c.state, done, None, false) {
             Ok((record, written)) => error.context(format!(
                 "the render failed; saved its last checkpoint, {done} of {} samples per pixel (samples {}, taken {age:.1} s before), to {written}{}",
-                self.asked.end - self.asked.start,
+                self.job.asked.end - self.job.asked.start,
                 ranges_text(&record.done),
                 self.how_to_go_on()
             )),
             Err(e) => error.context(format!("the render failed, and so did saving its checkpoint: {e:#}")),
         }
-    }
-
-    /// Writes every output of `state`, which holds samples `asked.start..asked.start + done`:
-    /// the EXR with the AOVs asked for, the record and the state; the PNG from `tonemapped`
-    /// (the GPU's) or tonemapped here. Returns the record and the files written.
-    fn save(
-        &self,
-        state: &RenderState,
-        done: u32,
-        tonemapped: Option<Vec<u8>>,
-        denoise: bool,
-    ) -> anyhow::Result<(RenderRecord, String)> {
-        let Frame {
-            args,
-            scene,
-            outputs,
-            aovs,
-            ..
-        } = *self;
-        let asked = self.asked.clone();
-        let record = RenderRecord {
-            identity: self.identity.clone(),
-            samples_per_dispatch: args.samples_per_dispatch,
-            backend: self.backend.name().into(),
-            asked: asked.clone(),
-            done: std::iter::once(asked.start..asked.start + done).collect(),
-        };
-        let images = state.aov_images();
-        let mut layers: Vec<ExrLayer> = match &images {
-            Some(images) => aovs.iter().map(|&a| images.layer(a)).collect(),
-            None => Vec::new(),
-        };
-        let mut rgba = state.beauty();
-        let mut tonemapped = tonemapped;
-        let mut denoiser = String::new();
-        if let (true, Some(images)) = (denoise, &images) {
-            let t = Instant::now();
-            let clean = vkrt::denoise::denoise(args.width, args.height, &rgba, images)?;
-            println!(
-                "vkrt: denoised in {:.2} s ({})",
-                t.elapsed().as_secs_f64(),
-                vkrt::denoise::DENOISER
-            );
-            layers.push(vkrt::denoise::noisy_layer(&rgba));
-            rgba = clean;
-            tonemapped = None;
-            denoiser = vkrt::denoise::DENOISER.into();
-        }
-        layers.push(state.layer());
-        let meta = ImageMeta {
-            sampler: args.sampler.name().into(),
-            spp: done,
-            seed: args.seed,
-            scene: scene.name.clone(),
-            max_depth: args.max_depth,
-            denoiser,
-            attributes: record.attributes(),
-        };
-        for (path, format) in outputs {
-            match format {
-                OutputFormat::Exr => {
-                    output::write_exr_layers(path, args.width, args.height, &rgba, &layers, &meta)?
-                }
-                OutputFormat::Png => {
-                    let png = tonemapped.get_or_insert_with(|| output::tonemap_to_rgba8(&rgba));
-                    output::write_png_rgba8(path, args.width, args.height, png)?
-                }
-            }
-        }
-        let written = super::paths_text(outputs);
-        Ok((record, written))
     }
 }
 
@@ -536,60 +493,4 @@ fn asked_range(args: &RenderArgs, resume: Option<&Part>) -> anyhow::Result<Range
         (None, Some(part)) => part.record.asked.clone(),
         (None, None) => 0..DEFAULT_SPP,
     })
-}
-
-/// A resumed file must be of this render: the same identity, dispatch size and start, holding
-/// one prefix of the range, with AOV state if AOVs are asked for. Each failure is a usage error
-/// (exit 2) naming the field.
-fn check_resume(
-    part: &Part,
-    identity: &RenderIdentity,
-    args: &RenderArgs,
-    asked: &Range<u32>,
-    aovs: &[Aov],
-) -> anyhow::Result<()> {
-    let file = part.path.display();
-    let differs = |field: &str, theirs: String, ours: String| {
-        usage(format!(
-            "--resume {file}: {field} is {theirs} in the file but {ours} here; resume with the settings it was made with"
-        ))
-    };
-    if let Some(m) = part.record.identity.mismatch(identity) {
-        return Err(differs(m.field, m.ours, m.theirs));
-    }
-    let r = &part.record;
-    if r.samples_per_dispatch != args.samples_per_dispatch {
-        return Err(differs(
-            "vkrt.samplesPerDispatch",
-            r.samples_per_dispatch.to_string(),
-            args.samples_per_dispatch.to_string(),
-        ));
-    }
-    if r.asked.start != asked.start {
-        return Err(differs(
-            "vkrt.sampleStart",
-            r.asked.start.to_string(),
-            asked.start.to_string(),
-        ));
-    }
-    let end = asked.start + r.samples_done();
-    if r.done.len() > 1 || r.done.first().is_some_and(|d| d.start != asked.start) {
-        return Err(usage(format!(
-            "--resume {file}: vkrt.sampleRanges is {}, not one range from {}: combine such files with vkrt merge",
-            ranges_text(&r.done),
-            asked.start
-        )));
-    }
-    if end > asked.end {
-        return Err(usage(format!(
-            "--resume {file}: it holds samples up to {end}, beyond the {}..{} asked for",
-            asked.start, asked.end
-        )));
-    }
-    if (!aovs.is_empty() || args.denoise) && part.state.aovs.is_none() {
-        return Err(usage(format!(
-            "--resume {file}: state has no AOVs, so --aov and --denoise cannot go on from it"
-        )));
-    }
-    Ok(())
 }

@@ -1,4 +1,6 @@
-//! A test hook of `vkrt render` (tests/long_render.rs), apart from the render job it holds.
+//! A test hook of `vkrt render` (tests/long_render.rs), apart from the render job it holds. It
+//! reads its variable only in a build with the `test-support` feature (the tests' build); a
+//! release binary never holds.
 
 use std::time::{Duration, Instant};
 
@@ -17,6 +19,12 @@ pub(super) struct TestHold {
 impl TestHold {
     const LIMIT: Duration = Duration::from_secs(60);
 
+    #[cfg(not(feature = "test-support"))]
+    pub(super) fn from_env() -> TestHold {
+        TestHold::default()
+    }
+
+    #[cfg(feature = "test-support")]
     pub(super) fn from_env() -> TestHold {
         let value = std::env::var("VKRT_TEST_HOLD").unwrap_or_default();
         let has = |w: &str| value.split(',').any(|v| v.trim() == w);

@@ -5,7 +5,6 @@ use super::resource::{
     AccelId, BufferDesc, BufferId, History, HistoryState, ImageDesc, ImageId, ImportedBuffer,
     ImportedImage, PassId, ResourceDecl, ResourceId, ResourceKind, TransientDesc,
 };
-use ash::vk;
 
 /// One declared use of a resource by a pass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,8 +66,8 @@ impl Graph {
     }
 
     /// A history pair: `name (previous)` holds last frame's value and is read-only,
-    /// `name (current)` is written now. `state` says where each image was left (see
-    /// `HistoryState::next`).
+    /// `name (current)` is written now. `state` says where each image was left (the frame
+    /// runtime carries each image's exit state from the last frame's plan over, roles swapped).
     pub fn history(&mut self, name: &str, desc: ImageDesc, state: &HistoryState) -> History {
         let image = |initial| ImportedImage {
             desc,
@@ -169,19 +168,5 @@ impl PassBuilder<'_> {
 
     pub fn id(self) -> PassId {
         self.id
-    }
-}
-
-/// Shorthand for an imported image's description in tests and techniques.
-pub fn imported_image(
-    desc: ImageDesc,
-    initial: super::resource::ResourceState,
-    final_layout: Option<(vk::ImageLayout, super::access::Sync)>,
-) -> ImportedImage {
-    ImportedImage {
-        desc,
-        initial,
-        final_state: final_layout
-            .map(|(layout, sync)| super::resource::FinalState { layout, sync }),
     }
 }

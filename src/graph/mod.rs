@@ -27,7 +27,7 @@ pub use access::{
     shared_read_layout, write_accesses, Access, PassKind, ResourceType, Sync, ViewKind,
 };
 pub use barriers::{BarrierBatch, BufferBarrier, ImageBarrier};
-pub use builder::{imported_image, Graph, PassBuilder, PassDecl, Use};
+pub use builder::{Graph, PassBuilder, PassDecl, Use};
 pub use error::GraphError;
 pub use executor::{Executor, FrameReport, Handle, Imports};
 pub use frame_graph::{FrameGraph, PassPipeline, Recorder, Recorders, StaticSet};

@@ -164,30 +164,12 @@ pub struct History {
 }
 
 /// The states a history pair's images start the frame in. The two physical images swap roles
-/// every frame and each starts where it was left under its old role; `next` does that swap
-/// from a compiled plan.
+/// every frame and each starts where it was left under its old role (the frame runtime does that
+/// swap from the compiled plan's exit states); `default()` is the first frame, both images fresh.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct HistoryState {
     pub previous: ResourceState,
     pub current: ResourceState,
-}
-
-impl HistoryState {
-    /// The first frame: both images fresh (the technique knows the previous one holds nothing).
-    pub fn first_frame() -> HistoryState {
-        HistoryState::default()
-    }
-
-    /// The states for the next frame: this frame's current image becomes the previous one.
-    pub fn next(plan: &super::Plan, pair: History) -> HistoryState {
-        HistoryState {
-            previous: plan.exit_state(pair.current.0).cloned().unwrap_or_default(),
-            current: plan
-                .exit_state(pair.previous.0)
-                .cloned()
-                .unwrap_or_default(),
-        }
-    }
 }
 
 /// How a resource came to be, which decides who owns its memory and whether it outlives the

@@ -1,27 +1,23 @@
-//! Techniques on gpu/ and graph/: the scene's upload (scene_gpu.rs, textures.rs), the frame
-//! runtime every front end owns one of (runtime/), and the techniques that add their passes
-//! to its frames: the progressive path tracer (pathtrace.rs, tracing with tracer.rs; its settings
-//! and headless front end in pathtracer.rs; its traversal ceiling in raw_rays.rs; its AOVs in
-//! aov.rs) and ray-traced
-//! ambient occlusion (ao/).
+//! Techniques on gpu/ and graph/, and the one place they are composed into frames:
+//!
+//! ```text
+//! scene_gpu/   the scene's upload (buffers, BLAS/TLAS, textures) and its set 0, written once
+//! runtime/     the frame runtime every session owns one of: frames in flight, rings,
+//!              long-lived images, host read-backs
+//! techniques/  what adds passes to a frame: the path tracer, AO, SVGF, the display pass
+//! compose.rs   the chains: which techniques a frame runs, in what order, ending in the display
+//! camera.rs    the camera as the shaders see it
+//! ```
+//!
+//! Sessions (crate::session) and the viewer drive frames through `compose`; nothing here owns a
+//! window, a file or a command line.
 
-pub mod ao;
-pub mod aov;
-pub mod blue_noise;
+pub mod camera;
+pub mod compose;
 pub mod gpu_types;
-pub mod instance_order;
-pub mod part;
-pub mod pathtrace;
-pub mod pathtracer;
-pub mod raw_rays;
-pub mod record;
 pub mod runtime;
 pub mod scene_gpu;
-pub mod scene_layout;
-pub mod state;
-pub mod svgf;
-pub mod textures;
-pub mod tracer;
+pub mod techniques;
 
-pub use pathtracer::{Backend, PathTracer, PathTracerSettings, RenderStats, SamplerKind, Vndf};
 pub use scene_gpu::{tlas_order_spread, InstanceOrder, SceneGpu, UploadOptions};
+pub use techniques::pathtrace::options::{Backend, SamplerKind, Vndf};

@@ -1,12 +1,13 @@
-//! Puts a frame on the screen, as passes of the same frame graph the techniques added theirs
-//! to. The acquired swapchain image is imported into the graph, and three passes follow the
-//! technique's display image:
+//! Puts a frame on the screen: `Presenter::frame` owns it from begin to present. It begins a
+//! frame of the runtime, lets the view's chain (render/compose.rs) add its passes, imports the
+//! acquired swapchain image into the same graph, and adds three passes after the chain's picture:
 //!
 //! ```text
-//! (technique)  ... -> tonemap | ao display        8-bit sRGB picture, a transient of this frame
+//! (chain)      ... -> display | noise view        8-bit sRGB picture
 //! show picture       clear the swapchain image, blit the picture into the panels' free rect
 //! egui               the UI drawn over it (egui-ash-renderer, dynamic rendering)
-//! [screenshot]       the swapchain image copied to this slot's host buffer (only when asked)
+//! [screenshot]       the swapchain image and the chain's linear images copied to host buffers
+//!                    (only when asked)
 //! ```
 //!
 //! The frame waits for the acquire semaphore, signals the image's `rendered` semaphore and is
@@ -18,16 +19,36 @@ use crate::gpu::surface::Surface;
 use crate::gpu::swapchain::{Acquired, PresentMode, Swapchain};
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::graph::{Access, FinalState, ImageDesc, ImageId, PassKind, ResourceState, Sync};
-use crate::render::runtime::{Frame, FrameRuntime};
+use crate::render::runtime::{Frame, FrameRuntime, HostKey, Readback};
 use ash::vk;
 use egui_ash_renderer::allocator::VkMemAllocator;
 use egui_ash_renderer::{DynamicRendering, Options, RenderMode, Renderer};
 use std::sync::Arc;
 
 /// The host buffer a screenshot is copied into.
-const SCREENSHOT: &str = "screenshot";
+const SCREENSHOT: HostKey<u8> = HostKey::new("screenshot");
 /// Behind the picture, where the panels leave space.
 const BACKGROUND: [f32; 4] = [0.02, 0.02, 0.02, 1.0];
+
+/// What a frame's chain gives the presenter.
+pub struct Shown {
+    /// The picture (8-bit sRGB).
+    pub picture: ImageId,
+    /// Float images a screenshot frame also copies to the host, after the UI.
+    pub also_read: Vec<(HostKey<f32>, ImageId)>,
+}
+
+/// What `Presenter::frame` did.
+pub struct Presented<T> {
+    /// Whether a picture reached the screen.
+    pub shown: bool,
+    /// The copies of `Shown::also_read`, in its order, on a screenshot frame.
+    pub also_read: Vec<Readback<f32>>,
+    /// What the chain returned, or its error.
+    pub chain: anyhow::Result<T>,
+    /// Wall time of the presentation passes, the submission and the present.
+    pub present_ms: f64,
+}
 
 /// What the UI adds over the picture this frame.
 pub struct Overlay<'a> {
@@ -39,9 +60,6 @@ pub struct Overlay<'a> {
     pub screenshot: bool,
 }
 
-/// An image of the frame that a screenshot also reads back, into the host buffer of the key.
-pub type AlsoRead<'k> = Option<(&'k str, ImageId)>;
-
 pub struct Presenter {
     ctx: Arc<Context>,
     // Dropped in this order: the egui renderer and the swapchain before the surface.
@@ -49,8 +67,8 @@ pub struct Presenter {
     swapchain: Swapchain,
     surface: Surface,
     upload_pool: CommandPool,
-    /// The extent of the last screenshot taken.
-    screenshot: Option<vk::Extent2D>,
+    /// The extent of the last screenshot taken, and its copy.
+    screenshot: Option<(vk::Extent2D, Readback<u8>)>,
     present_mode: PresentMode,
     needs_recreate: bool,
 }
@@ -161,17 +179,42 @@ impl Presenter {
         Ok(())
     }
 
-    /// Adds the presentation passes to `frame` (after the technique's, whose display image is
-    /// `picture`; None shows only the background), submits it and presents. Returns false when
-    /// nothing could be presented (the swapchain was out of date: the frame is still submitted,
-    /// and the caller recreates the swapchain through `resize`).
-    pub fn present<'a>(
+    /// One frame, from begin to present: begins a frame of `runtime`, lets `chain` add the
+    /// technique's passes (its picture, and what a screenshot also copies), adds the
+    /// presentation passes, submits and presents. A chain's error still presents the frame
+    /// (without a picture) and comes back in `Presented::chain`. `shown` is false when nothing
+    /// could be presented (the swapchain was out of date: the frame is still submitted, and the
+    /// caller recreates the swapchain through `resize`).
+    pub fn frame<'a, T>(
+        &'a mut self,
+        runtime: &mut FrameRuntime,
+        overlay: Overlay<'a>,
+        chain: impl FnOnce(&mut Frame<'_, 'a>) -> anyhow::Result<(Shown, T)>,
+    ) -> GpuResult<Presented<T>> {
+        let mut frame = runtime.begin()?;
+        let (picture, also_read, chain) = match chain(&mut frame) {
+            Ok((shown, value)) => (Some(shown.picture), shown.also_read, Ok(value)),
+            Err(e) => (None, Vec::new(), Err(e)),
+        };
+        let started = std::time::Instant::now();
+        let (shown, also_read) = self.present(frame, picture, overlay, &also_read)?;
+        Ok(Presented {
+            shown,
+            also_read,
+            chain,
+            present_ms: started.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+
+    /// Adds the presentation passes to `frame` after the technique's, whose picture is
+    /// `picture` (None shows only the background), submits it and presents.
+    fn present<'a>(
         &'a mut self,
         mut frame: Frame<'_, 'a>,
         picture: Option<ImageId>,
         overlay: Overlay<'a>,
-        also_read: AlsoRead<'_>,
-    ) -> GpuResult<bool> {
+        also_read: &[(HostKey<f32>, ImageId)],
+    ) -> GpuResult<(bool, Vec<Readback<f32>>)> {
         let Presenter {
             egui,
             swapchain,
@@ -188,7 +231,7 @@ impl Presenter {
             Ok(Acquired::OutOfDate) => {
                 frame.submit()?;
                 *needs_recreate = true;
-                return Ok(false);
+                return Ok((false, Vec::new()));
             }
             Err(e) => {
                 frame.submit()?;
@@ -206,12 +249,12 @@ impl Presenter {
         )];
         let signals = [swapchain.rendered[index as usize]];
         frame.submit_with(&waits, &signals)?;
-        let copied = declared?;
-        if copied {
-            *screenshot = Some(swapchain.extent);
+        let (copy, also) = declared?;
+        if let Some(copy) = copy {
+            *screenshot = Some((swapchain.extent, copy));
         }
         *needs_recreate |= swapchain.present(index)?;
-        Ok(true)
+        Ok((true, also))
     }
 
     /// The last screenshot's pixels (RGBA8, what was shown), after its frame's fence.
@@ -219,11 +262,10 @@ impl Presenter {
         &mut self,
         runtime: &mut FrameRuntime,
     ) -> GpuResult<Option<(u32, u32, Vec<u8>)>> {
-        let Some(extent) = self.screenshot else {
+        let Some((extent, copy)) = self.screenshot else {
             return Ok(None);
         };
-        let n = (extent.width * extent.height * 4) as usize;
-        let mut rgba: Vec<u8> = runtime.read_latest(SCREENSHOT, n)?;
+        let mut rgba = runtime.read(&copy)?;
         if self.swapchain.format == vk::Format::B8G8R8A8_UNORM {
             for p in rgba.chunks_exact_mut(4) {
                 p.swap(0, 2);
@@ -244,7 +286,11 @@ impl Drop for Presenter {
     }
 }
 
-/// The presentation passes; returns whether a screenshot copy was added.
+/// A screenshot frame's copies: the swapchain image's (if it can be copied) and `also_read`'s.
+type Copies = (Option<Readback<u8>>, Vec<Readback<f32>>);
+
+/// The presentation passes; returns the screenshot's copy when one was added, and the copies of
+/// `also_read`.
 fn declare<'a>(
     frame: &mut Frame<'_, 'a>,
     swapchain: &Swapchain,
@@ -252,8 +298,8 @@ fn declare<'a>(
     egui: &'a mut Renderer<VkMemAllocator>,
     picture: Option<ImageId>,
     overlay: &Overlay<'a>,
-    also_read: AlsoRead<'_>,
-) -> GpuResult<bool> {
+    also_read: &[(HostKey<f32>, ImageId)],
+) -> GpuResult<Copies> {
     let extent = swapchain.extent;
     let i = index as usize;
     let target = frame.import_external_image(
@@ -296,19 +342,22 @@ fn declare<'a>(
         },
     );
     if !overlay.screenshot {
-        return Ok(false);
+        return Ok((None, Vec::new()));
     }
-    // One copy pass after the UI: it also takes the technique's linear image, which by then
-    // only transfers read (a copy beside the display pass would see it in GENERAL).
-    let mut copies: Vec<(&str, ImageId)> = also_read.into_iter().collect();
+    // One copy pass after the UI, with the technique's images: by then only transfers read them.
     let readable = swapchain.readable;
-    if readable {
-        copies.push((SCREENSHOT, target));
-    } else {
+    if !readable {
         log::warn!("the surface's images cannot be copied: no screenshot");
     }
-    if !copies.is_empty() {
-        frame.read_back("screenshot", &copies)?;
-    }
-    Ok(readable)
+    frame.read_back_all("screenshot", |r| {
+        let mut also = Vec::with_capacity(also_read.len());
+        for &(key, image) in also_read {
+            also.push(r.add(key, image)?);
+        }
+        let shown = match readable {
+            true => Some(r.add(SCREENSHOT, target)?),
+            false => None,
+        };
+        Ok((shown, also))
+    })
 }

@@ -3,7 +3,7 @@
 //! counts.
 
 use super::script::{Value, View};
-use crate::render::ao::{AoFilter, AoSettings};
+use crate::render::techniques::ao::{AoFilter, AoSettings};
 
 /// Settings that change the image. Each has a name (`view`, `pt.max_depth`, `ao.half_res`...)
 /// that scripts, the log and the UI share.

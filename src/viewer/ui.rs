@@ -4,7 +4,7 @@
 
 use super::app::{App, Settings};
 use super::script::View;
-use crate::render::ao::AoFilter;
+use crate::render::techniques::ao::AoFilter;
 use std::collections::BTreeMap;
 
 /// What the panels asked for besides setting changes.

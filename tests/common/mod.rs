@@ -5,14 +5,17 @@
 pub mod cli;
 pub mod compute;
 pub mod dot;
+#[path = "../support/stats.rs"]
+pub mod stats;
 #[path = "../support/strict.rs"]
 pub mod strict;
 
 use std::sync::Arc;
 use vkrt::gpu::context::validation_layer_available;
 use vkrt::gpu::{Context, ContextOptions, GpuError, RayTracingPath};
-use vkrt::render::{PathTracer, PathTracerSettings, SceneGpu};
+use vkrt::render::SceneGpu;
 use vkrt::scene::Scene;
+use vkrt::session::{Progressive, RenderSettings};
 
 /// A ray-query context for a test, or `None` (a reported skip) when there is no such device.
 /// Where the suite must run (`strict::must_run`: CI=true or VKRT_REQUIRE_GPU=1) a missing device
@@ -68,8 +71,8 @@ impl Drop for GpuTest {
     }
 }
 
-pub fn settings(width: u32, height: u32, max_depth: u32, seed: u32) -> PathTracerSettings {
-    PathTracerSettings {
+pub fn settings(width: u32, height: u32, max_depth: u32, seed: u32) -> RenderSettings {
+    RenderSettings {
         width,
         height,
         max_depth,
@@ -79,14 +82,10 @@ pub fn settings(width: u32, height: u32, max_depth: u32, seed: u32) -> PathTrace
 }
 
 /// Renders `spp` samples per pixel and returns linear RGBA.
-pub fn render(
-    ctx: &Arc<Context>,
-    scene: &Scene,
-    settings: PathTracerSettings,
-    spp: u32,
-) -> Vec<f32> {
+pub fn render(ctx: &Arc<Context>, scene: &Scene, settings: RenderSettings, spp: u32) -> Vec<f32> {
     let scene_gpu = Arc::new(SceneGpu::upload(ctx, scene).expect("scene upload"));
-    let mut tracer = PathTracer::new(ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
+    let mut tracer =
+        Progressive::new(ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
     let stats = tracer.render(spp, |_| {}).expect("render");
     assert_eq!(stats.invalid_samples, 0, "NaN/Inf samples");
     tracer.read_image().expect("readback")
@@ -99,12 +98,12 @@ pub fn render(
 pub fn luminance_blocks(
     ctx: &Arc<vkrt::gpu::Context>,
     scene: &Scene,
-    s: PathTracerSettings,
+    s: RenderSettings,
     blocks: u32,
     spp: u32,
 ) -> Vec<Vec<f64>> {
     let gpu_scene = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
-    let mut t = PathTracer::new(ctx, gpu_scene, &scene.camera, s).expect("path tracer");
+    let mut t = Progressive::new(ctx, gpu_scene, &scene.camera, s).expect("path tracer");
     let lum = |p: &[f32]| 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64;
     let mut previous: Option<Vec<f64>> = None;
     let mut out = Vec::new();
@@ -143,14 +142,14 @@ pub fn mean_var(samples: &[f64]) -> (f64, f64) {
 /// to family-wise level `alpha` over all pixels), and the pixel count.
 pub fn pixels_that_differ(a: &[Vec<f64>], b: &[Vec<f64>], alpha: f64) -> (usize, usize) {
     let pixels = a[0].len();
-    let level = vkrt::stats::sidak(alpha, pixels);
+    let level = stats::sidak(alpha, pixels);
     let mut rejected = 0;
     for p in 0..pixels {
         let xa: Vec<f64> = a.iter().map(|r| r[p]).collect();
         let xb: Vec<f64> = b.iter().map(|r| r[p]).collect();
         let (ma, va) = mean_var(&xa);
         let (mb, vb) = mean_var(&xb);
-        if vkrt::stats::welch_p(ma, va, xa.len() as f64, mb, vb, xb.len() as f64) < level {
+        if stats::welch_p(ma, va, xa.len() as f64, mb, vb, xb.len() as f64) < level {
             rejected += 1;
         }
     }

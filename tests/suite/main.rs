@@ -53,6 +53,8 @@ mod cli_flags;
 mod denoise;
 #[path = "../determinism.rs"]
 mod determinism;
+#[path = "../docs.rs"]
+mod docs;
 #[path = "../environment_sampling.rs"]
 mod environment_sampling;
 #[path = "../firefly_clamp.rs"]

@@ -118,7 +118,7 @@ pub fn two_sided_z(alpha: f64) -> f64 {
     let (mut lo, mut hi) = (0.0f64, 40.0f64);
     for _ in 0..200 {
         let z = 0.5 * (lo + hi);
-        if vkrt::stats::gamma_q(0.5, 0.5 * z * z) > alpha {
+        if crate::common::stats::gamma_q(0.5, 0.5 * z * z) > alpha {
             lo = z;
         } else {
             hi = z;
@@ -168,7 +168,7 @@ pub struct FurnaceJudge {
 impl FurnaceJudge {
     pub fn new(alpha: f64, cases: usize, model_tolerance: f64) -> FurnaceJudge {
         FurnaceJudge {
-            z: two_sided_z(vkrt::stats::sidak(alpha, cases)),
+            z: two_sided_z(crate::common::stats::sidak(alpha, cases)),
             model_tolerance,
             failures: Vec::new(),
         }

@@ -6,14 +6,15 @@
 //! chi-square.
 #![allow(dead_code)]
 
+use crate::common::stats::{gamma_q, sidak};
 use std::path::PathBuf;
 use std::sync::Arc;
 use vkrt::output::read_exr;
-use vkrt::render::{Backend, PathTracer, PathTracerSettings, SceneGpu};
+use vkrt::render::{Backend, SceneGpu};
 use vkrt::scene::gltf::{load, LoadOptions};
 use vkrt::scene::{Environment, Scene};
+use vkrt::session::{Progressive, RenderSettings};
 use vkrt::shaders::Shader;
-use vkrt::stats::{gamma_q, sidak};
 
 pub const WIDTH: u32 = 64;
 pub const HEIGHT: u32 = 48;
@@ -49,7 +50,7 @@ pub fn vkrt_halves(
     depth: u32,
     spp: u32,
 ) -> [Vec<f64>; 2] {
-    let settings = PathTracerSettings {
+    let settings = RenderSettings {
         backend: Backend::Pipeline,
         raygen_override: Some(raygen),
         width: WIDTH,
@@ -59,8 +60,8 @@ pub fn vkrt_halves(
         ..Default::default()
     };
     let gpu_scene = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
-    let mut t = PathTracer::new(ctx, gpu_scene, &scene.camera, settings).expect("path tracer");
-    let read = |t: &mut PathTracer| -> Vec<f64> {
+    let mut t = Progressive::new(ctx, gpu_scene, &scene.camera, settings).expect("path tracer");
+    let read = |t: &mut Progressive| -> Vec<f64> {
         let stats = t.render(spp, |_| {}).expect("render");
         assert_eq!(stats.invalid_samples, 0, "NaN/Inf samples");
         let rgba = t.read_image().expect("readback");

@@ -3,7 +3,8 @@
 //! ring, the scene set, persistent and history images, host buffers and read-backs. `submit`
 //! hands it back to the runtime, which compiles, records and submits it.
 
-use super::{FrameRuntime, HistoryPair, HostBuffers, PersistentImage, Submitted};
+use super::host::{HostBuffers, HostKey, Readback};
+use super::{FrameRuntime, HistoryPair, PersistentImage, Submitted};
 use crate::gpu::alloc::Versioned;
 use crate::gpu::frames::FrameStart;
 use crate::gpu::memory::{Buffer, Image, Location};
@@ -11,8 +12,8 @@ use crate::gpu::pipeline::PipelineLayout;
 use crate::gpu::uniforms::UniformBinding;
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::graph::{
-    AccelId, BufferId, FinalState, FrameGraph, History, HistoryState, ImageDesc, ImageId,
-    ImportedBuffer, ImportedImage, Imports, PassId, ResourceState, StaticSet, Sync,
+    AccelId, BufferId, FinalState, FrameGraph, HistoryState, ImageDesc, ImageId, ImportedBuffer,
+    ImportedImage, Imports, ResourceState, StaticSet, Sync,
 };
 use ash::vk;
 use std::sync::Arc;
@@ -25,6 +26,17 @@ pub struct SceneIds {
     pub buffers: BufferId,
     pub vertices: BufferId,
     pub indices: BufferId,
+}
+
+/// A history pair in this frame: `current` is written now and becomes `previous` next frame.
+#[derive(Clone, Copy, Debug)]
+pub struct History {
+    /// What the last frame that wrote the pair left in `current`.
+    pub previous: ImageId,
+    pub current: ImageId,
+    /// `previous` holds a frame's output: the pair was written since it was made (or remade
+    /// for a new size or usage).
+    pub valid: bool,
 }
 
 /// One frame being declared: its graph, and the runtime's rings and long-lived images.
@@ -41,8 +53,8 @@ pub(super) struct FrameParts<'a> {
     pub(super) imports: Imports,
     pub(super) scene: SceneIds,
     pub(super) persistent: Vec<(String, ImageId)>,
-    pub(super) histories: Vec<(String, History)>,
-    pub(super) host: Vec<String>,
+    pub(super) histories: Vec<(String, crate::graph::History)>,
+    pub(super) host: Vec<&'static str>,
 }
 
 impl<'a> Frame<'_, 'a> {
@@ -97,15 +109,13 @@ impl<'a> Frame<'_, 'a> {
         self.runtime.frames.completed()
     }
 
-    /// `FrameRuntime::read_completed` while this frame is being declared: what an earlier,
-    /// completed frame wrote into host buffer `key`, read without waiting.
-    pub fn read_completed<T: bytemuck::Pod>(
+    /// `FrameRuntime::try_read` while this frame is being declared: what an earlier,
+    /// completed frame copied, read without waiting.
+    pub fn try_read<T: bytemuck::Pod>(
         &mut self,
-        key: &str,
-        frame: u64,
-        count: usize,
+        readback: &Readback<T>,
     ) -> GpuResult<Option<Vec<T>>> {
-        self.runtime.read_completed(key, frame, count)
+        self.runtime.try_read(readback)
     }
 
     /// The runtime's frames in flight.
@@ -133,11 +143,11 @@ impl<'a> Frame<'_, 'a> {
         self.runtime.uniforms.push(value)
     }
 
-    /// The scene's set 0 for pipelines of `layout` (made with `scene_layout::impose`), standing
+    /// The scene's set 0 for pipelines of `layout` (made with `scene_gpu::layout::impose`), standing
     /// for the TLAS and the scene buffers.
     pub fn scene_set(&mut self, layout: &PipelineLayout) -> GpuResult<StaticSet> {
         Ok(StaticSet {
-            bound: self.runtime.scene_set(layout, self.parts.start.frame)?,
+            bound: self.runtime.scene.set0.bind(layout)?,
             accel: Some(self.scene.tlas),
             buffers: Some(self.scene.buffers),
         })
@@ -155,6 +165,17 @@ impl<'a> Frame<'_, 'a> {
         self.persistent_image_init(key, desc, usage, |_, _| {
             Ok(ResourceState::idle(vk::ImageLayout::UNDEFINED))
         })
+    }
+
+    /// Whether the image named `key` exists with this description and usage (so
+    /// `persistent_image` returns it as the last frame left it, rather than a new one).
+    pub fn has_persistent_image(
+        &self,
+        key: &str,
+        desc: ImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> bool {
+        (self.runtime.persistent.get(key)).is_some_and(|p| p.desc == desc && p.usage == usage)
     }
 
     /// `persistent_image` whose contents `init` writes when the image is made (an upload that
@@ -220,9 +241,9 @@ impl<'a> Frame<'_, 'a> {
         self.persistent_image_init(key, desc, usage, init)
     }
 
-    /// The history pair named `key`: `previous` holds what last frame wrote to `current`.
-    /// Both are made on first use (and remade when `desc` or `usage` changes); before the
-    /// pair's first frame `previous` holds nothing (`FrameRuntime::history_frames` says 0).
+    /// The history pair named `key`: `previous` holds what the last frame that wrote the pair
+    /// wrote to `current`. Both are made on first use (and remade when `desc` or `usage`
+    /// changes); until a frame has written the pair, `previous` holds nothing (`valid` false).
     pub fn history(
         &mut self,
         key: &str,
@@ -259,6 +280,7 @@ impl<'a> Frame<'_, 'a> {
             );
         }
         let h = &rt.histories[key];
+        let valid = h.frames > 0;
         let (cur, prev) = (h.current, 1 - h.current);
         let pair = self.parts.graph.graph().history(
             key,
@@ -271,27 +293,34 @@ impl<'a> Frame<'_, 'a> {
         self.parts.imports.image(pair.previous, &h.images[prev]);
         self.parts.imports.image(pair.current, &h.images[cur]);
         self.parts.histories.push((key.into(), pair));
-        Ok(pair)
+        Ok(History {
+            previous: pair.previous,
+            current: pair.current,
+            valid,
+        })
     }
 
-    /// This frame slot's host-visible buffer named `key` of `size` bytes, made visible to the
-    /// host at the end of the frame and read after its fence with `read_frame`/`read_latest`.
-    pub fn host_buffer(
+    /// This frame slot's host buffer of `key`, `count` elements of `T`, made visible to the
+    /// host at the end of the frame; the handle reads it after the frame (`FrameRuntime::read`).
+    /// A pass of the frame must write it.
+    pub fn host_buffer<T: bytemuck::Pod>(
         &mut self,
-        key: &str,
-        size: u64,
+        key: HostKey<T>,
+        count: usize,
         usage: vk::BufferUsageFlags,
-    ) -> GpuResult<BufferId> {
+    ) -> GpuResult<(BufferId, Readback<T>)> {
+        let size = (count * std::mem::size_of::<T>()) as u64;
         let rt = &mut *self.runtime;
         let slots = rt.frames.count();
-        if rt.host.get(key).is_some_and(|b| b.size != size) {
-            if let Some(old) = rt.host.remove(key) {
+        let name = key.name;
+        if rt.host.get(name).is_some_and(|b| b.size != size) {
+            if let Some(old) = rt.host.remove(name) {
                 for b in old.per_slot {
                     rt.frames.defer(b);
                 }
             }
         }
-        if !rt.host.contains_key(key) {
+        if !rt.host.contains_key(name) {
             let mut per_slot = Vec::with_capacity(slots);
             for i in 0..slots {
                 per_slot.push(Buffer::new(
@@ -299,22 +328,21 @@ impl<'a> Frame<'_, 'a> {
                     size,
                     usage | vk::BufferUsageFlags::TRANSFER_DST,
                     Location::Readback,
-                    &format!("{key} (frame slot {i})"),
+                    &format!("{name} (frame slot {i})"),
                 )?);
             }
             rt.host.insert(
-                key.into(),
+                name,
                 HostBuffers {
                     size,
                     per_slot,
                     written: vec![None; slots],
-                    latest: None,
                 },
             );
         }
         // Idle when the frame begins: its slot's last frame was waited for (and read).
         let id = self.parts.graph.graph().import_buffer(
-            key,
+            name,
             ImportedBuffer {
                 size,
                 initial: ResourceState::idle(vk::ImageLayout::UNDEFINED),
@@ -326,27 +354,81 @@ impl<'a> Frame<'_, 'a> {
         );
         self.parts
             .imports
-            .buffer(id, &rt.host[key].per_slot[self.parts.start.slot]);
-        self.parts.host.push(key.into());
-        Ok(id)
+            .buffer(id, &rt.host[name].per_slot[self.parts.start.slot]);
+        if !self.parts.host.contains(&name) {
+            self.parts.host.push(name);
+        }
+        Ok((id, Readback::new(name, self.parts.start.frame, count)))
     }
 
-    /// Copies each image into this slot's host buffer of its key, in one pass named `name`.
-    pub fn read_back(&mut self, name: &str, images: &[(&str, ImageId)]) -> GpuResult<PassId> {
-        let mut copies = Vec::with_capacity(images.len());
-        for &(key, image) in images {
-            let desc = self
-                .parts
-                .graph
-                .declared()
-                .resource(image.0)
-                .image_desc()
-                .ok_or_else(|| GpuError::Invalid(format!("'{key}' is not an image")))?;
-            let size = desc.width as u64 * desc.height as u64 * texel_bytes(desc.format)?;
-            let buffer = self.host_buffer(key, size, vk::BufferUsageFlags::empty())?;
-            copies.push((image, buffer));
+    /// Copies `image` into this slot's host buffer of `key`, in a pass named `name`; `T` is
+    /// one texel's channel (f32 for float images, u8 for 8-bit ones).
+    pub fn read_back<T: bytemuck::Pod>(
+        &mut self,
+        name: &str,
+        key: HostKey<T>,
+        image: ImageId,
+    ) -> GpuResult<Readback<T>> {
+        self.read_back_all(name, |copies| copies.add(key, image))
+    }
+
+    /// Several copies in one pass named `name`, each added by `add` (`ReadBacks::add`). One
+    /// pass, because it runs after every other reader of its images: copies in a level of
+    /// their own never share an image with a storage read.
+    pub fn read_back_all<R>(
+        &mut self,
+        name: &str,
+        add: impl FnOnce(&mut ReadBacks<'_, '_, 'a>) -> GpuResult<R>,
+    ) -> GpuResult<R> {
+        let mut copies = ReadBacks {
+            frame: &mut *self,
+            copies: Vec::new(),
+        };
+        let handles = add(&mut copies)?;
+        let copies = copies.copies;
+        if !copies.is_empty() {
+            self.parts.graph.copy_images_to_buffers(name, &copies);
         }
-        Ok(self.parts.graph.copy_images_to_buffers(name, &copies))
+        Ok(handles)
+    }
+}
+
+/// The copies of one read-back pass being declared.
+pub struct ReadBacks<'f, 'r, 'a> {
+    frame: &'f mut Frame<'r, 'a>,
+    copies: Vec<(ImageId, BufferId)>,
+}
+
+impl ReadBacks<'_, '_, '_> {
+    /// Copies `image` into this slot's host buffer of `key`.
+    pub fn add<T: bytemuck::Pod>(
+        &mut self,
+        key: HostKey<T>,
+        image: ImageId,
+    ) -> GpuResult<Readback<T>> {
+        let frame = &mut *self.frame;
+        let desc = frame
+            .parts
+            .graph
+            .declared()
+            .resource(image.0)
+            .image_desc()
+            .ok_or_else(|| GpuError::Invalid(format!("'{}' is not an image", key.name)))?;
+        let bytes = desc.width as u64 * desc.height as u64 * texel_bytes(desc.format)?;
+        let element = std::mem::size_of::<T>() as u64;
+        if !bytes.is_multiple_of(element) {
+            return Err(GpuError::Invalid(format!(
+                "'{}': a {:?} image is not a whole number of {element}-byte elements",
+                key.name, desc.format
+            )));
+        }
+        let (buffer, readback) = frame.host_buffer(
+            key,
+            (bytes / element) as usize,
+            vk::BufferUsageFlags::empty(),
+        )?;
+        self.copies.push((image, buffer));
+        Ok(readback)
     }
 }
 

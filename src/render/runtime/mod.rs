@@ -3,30 +3,30 @@
 //!
 //! ```text
 //! FrameRuntime   frames in flight, the executor (timestamps, transient pool), the descriptor
-//!                and uniform rings, the scene's set 0, the persistent and history images, the
-//!                per-slot host buffers
+//!                and uniform rings, the persistent and history images, the per-slot host
+//!                buffers; the scene's set 0 is the scene's own (SceneGpu::set0)
 //!   begin()  -> Frame: a FrameGraph with the scene imported, uniforms pushed into the ring
 //!   (techniques add their passes to the frame and return their outputs' ids)
 //!   submit(frame) -> compile, record through the executor, submit; every persistent and history
 //!                    image keeps the state the plan left it in, and history pairs swap
-//!   read_latest / read_frame -> what a frame copied into its host buffers, after its fence
+//!   read(readback) / try_read -> what a frame copied into a host buffer (a typed handle)
 //! ```
 //!
 //! Techniques ask for long-lived images by name (`persistent_image`, `history`): the runtime
 //! makes them on first use, remakes them when their description changes, imports them into
 //! each frame's graph in the state the last frame left them in, and swaps history pairs, so no
-//! technique tracks states or ping-pong parity by hand.
+//! technique tracks states, ping-pong parity or whether a history holds anything by hand.
 
 mod frame;
+mod host;
 
-pub use frame::{Frame, SceneIds};
+pub use frame::{Frame, History, ReadBacks, SceneIds};
+pub use host::{HostKey, Readback};
 
 use super::scene_gpu::SceneGpu;
-use super::scene_layout;
-use crate::gpu::descriptors::{BoundSet, DynamicDescriptors, StaticDescriptors};
+use crate::gpu::descriptors::DynamicDescriptors;
 use crate::gpu::frames::Frames;
-use crate::gpu::memory::{Buffer, Image};
-use crate::gpu::pipeline::PipelineLayout;
+use crate::gpu::memory::Image;
 use crate::gpu::uniforms::DynamicUniforms;
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::graph::{
@@ -35,6 +35,7 @@ use crate::graph::{
 };
 use ash::vk;
 use frame::FrameParts;
+use host::HostBuffers;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -57,16 +58,6 @@ struct HistoryPair {
     frames: u64,
 }
 
-/// A host-visible buffer per frame slot, under one name.
-struct HostBuffers {
-    size: u64,
-    per_slot: Vec<Buffer>,
-    /// The frame that last wrote each slot's buffer.
-    written: Vec<Option<u64>>,
-    /// The newest frame that wrote it.
-    latest: Option<u64>,
-}
-
 /// The frame runtime (see the module docs).
 pub struct FrameRuntime {
     ctx: Arc<Context>,
@@ -75,15 +66,11 @@ pub struct FrameRuntime {
     executor: Executor,
     descriptors: DynamicDescriptors,
     uniforms: DynamicUniforms,
-    /// The scene's set 0, written once when the runtime is made; every pipeline that uses the
-    /// scene has this set layout (render/scene_layout.rs).
-    scene_set: StaticDescriptors,
-    scene_set_layout: vk::DescriptorSetLayout,
     scene_state: ResourceState,
     tlas_state: ResourceState,
     persistent: HashMap<String, PersistentImage>,
     histories: HashMap<String, HistoryPair>,
-    host: HashMap<String, HostBuffers>,
+    host: HashMap<&'static str, HostBuffers>,
     last_plan: Option<Plan>,
     last_report: FrameReport,
 }
@@ -114,7 +101,6 @@ impl FrameRuntime {
         // fence); the first frame still orders itself after any device write, as a frame
         // reading data made elsewhere must.
         let uploaded = ResourceState::uploaded(vk::ImageLayout::UNDEFINED);
-        let (scene_set_layout, scene_set) = write_scene_set(ctx, &scene)?;
         Ok(FrameRuntime {
             ctx: ctx.clone(),
             scene,
@@ -122,8 +108,6 @@ impl FrameRuntime {
             executor,
             descriptors: DynamicDescriptors::new(ctx, frames_in_flight, 256),
             uniforms: DynamicUniforms::new(ctx, 4096),
-            scene_set,
-            scene_set_layout,
             scene_state: uploaded.clone(),
             tlas_state: uploaded,
             persistent: HashMap::new(),
@@ -201,9 +185,6 @@ impl FrameRuntime {
             return Err(e);
         }
         self.uniforms.begin_frame(start.frame, start.completed);
-        if let Some(c) = start.completed {
-            self.scene_set.retire(c);
-        }
         let mut graph = FrameGraph::new();
         let imported = |state: &ResourceState| ImportedBuffer {
             size: 0,
@@ -307,7 +288,6 @@ impl FrameRuntime {
         for key in host {
             if let Some(b) = self.host.get_mut(&key) {
                 host_bytes += b.size;
-                b.latest = Some(submitted);
                 b.written[start.slot] = Some(submitted);
             }
         }
@@ -321,49 +301,34 @@ impl FrameRuntime {
         })
     }
 
-    /// What frame `frame` wrote into host buffer `key`, after waiting for its fence; `count`
-    /// elements of `T` from the start.
-    pub fn read_frame<T: bytemuck::Pod>(
-        &mut self,
-        key: &str,
-        frame: u64,
-        count: usize,
-    ) -> GpuResult<Vec<T>> {
-        self.frames.wait(frame)?;
-        let slot = self.frames.slot_of(frame);
-        let buffers = self
-            .host
-            .get(key)
-            .ok_or_else(|| GpuError::Invalid(format!("no host buffer named '{key}'")))?;
-        buffers.per_slot[slot].read(0, count)
+    /// What `readback`'s frame copied, after waiting for that frame's fence; an error if a
+    /// later frame of its slot has written over it.
+    pub fn read<T: bytemuck::Pod>(&mut self, readback: &Readback<T>) -> GpuResult<Vec<T>> {
+        self.frames.wait(readback.frame)?;
+        self.try_read(readback)?.ok_or_else(|| {
+            GpuError::Invalid(format!(
+                "{readback:?} was written over by a later frame of its slot"
+            ))
+        })
     }
 
-    /// What frame `frame` wrote into host buffer `key` if that frame has completed, without
-    /// waiting; None while it runs, or once a later frame of its slot has written over it.
-    pub fn read_completed<T: bytemuck::Pod>(
+    /// What `readback`'s frame copied if that frame has completed, without waiting; None while
+    /// it runs, or once a later frame of its slot has written over it.
+    pub fn try_read<T: bytemuck::Pod>(
         &mut self,
-        key: &str,
-        frame: u64,
-        count: usize,
+        readback: &Readback<T>,
     ) -> GpuResult<Option<Vec<T>>> {
+        let frame = readback.frame;
         if self.frames.completed().is_none_or(|c| c < frame) {
             return Ok(None);
         }
         let slot = self.frames.slot_of(frame);
-        match self.host.get(key) {
-            Some(b) if b.written[slot] == Some(frame) => Ok(Some(b.per_slot[slot].read(0, count)?)),
+        match self.host.get(readback.key) {
+            Some(b) if b.written[slot] == Some(frame) => {
+                Ok(Some(b.per_slot[slot].read(0, readback.count)?))
+            }
             _ => Ok(None),
         }
-    }
-
-    /// What the newest frame that wrote host buffer `key` left there.
-    pub fn read_latest<T: bytemuck::Pod>(&mut self, key: &str, count: usize) -> GpuResult<Vec<T>> {
-        let frame = self
-            .host
-            .get(key)
-            .and_then(|b| b.latest)
-            .ok_or_else(|| GpuError::Invalid(format!("no frame has written '{key}' yet")))?;
-        self.read_frame(key, frame, count)
     }
 
     /// Frames submitted that wrote history pair `key` (0 before its first frame, or if it was
@@ -371,38 +336,6 @@ impl FrameRuntime {
     pub fn history_frames(&self, key: &str) -> u64 {
         self.histories.get(key).map_or(0, |h| h.frames)
     }
-
-    /// Set 0 for pipelines of `layout`, which must be the scene's (`scene_layout::impose`).
-    fn scene_set(&mut self, layout: &PipelineLayout, frame: u64) -> GpuResult<BoundSet> {
-        if layout.set_layouts.first() != Some(&self.scene_set_layout) {
-            return Err(GpuError::Invalid(format!(
-                "a pipeline whose set 0 is not the scene's layout binds the scene set (its \
-                 set 0 has {} bindings; make its layout with render::scene_layout::impose)",
-                layout.sets.first().map_or(0, Vec::len)
-            )));
-        }
-        Ok(self.scene_set.bind(frame))
-    }
-}
-
-/// The scene's set 0, written once: every scene binding by name, and the bindless textures as
-/// one group that starts at element 0 (materials index the array directly).
-fn write_scene_set(
-    ctx: &Arc<Context>,
-    scene: &SceneGpu,
-) -> GpuResult<(vk::DescriptorSetLayout, StaticDescriptors)> {
-    let layout = PipelineLayout::from_reflection(ctx, &scene_layout::scene_only())?;
-    let mut set = StaticDescriptors::new(ctx, &layout, 0, "scene set")?;
-    set.write(&scene.set0_descriptors())?;
-    if !scene.textures.descriptors.is_empty() {
-        let group = set.push_group(&scene.textures.descriptors, None)?;
-        if set.range(group).map(|r| r.start) != Some(0) {
-            return Err(GpuError::Invalid(
-                "the scene's textures must be the first bindless group".into(),
-            ));
-        }
-    }
-    Ok((layout.set_layouts[0], set))
 }
 
 impl Drop for FrameRuntime {

@@ -1,0 +1,100 @@
+//! The path tracer's choices that change how it traces but not what it estimates: the backend
+//! (ray queries or the ray-tracing pipeline), the GGX visible-normal sampler and where a path's
+//! random numbers come from. Each is also a command-line value (clap's `ValueEnum`).
+
+use crate::gpu::{Context, GpuError, GpuResult, RayTracingPath};
+
+/// How rays are traced. Also the command line's `--backend auto|query|pipeline`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// Ray queries where the device has them, else the ray-tracing pipeline.
+    #[default]
+    Auto,
+    /// `VK_KHR_ray_query` from a compute shader.
+    Query,
+    /// `VK_KHR_ray_tracing_pipeline`: raygen, miss, closest-hit and any-hit shaders.
+    Pipeline,
+}
+
+impl Backend {
+    /// The backend `Auto` means on `ctx`, or an error if the device lacks the one asked for.
+    pub fn resolve(self, ctx: &Context) -> GpuResult<Backend> {
+        let query = ctx.caps.supports(RayTracingPath::RayQuery);
+        let pipeline = ctx.caps.supports(RayTracingPath::Pipeline) && ctx.rt_pipeline.is_some();
+        match self {
+            Backend::Auto if query => Ok(Backend::Query),
+            Backend::Auto if pipeline => Ok(Backend::Pipeline),
+            Backend::Query if query => Ok(Backend::Query),
+            Backend::Pipeline if pipeline => Ok(Backend::Pipeline),
+            wanted => Err(GpuError::Unsupported(format!(
+                "{} cannot trace with {} ({})",
+                ctx.report.name,
+                match wanted {
+                    Backend::Query => "ray queries (VK_KHR_ray_query)",
+                    Backend::Pipeline => "the ray-tracing pipeline (VK_KHR_ray_tracing_pipeline)",
+                    Backend::Auto => "either ray queries or the ray-tracing pipeline",
+                },
+                ctx.caps.describe()
+            ))),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Query => "ray query",
+            Backend::Pipeline => "ray-tracing pipeline",
+        }
+    }
+}
+
+/// GGX visible-normal sampling: Heitz 2018 or Dupuy & Benyoub 2023 (spherical caps). Also the
+/// command line's `--vndf heitz|caps`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Vndf {
+    /// Heitz 2018, "Sampling the GGX Distribution of Visible Normals".
+    Heitz,
+    /// Dupuy and Benyoub 2023, "Sampling Visible GGX Normals with Spherical Caps".
+    #[default]
+    #[value(name = "caps")]
+    SphericalCaps,
+}
+
+impl Vndf {
+    /// The shader's VNDF_HEITZ / VNDF_CAPS.
+    pub fn shader_value(self) -> u32 {
+        match self {
+            Vndf::Heitz => 0,
+            Vndf::SphericalCaps => 1,
+        }
+    }
+}
+
+/// Where a path's random numbers come from. Also the command line's `--sampler`; both are
+/// counter-based on (pixel, sample index, seed) and give the same estimator (unbiased either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum SamplerKind {
+    /// Shuffled, Owen-scrambled Sobol points padded in 4D sets (Burley 2020): lower error at
+    /// the same sample count.
+    #[default]
+    Sobol,
+    /// One PCG hash stream per sample (white noise): the goldens' sampler.
+    Independent,
+}
+
+impl SamplerKind {
+    /// The shader's SAMPLER_SOBOL / SAMPLER_INDEPENDENT (lib/sampler.glsl).
+    pub fn shader_value(self) -> u32 {
+        match self {
+            SamplerKind::Independent => 0,
+            SamplerKind::Sobol => 1,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerKind::Sobol => "sobol",
+            SamplerKind::Independent => "independent",
+        }
+    }
+}
