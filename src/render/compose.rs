@@ -5,6 +5,7 @@
 //! path_traced       pathtrace (trace k, accumulate k)            -> display (tonemap)
 //! path_traced_svgf  pathtrace (one dispatch, AOVs) -> svgf       -> display (tonemap)
 //! ao                ao (gbuffer, prepare, trace, filters, resolve) -> display (sRGB only)
+//! path_traced_noise pathtrace (with AOVs)                         -> noise view (false colour)
 //! raw_rays          trace, record -> replay (the traversal ceiling: counters only, no picture)
 //! ```
 //!
@@ -18,6 +19,7 @@ use crate::render::gpu_types::PathTraceParams;
 use crate::render::runtime::Frame;
 use crate::render::techniques::ao::Ao;
 use crate::render::techniques::display::{Curve, Display, Keep};
+use crate::render::techniques::noise_view::NoiseView;
 use crate::render::techniques::pathtrace::raw_rays::{RawRays, RawRaysOutputs};
 use crate::render::techniques::pathtrace::{PathTrace, PathTraceOutputs};
 use crate::render::techniques::svgf::{Svgf, SvgfInput};
@@ -44,6 +46,7 @@ pub struct Composed {
 /// The chains, with the display pass they share.
 pub struct Compose {
     display: Display,
+    noise_view: NoiseView,
     /// The accumulation version (`PathTrace::version`) the kept path-traced picture shows.
     path_traced_shows: Option<u64>,
 }
@@ -52,6 +55,7 @@ impl Compose {
     pub fn new(ctx: &Arc<Context>) -> GpuResult<Compose> {
         Ok(Compose {
             display: Display::new(ctx)?,
+            noise_view: NoiseView::new(ctx)?,
             path_traced_shows: None,
         })
     }
@@ -145,6 +149,29 @@ impl Compose {
             picture,
             linear: out.image,
             path: None,
+            filtered: None,
+        })
+    }
+
+    /// The path tracer's frame shown as its noise: each pixel's relative standard error in false
+    /// colour (the path tracer must trace AOVs: the view reads their sum of squared deviations).
+    pub fn path_traced_noise<'a>(
+        &'a mut self,
+        frame: &mut Frame<'_, 'a>,
+        pt: &'a mut PathTrace,
+        dispatches: &[PathTraceParams],
+    ) -> GpuResult<Composed> {
+        let (w, h) = pt.size();
+        let out = pt.add_passes(frame, dispatches)?;
+        let [.., moments] = out.aovs.ok_or_else(|| {
+            GpuError::Invalid("the noise view needs the path tracer's AOVs".into())
+        })?;
+        let view: &'a NoiseView = &self.noise_view;
+        let picture = view.add_pass(frame, out.accumulation, moments, w, h)?;
+        Ok(Composed {
+            picture,
+            linear: out.accumulation,
+            path: Some(out),
             filtered: None,
         })
     }

@@ -248,6 +248,7 @@ pub fn view_label(v: View) -> &'static str {
         View::PathTraced => "path tracer",
         View::SvgfVariance => "path tracer: SVGF variance",
         View::SvgfHistory => "path tracer: SVGF history length",
+        View::Noise => "path tracer: relative error (false colour)",
         View::Ao => "ambient occlusion",
         View::Normal => "G-buffer normal",
         View::Depth => "G-buffer depth",

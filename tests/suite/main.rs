@@ -91,6 +91,8 @@ mod long_render;
 mod mirrored_instances;
 #[path = "../no_device.rs"]
 mod no_device;
+#[path = "../noise_view.rs"]
+mod noise_view;
 #[path = "../pass_timestamps.rs"]
 mod pass_timestamps;
 #[path = "../raw_rays.rs"]

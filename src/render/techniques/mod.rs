@@ -4,5 +4,6 @@
 
 pub mod ao;
 pub mod display;
+pub mod noise_view;
 pub mod pathtrace;
 pub mod svgf;

@@ -19,7 +19,7 @@ use stats::{completed_rays, gpu_memory_mib};
 
 use super::camera_control::CameraControl;
 use super::presenter::{Overlay, Presenter, Shown};
-use super::script::{Key, Value};
+use super::script::{Key, Value, View};
 pub use super::settings::{SceneInfo, Settings, Stats};
 use crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT;
 use crate::gpu::{Context, GpuResult};
@@ -284,6 +284,9 @@ impl App {
                     let pt = pt.as_mut().expect("prepared above");
                     traced = dispatch.is_some();
                     let out = match svgf.as_mut().filter(|_| show_svgf) {
+                        _ if view == View::Noise => {
+                            compose.path_traced_noise(frame, pt, dispatch.as_slice())?
+                        }
                         Some(svgf) => compose.path_traced_svgf(frame, pt, svgf, dispatch)?,
                         None => compose.path_traced(frame, pt, dispatch.as_slice(), true)?,
                     };

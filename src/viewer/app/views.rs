@@ -111,7 +111,7 @@ impl App {
             View::AoTemporal => AoOutput::Temporal,
             View::AoSpatial => AoOutput::Spatial,
             View::Albedo => AoOutput::Albedo,
-            View::PathTraced | View::SvgfVariance | View::SvgfHistory => {
+            View::PathTraced | View::SvgfVariance | View::SvgfHistory | View::Noise => {
                 unreachable!("handled above")
             }
         };

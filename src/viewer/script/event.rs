@@ -84,6 +84,8 @@ pub enum View {
     /// The path tracer's SVGF state: the variance its filter starts from, the history length.
     SvgfVariance,
     SvgfHistory,
+    /// The path tracer's noise: each pixel's relative standard error, in false colour.
+    Noise,
     Ao,
     Normal,
     Depth,
@@ -95,10 +97,11 @@ pub enum View {
 }
 
 impl View {
-    pub const ALL: [View; 11] = [
+    pub const ALL: [View; 12] = [
         View::PathTraced,
         View::SvgfVariance,
         View::SvgfHistory,
+        View::Noise,
         View::Ao,
         View::Normal,
         View::Depth,
@@ -115,6 +118,7 @@ impl View {
             View::PathTraced => "pt",
             View::SvgfVariance => "pt-variance",
             View::SvgfHistory => "pt-history",
+            View::Noise => "pt-noise",
             View::Ao => "ao",
             View::Normal => "normal",
             View::Depth => "depth",
@@ -130,7 +134,7 @@ impl View {
     pub fn path_traced(self) -> bool {
         matches!(
             self,
-            View::PathTraced | View::SvgfVariance | View::SvgfHistory
+            View::PathTraced | View::SvgfVariance | View::SvgfHistory | View::Noise
         )
     }
 

@@ -137,6 +137,11 @@ impl PathTrace {
         })
     }
 
+    /// The image's width and height.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
     /// Looks through `camera` from the next frame on, and restarts the accumulation.
     pub fn set_camera(&mut self, camera: &Camera) {
         self.camera
