@@ -150,3 +150,35 @@ fn a_host_buffer_is_read_without_waiting_only_when_its_frame_is_done_and_not_ove
     assert!(texels.iter().all(|&v| v == 5.0));
     gpu.assert_no_validation_messages();
 }
+
+/// Copies declared as passes of their own beside a storage read of the same image (a display
+/// pass reading what one copy reads, a second copy of the display pass's output): the level the
+/// first copy shares with the storage read holds the image in one layout both can use.
+#[test]
+fn a_copy_beside_a_storage_read_of_the_same_image_is_valid() {
+    let Some(gpu) = common::gpu("a_copy_beside_a_storage_read_of_the_same_image_is_valid") else {
+        return;
+    };
+    use vkrt::render::techniques::display::{Curve, Display, Keep};
+    const PICTURE: HostKey<u8> = HostKey::new("picture");
+    let mut rt = runtime(&gpu.ctx);
+    let display = Display::new(&gpu.ctx).expect("display");
+    let mut frame = rt.begin().unwrap();
+    let p = frame.persistent_image("p", desc(4), USAGE).unwrap();
+    frame.graph().clear_image("fill", p, [0.25, 0.5, 1.0, 1.0]);
+    let picture = display
+        .add_pass(&mut frame, "display", p, Curve::Srgb, Keep::No)
+        .unwrap();
+    let linear = frame.read_back("read linear", P, p).unwrap();
+    let shown = frame.read_back("read picture", PICTURE, picture).unwrap();
+    frame.submit().unwrap();
+    let linear = rt.read(&linear).unwrap();
+    let shown = rt.read(&shown).unwrap();
+    assert!(linear.chunks_exact(4).all(|t| t == [0.25, 0.5, 1.0, 1.0]));
+    assert!(
+        shown.chunks_exact(4).all(|t| t[2] == 255 && t[3] == 255),
+        "{shown:?}"
+    );
+    rt.wait_all().unwrap();
+    gpu.assert_no_validation_messages();
+}

@@ -5,7 +5,9 @@
 //! write) defines that value; passes that read and write it (accumulation, drawing onto an
 //! attachment) modify it, in declaration order; every pass that only reads it sees the final
 //! value. So writers of one resource always form a chain and never share a level, and two
-//! pure writers are an error: nothing says which value the readers would see.
+//! pure writers are an error: nothing says which value the readers would see. Readers of an
+//! image share a level, in one layout, except a copy and another kind of read: those run in
+//! declaration order.
 
 use super::access::{shared_read_layout, Access, ResourceType, Sync, ViewKind};
 use super::builder::Graph;
@@ -51,8 +53,17 @@ pub struct Schedule {
 
 pub fn schedule(graph: &Graph) -> Result<Schedule, GraphError> {
     let uses = merged_uses(graph)?;
-    let edges = dependencies(graph, &uses)?;
+    let (mut edges, order) = dependencies(graph, &uses)?;
     let n = graph.passes.len();
+    // What each pass needs (the cull follows these) and what it runs after (these and the
+    // order-only edges: a pass does not need what it merely runs after).
+    let mut needs: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for e in &edges {
+        if !needs[e.to].contains(&e.from) {
+            needs[e.to].push(e.from);
+        }
+    }
+    edges.extend(order);
     let mut preds: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut succs: Vec<Vec<usize>> = vec![Vec::new(); n];
     for e in &edges {
@@ -78,7 +89,7 @@ pub fn schedule(graph: &Graph) -> Result<Schedule, GraphError> {
     while let Some(p) = stack.pop() {
         if !live[p] {
             live[p] = true;
-            stack.extend(preds[p].iter().copied());
+            stack.extend(needs[p].iter().copied());
         }
     }
 
@@ -181,8 +192,12 @@ fn merged_uses(graph: &Graph) -> Result<Vec<Vec<PassUse>>, GraphError> {
 }
 
 /// The value chain of every resource: pure writer -> modifiers (declaration order) -> readers.
-fn dependencies(graph: &Graph, uses: &[Vec<PassUse>]) -> Result<Vec<Edge>, GraphError> {
-    let mut edges = Vec::new();
+/// The data dependencies, and the order-only edges between reads that must not share a level.
+fn dependencies(
+    graph: &Graph,
+    uses: &[Vec<PassUse>],
+) -> Result<(Vec<Edge>, Vec<Edge>), GraphError> {
+    let (mut edges, mut order) = (Vec::new(), Vec::new());
     for (r, res) in graph.resources.iter().enumerate() {
         let resource = ResourceId(r as u32);
         let (mut writers, mut modifiers, mut readers) = (Vec::new(), Vec::new(), Vec::new());
@@ -226,8 +241,28 @@ fn dependencies(graph: &Graph, uses: &[Vec<PassUse>]) -> Result<Vec<Edge>, Graph
                 resource,
             }));
         }
+        // A copy never shares a level with another kind of read of the same image: the level
+        // would hold the image in GENERAL, where copies are slow (and the validation layer says
+        // so). The one declared first runs first.
+        let copies = |p: usize| {
+            let u = uses[p].iter().find(|u| u.resource == resource);
+            u.is_some_and(|u| u.layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+        };
+        if res.ty() == ResourceType::Image {
+            for (i, &a) in readers.iter().enumerate() {
+                for &b in &readers[i + 1..] {
+                    if copies(a) != copies(b) {
+                        order.push(Edge {
+                            from: a,
+                            to: b,
+                            resource,
+                        });
+                    }
+                }
+            }
+        }
     }
-    Ok(edges)
+    Ok((edges, order))
 }
 
 /// Kahn's algorithm; on a cycle, names the passes on one cycle and what links them.

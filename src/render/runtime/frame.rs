@@ -372,9 +372,7 @@ impl<'a> Frame<'_, 'a> {
         self.read_back_all(name, |copies| copies.add(key, image))
     }
 
-    /// Several copies in one pass named `name`, each added by `add` (`ReadBacks::add`). One
-    /// pass, because it runs after every other reader of its images: copies in a level of
-    /// their own never share an image with a storage read.
+    /// Several copies in one pass named `name`, each added by `add` (`ReadBacks::add`).
     pub fn read_back_all<R>(
         &mut self,
         name: &str,
