@@ -2,10 +2,11 @@
 //! with the resource bound to it, and its dispatch, trace or draw.
 //!
 //! ```text
-//! frame.compute("tonemap", &pipeline)          reflected layout of the pipeline
-//!     .uniform("post", post)                     name -> (set, binding, descriptor type, access)
-//!     .image("accumulation", acc)                  storage image, readonly  -> StorageRead
-//!     .image("tonemapped", out)                    storage image, writeonly -> StorageWrite
+//! graph.compute("display", &pipeline)          reflected layout of the pipeline
+//!     .image("linear_image", linear)             name -> (set, binding, descriptor type, access):
+//!                                                  storage image, readonly  -> StorageRead
+//!     .image("display", picture)                   storage image, writeonly -> StorageWrite
+//!     .push(&params)                             checked against the push-constant block's size
 //!     .dispatch_2d(w, h)?                      -> one graph pass (its accesses) + one recorder
 //! ```
 //!

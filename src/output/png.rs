@@ -12,7 +12,7 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(
     write_png_rgba8(path, width, height, &tonemap_to_rgba8(rgba))
 }
 
-/// Writes 8-bit RGBA that is already tonemapped and encoded (the GPU tonemap pass's output).
+/// Writes 8-bit RGBA that is already tonemapped and encoded (the GPU display pass's output).
 pub fn write_png_rgba8(
     path: &Path,
     width: u32,

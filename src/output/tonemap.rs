@@ -56,7 +56,7 @@ fn encode_pixel(px: &[f32]) -> [u8; 4] {
     [c[0], c[1], c[2], 255]
 }
 
-/// The 8-bit sRGB RGBA values of `write_png`, as the tonemap pass makes them on the GPU.
+/// The 8-bit sRGB RGBA values of `write_png`, as the display pass makes them on the GPU.
 pub fn tonemap_to_rgba8(rgba: &[f32]) -> Vec<u8> {
     rgba.chunks_exact(4).flat_map(encode_pixel).collect()
 }

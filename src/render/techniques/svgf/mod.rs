@@ -10,7 +10,7 @@
 //!   -> svgf a-trous xN variance-guided, edge-aware (depth plane, normal, luminance)
 //!   -> svgf remodulate the colour's mean plus the filter's change of the illumination times
 //!                      the mean albedo (or a debug view)
-//!   -> svgf tonemap    8-bit sRGB for display
+//!   (render/compose.rs then shows it through the display pass: tone map, 8-bit sRGB)
 //! ```
 //!
 //! Its G-buffer is the path tracer's own first-hit AOVs rather than the AO pipeline's raster pass:
