@@ -93,7 +93,7 @@ pub struct ViewArgs {
     /// Save the last frame as a PNG of what is shown (and an EXR of the linear image beside it).
     #[arg(long, value_name = "OUT.png")]
     pub screenshot: Option<PathBuf>,
-    /// Timed input events (camera moves, settings, clicks): see src/viewer/script.rs.
+    /// Timed input events (camera moves, settings, clicks): see src/viewer/script/mod.rs.
     #[arg(long, value_name = "FILE")]
     pub script: Option<PathBuf>,
     /// Presentation mode.
@@ -102,7 +102,8 @@ pub struct ViewArgs {
     /// Use VK_EXT_headless_surface even when a display is there.
     #[arg(long)]
     pub headless: bool,
-    /// The view to start in: pt, ao, normal, depth, velocity, ao-raw, ao-temporal, ao-spatial.
+    /// The view to start in: pt, pt-variance, pt-history, pt-noise, ao, normal, depth, velocity,
+    /// albedo, ao-raw, ao-temporal, ao-spatial.
     #[arg(long, default_value = "pt")]
     pub view: String,
     #[command(flatten)]
