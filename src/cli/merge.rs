@@ -145,7 +145,7 @@ pub fn run(args: MergeArgs) -> anyhow::Result<()> {
         record.samples_done(),
         ranges_text(&record.done),
         first.scene,
-        super::paths_text(&outputs)
+        vkrt::output::paths_text(&outputs)
     );
     Ok(())
 }

@@ -151,14 +151,6 @@ fn upload_with(
     Ok(Arc::new(scene_gpu))
 }
 
-/// The outputs' paths, comma-separated, for a summary line.
-fn paths_text(outputs: &[(std::path::PathBuf, vkrt::output::OutputFormat)]) -> String {
-    (outputs.iter())
-        .map(|(p, _)| p.display().to_string())
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
 fn check_validation(ctx: &Context) -> anyhow::Result<()> {
     let messages = ctx.validation_messages();
     if !messages.is_empty() {

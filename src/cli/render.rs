@@ -161,7 +161,7 @@ fn render_ao(
             ""
         },
         secs,
-        super::paths_text(outputs)
+        vkrt::output::paths_text(outputs)
     );
     Ok(())
 }

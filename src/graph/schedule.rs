@@ -201,12 +201,17 @@ fn dependencies(
     for (r, res) in graph.resources.iter().enumerate() {
         let resource = ResourceId(r as u32);
         let (mut writers, mut modifiers, mut readers) = (Vec::new(), Vec::new(), Vec::new());
+        // Per reader, whether it copies the resource (a transfer read of an image).
+        let mut copies = Vec::new();
         for (p, pass_uses) in uses.iter().enumerate() {
             if let Some(u) = pass_uses.iter().find(|u| u.resource == resource) {
                 match (u.writes, u.reads) {
                     (true, false) => writers.push(p),
                     (true, true) => modifiers.push(p),
-                    _ => readers.push(p),
+                    _ => {
+                        readers.push(p);
+                        copies.push(u.layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
+                    }
                 }
             }
         }
@@ -244,20 +249,15 @@ fn dependencies(
         // A copy never shares a level with another kind of read of the same image: the level
         // would hold the image in GENERAL, where copies are slow (and the validation layer says
         // so). The one declared first runs first.
-        let copies = |p: usize| {
-            let u = uses[p].iter().find(|u| u.resource == resource);
-            u.is_some_and(|u| u.layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-        };
-        if res.ty() == ResourceType::Image {
-            for (i, &a) in readers.iter().enumerate() {
-                for &b in &readers[i + 1..] {
-                    if copies(a) != copies(b) {
-                        order.push(Edge {
-                            from: a,
-                            to: b,
-                            resource,
-                        });
-                    }
+        // Buffers have no layout: only images' copies are set apart.
+        for (i, &a) in readers.iter().enumerate() {
+            for (j, &b) in readers.iter().enumerate().skip(i + 1) {
+                if copies[i] != copies[j] {
+                    order.push(Edge {
+                        from: a,
+                        to: b,
+                        resource,
+                    });
                 }
             }
         }

@@ -27,6 +27,14 @@ impl OutputFormat {
     }
 }
 
+/// The outputs' paths, comma-separated, for a summary line.
+pub fn paths_text(outputs: &[(std::path::PathBuf, OutputFormat)]) -> String {
+    (outputs.iter())
+        .map(|(p, _)| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -24,7 +24,7 @@ pub use exr::{
     read_exr, read_exr_channels, write_exr, write_exr_layers, ExrChannels, ExrImage, ExrLayer,
     ImageMeta,
 };
-pub use format::OutputFormat;
+pub use format::{paths_text, OutputFormat};
 pub use png::{write_png, write_png_rgba8};
 pub use tonemap::{linear_to_srgb, srgb_rgba8, tonemap, tonemap_to_rgba8};
 
@@ -65,7 +65,7 @@ pub enum OutputError {
     },
 }
 
-fn check_size(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(), OutputError> {
+fn check_size<T>(path: &Path, width: u32, height: u32, rgba: &[T]) -> Result<(), OutputError> {
     let expected = width as usize * height as usize * 4;
     if width == 0 || height == 0 || rgba.len() != expected {
         return Err(OutputError::BadSize {

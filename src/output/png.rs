@@ -20,14 +20,7 @@ pub fn write_png_rgba8(
     bytes: &[u8],
 ) -> Result<(), OutputError> {
     use image::ImageEncoder;
-    if width == 0 || height == 0 || bytes.len() != width as usize * height as usize * 4 {
-        return Err(OutputError::BadSize {
-            path: path.to_owned(),
-            width,
-            height,
-            len: bytes.len(),
-        });
-    }
+    check_size(path, width, height, bytes)?;
     write_atomically(path, |out| {
         image::codecs::png::PngEncoder::new(out)
             .write_image(bytes, width, height, image::ExtendedColorType::Rgba8)

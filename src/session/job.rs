@@ -150,11 +150,7 @@ impl RenderJob {
                 }
             }
         }
-        let written = (self.outputs.iter())
-            .map(|(p, _)| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ");
-        Ok((record, written))
+        Ok((record, output::paths_text(&self.outputs)))
     }
 }
 

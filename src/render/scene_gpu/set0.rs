@@ -33,7 +33,7 @@ pub struct SceneSetParts<'s> {
 impl SceneSetParts<'_> {
     /// Set 0's scene bindings by their names in lib/scene.glsl (all but the bindless
     /// `textures`, which go in as a descriptor group).
-    pub fn descriptors(&self) -> Vec<(&'static str, Descriptor)> {
+    fn descriptors(&self) -> Vec<(&'static str, Descriptor)> {
         let buffer = |b: &Buffer| Descriptor::StorageBuffer(b.descriptor());
         vec![
             (
@@ -67,6 +67,8 @@ impl SceneSetParts<'_> {
 pub struct SceneSet {
     /// Kept for its descriptor pool and set; never written after `new`.
     _set: StaticDescriptors,
+    /// What it was written with (but the bindless textures).
+    descriptors: Vec<(&'static str, Descriptor)>,
     bound: BoundSet,
     layout: vk::DescriptorSetLayout,
 }
@@ -75,7 +77,8 @@ impl SceneSet {
     pub fn new(ctx: &Arc<Context>, parts: &SceneSetParts<'_>) -> GpuResult<SceneSet> {
         let layout = PipelineLayout::from_reflection(ctx, &super::layout::scene_only())?;
         let mut set = StaticDescriptors::new(ctx, &layout, 0, "scene set")?;
-        set.write(&parts.descriptors())?;
+        let descriptors = parts.descriptors();
+        set.write(&descriptors)?;
         if !parts.textures.descriptors.is_empty() {
             let group = set.push_group(&parts.textures.descriptors, None)?;
             if set.range(group).map(|r| r.start) != Some(0) {
@@ -88,6 +91,7 @@ impl SceneSet {
         let bound = set.bind(0);
         Ok(SceneSet {
             _set: set,
+            descriptors,
             bound,
             layout: layout.set_layouts[0],
         })
@@ -107,21 +111,9 @@ impl SceneSet {
 }
 
 impl SceneGpu {
-    /// Set 0's scene bindings by name (a test writes them into a set of its own).
+    /// Set 0's scene bindings by name, as the scene set holds them (a test writes them into a
+    /// set of its own).
     pub fn set0_descriptors(&self) -> Vec<(&'static str, Descriptor)> {
-        SceneSetParts {
-            frame: &self.frame,
-            tlas: &self.tlas,
-            vertices: &self.vertices,
-            indices: &self.indices,
-            geometries: &self.geometries,
-            materials: &self.materials,
-            lights: &self.lights,
-            environment_map: &self.environment_map,
-            environment_sampler: &self.environment_sampler,
-            environment_distribution: &self.environment_distribution,
-            textures: &self.textures,
-        }
-        .descriptors()
+        self.set0.descriptors.clone()
     }
 }
