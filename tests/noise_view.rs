@@ -36,10 +36,20 @@ fn the_noise_view_shows_each_pixels_relative_error_as_its_cpu_twin_does() {
     let mut scene = vkrt::scene::builtin::cornell_box();
     scene.sort_triangles_morton();
     let scene_gpu = Arc::new(SceneGpu::upload(ctx, &scene).expect("upload"));
+    let features = scene_gpu.features;
     let mut runtime = FrameRuntime::new(ctx, scene_gpu, 2, "noise view").expect("runtime");
     let backend = Backend::Auto.resolve(ctx).expect("backend");
-    let mut pt =
-        PathTrace::new(ctx, backend, None, true, &scene.camera, SIZE, SIZE).expect("path tracer");
+    let mut pt = PathTrace::new(
+        ctx,
+        backend,
+        &features,
+        None,
+        true,
+        &scene.camera,
+        SIZE,
+        SIZE,
+    )
+    .expect("path tracer");
     let mut compose = Compose::new(ctx).expect("compose");
     let params = |sample_index| PathTraceParams {
         sample_index,

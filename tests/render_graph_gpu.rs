@@ -243,9 +243,11 @@ fn the_path_tracer_graph_dumps_as_dot_and_aliases_its_transients() {
     let ctx = &gpu.ctx;
     let scene = builtin::cornell_box();
     let scene_gpu = Arc::new(SceneGpu::upload(ctx, &scene).expect("upload"));
+    let features = scene_gpu.features;
     let mut runtime = FrameRuntime::new(ctx, scene_gpu, 2, "graph test").expect("runtime");
     let backend = Backend::Auto.resolve(ctx).expect("backend");
-    let mut pt = PathTrace::new(ctx, backend, None, false, &scene.camera, 16, 16).expect("pt");
+    let mut pt =
+        PathTrace::new(ctx, backend, &features, None, false, &scene.camera, 16, 16).expect("pt");
     let mut compose = Compose::new(ctx).expect("compose");
     let s = settings(16, 16, 8, 3);
     let dispatches: Vec<_> = (0..3).map(|k| s.params(k, 1)).collect();

@@ -4,6 +4,7 @@
 #ifndef VKRT_ENVIRONMENT_GLSL
 #define VKRT_ENVIRONMENT_GLSL
 
+#include "features.glsl"
 #include "rng.glsl"
 #include "sampling.glsl"
 #include "scene.glsl"
@@ -36,7 +37,7 @@ vec3 env_radiance(vec3 d) {
     if (frame.env_kind == ENV_UNIFORM) {
         return frame.env_radiance_rotation.rgb;
     }
-    if (frame.env_kind == ENV_MAP) {
+    if (FEATURE_ENVIRONMENT_MAP && frame.env_kind == ENV_MAP) {
         return texelFetch(environment_map, ivec2(env_texel(env_direction_to_uv(d))), 0).rgb;
     }
     return vec3(0.0);
@@ -47,14 +48,14 @@ float env_pdf(vec3 d) {
 #ifdef VKRT_PLANTED_UNIFORM_ENV
     // Planted (tests/environment_sampling.rs): a map sampled as if it were uniform, with a
     // consistent pdf: unbiased, but blind to where the light is.
-    if (frame.env_kind == ENV_MAP) {
+    if (FEATURE_ENVIRONMENT_MAP && frame.env_kind == ENV_MAP) {
         return 1.0 / (4.0 * PI);
     }
 #endif
     if (frame.env_kind == ENV_UNIFORM) {
         return 1.0 / (4.0 * PI);
     }
-    if (frame.env_kind == ENV_MAP) {
+    if (FEATURE_ENVIRONMENT_MAP && frame.env_kind == ENV_MAP) {
         vec2 uv = env_direction_to_uv(d);
         uvec2 t = env_texel(uv);
         float sin_theta = sqrt(max(0.0, 1.0 - d.y * d.y));
@@ -71,7 +72,7 @@ float env_pdf(vec3 d) {
 // texel column, u: three uniforms.
 vec3 env_sample(uint bits, vec4 u, out float pdf) {
 #ifndef VKRT_PLANTED_UNIFORM_ENV
-    if (frame.env_kind == ENV_MAP) {
+    if (FEATURE_ENVIRONMENT_MAP && frame.env_kind == ENV_MAP) {
         uint n = frame.env_width * frame.env_height;
         uint i = rng_index(bits, n);
         EnvTexel e = env_texels[i];

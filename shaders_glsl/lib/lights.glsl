@@ -4,6 +4,7 @@
 #define VKRT_LIGHTS_GLSL
 
 #include "environment.glsl"
+#include "features.glsl"
 #include "material.glsl"
 #include "sampler.glsl"
 #include "sampling.glsl"
@@ -89,7 +90,7 @@ LightSample sample_light(vec3 x, inout Sampler smp) {
         }
         ls.pdf = pmf * dist2 / (cos_light * l.p0_area.w);
         ls.radiance = light_emission(l, b);
-    } else if (kind == LIGHT_POINT || kind == LIGHT_SPOT) {
+    } else if (FEATURE_PUNCTUAL_LIGHTS && (kind == LIGHT_POINT || kind == LIGHT_SPOT)) {
         vec3 d = l.p0_area.xyz - x;
         float dist2 = dot(d, d);
         if (dist2 <= 0.0) {
@@ -107,12 +108,12 @@ LightSample sample_light(vec3 x, inout Sampler smp) {
         ls.radiance = l.emission_alias.rgb * falloff / dist2;
         ls.pdf = pmf;
         ls.delta = true;
-    } else if (kind == LIGHT_DIRECTIONAL) {
+    } else if (FEATURE_PUNCTUAL_LIGHTS && kind == LIGHT_DIRECTIONAL) {
         ls.direction = -l.p1_pmf.xyz;
         ls.radiance = l.emission_alias.rgb;
         ls.pdf = pmf;
         ls.delta = true;
-    } else {
+    } else if (kind == LIGHT_ENVIRONMENT) {
         float pdf;
         ls.direction = env_sample(sampler_env_bits(smp), u, pdf);
         if (pdf <= 0.0) {

@@ -4,6 +4,7 @@
 #define VKRT_MATERIAL_GLSL
 
 #include "bsdf.glsl"
+#include "features.glsl"
 #include "rng.glsl"
 #include "surface.glsl"
 
@@ -14,7 +15,9 @@
 bool alpha_covers(uint row, uint primitive, vec2 bary, float threshold) {
     GeometryData geo = geometries[row];
     MaterialData m = materials[geo.material];
-    if (m.flags.x == ALPHA_OPAQUE) {
+    // (Not `!FEATURE_ALPHA || ...`: a spec-constant-only expression becomes OpSpecConstantOp,
+    // which the reflection's spirq cannot evaluate.)
+    if (!(FEATURE_ALPHA && m.flags.x != ALPHA_OPAQUE)) {
         return true;
     }
     float alpha = m.base_color.a;
@@ -77,7 +80,7 @@ void tangent_frame(Surface s, out vec3 nf, out vec3 t, out vec3 b) {
 // normalTexture.scale), on the incoming ray's side.
 vec3 mapped_normal(Surface s, TextureSlot slot, float scale, vec2 uv_lod) {
     vec3 n = s.shading_normal;
-    if (has_texture(slot) && dot(s.tangent.xyz, s.tangent.xyz) > 0.0) {
+    if (FEATURE_NORMAL_MAPS && has_texture(slot) && dot(s.tangent.xyz, s.tangent.xyz) > 0.0) {
         // Perturb in the front face's tangent space, then turn to the ray's side.
         vec3 nf, t, b;
         tangent_frame(s, nf, t, b);
@@ -133,16 +136,16 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     sp.bsdf.specular = clamp(specular, 0.0, 1.0);
     sp.bsdf.specular_color = specular_color;
     sp.bsdf.ior = m.metallic_roughness_specular_ior.w;
-    float transmission = m.transmission_sigma_a.x;
+    float transmission = FEATURE_TRANSMISSION ? m.transmission_sigma_a.x : 0.0;
     if (transmission > 0.0 && has_texture(m.transmission_tex)) {
         transmission *= sample_slot(m.transmission_tex, s.uv0, s.uv1, uv_lod).r;
     }
     sp.bsdf.transmission = clamp(transmission, 0.0, 1.0);
-    sp.bsdf.thin_walled = m.flags.y == 0u;
+    sp.bsdf.thin_walled = !(FEATURE_VOLUMES && m.flags.y != 0u); // media.glsl's material_has_volume
     // Entering from air on the front face, leaving into air from behind; the integrator's
     // medium stack (media.glsl) replaces this with the media actually on either side.
     sp.bsdf.eta = sp.bsdf.thin_walled || s.front_face ? sp.bsdf.ior : 1.0 / sp.bsdf.ior;
-    float coat = m.clearcoat.x;
+    float coat = FEATURE_CLEARCOAT ? m.clearcoat.x : 0.0;
     float coat_roughness = m.clearcoat.y;
     sp.coat_normal = s.shading_normal;
     if (coat > 0.0) {
@@ -158,7 +161,7 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     sp.bsdf.clearcoat_roughness = clamp(coat_roughness, 0.0, 1.0);
     sp.bsdf.coat_normal = vec3(0.0, 0.0, 1.0); // the integrator's shading frame puts it in
 
-    vec3 sheen_color = m.sheen.rgb;
+    vec3 sheen_color = FEATURE_SHEEN ? m.sheen.rgb : vec3(0.0);
     float sheen_roughness = m.sheen.w;
     if (any(greaterThan(sheen_color, vec3(0.0)))) {
         if (has_texture(m.sheen_color_tex)) {
@@ -174,7 +177,7 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     // KHR_materials_anisotropy: a direction in tangent space (texture rg, else +x) turned by the
     // rotation, taken to world space by the front face's tangent frame. Without a tangent frame
     // (no tangents and no UVs to derive them) there is no direction: the lobe stays isotropic.
-    float anisotropy = m.anisotropy.x;
+    float anisotropy = FEATURE_ANISOTROPY ? m.anisotropy.x : 0.0;
     sp.anisotropy_direction = vec3(0.0);
     if (anisotropy > 0.0 && dot(s.tangent.xyz, s.tangent.xyz) > 0.0) {
         vec2 d = vec2(1.0, 0.0);

@@ -11,6 +11,7 @@
 #ifndef VKRT_MEDIA_GLSL
 #define VKRT_MEDIA_GLSL
 
+#include "features.glsl"
 #include "scene.glsl"
 
 const uint MEDIA_DEPTH = 4u;
@@ -31,7 +32,7 @@ Media media_air() {
 }
 
 bool material_has_volume(uint material) {
-    return materials[material].flags.y != 0u;
+    return FEATURE_VOLUMES && materials[material].flags.y != 0u;
 }
 
 float medium_ior(uint material) {

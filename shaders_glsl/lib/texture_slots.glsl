@@ -4,8 +4,10 @@
 #ifndef VKRT_TEXTURE_SLOTS_GLSL
 #define VKRT_TEXTURE_SLOTS_GLSL
 
+#include "features.glsl"
+
 bool has_texture(TextureSlot slot) {
-    return floatBitsToUint(slot.offset_index.z) != NO_TEXTURE;
+    return FEATURE_TEXTURES && floatBitsToUint(slot.offset_index.z) != NO_TEXTURE;
 }
 
 vec2 slot_uv(TextureSlot slot, vec2 uv0, vec2 uv1) {

@@ -12,6 +12,7 @@ pub mod memory;
 pub mod pipeline;
 pub mod rt_pipeline;
 pub mod sampler;
+pub mod specialization;
 pub mod surface;
 pub mod swapchain;
 pub mod timestamps;

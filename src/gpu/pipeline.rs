@@ -3,6 +3,7 @@
 
 use super::context::Context;
 use super::error::{GpuError, GpuResult, VkContext};
+use super::specialization::Specialization;
 use ash::vk;
 use shader_reflect::{DescriptorKind, Layout};
 use std::collections::HashMap;
@@ -225,6 +226,20 @@ impl ComputePipeline {
         layout: &Layout,
         name: &str,
     ) -> GpuResult<ComputePipeline> {
+        Self::specialized(ctx, spirv, layout, name, &Specialization::default())
+    }
+
+    /// The pipeline with `spec`'s constants (each must be declared by the shader).
+    pub fn specialized(
+        ctx: &Arc<Context>,
+        spirv: &[u32],
+        layout: &Layout,
+        name: &str,
+        spec: &Specialization,
+    ) -> GpuResult<ComputePipeline> {
+        spec.check(&[layout], name)?;
+        let stage_spec = spec.for_stage(layout);
+        let spec_info = stage_spec.info();
         let pipeline_layout = PipelineLayout::from_reflection(ctx, layout)?;
         let module_info = vk::ShaderModuleCreateInfo::default().code(spirv);
         // SAFETY: SPIR-V produced and validated by build.rs.
@@ -232,10 +247,13 @@ impl ComputePipeline {
             .vk("vkCreateShaderModule")?;
         ctx.set_name(module, name);
         let entry: &CStr = c"main";
-        let stage = vk::PipelineShaderStageCreateInfo::default()
+        let mut stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(entry);
+        if let Some(info) = spec_info.as_ref() {
+            stage = stage.specialization_info(info);
+        }
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(pipeline_layout.raw)];

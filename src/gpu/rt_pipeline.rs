@@ -5,6 +5,7 @@ use super::context::Context;
 use super::error::{GpuError, GpuResult, VkContext};
 use super::memory::{Buffer, Location};
 use super::pipeline::PipelineLayout;
+use super::specialization::Specialization;
 use ash::vk;
 use shader_reflect::Layout;
 use std::ffi::CStr;
@@ -15,6 +16,8 @@ pub struct RtStage<'a> {
     pub stage: vk::ShaderStageFlags,
     pub spirv: &'a [u32],
     pub name: &'a str,
+    /// The stage's own reflection: which of the pipeline's specialization constants it declares.
+    pub layout: &'a Layout,
 }
 
 /// A shader group, by indices into the stage list. Groups must come in SBT order: the raygen
@@ -92,13 +95,15 @@ unsafe impl Send for RayTracingPipeline {}
 unsafe impl Sync for RayTracingPipeline {}
 
 impl RayTracingPipeline {
-    /// `layout` is the merged reflection of every stage (shader_reflect::merge).
+    /// `layout` is the merged reflection of every stage (shader_reflect::merge); `spec` gives
+    /// each stage the constants it declares.
     pub fn new(
         ctx: &Arc<Context>,
         stages: &[RtStage],
         groups: &[RtGroup],
         layout: &Layout,
         name: &str,
+        spec: &Specialization,
     ) -> GpuResult<RayTracingPipeline> {
         let rt = ctx.rt_pipeline.as_ref().ok_or_else(|| {
             GpuError::Unsupported(format!(
@@ -113,6 +118,10 @@ impl RayTracingPipeline {
                 ctx.report.name
             )));
         }
+        let stage_layouts: Vec<&Layout> = stages.iter().map(|s| s.layout).collect();
+        spec.check(&stage_layouts, name)?;
+        let stage_specs: Vec<_> = stages.iter().map(|s| spec.for_stage(s.layout)).collect();
+        let spec_infos: Vec<_> = stage_specs.iter().map(|s| s.info()).collect();
         let pipeline_layout = PipelineLayout::from_reflection(ctx, layout)?;
         let mut modules = Vec::with_capacity(stages.len());
         let destroy = |modules: &[vk::ShaderModule]| {
@@ -142,11 +151,16 @@ impl RayTracingPipeline {
         let stage_infos: Vec<_> = stages
             .iter()
             .zip(&modules)
-            .map(|(s, &m)| {
-                vk::PipelineShaderStageCreateInfo::default()
+            .zip(&spec_infos)
+            .map(|((s, &m), spec)| {
+                let info = vk::PipelineShaderStageCreateInfo::default()
                     .stage(s.stage)
                     .module(m)
-                    .name(entry)
+                    .name(entry);
+                match spec {
+                    Some(spec) => info.specialization_info(spec),
+                    None => info,
+                }
             })
             .collect();
         let unused = vk::SHADER_UNUSED_KHR;

@@ -19,5 +19,5 @@ pub mod runtime;
 pub mod scene_gpu;
 pub mod techniques;
 
-pub use scene_gpu::{tlas_order_spread, InstanceOrder, SceneGpu, UploadOptions};
+pub use scene_gpu::{tlas_order_spread, InstanceOrder, SceneFeatures, SceneGpu, UploadOptions};
 pub use techniques::pathtrace::options::{Backend, SamplerKind, Vndf};

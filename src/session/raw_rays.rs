@@ -70,10 +70,11 @@ impl RawRayBench {
         if w == 0 || h == 0 {
             return Err(GpuError::Invalid(format!("render size {w}x{h}")));
         }
+        let features = scene.features;
         Ok(RawRayBench {
             runtime: FrameRuntime::new(ctx, scene, 1, "raw rays")?,
             compose: Compose::new(ctx)?,
-            rays: RawRays::new(ctx, backend, camera, w, h)?,
+            rays: RawRays::new(ctx, backend, &features, camera, w, h)?,
             settings,
             backend,
         })

@@ -48,7 +48,17 @@ impl SvgfSession {
     ) -> GpuResult<SvgfSession> {
         let backend = pt.backend.resolve(ctx)?;
         let (w, h) = (settings.width, settings.height);
-        let trace = PathTrace::new(ctx, backend, pt.raygen_override(), true, camera, w, h)?;
+        let features = scene.features;
+        let trace = PathTrace::new(
+            ctx,
+            backend,
+            &features,
+            pt.raygen_override(),
+            true,
+            camera,
+            w,
+            h,
+        )?;
         let svgf = Svgf::new(ctx, camera, settings, temporal)?;
         let runtime = FrameRuntime::new(ctx, scene, DEFAULT_FRAMES_IN_FLIGHT, "svgf")?;
         Ok(SvgfSession {

@@ -109,6 +109,8 @@ mod sheen_bsdf;
 mod slurm_cluster;
 #[path = "../sobol.rs"]
 mod sobol;
+#[path = "../specialization.rs"]
+mod specialization;
 #[path = "../svgf.rs"]
 mod svgf;
 #[path = "../textures_gpu.rs"]

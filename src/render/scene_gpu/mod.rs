@@ -10,8 +10,8 @@ use crate::gpu::sampler::{Sampler, SamplerDesc};
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::render::gpu_types::{
     FrameConstants, GpuEnvTexel, GpuGeometry, GpuLight, GpuMaterial, GpuTextureSlot, GpuVertex,
-    NO_TEXTURE,
 };
+pub mod features;
 pub mod instance_order;
 pub mod layout;
 mod set0;
@@ -20,6 +20,7 @@ pub mod textures;
 use crate::scene::lights::{LightKind, LightSet};
 use crate::scene::{AlphaMode, Environment, Material, PunctualKind, Scene, TextureRef};
 use ash::vk;
+pub use features::SceneFeatures;
 pub use instance_order::{tlas_order, tlas_order_spread, InstanceOrder};
 pub use set0::{SceneSet, SceneSetParts};
 use std::sync::Arc;
@@ -65,6 +66,8 @@ pub struct SceneGpu {
     pub draws: Vec<Draw>,
     pub light_count: usize,
     pub light_power: f32,
+    /// What the integrator's pipelines are specialized to.
+    pub features: SceneFeatures,
     /// How long the upload's steps took.
     pub timings: UploadTimings,
 }
@@ -480,8 +483,10 @@ impl SceneGpu {
             .collect();
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let geometry_buffer = upload_buffer(ctx, &geometry_rows, storage, "scene geometries")?;
-        let materials = upload_buffer(ctx, &materials, storage, "scene materials")?;
         let light_rows = light_table(&light_set, scene);
+        let environment_map_used = matches!(scene.environment, Environment::Map(_));
+        let features = SceneFeatures::of(&materials, &light_rows, environment_map_used);
+        let materials = upload_buffer(ctx, &materials, storage, "scene materials")?;
         let lights = upload_buffer(ctx, &light_rows, storage, "scene lights")?;
         let light_count = if light_set.table.is_some() {
             light_set.len()
@@ -534,7 +539,7 @@ impl SceneGpu {
             }],
         )?;
         log::info!(
-            "scene '{}': {} triangles, {} instances, {} materials, {} textures ({} MiB with mips), {} emissive triangles, {} punctual lights{}",
+            "scene '{}': {} triangles, {} instances, {} materials, {} textures ({} MiB with mips), {} emissive triangles, {} punctual lights{}; the integrator's features: {features}",
             scene.name,
             scene.triangle_count(),
             scene.instances.len(),
@@ -549,7 +554,6 @@ impl SceneGpu {
                 Environment::Map(m) => format!(", environment map {}x{}", m.width, m.height),
             }
         );
-        let _ = NO_TEXTURE;
         let set0 = SceneSet::new(
             ctx,
             &SceneSetParts {
@@ -585,6 +589,7 @@ impl SceneGpu {
             draws,
             light_count,
             light_power: light_set.total_power,
+            features,
             timings,
         })
     }

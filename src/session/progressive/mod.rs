@@ -130,6 +130,7 @@ impl Progressive {
         let technique = PathTrace::new(
             ctx,
             backend,
+            &scene.features,
             settings.raygen_override(),
             settings.aov,
             camera,

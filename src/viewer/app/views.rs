@@ -42,7 +42,19 @@ impl App {
                 }
                 None => {
                     // AOVs on: SVGF filters with them, and screenshots denoise with them.
-                    let pt = PathTrace::new(&self.ctx, self.backend, None, true, &camera, w, h)?;
+                    // Specialized to this scene: a new scene retires it (retire_techniques), and
+                    // the next frame makes one for the new scene's features.
+                    let features = self.scene_gpu.features;
+                    let pt = PathTrace::new(
+                        &self.ctx,
+                        self.backend,
+                        &features,
+                        None,
+                        true,
+                        &camera,
+                        w,
+                        h,
+                    )?;
                     self.pt = Some(pt);
                     self.pt_samples = 0;
                     if let Some(svgf) = self.svgf.as_mut() {

@@ -34,6 +34,7 @@ use crate::graph::{BufferId, ImageDesc, ImageId, ResourceState};
 use crate::output::saved::state::RenderState;
 use crate::render::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
 use crate::render::runtime::{Frame, HostKey, Readback};
+use crate::render::scene_gpu::SceneFeatures;
 use crate::render::{camera::camera_constants, Backend};
 use crate::scene::Camera;
 use crate::shaders;
@@ -101,11 +102,14 @@ pub struct PathTrace {
 }
 
 impl PathTrace {
-    /// `backend` must be resolved (not `Auto`); `raygen` replaces the pipeline backend's raygen
-    /// shader (tests plant bugs with it); `aov` adds the AOVs (the beauty is the same either way).
+    /// `backend` must be resolved (not `Auto`); `features` are the scene's (the trace pipeline is
+    /// specialized to them); `raygen` replaces the pipeline backend's raygen shader (tests plant
+    /// bugs with it); `aov` adds the AOVs (the beauty is the same either way).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         ctx: &Arc<Context>,
         backend: Backend,
+        features: &SceneFeatures,
         raygen: Option<&'static shaders::Shader>,
         aov: bool,
         camera: &Camera,
@@ -116,7 +120,7 @@ impl PathTrace {
             ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path)
         };
         Ok(PathTrace {
-            trace: TracePipeline::path_trace(ctx, backend, raygen, aov)?,
+            trace: TracePipeline::path_trace(ctx, backend, raygen, aov, features)?,
             accumulate: pipeline(match aov {
                 false => &shaders::POST_ACCUMULATE_COMP,
                 true => &shaders::POST_ACCUMULATE_AOV_COMP,

@@ -21,6 +21,7 @@ use crate::render::gpu_types::{
     CameraConstants, PathTraceParams, PathTraceStats, RawRayStats, LOGGED_RAY_SIZE,
 };
 use crate::render::runtime::{Frame, HostKey, Readback};
+use crate::render::scene_gpu::SceneFeatures;
 use crate::render::Backend;
 use crate::scene::Camera;
 use ash::vk;
@@ -51,17 +52,19 @@ pub struct RawRays {
 }
 
 impl RawRays {
-    /// `backend` must be resolved (not `Auto`).
+    /// `backend` must be resolved (not `Auto`); the path tracer and its ray-logging twin are
+    /// specialized to `features` (the scene's), as a render's are.
     pub fn new(
         ctx: &Arc<Context>,
         backend: Backend,
+        features: &SceneFeatures,
         camera: &Camera,
         width: u32,
         height: u32,
     ) -> GpuResult<RawRays> {
         Ok(RawRays {
-            trace: TracePipeline::path_trace(ctx, backend, None, false)?,
-            record: TracePipeline::record(ctx, backend)?,
+            trace: TracePipeline::path_trace(ctx, backend, None, false, features)?,
+            record: TracePipeline::record(ctx, backend, features)?,
             replay: TracePipeline::raw_rays(ctx, backend)?,
             camera: Versioned::unique(camera_constants(camera, width, height)),
             width,

@@ -4,9 +4,11 @@
 
 use crate::gpu::pipeline::{ComputePipeline, PipelineLayout};
 use crate::gpu::rt_pipeline::{RayTracingPipeline, RtGroup, RtStage};
+use crate::gpu::specialization::Specialization;
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::graph::{PassId, PassPipeline, ShaderPass};
 use crate::render::scene_gpu::layout::impose;
+use crate::render::scene_gpu::SceneFeatures;
 use crate::render::Backend;
 use crate::shaders::{self, Shader};
 use ash::vk;
@@ -28,15 +30,18 @@ struct RtProgram<'s> {
 }
 
 impl TracePipeline {
-    /// The path tracer, with the AOVs written beside the samples when `aov` (the same paths);
-    /// `raygen` replaces the pipeline backend's raygen shader (tests plant bugs with it).
-    /// `backend` must be resolved (not `Auto`).
+    /// The path tracer, with the AOVs written beside the samples when `aov` (the same paths),
+    /// specialized to `features` (a scene's, or `SceneFeatures::ALL` for any scene); `raygen`
+    /// replaces the pipeline backend's raygen shader (tests plant bugs with it). `backend` must
+    /// be resolved (not `Auto`).
     pub fn path_trace(
         ctx: &Arc<Context>,
         backend: Backend,
         raygen: Option<&Shader>,
         aov: bool,
+        features: &SceneFeatures,
     ) -> GpuResult<TracePipeline> {
+        let spec = features.specialization();
         let (rgen, comp) = match aov {
             false => (
                 &shaders::PATHTRACE_TRACE_RGEN,
@@ -54,13 +59,19 @@ impl TracePipeline {
                     raygen: raygen.unwrap_or(rgen),
                     ..PATH_TRACE_STAGES
                 },
+                &spec,
             ),
-            _ => TracePipeline::query(ctx, comp),
+            _ => TracePipeline::query(ctx, comp, &spec),
         }
     }
 
     /// The path tracer with the ray log on: the same paths, every ray written down.
-    pub fn record(ctx: &Arc<Context>, backend: Backend) -> GpuResult<TracePipeline> {
+    pub fn record(
+        ctx: &Arc<Context>,
+        backend: Backend,
+        features: &SceneFeatures,
+    ) -> GpuResult<TracePipeline> {
+        let spec = features.specialization();
         match backend {
             Backend::Pipeline => TracePipeline::pipeline(
                 ctx,
@@ -68,8 +79,9 @@ impl TracePipeline {
                     raygen: &shaders::PATHTRACE_RECORD_RGEN,
                     ..PATH_TRACE_STAGES
                 },
+                &spec,
             ),
-            _ => TracePipeline::query(ctx, &shaders::PATHTRACE_RECORD_COMP),
+            _ => TracePipeline::query(ctx, &shaders::PATHTRACE_RECORD_COMP, &spec),
         }
     }
 
@@ -84,19 +96,28 @@ impl TracePipeline {
                     closest: &shaders::PATHTRACE_RAW_RAYS_RCHIT,
                     any: None,
                 },
+                &Specialization::default(),
             ),
-            _ => TracePipeline::query(ctx, &shaders::PATHTRACE_RAW_RAYS_COMP),
+            _ => TracePipeline::query(
+                ctx,
+                &shaders::PATHTRACE_RAW_RAYS_COMP,
+                &Specialization::default(),
+            ),
         }
     }
 
-    fn query(ctx: &Arc<Context>, s: &Shader) -> GpuResult<TracePipeline> {
+    fn query(ctx: &Arc<Context>, s: &Shader, spec: &Specialization) -> GpuResult<TracePipeline> {
         let layout = impose(&s.layout, s.path)?;
-        Ok(TracePipeline::Query(ComputePipeline::new(
-            ctx, s.spirv, &layout, s.path,
+        Ok(TracePipeline::Query(ComputePipeline::specialized(
+            ctx, s.spirv, &layout, s.path, spec,
         )?))
     }
 
-    fn pipeline(ctx: &Arc<Context>, program: &RtProgram<'_>) -> GpuResult<TracePipeline> {
+    fn pipeline(
+        ctx: &Arc<Context>,
+        program: &RtProgram<'_>,
+        spec: &Specialization,
+    ) -> GpuResult<TracePipeline> {
         let mut shaders: Vec<(&Shader, vk::ShaderStageFlags)> =
             vec![(program.raygen, vk::ShaderStageFlags::RAYGEN_KHR)];
         shaders.extend(
@@ -117,6 +138,7 @@ impl TracePipeline {
                 stage,
                 spirv: s.spirv,
                 name: s.path,
+                layout: &s.layout,
             })
             .collect();
         let mut groups = vec![RtGroup::Raygen(0)];
@@ -138,6 +160,7 @@ impl TracePipeline {
             &groups,
             &layout,
             program.raygen.path,
+            spec,
         )?))
     }
 
