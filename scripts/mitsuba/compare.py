@@ -121,6 +121,11 @@ def main():
     p.add_argument("--spp", type=int, default=64)
     p.add_argument("--reference-spp", type=int, default=4096)
     p.add_argument("--repeat", type=int, default=3)
+    p.add_argument(
+        "--reference-cache",
+        help="an .npz file: the reference's two halves are read from it if it was made for the same "
+        "scene, size and --reference-spp, and written to it otherwise",
+    )
     args = p.parse_args()
 
     import mitsuba as mi
@@ -136,8 +141,15 @@ def main():
     scene = mitsuba_scene(mi, desc, folder, args.spp)
 
     half = args.reference_spp // 2
-    a, _ = render_mitsuba(mi, scene, half, seed=1_000_001)
-    b, _ = render_mitsuba(mi, scene, half, seed=2_000_002)
+    key = f"{args.scene} {args.width}x{args.height} {2 * half} spp"
+    cache = Path(args.reference_cache) if args.reference_cache else None
+    if cache and cache.exists() and str(np.load(cache)["key"]) == key:
+        a, b = np.load(cache)["a"], np.load(cache)["b"]
+    else:
+        a, _ = render_mitsuba(mi, scene, half, seed=1_000_001)
+        b, _ = render_mitsuba(mi, scene, half, seed=2_000_002)
+        if cache:
+            np.savez(cache, key=key, a=a, b=b)
     ref_mean = 0.5 * (a + b)
     ref_var = (a - b) ** 2 / 4.0
     own = float(np.mean(ref_var / (ref_mean * ref_mean + EPSILON)))

@@ -92,7 +92,7 @@ mod tests {
                             SpecValue::Bool(_) => "bool",
                             _ => "float",
                         }),
-                        default: default.clone(),
+                        default: *default,
                     })
                     .collect(),
             ),
