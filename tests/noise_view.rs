@@ -10,7 +10,7 @@ use vkrt::render::compose::Compose;
 use vkrt::render::gpu_types::PathTraceParams;
 use vkrt::render::runtime::{FrameRuntime, HostKey};
 use vkrt::render::techniques::noise_view::{colour, relative_error};
-use vkrt::render::techniques::pathtrace::{PathTrace, AOV_IMAGES};
+use vkrt::render::techniques::pathtrace::{PathTrace, TraceConfig, AOV_IMAGES};
 use vkrt::render::{Backend, SceneGpu};
 
 const SIZE: u32 = 24;
@@ -39,17 +39,15 @@ fn the_noise_view_shows_each_pixels_relative_error_as_its_cpu_twin_does() {
     let features = scene_gpu.features;
     let mut runtime = FrameRuntime::new(ctx, scene_gpu, 2, "noise view").expect("runtime");
     let backend = Backend::Auto.resolve(ctx).expect("backend");
-    let mut pt = PathTrace::new(
-        ctx,
+    let config = TraceConfig {
         backend,
-        &features,
-        None,
-        true,
-        &scene.camera,
-        SIZE,
-        SIZE,
-    )
-    .expect("path tracer");
+        features,
+        aov: true,
+        adaptive: None,
+        raygen: None,
+        adaptive_fold: None,
+    };
+    let mut pt = PathTrace::new(ctx, &config, &scene.camera, SIZE, SIZE).expect("path tracer");
     let mut compose = Compose::new(ctx).expect("compose");
     let params = |sample_index| PathTraceParams {
         sample_index,

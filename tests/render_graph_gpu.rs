@@ -22,7 +22,7 @@ use vkrt::gpu::uniforms::{DynamicUniforms, StaticUniforms};
 use vkrt::graph::*;
 use vkrt::render::compose::Compose;
 use vkrt::render::runtime::{FrameRuntime, HostKey};
-use vkrt::render::techniques::pathtrace::PathTrace;
+use vkrt::render::techniques::pathtrace::{PathTrace, TraceConfig};
 use vkrt::render::{Backend, SceneGpu};
 use vkrt::scene::builtin;
 use vkrt::session::Progressive;
@@ -246,8 +246,15 @@ fn the_path_tracer_graph_dumps_as_dot_and_aliases_its_transients() {
     let features = scene_gpu.features;
     let mut runtime = FrameRuntime::new(ctx, scene_gpu, 2, "graph test").expect("runtime");
     let backend = Backend::Auto.resolve(ctx).expect("backend");
-    let mut pt =
-        PathTrace::new(ctx, backend, &features, None, false, &scene.camera, 16, 16).expect("pt");
+    let config = TraceConfig {
+        backend,
+        features,
+        aov: false,
+        adaptive: None,
+        raygen: None,
+        adaptive_fold: None,
+    };
+    let mut pt = PathTrace::new(ctx, &config, &scene.camera, 16, 16).expect("pt");
     let mut compose = Compose::new(ctx).expect("compose");
     let s = settings(16, 16, 8, 3);
     let dispatches: Vec<_> = (0..3).map(|k| s.params(k, 1)).collect();

@@ -636,3 +636,36 @@ fn steady_state_host_traffic_is_a_few_kib_per_frame() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `pt.noise_threshold` turns adaptive sampling on in the viewer: with a threshold every pixel
+/// meets at once, each stops after the minimum samples and the frames then trace no rays; with
+/// it off the same frames go on tracing.
+#[test]
+fn the_viewer_samples_adaptively_and_converged_pixels_stop() {
+    let Some(_gpu) = common::gpu("the_viewer_samples_adaptively_and_converged_pixels_stop") else {
+        return;
+    };
+    let dir = temp_dir("viewer_adaptive");
+    let late_rays = |script: &str| -> Vec<u64> {
+        let log = run_script(&dir, script, (48, 32), 60);
+        let rays: Vec<(u64, u64)> = (log.lines())
+            .filter_map(|l| {
+                let rest = &l[l.find("] path-traced frame ")? + 20..];
+                let (n, rest) = rest.split_once(": ")?;
+                Some((n.parse().ok()?, rest.split_once(" rays")?.0.parse().ok()?))
+            })
+            .collect();
+        assert!(rays.len() > 40, "too few path-traced frames logged:\n{log}");
+        rays.iter().filter(|(n, _)| *n >= 45).map(|r| r.1).collect()
+    };
+    let adaptive = late_rays("0 set pt.noise_threshold 10\n");
+    assert!(
+        !adaptive.is_empty() && adaptive.iter().all(|&r| r == 0),
+        "converged frames still trace: {adaptive:?}"
+    );
+    let uniform = late_rays("0 set pt.max_depth 8\n");
+    assert!(
+        uniform.iter().all(|&r| r > 0),
+        "without adaptive sampling the late frames traced nothing: {uniform:?}"
+    );
+}

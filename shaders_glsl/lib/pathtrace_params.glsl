@@ -18,6 +18,7 @@ layout(set = SET_PASS, binding = 0, std430) buffer PathTraceStats {
     uint rays_lo;         // every ray traced (camera, bounce, shadow): low word
     uint rays_hi;         // and high word, carried when rays_lo wraps
     uint invalid_samples; // NaN or Inf samples, never accumulated
+    uint active_pixels;   // pixels that traced (adaptive sampling's not yet converged; else 0)
 } stats;
 
 // This dispatch's samples: rgb = sum of accepted radiance, a = number accepted. The render

@@ -16,10 +16,44 @@ layout(set = SET_VIEW, binding = 4, rgba32f) uniform writeonly image2D aov_posit
 layout(set = SET_VIEW, binding = 5, rgba32f) uniform writeonly image2D aov_moments;      // sum of squared deviations (Welford)
 #endif
 
+#ifdef VKRT_ADAPTIVE
+// Adaptive sampling (post/adaptive.comp says the rule): the sample indices in aligned blocks of
+// 2^ADAPTIVE_BLOCK_LOG2 alternate between half A and half B (an aligned power-of-two block of
+// Owen-scrambled Sobol points is itself stratified, even and odd indices are not), and a pixel
+// whose halves have both converged takes no more.
+// This dispatch's half-B sums beside the total, and both halves' sums of squared luminance. The flags are only read, but
+// declared read-write: the render graph gives a pure reader the frame's last value, and this
+// dispatch must see the state before its own fold (a modifier is ordered among the folds).
+layout(set = SET_PASS, binding = 1, rgba32f) uniform image2D adaptive_moments; // z, w: A, B converged
+layout(set = SET_PASS, binding = 2, rgba32f) uniform writeonly image2D samples_b;       // half B: rgb sum, accepted
+layout(set = SET_PASS, binding = 3, rgba32f) uniform writeonly image2D samples_sq;      // x, y: sum of luminance^2 of A, B
+const uint ADAPTIVE_BLOCK_LOG2 = 2u;
+#endif
+
 void trace_pixel(uvec2 pixel) {
     if (pixel.x >= camera.width || pixel.y >= camera.height) {
         return;
     }
+#ifdef VKRT_ADAPTIVE
+    vec4 converged = imageLoad(adaptive_moments, ivec2(pixel));
+    if (converged.z > 0.5 && converged.w > 0.5) {
+        // Nothing traced: the fold passes skip a pixel whose count is 0.
+        imageStore(samples, ivec2(pixel), vec4(0.0));
+        imageStore(samples_b, ivec2(pixel), vec4(0.0));
+        imageStore(samples_sq, ivec2(pixel), vec4(0.0));
+#ifdef VKRT_AOV
+        imageStore(aov_albedo_depth, ivec2(pixel), vec4(0.0));
+        imageStore(aov_normal_hits, ivec2(pixel), vec4(0.0));
+        imageStore(aov_position, ivec2(pixel), vec4(0.0));
+        imageStore(aov_moments, ivec2(pixel), vec4(0.0));
+#endif
+        return;
+    }
+    atomicAdd(stats.active_pixels, 1u);
+    vec3 sum_b = vec3(0.0);
+    float accepted_b = 0.0;
+    vec2 sum_sq = vec2(0.0);
+#endif
     uint pixel_index = pixel.y * camera.width + pixel.x;
     ray_log_begin(pixel_index);
     vec3 sum = vec3(0.0);
@@ -51,6 +85,16 @@ void trace_pixel(uvec2 pixel) {
         }
         sum += c;
         accepted += 1u;
+#ifdef VKRT_ADAPTIVE
+        float l = luminance(c);
+        if ((((params.sample_index + i) >> ADAPTIVE_BLOCK_LOG2) & 1u) != 0u) {
+            sum_b += c;
+            accepted_b += 1.0;
+            sum_sq.y += l * l;
+        } else {
+            sum_sq.x += l * l;
+        }
+#endif
 #ifdef VKRT_AOV
         albedo += path_aov.albedo;
         normal += path_aov.normal;
@@ -76,6 +120,10 @@ void trace_pixel(uvec2 pixel) {
         atomicAdd(stats.invalid_samples, invalid);
     }
     imageStore(samples, ivec2(pixel), vec4(sum, float(accepted)));
+#ifdef VKRT_ADAPTIVE
+    imageStore(samples_b, ivec2(pixel), vec4(sum_b, accepted_b));
+    imageStore(samples_sq, ivec2(pixel), vec4(sum_sq, 0.0, 0.0));
+#endif
 #ifdef VKRT_AOV
     imageStore(aov_albedo_depth, ivec2(pixel), vec4(albedo, depth));
     imageStore(aov_normal_hits, ivec2(pixel), vec4(normal, hits));

@@ -215,6 +215,15 @@ pub struct RenderArgs {
     /// Samples per pixel in each dispatch.
     #[arg(long, default_value_t = 1)]
     pub samples_per_dispatch: u32,
+    /// Adaptive sampling (Cycles' name): a pixel takes no more samples once its relative
+    /// standard error, sqrt(var / n) / sqrt(mean^2 + 0.01) in luminance, is under T in both
+    /// halves of its samples (each half's picture is cut where the other half converged, which
+    /// keeps the estimate unbiased). --spp is then the most a pixel takes. Recorded in the EXR.
+    #[arg(long, value_name = "T")]
+    pub noise_threshold: Option<f32>,
+    /// With --noise-threshold: the samples every pixel takes before it may stop.
+    #[arg(long, value_name = "N", default_value_t = vkrt::render::Adaptive::DEFAULT_MIN_SPP, requires = "noise_threshold")]
+    pub min_spp: u32,
     /// Write the last frame's compiled render graph (passes by level, resources with
     /// lifetimes, barriers) as Graphviz DOT.
     #[arg(long, value_name = "FILE.dot")]
@@ -308,4 +317,15 @@ pub struct BenchArgs {
     pub instance_order: InstanceOrder,
     #[command(flatten)]
     pub device: DeviceArgs,
+}
+
+impl RenderArgs {
+    /// `--noise-threshold` and `--min-spp` as the path tracer takes them.
+    pub fn adaptive(&self) -> Option<vkrt::render::Adaptive> {
+        self.noise_threshold
+            .map(|threshold| vkrt::render::Adaptive {
+                threshold,
+                min_spp: self.min_spp,
+            })
+    }
 }

@@ -94,7 +94,14 @@ pub fn run(args: MergeArgs) -> anyhow::Result<()> {
         )));
     }
     let states: Vec<&RenderState> = parts.iter().map(|p| &p.state).collect();
-    let merged = RenderState::merge(&states).map_err(|e| usage(format!("the parts: {e}")))?;
+    // Adaptive parts weigh by the samples each was given, not by the counts their pixels took.
+    let weights: Option<Vec<f64>> = (first.record.identity.adaptive != "off").then(|| {
+        (parts.iter())
+            .map(|p| p.record.samples_done().max(1) as f64)
+            .collect()
+    });
+    let merged = RenderState::merge(&states, weights.as_deref())
+        .map_err(|e| usage(format!("the parts: {e}")))?;
     let backends: BTreeSet<&str> = parts.iter().map(|p| p.record.backend.as_str()).collect();
     let record = RenderRecord {
         identity: first.record.identity.clone(),

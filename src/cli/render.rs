@@ -31,6 +31,18 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             return Err(usage(format!("--clamp {c}: must be a positive number")));
         }
     }
+    if let Some(t) = args.noise_threshold {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(usage(format!(
+                "--noise-threshold {t}: must be a positive number (0.01 to 0.1 is usual)"
+            )));
+        }
+        if args.mode != ModeArg::Pt {
+            return Err(usage(
+                "--noise-threshold: adaptive sampling is the path tracer's",
+            ));
+        }
+    }
     let outputs = if args.outputs.is_empty() {
         vec![
             PathBuf::from("out/render.exr"),

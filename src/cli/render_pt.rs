@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use vkrt::output::aov::Aov;
 use vkrt::output::saved::part::{read_part, Part};
-use vkrt::output::saved::record::{parse_range, ranges_text, RenderIdentity};
+use vkrt::output::saved::record::{adaptive_text, parse_range, ranges_text, RenderIdentity};
 use vkrt::output::OutputFormat;
 use vkrt::process_memory::{mib, ProcessMemory};
 use vkrt::render::Vndf;
@@ -127,6 +127,7 @@ pub(super) fn run(
         vndf: args.vndf,
         sampler: args.sampler,
         aov: trace_aovs,
+        adaptive: args.adaptive(),
         checkpoint_every: Some(checkpoint_every(args)),
         // The suite's stand-in for a lost device (tests/long_render.rs); only the tests' build
         // reads it.
@@ -230,6 +231,7 @@ fn identity(args: &RenderArgs, scene: &vkrt::scene::Scene) -> RenderIdentity {
         max_depth: args.max_depth,
         clamp: args.clamp,
         vndf: vndf_name(args.vndf).into(),
+        adaptive: adaptive_text(args.adaptive()),
     }
 }
 

@@ -107,7 +107,9 @@ pub struct GpuEnvTexel {
 // const assertions of every offset: FrameConstants (set 0, binding 0), CameraConstants (set 1,
 // binding 0), the PathTraceParams push constants and PostParams (set 1, binding 0 of the post
 // passes).
-pub use crate::shaders::blocks::{CameraConstants, FrameConstants, PathTraceParams, PostParams};
+pub use crate::shaders::blocks::{
+    AdaptiveParams, CameraConstants, FrameConstants, PathTraceParams, PostParams,
+};
 
 /// `PathTraceStats` (set 2, binding 0).
 #[repr(C)]
@@ -116,6 +118,8 @@ pub struct PathTraceStats {
     pub rays_lo: u32,
     pub rays_hi: u32,
     pub invalid_samples: u32,
+    /// Pixels that traced, with adaptive sampling (0 once every pixel has converged).
+    pub active_pixels: u32,
 }
 
 impl PathTraceStats {
@@ -346,6 +350,7 @@ mod tests {
                     "invalid_samples",
                     offset_of!(PathTraceStats, invalid_samples)
                 ),
+                ("active_pixels", offset_of!(PathTraceStats, active_pixels)),
             ]
         );
         assert_eq!(b.size as usize, size_of::<PathTraceStats>());
@@ -381,6 +386,6 @@ mod tests {
         assert_eq!(size_of::<GpuMaterial>(), 144 + 13 * 32);
         assert_eq!(size_of::<GpuLight>(), 80);
         assert_eq!(size_of::<GpuEnvTexel>(), 16);
-        assert_eq!(size_of::<PathTraceStats>(), 12);
+        assert_eq!(size_of::<PathTraceStats>(), 16);
     }
 }

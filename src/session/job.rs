@@ -51,6 +51,12 @@ impl RenderJob {
         if let Some(m) = part.record.identity.mismatch(&self.identity) {
             return Err(differs(m.field, m.ours, m.theirs));
         }
+        if self.identity.adaptive != "off" && part.state.adaptive.is_none() {
+            return Err(ResumeMismatch(format!(
+                "--resume {file}: vkrt.adaptive is {}, but the file holds no adaptive state (state.adaptive*): a merged file cannot be resumed",
+                self.identity.adaptive
+            )));
+        }
         let r = &part.record;
         let asked = &self.asked;
         if r.samples_per_dispatch != self.samples_per_dispatch {

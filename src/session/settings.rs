@@ -4,7 +4,7 @@
 
 use crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT;
 use crate::render::gpu_types::PathTraceParams;
-use crate::render::{Backend, SamplerKind, Vndf};
+use crate::render::{Adaptive, Backend, SamplerKind, Vndf};
 use std::time::Duration;
 
 #[derive(Clone, Debug)]
@@ -31,6 +31,8 @@ pub struct RenderSettings {
     pub backend: Backend,
     /// Trace the AOVs beside the beauty (`read_aovs`); the beauty is the same either way.
     pub aov: bool,
+    /// Adaptive sampling: pixels stop taking samples once converged (`--noise-threshold`).
+    pub adaptive: Option<Adaptive>,
     /// Copy the estimator's state to host memory this often while rendering (a `Checkpoint`,
     /// taken in a frame's readback without waiting for the GPU): what a render whose device is
     /// lost can still save. None: never.
@@ -38,6 +40,9 @@ pub struct RenderSettings {
     /// Tests only: a different raygen shader for the pipeline backend (a planted bug).
     #[cfg(feature = "test-support")]
     pub raygen_override: Option<&'static crate::shaders::Shader>,
+    /// Tests only: a different adaptive fold (a planted biased rule).
+    #[cfg(feature = "test-support")]
+    pub adaptive_fold_override: Option<&'static crate::shaders::Shader>,
     /// Tests only: waiting for this frame (or a later one) fails as if the device were lost.
     #[cfg(feature = "test-support")]
     pub fail_at_frame: Option<u64>,
@@ -48,6 +53,14 @@ impl RenderSettings {
     pub fn raygen_override(&self) -> Option<&'static crate::shaders::Shader> {
         #[cfg(feature = "test-support")]
         return self.raygen_override;
+        #[cfg(not(feature = "test-support"))]
+        None
+    }
+
+    /// The adaptive fold a test planted, if any (none outside the test builds).
+    pub fn adaptive_fold_override(&self) -> Option<&'static crate::shaders::Shader> {
+        #[cfg(feature = "test-support")]
+        return self.adaptive_fold_override;
         #[cfg(not(feature = "test-support"))]
         None
     }
@@ -81,9 +94,12 @@ impl Default for RenderSettings {
             frames_in_flight: DEFAULT_FRAMES_IN_FLIGHT,
             backend: Backend::Auto,
             aov: false,
+            adaptive: None,
             checkpoint_every: None,
             #[cfg(feature = "test-support")]
             raygen_override: None,
+            #[cfg(feature = "test-support")]
+            adaptive_fold_override: None,
             #[cfg(feature = "test-support")]
             fail_at_frame: None,
         }

@@ -8,7 +8,7 @@ use crate::gpu::{Context, GpuError, GpuResult};
 use crate::render::compose::Compose;
 use crate::render::runtime::{FrameRuntime, HostKey, Readback};
 use crate::render::scene_gpu::SceneGpu;
-use crate::render::techniques::pathtrace::PathTrace;
+use crate::render::techniques::pathtrace::{PathTrace, TraceConfig};
 use crate::render::techniques::svgf::{Svgf, SvgfOutput, SvgfSettings, TemporalShader};
 use crate::scene::Camera;
 use crate::session::RenderSettings;
@@ -49,16 +49,15 @@ impl SvgfSession {
         let backend = pt.backend.resolve(ctx)?;
         let (w, h) = (settings.width, settings.height);
         let features = scene.features;
-        let trace = PathTrace::new(
-            ctx,
+        let config = TraceConfig {
             backend,
-            &features,
-            pt.raygen_override(),
-            true,
-            camera,
-            w,
-            h,
-        )?;
+            features,
+            aov: true,
+            adaptive: None,
+            raygen: pt.raygen_override(),
+            adaptive_fold: None,
+        };
+        let trace = PathTrace::new(ctx, &config, camera, w, h)?;
         let svgf = Svgf::new(ctx, camera, settings, temporal)?;
         let runtime = FrameRuntime::new(ctx, scene, DEFAULT_FRAMES_IN_FLIGHT, "svgf")?;
         Ok(SvgfSession {

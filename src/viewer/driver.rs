@@ -415,7 +415,7 @@ impl Driver {
 
 /// Logs each setting the UI changed, by its script name (tests read these lines).
 fn log_changes(before: &Settings, after: &Settings) {
-    let pairs: [(&str, String, String); 13] = [
+    let pairs: [(&str, String, String); 14] = [
         ("view", before.view.name().into(), after.view.name().into()),
         (
             "pt.target_spp",
@@ -436,6 +436,11 @@ fn log_changes(before: &Settings, after: &Settings) {
             "pt.clamp",
             format!("{:?}", before.clamp),
             format!("{:?}", after.clamp),
+        ),
+        (
+            "pt.noise_threshold",
+            format!("{:?}", before.noise_threshold),
+            format!("{:?}", after.noise_threshold),
         ),
         (
             "pt.env_strength",

@@ -16,6 +16,9 @@ pub struct Settings {
     pub target_seconds: Option<f32>,
     pub max_depth: u32,
     pub clamp: Option<f32>,
+    /// Adaptive sampling's threshold (`pt.noise_threshold T|off`, `vkrt render
+    /// --noise-threshold`): converged pixels stop taking samples.
+    pub noise_threshold: Option<f32>,
     pub env_strength: f32,
     pub env_rotation_deg: f32,
     pub ao_radius: Option<f32>,
@@ -38,6 +41,7 @@ impl Default for Settings {
             target_seconds: None,
             max_depth: 8,
             clamp: None,
+            noise_threshold: None,
             env_strength: 1.0,
             env_rotation_deg: 0.0,
             ao_radius: None,
@@ -114,6 +118,20 @@ impl Settings {
                             ));
                         }
                         Some(c as f32)
+                    }
+                }
+            }
+            "pt.noise_threshold" => {
+                self.noise_threshold = match value {
+                    Value::Word(w) if w == "off" => None,
+                    _ => {
+                        let t = number()?;
+                        if !(t.is_finite() && t > 0.0) {
+                            return Err(format!(
+                                "pt.noise_threshold takes a positive number or off, not {t}"
+                            ));
+                        }
+                        Some(t as f32)
                     }
                 }
             }

@@ -94,6 +94,24 @@ fn render_section(ui: &mut egui::Ui, app: &mut App, note: &mut Note<'_>) {
             note("pt.svgf", &r);
             let r = ui.add(egui::Slider::new(&mut s.max_depth, 1..=32).text("max depth"));
             note("pt.max_depth", &r);
+            let mut adaptive = s.noise_threshold.is_some();
+            let r = ui.checkbox(&mut adaptive, "adaptive sampling");
+            note("pt.noise_threshold_on", &r);
+            s.noise_threshold = match adaptive {
+                false => None,
+                true => {
+                    let mut t = s.noise_threshold.unwrap_or(0.02);
+                    // Not clamped: a script's threshold outside the slider's range stays.
+                    let r = ui.add(
+                        egui::Slider::new(&mut t, 0.002..=0.2)
+                            .logarithmic(true)
+                            .clamping(egui::SliderClamping::Never)
+                            .text("noise threshold"),
+                    );
+                    note("pt.noise_threshold", &r);
+                    Some(t)
+                }
+            };
             let mut clamp = s.clamp.is_some();
             let r = ui.checkbox(&mut clamp, "firefly clamp");
             note("pt.clamp_on", &r);

@@ -24,6 +24,8 @@ mod material_sampling;
 #[path = "../support/mitsuba_compare.rs"]
 mod mitsuba_compare;
 
+#[path = "../adaptive.rs"]
+mod adaptive;
 #[path = "../allocators.rs"]
 mod allocators;
 #[path = "../anisotropic_bsdf.rs"]

@@ -23,6 +23,8 @@ pub struct RenderIdentity {
     pub max_depth: u32,
     pub clamp: Option<f32>,
     pub vndf: String,
+    /// Adaptive sampling as `adaptive_text` writes it ("off" without).
+    pub adaptive: String,
 }
 
 /// A field on which two records differ: its attribute name and both values as written.
@@ -34,7 +36,7 @@ pub struct Mismatch {
 }
 
 impl RenderIdentity {
-    fn fields(&self) -> [(&'static str, String); 7] {
+    fn fields(&self) -> [(&'static str, String); 8] {
         [
             ("vkrt.sceneHash", self.scene_hash.clone()),
             ("size", format!("{}x{}", self.width, self.height)),
@@ -43,6 +45,7 @@ impl RenderIdentity {
             ("vkrt.maxDepth", self.max_depth.to_string()),
             ("vkrt.clamp", clamp_text(self.clamp)),
             ("vkrt.vndf", self.vndf.clone()),
+            ("vkrt.adaptive", self.adaptive.clone()),
         ]
     }
 
@@ -100,6 +103,7 @@ impl RenderRecord {
             ("vkrt.sceneHash", self.identity.scene_hash.clone()),
             ("vkrt.clamp", clamp_text(self.identity.clamp)),
             ("vkrt.vndf", self.identity.vndf.clone()),
+            ("vkrt.adaptive", self.identity.adaptive.clone()),
             (
                 "vkrt.samplesPerDispatch",
                 self.samples_per_dispatch.to_string(),
@@ -169,6 +173,8 @@ impl RenderRecord {
                 max_depth: number("vkrt.maxDepth")?,
                 clamp,
                 vndf: text("vkrt.vndf")?.to_string(),
+                // Files from before adaptive sampling sampled every pixel.
+                adaptive: (attrs.get("vkrt.adaptive").cloned()).unwrap_or_else(|| "off".into()),
             },
             samples_per_dispatch: number("vkrt.samplesPerDispatch")?,
             backend: attrs.get("vkrt.backend").cloned().unwrap_or_default(),
@@ -187,6 +193,14 @@ impl RenderRecord {
         }
         Ok(record)
     }
+}
+
+/// Adaptive sampling as recorded: "off", or "threshold T, min-spp N" (T as Rust prints the f32,
+/// which reads back exactly).
+pub fn adaptive_text(adaptive: Option<crate::render::Adaptive>) -> String {
+    adaptive.map_or("off".into(), |a| {
+        format!("threshold {}, min-spp {}", a.threshold, a.min_spp)
+    })
 }
 
 /// `--clamp` as recorded: "none" or the number (Rust prints the shortest text that reads back
@@ -274,6 +288,7 @@ mod tests {
                 max_depth: 5,
                 clamp: Some(10.5),
                 vndf: "caps".into(),
+                adaptive: "off".into(),
             },
             samples_per_dispatch: 2,
             backend: "ray query".into(),

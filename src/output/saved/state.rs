@@ -17,6 +17,14 @@ use std::collections::BTreeMap;
 
 /// The AOV state images' names in the EXR's `state` layer, in `pathtrace::AOV_IMAGES` order.
 pub const AOV_STATE_NAMES: [&str; 4] = ["albedoDepth", "normalHits", "position", "moments"];
+/// Adaptive sampling's state images' names there, in `pathtrace::ADAPTIVE_IMAGES` order.
+pub const ADAPTIVE_STATE_NAMES: [&str; 5] = [
+    "adaptiveHalfA",
+    "adaptiveHalfB",
+    "adaptiveOutputA",
+    "adaptiveOutputB",
+    "adaptiveMoments",
+];
 const RGBA: [&str; 4] = ["R", "G", "B", "A"];
 
 /// The persistent images of the path tracer, RGBA f32 per pixel, rows top to bottom.
@@ -29,6 +37,10 @@ pub struct RenderState {
     /// The AOVs' running state, when the render traced them: albedo and depth means, normal
     /// mean and camera-ray hits, position mean, and the beauty's sum of squared deviations.
     pub aovs: Option<[Vec<f32>; 4]>,
+    /// Adaptive sampling's state, when the render sampled adaptively: in
+    /// `ADAPTIVE_IMAGES` order (render/techniques/pathtrace), halves A and B, their pictures
+    /// as cut, and the moments with the converged flags.
+    pub adaptive: Option<[Vec<f32>; 5]>,
 }
 
 impl RenderState {
@@ -63,7 +75,11 @@ impl RenderState {
             "N".to_string(),
             self.accumulation.chunks_exact(4).map(|p| p[3]).collect(),
         )];
-        for (name, image) in AOV_STATE_NAMES.iter().zip(self.aovs.iter().flatten()) {
+        let aovs = AOV_STATE_NAMES.iter().zip(self.aovs.iter().flatten());
+        let adaptive = ADAPTIVE_STATE_NAMES
+            .iter()
+            .zip(self.adaptive.iter().flatten());
+        for (name, image) in aovs.chain(adaptive) {
             for (c, letter) in RGBA.iter().enumerate() {
                 channels.push((
                     format!("{name}.{letter}"),
@@ -74,7 +90,7 @@ impl RenderState {
         ExrLayer {
             name: "state".into(),
             channels,
-            about: "the estimator's state, to resume or merge the render: N = samples accepted per pixel; with AOVs, their running means and the beauty's sum of squared deviations".into(),
+            about: "the estimator's state, to resume or merge the render: N = samples accepted per pixel; with AOVs, their running means and the beauty's sum of squared deviations; with adaptive sampling, its halves, their cut pictures, moments and converged flags".into(),
         }
     }
 
@@ -140,11 +156,22 @@ impl RenderState {
                 images.try_into().ok()
             }
         };
+        let adaptive = match channels.contains_key("state.adaptiveMoments.R") {
+            false => None,
+            true => {
+                let mut images = Vec::with_capacity(5);
+                for name in ADAPTIVE_STATE_NAMES {
+                    images.push(interleave(RGBA.map(|c| format!("state.{name}.{c}")))?);
+                }
+                images.try_into().ok()
+            }
+        };
         Ok(RenderState {
             width,
             height,
             accumulation,
             aovs,
+            adaptive,
         })
     }
 
@@ -153,7 +180,22 @@ impl RenderState {
     /// squared deviations by Chan et al.'s pairwise update generalised to k parts. Sums are f64,
     /// so the result differs from a single render only by that render's own f32 rounding. Parts
     /// must share the size and all have AOV state or none.
-    pub fn merge(parts: &[&RenderState]) -> Result<RenderState, String> {
+    ///
+    /// `beauty_weights`, one per part, replace the per-pixel sample counts as the beauty's
+    /// weights: adaptively sampled parts are each unbiased, but their counts depend on their
+    /// samples, so weighting by them would not be; fixed weights (the samples each part was
+    /// given) keep the merge unbiased. Their adaptive state is not merged (nothing resumes it).
+    pub fn merge(
+        parts: &[&RenderState],
+        beauty_weights: Option<&[f64]>,
+    ) -> Result<RenderState, String> {
+        if beauty_weights.is_some_and(|w| {
+            w.len() != parts.len()
+                || w.iter()
+                    .any(|w| w.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+        }) {
+            return Err("one positive beauty weight per part".into());
+        }
         let first = parts.first().ok_or("nothing to merge")?;
         let (w, h) = (first.width, first.height);
         if let Some(p) = parts.iter().find(|p| (p.width, p.height) != (w, h)) {
@@ -189,7 +231,14 @@ impl RenderState {
                 }
             };
             let counts: Vec<f64> = acc.iter().map(|a| a[3]).collect();
-            let mean: [f64; 3] = std::array::from_fn(|c| weighted(&acc, &counts, c));
+            let beauty = match beauty_weights {
+                // A part with no samples at a pixel has no estimate there to weigh.
+                Some(w) => (w.iter().zip(&counts))
+                    .map(|(w, n)| if *n > 0.0 { *w } else { 0.0 })
+                    .collect(),
+                None => counts.clone(),
+            };
+            let mean: [f64; 3] = std::array::from_fn(|c| weighted(&acc, &beauty, c));
             for c in 0..3 {
                 accumulation[4 * i + c] = mean[c] as f32;
             }
@@ -220,6 +269,7 @@ impl RenderState {
             height: h,
             accumulation,
             aovs,
+            adaptive: None,
         })
     }
 }
@@ -256,6 +306,7 @@ mod tests {
             height: 1,
             accumulation: acc,
             aovs: Some(aovs),
+            adaptive: None,
         }
     }
 
@@ -272,7 +323,7 @@ mod tests {
                 .collect()
         };
         let parts = split([0..3, 3..10, 10..12]);
-        let merged = RenderState::merge(&parts.iter().collect::<Vec<_>>()).expect("merge");
+        let merged = RenderState::merge(&parts.iter().collect::<Vec<_>>(), None).expect("merge");
         let whole = state_of(&[all.clone(), all.clone()], true);
         for (a, b) in merged.accumulation.iter().zip(&whole.accumulation) {
             assert!((a - b).abs() <= 1e-5 * b.abs().max(1.0), "{a} vs {b}");
@@ -293,7 +344,7 @@ mod tests {
         }
         // A part with no samples changes nothing.
         let empty = state_of(&[vec![], vec![]], false);
-        let with_empty = RenderState::merge(&[&merged, &empty]).expect("merge");
+        let with_empty = RenderState::merge(&[&merged, &empty], None).expect("merge");
         assert_eq!(with_empty, merged);
         // Dropping the variance's spread term (the planted defect of a naive merge) is caught.
         let naive_m2: f32 = parts.iter().map(|p| p.aovs.as_ref().unwrap()[3][0]).sum();
@@ -322,5 +373,19 @@ mod tests {
         channels.remove("state.N");
         let e = RenderState::from_channels(2, 1, &channels, "").unwrap_err();
         assert!(e.contains("state.N"), "{e}");
+    }
+
+    /// Adaptive parts weigh by the samples each was given: a pixel that took 2 samples in one
+    /// part and 30 in the other is the parts' mean weighted 1:1 (each was given 32), not 2:30.
+    #[test]
+    fn adaptive_parts_merge_with_fixed_weights() {
+        let a = state_of(&[vec![[1.0; 3]; 2]], false);
+        let b = state_of(&[vec![[3.0; 3]; 30]], false);
+        let counted = RenderState::merge(&[&a, &b], None).expect("merge");
+        let fixed = RenderState::merge(&[&a, &b], Some(&[32.0, 32.0])).expect("merge");
+        assert!((counted.accumulation[0] - (2.0 + 90.0) / 32.0).abs() < 1e-6);
+        assert!((fixed.accumulation[0] - 2.0).abs() < 1e-6);
+        assert_eq!(fixed.accumulation[3], 32.0);
+        assert!(RenderState::merge(&[&a, &b], Some(&[1.0])).is_err());
     }
 }

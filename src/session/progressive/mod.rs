@@ -20,7 +20,7 @@ use crate::render::compose::Compose;
 use crate::render::gpu_types::PathTraceStats;
 use crate::render::runtime::{FrameRuntime, HostKey, Readback};
 use crate::render::scene_gpu::SceneGpu;
-use crate::render::techniques::pathtrace::{PathTrace, AOV_IMAGES};
+use crate::render::techniques::pathtrace::{PathTrace, TraceConfig, ADAPTIVE_IMAGES, AOV_IMAGES};
 use crate::render::Backend;
 use crate::scene::Camera;
 use std::collections::VecDeque;
@@ -60,6 +60,7 @@ struct Submission {
 struct StateReadback {
     accumulation: Readback<f32>,
     aovs: Option<[Readback<f32>; 4]>,
+    adaptive: Option<[Readback<f32>; 5]>,
 }
 
 /// A submitted frame not yet seen complete.
@@ -102,6 +103,8 @@ pub struct Progressive {
     last_checkpoint: Instant,
     /// When the first frame with samples was seen complete.
     first_frame_done: Option<Instant>,
+    /// Adaptive sampling: a frame with samples found every pixel converged.
+    converged: bool,
     batch: u32,
     totals: RenderStats,
 }
@@ -127,16 +130,15 @@ impl Progressive {
                 settings.samples_per_dispatch, settings.frames_in_flight
             )));
         }
-        let technique = PathTrace::new(
-            ctx,
+        let config = TraceConfig {
             backend,
-            &scene.features,
-            settings.raygen_override(),
-            settings.aov,
-            camera,
-            w,
-            h,
-        )?;
+            features: scene.features,
+            aov: settings.aov,
+            adaptive: settings.adaptive,
+            raygen: settings.raygen_override(),
+            adaptive_fold: settings.adaptive_fold_override(),
+        };
+        let technique = PathTrace::new(ctx, &config, camera, w, h)?;
         let runtime = FrameRuntime::new(ctx, scene, settings.frames_in_flight, "path tracer")?;
         let mut pt = Progressive {
             runtime,
@@ -155,6 +157,7 @@ impl Progressive {
             checkpoint: None,
             last_checkpoint: Instant::now(),
             first_frame_done: None,
+            converged: false,
             batch: 1,
             totals: RenderStats::default(),
         };
@@ -236,6 +239,7 @@ impl Progressive {
         self.drain(&mut RenderStats::default(), &mut |_| {})?;
         self.technique.restart();
         self.samples_done = 0;
+        self.converged = false;
         self.first_sample = 0;
         self.checkpoint = None;
         self.last_checkpoint = Instant::now();
@@ -259,6 +263,7 @@ impl Progressive {
         self.drain(&mut RenderStats::default(), &mut |_| {})?;
         self.technique.restore(state)?;
         self.samples_done = 0;
+        self.converged = false;
         self.first_sample = next;
         self.checkpoint = None;
         self.last_checkpoint = Instant::now();
@@ -294,6 +299,13 @@ impl Progressive {
         let mut submitted = 0;
         let mut end = RenderEnd::Complete;
         while submitted < samples {
+            if self.converged {
+                // Every pixel has converged: the samples left would all be skipped, so they
+                // count as taken (the render is complete, and resumes nothing).
+                self.samples_done += samples - submitted;
+                call.samples_per_pixel += samples - submitted;
+                break;
+            }
             if limits.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
                 end = RenderEnd::Interrupted;
                 break;
@@ -404,6 +416,9 @@ impl Progressive {
         self.first_frame_done.get_or_insert(now);
         self.longest = self.longest.max(elapsed);
         let s = self.runtime.read(&f.counters)?;
+        if self.technique.adaptive() && s[0].active_pixels == 0 {
+            self.converged = true;
+        }
         call.rays += s[0].rays();
         call.invalid_samples += s[0].invalid_samples as u64;
         call.gpu_time += elapsed;
@@ -462,6 +477,18 @@ impl Progressive {
                                 Some(ids) => {
                                     let mut read = Vec::with_capacity(ids.len());
                                     for (id, (key, _, _)) in ids.iter().zip(AOV_IMAGES) {
+                                        read.push(r.add(HostKey::new(key), *id)?);
+                                    }
+                                    read.try_into().ok()
+                                }
+                            },
+                            // The adaptive state goes with the accumulation: without it a
+                            // resumed render could not go on deciding.
+                            adaptive: match path.adaptive {
+                                None => None,
+                                Some(ids) => {
+                                    let mut read = Vec::with_capacity(ids.len());
+                                    for (id, (key, _)) in ids.iter().zip(ADAPTIVE_IMAGES) {
                                         read.push(r.add(HostKey::new(key), *id)?);
                                     }
                                     read.try_into().ok()

@@ -25,11 +25,26 @@ impl Progressive {
                 )
             }
         };
+        let adaptive = match &read.adaptive {
+            None => None,
+            Some(keys) => {
+                let mut state = Vec::with_capacity(keys.len());
+                for key in keys {
+                    state.push(self.runtime.read(key)?);
+                }
+                Some(
+                    state
+                        .try_into()
+                        .map_err(|_| GpuError::Invalid("adaptive readback".into()))?,
+                )
+            }
+        };
         Ok(RenderState {
             width: self.settings.width,
             height: self.settings.height,
             accumulation,
             aovs,
+            adaptive,
         })
     }
 

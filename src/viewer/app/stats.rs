@@ -17,7 +17,7 @@ impl App {
 }
 
 /// The rays of the path-traced frames in `counted` that have completed, read without waiting
-/// (12 bytes from each one's frame slot); frames whose slot was written over are dropped.
+/// (16 bytes from each one's frame slot); frames whose slot was written over are dropped.
 pub(super) fn completed_rays(
     frame: &mut Frame<'_, '_>,
     counted: &mut VecDeque<Readback<PathTraceStats>>,
@@ -30,6 +30,12 @@ pub(super) fn completed_rays(
         counted.pop_front();
         if let Some(c) = frame.try_read(&f)? {
             *rays.get_or_insert(0) += c[0].rays();
+            log::debug!(
+                "path-traced frame {}: {} rays, {} pixels traced adaptively",
+                f.frame(),
+                c[0].rays(),
+                c[0].active_pixels
+            );
         }
     }
     Ok(rays)

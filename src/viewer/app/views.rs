@@ -4,9 +4,9 @@
 use super::App;
 use crate::render::gpu_types::PathTraceParams;
 use crate::render::techniques::ao::{Ao, AoOutput};
-use crate::render::techniques::pathtrace::PathTrace;
+use crate::render::techniques::pathtrace::{PathTrace, TraceConfig};
 use crate::render::techniques::svgf::{Svgf, SvgfOutput, SvgfSettings};
-use crate::render::{SamplerKind, Vndf};
+use crate::render::{Adaptive, SamplerKind, Vndf};
 use crate::viewer::script::View;
 use std::time::Instant;
 
@@ -21,6 +21,13 @@ impl App {
         let camera = self.camera.to_camera();
         let (w, h) = self.size;
         if view.path_traced() {
+            // Adaptive sampling is the path tracer's pipelines: a new threshold makes a new one.
+            if self.settings.noise_threshold != self.applied.noise_threshold {
+                if let Some(pt) = self.pt.take() {
+                    self.runtime.retire(pt);
+                }
+                self.applied.noise_threshold = self.settings.noise_threshold;
+            }
             match self.pt.as_mut() {
                 Some(pt) => {
                     if moved {
@@ -44,17 +51,18 @@ impl App {
                     // AOVs on: SVGF filters with them, and screenshots denoise with them.
                     // Specialized to this scene: a new scene retires it (retire_techniques), and
                     // the next frame makes one for the new scene's features.
-                    let features = self.scene_gpu.features;
-                    let pt = PathTrace::new(
-                        &self.ctx,
-                        self.backend,
-                        &features,
-                        None,
-                        true,
-                        &camera,
-                        w,
-                        h,
-                    )?;
+                    let config = TraceConfig {
+                        backend: self.backend,
+                        features: self.scene_gpu.features,
+                        aov: true,
+                        adaptive: self.settings.noise_threshold.map(|threshold| Adaptive {
+                            threshold,
+                            min_spp: Adaptive::DEFAULT_MIN_SPP,
+                        }),
+                        raygen: None,
+                        adaptive_fold: None,
+                    };
+                    let pt = PathTrace::new(&self.ctx, &config, &camera, w, h)?;
                     self.pt = Some(pt);
                     self.pt_samples = 0;
                     if let Some(svgf) = self.svgf.as_mut() {

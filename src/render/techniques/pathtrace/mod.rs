@@ -32,10 +32,12 @@ use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::graph::{BufferId, ImageDesc, ImageId, ResourceState};
 use crate::output::saved::state::RenderState;
-use crate::render::gpu_types::{CameraConstants, PathTraceParams, PathTraceStats, PostParams};
+use crate::render::gpu_types::{
+    AdaptiveParams, CameraConstants, PathTraceParams, PathTraceStats, PostParams,
+};
 use crate::render::runtime::{Frame, HostKey, Readback};
 use crate::render::scene_gpu::SceneFeatures;
-use crate::render::{camera::camera_constants, Backend};
+use crate::render::{camera::camera_constants, Adaptive, Backend};
 use crate::scene::Camera;
 use crate::shaders;
 use ash::vk;
@@ -70,6 +72,8 @@ pub struct PathTraceOutputs {
     pub counters_readback: Readback<PathTraceStats>,
     /// The AOVs' running state in `AOV_IMAGES` order, when the technique makes them.
     pub aovs: Option<[ImageId; 4]>,
+    /// Adaptive sampling's state in `ADAPTIVE_IMAGES` order, when it samples adaptively.
+    pub adaptive: Option<[ImageId; 5]>,
     /// The last dispatch's own samples, when the frame traced any (the viewer's SVGF reads
     /// them): transients alive as long as a later pass reads them.
     pub last_dispatch: Option<DispatchImages>,
@@ -83,10 +87,40 @@ pub struct DispatchImages {
     pub aov_sums: Option<[ImageId; 4]>,
 }
 
+/// Adaptive sampling's persistent images (lib/adaptive_fold.glsl): for each, its name in the
+/// runtime and its binding in the fold shader.
+pub const ADAPTIVE_IMAGES: [(&str, &str); 5] = [
+    ("adaptive half a", "half_a"),
+    ("adaptive half b", "half_b"),
+    ("adaptive output a", "output_a"),
+    ("adaptive output b", "output_b"),
+    ("adaptive moments", "adaptive_moments"),
+];
+
+/// What a path tracer is made to do, fixed for its life.
+#[derive(Clone, Copy, Debug)]
+pub struct TraceConfig {
+    /// Resolved (not `Auto`).
+    pub backend: Backend,
+    /// The scene's (the trace pipeline is specialized to them).
+    pub features: SceneFeatures,
+    /// Trace and fold the AOVs beside the beauty (the beauty is the same either way).
+    pub aov: bool,
+    pub adaptive: Option<Adaptive>,
+    /// Replaces the pipeline backend's raygen shader (tests plant bugs with it).
+    pub raygen: Option<&'static shaders::Shader>,
+    /// Replaces adaptive sampling's fold (tests plant a biased rule with it).
+    pub adaptive_fold: Option<&'static shaders::Shader>,
+}
+
 /// The path tracer's persistent state.
 pub struct PathTrace {
     trace: TracePipeline,
+    /// Folds the beauty (and the AOVs): not run for the beauty alone with adaptive sampling,
+    /// whose fold writes the accumulation itself.
     accumulate: ComputePipeline,
+    /// Adaptive sampling's fold and its parameters.
+    adaptive: Option<(ComputePipeline, AdaptiveParams)>,
     camera: Versioned<CameraConstants>,
     post: Versioned<PostParams>,
     width: u32,
@@ -102,16 +136,9 @@ pub struct PathTrace {
 }
 
 impl PathTrace {
-    /// `backend` must be resolved (not `Auto`); `features` are the scene's (the trace pipeline is
-    /// specialized to them); `raygen` replaces the pipeline backend's raygen shader (tests plant
-    /// bugs with it); `aov` adds the AOVs (the beauty is the same either way).
-    #[allow(clippy::too_many_arguments)]
     pub fn new(
         ctx: &Arc<Context>,
-        backend: Backend,
-        features: &SceneFeatures,
-        raygen: Option<&'static shaders::Shader>,
-        aov: bool,
+        config: &TraceConfig,
         camera: &Camera,
         width: u32,
         height: u32,
@@ -119,12 +146,25 @@ impl PathTrace {
         let pipeline = |shader: &shaders::Shader| {
             ComputePipeline::new(ctx, shader.spirv, &shader.layout, shader.path)
         };
+        let aov = config.aov;
+        let adaptive = match config.adaptive {
+            None => None,
+            Some(a) => {
+                let fold = config.adaptive_fold.unwrap_or(&shaders::POST_ADAPTIVE_COMP);
+                let params = AdaptiveParams {
+                    threshold: a.threshold,
+                    min_half: a.min_half(),
+                };
+                Some((pipeline(fold)?, params))
+            }
+        };
         Ok(PathTrace {
-            trace: TracePipeline::path_trace(ctx, backend, raygen, aov, features)?,
+            trace: TracePipeline::path_trace(ctx, config)?,
             accumulate: pipeline(match aov {
                 false => &shaders::POST_ACCUMULATE_COMP,
                 true => &shaders::POST_ACCUMULATE_AOV_COMP,
             })?,
+            adaptive,
             camera: Versioned::unique(camera_constants(camera, width, height)),
             post: Versioned::unique(PostParams {
                 width,
@@ -139,6 +179,11 @@ impl PathTrace {
             aov,
             restore_pending: None,
         })
+    }
+
+    /// Whether adaptive sampling decides which pixels take samples.
+    pub fn adaptive(&self) -> bool {
+        self.adaptive.is_some()
     }
 
     /// The image's width and height.
@@ -165,6 +210,8 @@ impl PathTrace {
     pub fn restore(&mut self, state: RenderState) -> GpuResult<()> {
         if (state.width, state.height) != (self.width, self.height)
             || state.aovs.is_some() != self.aov
+            || state.adaptive.is_some() != self.adaptive.is_some()
+            || (state.adaptive.iter().flatten()).any(|a| a.len() != 4 * state.pixels())
             || state.accumulation.len() != 4 * state.pixels()
             || state
                 .aovs
@@ -249,11 +296,27 @@ impl PathTrace {
                 Some([ids[0], ids[1], ids[2], ids[3]])
             }
         };
+        let adaptive = match &this.adaptive {
+            None => None,
+            Some(_) => {
+                let mut ids = Vec::with_capacity(ADAPTIVE_IMAGES.len());
+                for (k, (name, _)) in ADAPTIVE_IMAGES.iter().enumerate() {
+                    let data = (restore.as_ref())
+                        .and_then(|s| s.adaptive.as_ref())
+                        .map(|a| &a[k]);
+                    ids.push(state_image(frame, name, data)?);
+                }
+                Some(ids)
+            }
+        };
         let g = frame.graph();
         g.fill_buffer("clear counters", counters, 0);
         if clear {
             g.clear_image("clear accumulation", accumulation, [0.0; 4]);
             for (id, (name, _, _)) in aovs.iter().flatten().zip(AOV_IMAGES) {
+                g.clear_image(&format!("clear {name}"), *id, [0.0; 4]);
+            }
+            for (id, (name, _)) in adaptive.iter().flatten().zip(ADAPTIVE_IMAGES) {
                 g.clear_image(&format!("clear {name}"), *id, [0.0; 4]);
             }
         }
@@ -267,6 +330,12 @@ impl PathTrace {
                 samples,
                 aov_sums: sums,
             });
+            // Adaptive sampling's half-B sums and squared luminances, and the converged flags.
+            let halves = adaptive.as_ref().map(|state| {
+                let b = g.graph().transient_image(&format!("samples b {k}"), desc);
+                let sq = g.graph().transient_image(&format!("samples sq {k}"), desc);
+                (b, sq, state[4])
+            });
             let mut trace = g
                 .shader(&format!("trace {k}"), this.trace.pass())
                 .static_set(scene)
@@ -277,20 +346,45 @@ impl PathTrace {
             for (id, (_, sum, _)) in sums.iter().flatten().zip(AOV_IMAGES) {
                 trace = trace.image(sum, *id);
             }
-            this.trace.launch(trace, w, h)?;
-            let mut accumulate = g
-                .compute(&format!("accumulate {k}"), &this.accumulate)
-                .uniform("post", post)
-                .image("samples", samples)
-                .image("accumulation", accumulation);
-            if let (Some(sums), Some(state)) = (sums, aovs) {
-                for ((sum, state), (_, sum_name, state_name)) in
-                    sums.iter().zip(state).zip(AOV_IMAGES)
-                {
-                    accumulate = accumulate.image(sum_name, *sum).image(state_name, state);
-                }
+            if let Some((b, sq, moments)) = halves {
+                trace = trace
+                    .image("adaptive_moments", moments)
+                    .image("samples_b", b)
+                    .image("samples_sq", sq);
             }
-            accumulate.dispatch_2d(w, h)?;
+            this.trace.launch(trace, w, h)?;
+            // With adaptive sampling the beauty is the fold's; the AOVs are still folded here.
+            if this.adaptive.is_none() || aovs.is_some() {
+                let mut accumulate = g
+                    .compute(&format!("accumulate {k}"), &this.accumulate)
+                    .uniform("post", post)
+                    .image("samples", samples)
+                    .image("accumulation", accumulation);
+                if let (Some(sums), Some(state)) = (sums, aovs) {
+                    for ((sum, state), (_, sum_name, state_name)) in
+                        sums.iter().zip(state).zip(AOV_IMAGES)
+                    {
+                        accumulate = accumulate.image(sum_name, *sum).image(state_name, state);
+                    }
+                }
+                accumulate.dispatch_2d(w, h)?;
+            }
+            if let (Some((fold, params)), Some(state), Some((b, sq, _))) =
+                (&this.adaptive, &adaptive, halves)
+            {
+                let mut pass = g
+                    .compute(&format!("adaptive {k}"), fold)
+                    .uniform("post", post)
+                    .image("samples", samples)
+                    .image("samples_b", b)
+                    .image("samples_sq", sq)
+                    .image("accumulation", accumulation)
+                    .push(params);
+                for (id, (_, binding)) in state.iter().zip(ADAPTIVE_IMAGES) {
+                    pass = pass.image(binding, *id);
+                }
+                pass.dispatch_2d(w, h)?;
+            }
         }
         Ok(PathTraceOutputs {
             accumulation,
@@ -298,6 +392,7 @@ impl PathTrace {
             counters,
             counters_readback,
             aovs,
+            adaptive: adaptive.and_then(|ids| ids.try_into().ok()),
             last_dispatch,
         })
     }

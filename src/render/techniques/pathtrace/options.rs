@@ -98,3 +98,24 @@ impl SamplerKind {
         }
     }
 }
+
+/// Adaptive sampling (shaders_glsl/lib/adaptive_fold.glsl holds the rule and why it stays
+/// unbiased): a pixel takes no more samples once both of its halves' relative standard errors
+/// are under `threshold`, each half having at least `min_spp / 2` samples. `vkrt render
+/// --noise-threshold T --min-spp N`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adaptive {
+    pub threshold: f32,
+    pub min_spp: u32,
+}
+
+impl Adaptive {
+    /// Cycles' default minimum is 0 (automatic); 16 keeps each half's variance estimate from
+    /// resting on a handful of samples.
+    pub const DEFAULT_MIN_SPP: u32 = 16;
+
+    /// The samples each half must hold before it may converge.
+    pub fn min_half(&self) -> u32 {
+        self.min_spp.div_ceil(2)
+    }
+}

@@ -12,6 +12,7 @@
 //! device state, same backend. `session::RawRayBench` times them.
 
 use super::trace_pipeline::TracePipeline;
+use super::TraceConfig;
 use super::ACCUMULATION_FORMAT;
 use crate::gpu::alloc::Versioned;
 use crate::gpu::{Context, GpuResult};
@@ -63,7 +64,17 @@ impl RawRays {
         height: u32,
     ) -> GpuResult<RawRays> {
         Ok(RawRays {
-            trace: TracePipeline::path_trace(ctx, backend, None, false, features)?,
+            trace: TracePipeline::path_trace(
+                ctx,
+                &TraceConfig {
+                    backend,
+                    features: *features,
+                    aov: false,
+                    adaptive: None,
+                    raygen: None,
+                    adaptive_fold: None,
+                },
+            )?,
             record: TracePipeline::record(ctx, backend, features)?,
             replay: TracePipeline::raw_rays(ctx, backend)?,
             camera: Versioned::unique(camera_constants(camera, width, height)),

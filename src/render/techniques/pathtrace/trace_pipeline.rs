@@ -9,6 +9,7 @@ use crate::gpu::{Context, GpuError, GpuResult};
 use crate::graph::{PassId, PassPipeline, ShaderPass};
 use crate::render::scene_gpu::layout::impose;
 use crate::render::scene_gpu::SceneFeatures;
+use crate::render::techniques::pathtrace::TraceConfig;
 use crate::render::Backend;
 use crate::shaders::{self, Shader};
 use ash::vk;
@@ -30,29 +31,31 @@ struct RtProgram<'s> {
 }
 
 impl TracePipeline {
-    /// The path tracer, with the AOVs written beside the samples when `aov` (the same paths),
-    /// specialized to `features` (a scene's, or `SceneFeatures::ALL` for any scene); `raygen`
-    /// replaces the pipeline backend's raygen shader (tests plant bugs with it). `backend` must
-    /// be resolved (not `Auto`).
-    pub fn path_trace(
-        ctx: &Arc<Context>,
-        backend: Backend,
-        raygen: Option<&Shader>,
-        aov: bool,
-        features: &SceneFeatures,
-    ) -> GpuResult<TracePipeline> {
-        let spec = features.specialization();
-        let (rgen, comp) = match aov {
-            false => (
+    /// The path tracer as `config` asks: the AOVs written beside the samples (the same paths),
+    /// adaptive sampling's skipping and half sums, specialized to the features (a scene's, or
+    /// `SceneFeatures::ALL` for any scene), the test's raygen in place of the pipeline backend's.
+    pub fn path_trace(ctx: &Arc<Context>, config: &TraceConfig) -> GpuResult<TracePipeline> {
+        let spec = config.features.specialization();
+        let raygen = config.raygen;
+        let (rgen, comp) = match (config.aov, config.adaptive.is_some()) {
+            (false, false) => (
                 &shaders::PATHTRACE_TRACE_RGEN,
                 &shaders::PATHTRACE_TRACE_COMP,
             ),
-            true => (
+            (true, false) => (
                 &shaders::PATHTRACE_TRACE_AOV_RGEN,
                 &shaders::PATHTRACE_TRACE_AOV_COMP,
             ),
+            (false, true) => (
+                &shaders::PATHTRACE_TRACE_ADAPTIVE_RGEN,
+                &shaders::PATHTRACE_TRACE_ADAPTIVE_COMP,
+            ),
+            (true, true) => (
+                &shaders::PATHTRACE_TRACE_AOV_ADAPTIVE_RGEN,
+                &shaders::PATHTRACE_TRACE_AOV_ADAPTIVE_COMP,
+            ),
         };
-        match backend {
+        match config.backend {
             Backend::Pipeline => TracePipeline::pipeline(
                 ctx,
                 &RtProgram {
