@@ -1,13 +1,20 @@
-//! Final-frame denoising with Intel Open Image Denoise 2.x (the `denoise` feature, crate `oidn`):
-//! its `RT` filter on the beauty, guided by the albedo and normal AOVs of the same samples
-//! (output/aov.rs gives them as OIDN asks: first non-mirror hit, same pixel filter). It runs on the
-//! CPU device, so it is the same on every machine vkrt runs on.
+//! Final-frame denoising with Intel Open Image Denoise 2.x (the `denoise` feature, crate `oidn`),
+//! as OIDN's documentation recommends for final frames: the albedo and normal AOVs (output/aov.rs
+//! gives them as OIDN asks: first non-mirror hit, same pixel filter) are each denoised first by
+//! their own `RT` filter, and the beauty's `RT` filter then takes them with `cleanAux`, trusting
+//! their detail instead of treating it as possible noise. Without the prefilter, `cleanAux`
+//! would keep the auxiliaries' noise (through glass, at textured edges) in the result. It runs
+//! on the CPU device, so it is the same on every machine vkrt runs on.
+
+#[cfg(feature = "denoise")]
+mod ffi;
 
 use crate::output::aov::AovImages;
 use crate::output::ExrLayer;
 
 /// What the denoiser is called in the EXR's `vkrt.denoiser`.
-pub const DENOISER: &str = "Open Image Denoise 2.5 RT filter (hdr, albedo and normal)";
+pub const DENOISER: &str = "Open Image Denoise 2.5 RT filter (hdr; albedo and normal each \
+                            prefiltered by their own RT filter, then cleanAux)";
 
 #[derive(Debug, thiserror::Error)]
 pub enum DenoiseError {
@@ -50,46 +57,124 @@ pub fn available() -> Result<(), DenoiseError> {
     }
 }
 
-/// The denoised beauty, guided by `aov`'s albedo and normal. `rgba` is linear HDR radiance
-/// (rows top to bottom, alpha ignored); so is the result, with alpha 1.
+/// The denoised beauty, guided by `aov`'s albedo and normal, each prefiltered (`prefilter`)
+/// and given with `cleanAux`. `rgba` is linear HDR radiance (rows top to bottom, alpha
+/// ignored); so is the result, with alpha 1.
+///
+/// Pixels where no camera ray hit anything keep their rendered value: they see the
+/// environment directly, with no path noise (a uniform one's value is exact), and the filter
+/// could only carry the neighbouring surfaces' noise into them. With cleanAux it did: on
+/// DamagedHelmet under a uniform sky its FLIP over those pixels was 1.5x the old denoiser's.
 pub fn denoise(
     width: u32,
     height: u32,
     rgba: &[f32],
     aov: &AovImages,
 ) -> Result<Vec<f32>, DenoiseError> {
-    let pixels = width as usize * height as usize;
-    for (what, len) in [
-        ("color", rgba.len() / 4),
-        ("albedo", aov.albedo.len()),
-        ("normal", aov.normal.len()),
-    ] {
-        if len != pixels {
-            return Err(DenoiseError::BadSize {
-                what,
-                len,
-                want: pixels,
-                width,
-                height,
-            });
+    let clean = prefilter(width, height, aov)?;
+    let mut out = denoise_guided(width, height, rgba, &clean, true)?;
+    for ((px, noisy), depth) in out
+        .chunks_exact_mut(4)
+        .zip(rgba.chunks_exact(4))
+        .zip(&aov.depth)
+    {
+        if depth.is_infinite() {
+            px[..3].copy_from_slice(&noisy[..3]);
         }
     }
+    Ok(out)
+}
+
+/// Albedo and normal images, one value per pixel, rows top to bottom.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Auxiliaries {
+    pub albedo: Vec<[f32; 3]>,
+    pub normal: Vec<[f32; 3]>,
+}
+
+impl Auxiliaries {
+    /// `aov`'s as rendered, noise included.
+    pub fn noisy(aov: &AovImages) -> Auxiliaries {
+        Auxiliaries {
+            albedo: aov.albedo.clone(),
+            normal: aov.normal.clone(),
+        }
+    }
+}
+
+/// `aov`'s albedo and normal, each denoised by an `RT` filter given it alone (OIDN has
+/// weights trained for each), as `cleanAux` expects them.
+pub fn prefilter(width: u32, height: u32, aov: &AovImages) -> Result<Auxiliaries, DenoiseError> {
+    check_size(
+        width,
+        height,
+        &[("albedo", aov.albedo.len()), ("normal", aov.normal.len())],
+    )?;
+    let [albedo, normal] = run_prefilter(width, height, &flat(&aov.albedo), &flat(&aov.normal))?;
+    let unflat = |v: Vec<f32>| v.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+    Ok(Auxiliaries {
+        albedo: unflat(albedo),
+        normal: unflat(normal),
+    })
+}
+
+/// The beauty's `RT` filter alone, guided by `aux` and told with `clean_aux` whether they are
+/// noise-free. `denoise` is this with prefiltered auxiliaries and `clean_aux`; noisy ones
+/// without it are OIDN's interactive mode (and vkrt's denoiser before issue 30).
+pub fn denoise_guided(
+    width: u32,
+    height: u32,
+    rgba: &[f32],
+    aux: &Auxiliaries,
+    clean_aux: bool,
+) -> Result<Vec<f32>, DenoiseError> {
+    check_size(
+        width,
+        height,
+        &[
+            ("color", rgba.len() / 4),
+            ("albedo", aux.albedo.len()),
+            ("normal", aux.normal.len()),
+        ],
+    )?;
     let color: Vec<f32> = rgba
         .chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
         .collect();
-    let flat = |v: &[[f32; 3]]| v.iter().flatten().copied().collect::<Vec<f32>>();
     let clean = run(
         width,
         height,
         &color,
-        &flat(&aov.albedo),
-        &flat(&aov.normal),
+        &flat(&aux.albedo),
+        &flat(&aux.normal),
+        clean_aux,
     )?;
     Ok(clean
         .chunks_exact(3)
         .flat_map(|p| [p[0], p[1], p[2], 1.0])
         .collect())
+}
+
+fn flat(v: &[[f32; 3]]) -> Vec<f32> {
+    v.iter().flatten().copied().collect()
+}
+
+fn check_size(
+    width: u32,
+    height: u32,
+    images: &[(&'static str, usize)],
+) -> Result<(), DenoiseError> {
+    let want = width as usize * height as usize;
+    match images.iter().find(|(_, len)| *len != want) {
+        Some(&(what, len)) => Err(DenoiseError::BadSize {
+            what,
+            len,
+            want,
+            width,
+            height,
+        }),
+        None => Ok(()),
+    }
 }
 
 #[cfg(feature = "denoise")]
@@ -99,24 +184,48 @@ fn run(
     color: &[f32],
     albedo: &[f32],
     normal: &[f32],
+    clean_aux: bool,
 ) -> Result<Vec<f32>, DenoiseError> {
-    let fail = |e: oidn::Error| DenoiseError::Oidn(e.to_string());
-    let device = oidn::Device::cpu().map_err(fail)?;
-    let mut output = vec![0.0f32; color.len()];
-    oidn::RayTracing::try_new(&device)
-        .map_err(fail)?
-        .hdr(true)
-        .srgb(false)
-        .filter_quality(oidn::Quality::High)
-        .image_dimensions(width as usize, height as usize)
-        .albedo_normal(albedo, normal)
-        .filter(color, &mut output)
-        .map_err(fail)?;
-    device.get_error().map_err(fail)?;
-    Ok(output)
+    let device = ffi::Device::cpu().map_err(DenoiseError::Oidn)?;
+    let images = ffi::Images {
+        color: Some(color),
+        albedo: Some(albedo),
+        normal: Some(normal),
+    };
+    ffi::rt(&device, width, height, &images, true, clean_aux).map_err(DenoiseError::Oidn)
+}
+
+#[cfg(feature = "denoise")]
+fn run_prefilter(
+    width: u32,
+    height: u32,
+    albedo: &[f32],
+    normal: &[f32],
+) -> Result<[Vec<f32>; 2], DenoiseError> {
+    let device = ffi::Device::cpu().map_err(DenoiseError::Oidn)?;
+    let albedo_alone = ffi::Images {
+        color: None,
+        albedo: Some(albedo),
+        normal: None,
+    };
+    let normal_alone = ffi::Images {
+        color: None,
+        albedo: None,
+        normal: Some(normal),
+    };
+    let filter = |images| ffi::rt(&device, width, height, images, false, false);
+    Ok([
+        filter(&albedo_alone).map_err(DenoiseError::Oidn)?,
+        filter(&normal_alone).map_err(DenoiseError::Oidn)?,
+    ])
 }
 
 #[cfg(not(feature = "denoise"))]
-fn run(_: u32, _: u32, _: &[f32], _: &[f32], _: &[f32]) -> Result<Vec<f32>, DenoiseError> {
+fn run(_: u32, _: u32, _: &[f32], _: &[f32], _: &[f32], _: bool) -> Result<Vec<f32>, DenoiseError> {
+    Err(DenoiseError::NotBuilt)
+}
+
+#[cfg(not(feature = "denoise"))]
+fn run_prefilter(_: u32, _: u32, _: &[f32], _: &[f32]) -> Result<[Vec<f32>; 2], DenoiseError> {
     Err(DenoiseError::NotBuilt)
 }

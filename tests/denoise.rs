@@ -1,6 +1,8 @@
 //! `--denoise` (src/denoise.rs, Open Image Denoise): on the Cornell box the denoised image's
 //! relMSE against a reference is a clear factor below the noisy one's at the same samples, and the
-//! same comparison rejects a planted wrong call (width and height swapped). `vkrt render
+//! same comparison rejects a planted wrong call (width and height swapped); the auxiliaries it
+//! declares clean (cleanAux) are prefiltered, measurably closer to a high-spp render's than the
+//! rendered ones (planted: the rendered ones declared clean). `vkrt render
 //! --denoise` writes the denoised RGB with the noisy image as the layer `noisy` and says so in
 //! `vkrt.denoiser`; so does `vkrt merge --denoise` for the merge of sample-range parts, whose
 //! denoised image is closer to a higher-spp reference than the noisy merge. `vkrt bench --denoise`
@@ -40,16 +42,7 @@ mod with_oidn {
             .collect();
         let reference = Reference::from_halves(&halves[0], &halves[1]);
 
-        let settings = RenderSettings {
-            aov: true,
-            ..common::settings(W, H, 32, 7)
-        };
-        let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
-        let mut tracer =
-            Progressive::new(&gpu.ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
-        tracer.render(4, |_| {}).expect("render");
-        let noisy = tracer.read_image().expect("image");
-        let aov = tracer.read_aovs().expect("aovs");
+        let (noisy, aov) = render_with_aovs(&gpu, &scene, (W, H, 7), 4);
         let denoise = |w: u32, h: u32| vkrt::denoise::denoise(w, h, &noisy, &aov).expect("denoise");
         let clean = denoise(W, H);
 
@@ -71,6 +64,88 @@ mod with_oidn {
         assert!(
             e_swapped * 3.0 >= e_noisy,
             "a transposed call passed ({e_swapped:.4e} against noisy {e_noisy:.4e})"
+        );
+    }
+
+    /// A `w` x `h` render of `scene` at `spp` with its AOVs.
+    fn render_with_aovs(
+        gpu: &common::GpuTest,
+        scene: &vkrt::scene::Scene,
+        (w, h, seed): (u32, u32, u32),
+        spp: u32,
+    ) -> (Vec<f32>, vkrt::output::aov::AovImages) {
+        let settings = RenderSettings {
+            aov: true,
+            ..common::settings(w, h, 32, seed)
+        };
+        let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, scene).expect("upload"));
+        let mut tracer =
+            Progressive::new(&gpu.ctx, scene_gpu, &scene.camera, settings).expect("path tracer");
+        tracer.render(spp, |_| {}).expect("render");
+        (
+            tracer.read_image().expect("image"),
+            tracer.read_aovs().expect("aovs"),
+        )
+    }
+
+    /// Mean squared difference of two per-pixel RGB (or XYZ) images.
+    fn mse(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
+        let d = a
+            .iter()
+            .zip(b)
+            .flat_map(|(a, b)| (0..3).map(|c| (a[c] - b[c]) as f64));
+        d.map(|d| d * d).sum::<f64>() / (3 * a.len()) as f64
+    }
+
+    /// `denoise` gives the beauty filter auxiliaries declared clean (cleanAux), so they must
+    /// be: on the glass scene at 4 spp, whose AOVs are noisy (through smooth glass each sample
+    /// keeps the albedo and normal of whichever of reflection and refraction it took), the
+    /// prefiltered albedo and normal must each be 1.5x closer (MSE) to a 256-spp render's than
+    /// the rendered ones. Measured 2.2x (albedo) and 3.0x (normal); on the Cornell box, whose
+    /// AOVs are noisy only at edges, 1.7x and 2.2x. Planted: the rendered auxiliaries declared
+    /// clean, which the same judge must reject; and `denoise` must be the prefiltered call, not
+    /// that one (on the Cornell box the two images differ too little for a relMSE test at this
+    /// size to tell apart).
+    #[test]
+    fn denoise_prefilters_the_auxiliaries_it_declares_clean() {
+        let Some(gpu) = common::gpu("denoise_prefilters_the_auxiliaries_it_declares_clean") else {
+            return;
+        };
+        use vkrt::denoise::{denoise_guided, prefilter, Auxiliaries};
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/glass/glass.gltf");
+        let options = vkrt::scene::load::SceneOptions::new(Some(path), 4.0 / 3.0);
+        let scene = vkrt::scene::load::load(&options).expect("glass.gltf").scene;
+        let (w, h) = (64, 48);
+        let truth = Auxiliaries::noisy(&render_with_aovs(&gpu, &scene, (w, h, 101), 256).1);
+        let (noisy, aov) = render_with_aovs(&gpu, &scene, (w, h, 7), 4);
+        let rendered = Auxiliaries::noisy(&aov);
+        let judge = |aux: &Auxiliaries| -> Result<(), String> {
+            for (what, given, raw, want) in [
+                ("albedo", &aux.albedo, &rendered.albedo, &truth.albedo),
+                ("normal", &aux.normal, &rendered.normal, &truth.normal),
+            ] {
+                let (before, after) = (mse(raw, want), mse(given, want));
+                println!("{what}: MSE {before:.3e} as rendered, {after:.3e} given as clean");
+                if after * 1.5 > before {
+                    return Err(format!("{what} only {:.2}x closer", before / after));
+                }
+            }
+            Ok(())
+        };
+        let clean = prefilter(w, h, &aov).expect("prefilter");
+        judge(&clean).unwrap();
+        let denoised = vkrt::denoise::denoise(w, h, &noisy, &aov).expect("denoise");
+        let prefiltered = denoise_guided(w, h, &noisy, &clean, true).expect("denoise");
+        assert!(
+            denoised == prefiltered,
+            "denoise is not the prefiltered call"
+        );
+        let planted = denoise_guided(w, h, &noisy, &rendered, true).expect("denoise");
+        let e = judge(&rendered).expect_err("the noisy auxiliaries passed as clean");
+        println!("planted (noisy auxiliaries declared clean): {e}");
+        assert!(
+            planted != denoised,
+            "the planted call gives denoise's image"
         );
     }
 
@@ -195,6 +270,60 @@ mod with_oidn {
         let swapped = swap_noisy_and_denoised(&text);
         let e = denoised_beats_noisy(&swapped).expect_err("a table where noisy wins passed");
         println!("planted (columns swapped): {e}");
+    }
+
+    /// scripts/denoise_quality.sh's scoring, of the renders it leaves in $VKRT_DENOISE_QUALITY:
+    /// for each scene and spp, the noisy image's denoise with the AOVs as rendered and no
+    /// cleanAux (before) and as `vkrt render --denoise` wrote it (after; checked to be
+    /// `vkrt::denoise::denoise` of the same inputs, bit for bit), against the reference halves.
+    #[test]
+    #[ignore = "run by scripts/denoise_quality.sh, which renders its inputs"]
+    fn denoise_quality_table() {
+        let var = |n: &str| std::env::var(n).unwrap_or_else(|_| panic!("{n} is not set"));
+        let dir = std::path::PathBuf::from(var("VKRT_DENOISE_QUALITY"));
+        let read = |n: &str| {
+            let path = dir.join(format!("{n}.exr"));
+            vkrt::output::read_exr_channels(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"))
+        };
+        println!("| scene | spp | FLIP before | FLIP after | relMSE before | relMSE after |");
+        println!("|---|---|---|---|---|---|");
+        for scene in var("VKRT_DENOISE_QUALITY_SCENES").split_whitespace() {
+            let [a, b] = [
+                read(&format!("{scene}_ref_a")),
+                read(&format!("{scene}_ref_b")),
+            ];
+            let reference = Reference::from_halves(&rgba_of(&a, ""), &rgba_of(&b, ""));
+            let (w, h) = (a.width, a.height);
+            for spp in var("VKRT_DENOISE_QUALITY_SPPS").split_whitespace() {
+                let file = read(&format!("{scene}_{spp}"));
+                let path = dir.join(format!("{scene}_{spp}.exr"));
+                let part = vkrt::output::saved::part::read_part(&path).expect("render state");
+                let aov = part.state.aov_images().expect("AOV state");
+                let noisy = rgba_of(&file, "noisy.");
+                let after = rgba_of(&file, "");
+                let again = vkrt::denoise::denoise(w, h, &noisy, &aov).expect("denoise");
+                assert!(
+                    again == after,
+                    "{scene} {spp}: not what vkrt render --denoise wrote"
+                );
+                let aux = vkrt::denoise::Auxiliaries::noisy(&aov);
+                let before =
+                    vkrt::denoise::denoise_guided(w, h, &noisy, &aux, false).expect("denoise");
+                let flip = |i: &[f32]| vkrt::image_error::flip(&reference.mean_rgba(), i, w, h);
+                let e = |i: &[f32]| reference.relmse_against(i);
+                println!(
+                    "| {scene} | {spp} | {:.4} | {:.4} | {:.4e} | {:.4e} |",
+                    flip(&before),
+                    flip(&after),
+                    e(&before),
+                    e(&after)
+                );
+            }
+            println!(
+                "| {scene} | reference's own relMSE | | | {:.2e} | |",
+                reference.own_relmse()
+            );
+        }
     }
 
     /// The parts' render: two sample ranges of one render, with the AOVs the denoiser needs.
