@@ -5,7 +5,7 @@
 
 use crate::common;
 use std::sync::Arc;
-use vkrt::render::{Adaptive, SceneGpu};
+use vkrt::render::{Adaptive, SamplerKind, SceneGpu};
 use vkrt::scene::{builtin, AlphaMode, Scene};
 use vkrt::session::{Progressive, RenderSettings};
 use vkrt::shaders;
@@ -18,12 +18,22 @@ fn tracer(
     adaptive: Adaptive,
     planted: bool,
 ) -> Progressive {
+    tracer_with(ctx, scene, adaptive, planted, SamplerKind::Independent)
+}
+
+fn tracer_with(
+    ctx: &Arc<vkrt::gpu::Context>,
+    scene: &Scene,
+    adaptive: Adaptive,
+    planted: bool,
+    sampler: SamplerKind,
+) -> Progressive {
     let gpu = Arc::new(SceneGpu::upload(ctx, scene).expect("upload"));
     let settings = RenderSettings {
         adaptive: Some(adaptive),
         adaptive_fold_override: planted.then_some(&shaders::TESTS_ADAPTIVE_SELF_DECIDED_COMP),
         samples_per_dispatch: 2,
-        sampler: vkrt::render::SamplerKind::Independent,
+        sampler,
         ..common::settings(SIZE, SIZE, 8, 11)
     };
     Progressive::new(ctx, gpu, &scene.camera, settings).expect("tracer")
@@ -61,7 +71,7 @@ fn the_rule_cannot_bias_a_pixel_by_stopping_on_a_lucky_run() {
     let scene = mostly_dark();
     let gpu_scene = Arc::new(SceneGpu::upload(&gpu.ctx, &scene).expect("upload"));
     let uniform_settings = RenderSettings {
-        sampler: vkrt::render::SamplerKind::Independent,
+        sampler: SamplerKind::Independent,
         ..common::settings(SIZE, SIZE, 8, 12)
     };
     let mut uniform =
@@ -108,26 +118,29 @@ fn the_furnace_holds_and_converged_pixels_stop() {
         threshold: 0.05,
         min_spp: 8,
     };
-    let mut pt = tracer(&gpu.ctx, &scene, adaptive, false);
-    let stats = pt.render(512, |_| {}).expect("render");
-    let image = pt.read_image().expect("image");
-    let counts = pt.read_sample_counts().expect("counts");
-    let (mean, error) = mean_and_error(&image);
-    assert!(
-        ((mean - want) / error).abs() < 4.0,
-        "furnace under adaptive sampling: {mean} +- {error}, want {want}"
-    );
-    // The furnace converges long before 512 samples: every pixel stops, and the render with it.
-    let most = counts.iter().fold(0.0f32, |a, &b| a.max(b));
-    assert!(most < 512.0, "a pixel took all 512 samples");
-    assert!(
-        counts.iter().all(|&n| n >= 8.0),
-        "a pixel stopped before --min-spp"
-    );
-    assert_eq!(
-        stats.samples_per_pixel, 512,
-        "a converged render is complete"
-    );
+    // Both samplers: with Sobol each half is a sequence under its own scramble.
+    for sampler in [SamplerKind::Independent, SamplerKind::Sobol] {
+        let mut pt = tracer_with(&gpu.ctx, &scene, adaptive, false, sampler);
+        let stats = pt.render(512, |_| {}).expect("render");
+        let image = pt.read_image().expect("image");
+        let counts = pt.read_sample_counts().expect("counts");
+        let (mean, error) = mean_and_error(&image);
+        assert!(
+            ((mean - want) / error).abs() < 4.0,
+            "furnace under adaptive sampling ({sampler:?}): {mean} +- {error}, want {want}"
+        );
+        // The furnace converges long before 512 samples: every pixel stops, and the render with it.
+        let most = counts.iter().fold(0.0f32, |a, &b| a.max(b));
+        assert!(most < 512.0, "a pixel took all 512 samples");
+        assert!(
+            counts.iter().all(|&n| n >= 8.0),
+            "a pixel stopped before --min-spp"
+        );
+        assert_eq!(
+            stats.samples_per_pixel, 512,
+            "a converged render is complete"
+        );
+    }
 }
 
 #[test]

@@ -1,11 +1,13 @@
 // Adaptive sampling's fold and stopping rule (post/adaptive.comp), after the dispatch's samples.
 //
-// The samples of even index form half A, those of odd index half B; each half keeps its running
-// mean and the mean of its squared luminance. A half has converged once it holds at least
+// The sample indices alternate in aligned blocks of four between half A and half B, each half a
+// sample sequence of its own (lib/pathtrace_pixel.glsl); each half keeps its running mean and
+// the mean of its squared luminance. A half has converged once it holds at least
 // `min_half` samples and its relative standard error
 //     e = sqrt(var / n) / sqrt(mean^2 + 0.01)         (luminance; var the sample variance)
 // is under the threshold: e^2 is the expected per-pixel relMSE of the half's mean, in the form
-// the project scores images with, so T = 0.02 asks each pixel for a relMSE of about 4e-4.
+// the project scores images with; the picture averages the two halves, so T = 0.02 asks each
+// pixel for a relMSE of about 2e-4.
 // A pixel takes samples until both halves have converged.
 //
 // Unbiased by cross-fitting. Stopping a pixel when its own estimate looks converged biases it:
@@ -18,6 +20,9 @@
 // (Cycles compares the mean with a half-buffer in the same spirit, but keeps all samples in its
 // picture, which is slightly biased.) A pixel's halves go on to the later of the two taus; the
 // samples after its own cut are spent on the other half's decision, not on the picture.
+// One caveat: a --time-limit ends every pixel at a round that depends on how many pixels were
+// still sampling, this one among them, so a time-limited adaptive render is unbiased only to
+// second order (a render limited by --spp, or converged, is not affected).
 //
 // VKRT_PLANTED_SELF_DECIDED (tests/adaptive.rs) is the usual biased rule instead: the picture is
 // the mean of every sample, and the pixel stops when the error of that mean is under the

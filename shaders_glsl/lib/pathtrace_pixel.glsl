@@ -66,7 +66,19 @@ void trace_pixel(uvec2 pixel) {
     vec3 welford_mean = vec3(0.0), welford_m2 = vec3(0.0);
 #endif
     for (uint i = 0u; i < params.samples_per_dispatch; ++i) {
+#ifdef VKRT_ADAPTIVE
+        // Each half is a sequence of its own, indices 0, 1, 2, ... within it under a scramble of
+        // its own: the cross-fitting needs the halves independent, and one Owen scramble shared
+        // by both would make B's points fill the strata A's left empty (B's stopping would then
+        // depend on A's samples).
+        uint global = params.sample_index + i;
+        uint half_id = (global >> ADAPTIVE_BLOCK_LOG2) & 1u;
+        uint block_mask = (1u << ADAPTIVE_BLOCK_LOG2) - 1u;
+        uint half_index = ((global >> (ADAPTIVE_BLOCK_LOG2 + 1u)) << ADAPTIVE_BLOCK_LOG2) | (global & block_mask);
+        Sampler smp = sampler_init(pixel_index, half_index, params.seed ^ (half_id * 0x9e3779b9u), params.sampler_kind);
+#else
         Sampler smp = sampler_init(pixel_index, params.sample_index + i, params.seed, params.sampler_kind);
+#endif
         vec3 origin, direction;
         camera_ray(vec2(pixel), sampler_camera(smp), origin, direction);
         AOV_BEGIN();
@@ -87,7 +99,7 @@ void trace_pixel(uvec2 pixel) {
         accepted += 1u;
 #ifdef VKRT_ADAPTIVE
         float l = luminance(c);
-        if ((((params.sample_index + i) >> ADAPTIVE_BLOCK_LOG2) & 1u) != 0u) {
+        if (half_id != 0u) {
             sum_b += c;
             accepted_b += 1.0;
             sum_sq.y += l * l;

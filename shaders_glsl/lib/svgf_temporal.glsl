@@ -77,8 +77,21 @@ void main() {
     vec3 p = hits > 0.0 ? ps.xyz / hits : vec3(0.0);
     vec3 n = dot(nh.xyz, nh.xyz) > 0.0 ? normalize(nh.xyz) : vec3(0.0);
     bool emitter = ps.w > 0.0;
-    imageStore(geometry, pixel, vec4(n, emitter ? -z : z));
-    imageStore(position, pixel, vec4(p, hits > 0.0 ? 1.0 : 0.0));
+    if (accepted <= 0.0 && svgf.history_valid != 0u) {
+        // No samples this frame (adaptive sampling found the pixel converged, which only
+        // happens with the camera still): the surface is the one the history saw.
+        vec4 g = texelFetch(prev_geometry, pixel, 0);
+        vec4 pp = texelFetch(prev_position, pixel, 0);
+        imageStore(geometry, pixel, g);
+        imageStore(position, pixel, pp);
+        n = g.xyz;
+        z = abs(g.w);
+        p = pp.xyz;
+        emitter = g.w < 0.0;
+    } else {
+        imageStore(geometry, pixel, vec4(n, emitter ? -z : z));
+        imageStore(position, pixel, vec4(p, hits > 0.0 ? 1.0 : 0.0));
+    }
 
     bool still = svgf.camera_still != 0u;
     ivec2 found = ivec2(-1);

@@ -160,9 +160,10 @@ impl PathTrace {
         };
         Ok(PathTrace {
             trace: TracePipeline::path_trace(ctx, config)?,
-            accumulate: pipeline(match aov {
-                false => &shaders::POST_ACCUMULATE_COMP,
-                true => &shaders::POST_ACCUMULATE_AOV_COMP,
+            accumulate: pipeline(match (aov, config.adaptive.is_some()) {
+                (false, _) => &shaders::POST_ACCUMULATE_COMP,
+                (true, false) => &shaders::POST_ACCUMULATE_AOV_COMP,
+                (true, true) => &shaders::POST_ACCUMULATE_AOV_ADAPTIVE_COMP,
             })?,
             adaptive,
             camera: Versioned::unique(camera_constants(camera, width, height)),
@@ -220,7 +221,7 @@ impl PathTrace {
                 .any(|a| a.len() != 4 * state.pixels())
         {
             return Err(GpuError::Invalid(format!(
-                "a {}x{} state {} AOVs cannot restore a {}x{} path tracer {} AOVs",
+                "a {}x{} state {} AOVs cannot restore a {}x{} path tracer {} AOVs (or they differ in adaptive sampling)",
                 state.width,
                 state.height,
                 if state.aovs.is_some() {
@@ -366,6 +367,12 @@ impl PathTrace {
                     {
                         accumulate = accumulate.image(sum_name, *sum).image(state_name, state);
                     }
+                }
+                // The variance's running mean is the halves' (the accumulation holds the picture).
+                if let Some(state) = &adaptive {
+                    accumulate = accumulate
+                        .image("half_a", state[0])
+                        .image("half_b", state[1]);
                 }
                 accumulate.dispatch_2d(w, h)?;
             }
