@@ -22,8 +22,11 @@
 #include "surface.glsl"
 
 const float T_MAX = 1.0e30;
-// Russian roulette starts after this many bounces.
-const uint RR_START_DEPTH = 3u;
+// Russian roulette starts after this many bounces: Mitsuba 3's default (rr_depth 5). At 3 the
+// Cornell box's per-pixel relMSE per sample was 1.27x Mitsuba's with independent samples; at 5 it
+// is Mitsuba's, and efficiency 1 / (time x relMSE) is 6% (independent) to 12% (Sobol) higher
+// despite the longer paths (scripts/mitsuba/compare.py, one run, both binaries alternating).
+const uint RR_START_DEPTH = 5u;
 
 struct PathResult {
     vec3 radiance;
