@@ -107,34 +107,8 @@ impl Settings {
                 }
             }
             "pt.max_depth" => self.max_depth = count(1.0, 64.0)?,
-            "pt.clamp" => {
-                self.clamp = match value {
-                    Value::Word(w) if w == "off" => None,
-                    _ => {
-                        let c = number()?;
-                        if !(c.is_finite() && c > 0.0) {
-                            return Err(format!(
-                                "pt.clamp takes a positive number or off, not {c}"
-                            ));
-                        }
-                        Some(c as f32)
-                    }
-                }
-            }
-            "pt.noise_threshold" => {
-                self.noise_threshold = match value {
-                    Value::Word(w) if w == "off" => None,
-                    _ => {
-                        let t = number()?;
-                        if !(t.is_finite() && t > 0.0) {
-                            return Err(format!(
-                                "pt.noise_threshold takes a positive number or off, not {t}"
-                            ));
-                        }
-                        Some(t as f32)
-                    }
-                }
-            }
+            "pt.clamp" => self.clamp = positive_or_off(name, value)?,
+            "pt.noise_threshold" => self.noise_threshold = positive_or_off(name, value)?,
             "pt.env_strength" => {
                 let s = number()?;
                 if !(s.is_finite() && s >= 0.0) {
@@ -263,6 +237,16 @@ pub struct SceneInfo {
     pub cameras: Vec<String>,
     /// The file's extensionsUsed, each with whether vkrt reads it.
     pub extensions: Vec<(String, bool)>,
+}
+
+/// A setting that is a positive number or `off`.
+fn positive_or_off(name: &str, value: &Value) -> Result<Option<f32>, String> {
+    match value {
+        Value::Word(w) if w == "off" => Ok(None),
+        Value::Number(n) if n.is_finite() && *n > 0.0 => Ok(Some(*n as f32)),
+        Value::Number(n) => Err(format!("{name} takes a positive number or off, not {n}")),
+        other => Err(format!("{name} takes a number, not {other:?}")),
+    }
 }
 
 #[cfg(test)]

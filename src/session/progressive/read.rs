@@ -5,6 +5,7 @@ use super::{Progressive, Reads, StateReadback};
 use crate::gpu::{GpuError, GpuResult};
 use crate::output::aov::AovImages;
 use crate::output::saved::state::RenderState;
+use crate::render::runtime::Readback;
 use crate::session::RenderStats;
 
 impl Progressive {
@@ -13,31 +14,11 @@ impl Progressive {
         let accumulation = self.runtime.read(&read.accumulation)?;
         let aovs = match &read.aovs {
             None => None,
-            Some(keys) => {
-                let mut state = Vec::with_capacity(keys.len());
-                for key in keys {
-                    state.push(self.runtime.read(key)?);
-                }
-                Some(
-                    state
-                        .try_into()
-                        .map_err(|_| GpuError::Invalid("AOV readback".into()))?,
-                )
-            }
+            Some(keys) => Some(self.read_images(keys)?),
         };
         let adaptive = match &read.adaptive {
             None => None,
-            Some(keys) => {
-                let mut state = Vec::with_capacity(keys.len());
-                for key in keys {
-                    state.push(self.runtime.read(key)?);
-                }
-                Some(
-                    state
-                        .try_into()
-                        .map_err(|_| GpuError::Invalid("adaptive readback".into()))?,
-                )
-            }
+            Some(keys) => Some(self.read_images(keys)?),
         };
         Ok(RenderState {
             width: self.settings.width,
@@ -46,6 +27,19 @@ impl Progressive {
             aovs,
             adaptive,
         })
+    }
+
+    fn read_images<const N: usize>(
+        &mut self,
+        keys: &[Readback<f32>; N],
+    ) -> GpuResult<[Vec<f32>; N]> {
+        let mut images = Vec::with_capacity(N);
+        for key in keys {
+            images.push(self.runtime.read(key)?);
+        }
+        images
+            .try_into()
+            .map_err(|_| GpuError::Invalid("state readback".into()))
     }
 
     /// One frame with no samples that copies `reads` back, waited for: the state so far and
