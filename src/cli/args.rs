@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use vkrt::output::aov::Aov;
 use vkrt::render::techniques::ao::AoFilter;
 use vkrt::render::{Backend, InstanceOrder, SamplerKind, Vndf};
+use vkrt::scene::triangle_order::TriangleOrder;
 
 #[derive(Parser)]
 #[command(
@@ -315,6 +316,11 @@ pub struct BenchArgs {
     /// builds), or as the scene lists them (to measure what the sort gains).
     #[arg(long, value_enum, default_value = "morton")]
     pub instance_order: InstanceOrder,
+    /// The order of each primitive's triangles for the BLAS build, applied at load before the
+    /// upload: along a Morton curve (what every front end builds), a recursive median split
+    /// along the longest axis, or the leaf order of a binned-SAH BVH.
+    #[arg(long, value_enum, default_value = "morton")]
+    pub triangle_order: TriangleOrder,
     #[command(flatten)]
     pub device: DeviceArgs,
 }

@@ -12,6 +12,7 @@ use std::time::Instant;
 use vkrt::gpu::Context;
 use vkrt::render::techniques::ao::AoSettings;
 use vkrt::render::Backend;
+use vkrt::scene::triangle_order::TriangleOrder;
 use vkrt::scene::Scene;
 use vkrt::session::raw_rays::RawRayBench;
 use vkrt::session::AoSession;
@@ -19,11 +20,13 @@ use vkrt::session::{Progressive, RenderSettings};
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     check_image(args.width, args.height, args.spp)?;
-    let scene = load_scene(
+    let mut scene = load_scene(
         &args.scene,
         args.width as f32 / args.height as f32,
         args.mode == ModeArg::Pt,
     )?;
+    apply_triangle_order(&mut scene, args.triangle_order);
+    let scene = scene;
     if args.denoise {
         if args.mode == ModeArg::Ao {
             return Err(usage(
@@ -43,7 +46,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             .filter(|b| b.resolve(&ctx).is_ok())
             .collect(),
     };
-    let scene_gpu = upload_with(&ctx, &scene, args.instance_order)?;
+    let scene_gpu = upload_with(&ctx, &scene, args.instance_order, args.triangle_order)?;
     if args.samplers {
         super::bench_samplers::run(&args, &ctx, &scene, &scene_gpu)?;
         return check_validation(&ctx);
@@ -118,6 +121,33 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         bench_raw_rays(&args, &ctx, &scene, &scene_gpu, &times)?;
     }
     check_validation(&ctx)
+}
+
+/// `--triangle-order`: reorders the (already Morton-sorted) scene's triangles (the upload is
+/// told to keep that order); prints the time it took and how local the order is.
+fn apply_triangle_order(scene: &mut Scene, order: TriangleOrder) {
+    use vkrt::scene::triangle_order;
+    let triangles: usize = (scene.meshes.iter())
+        .flat_map(|m| &m.primitives)
+        .map(|p| p.indices.len() / 3)
+        .sum();
+    let start = Instant::now();
+    scene.sort_triangles(order);
+    let secs = start.elapsed().as_secs_f64();
+    let (mut steps, mut pairs) = (0.0, 0usize);
+    for p in scene.meshes.iter().flat_map(|m| &m.primitives) {
+        let n = (p.indices.len() / 3).saturating_sub(1);
+        steps += triangle_order::mean_step(&p.positions, &p.indices) * n as f64;
+        pairs += n;
+    }
+    println!(
+        "triangle order: {} over {triangles} triangles, computed in {:.1} ms, {:.5} between consecutive centroids on average",
+        order
+            .to_possible_value()
+            .map_or("?".into(), |v| v.get_name().to_owned()),
+        secs * 1e3,
+        steps / pairs.max(1) as f64
+    );
 }
 
 /// `--raw-rays`: per backend, the path tracer's trace pass against the bare replay of its own

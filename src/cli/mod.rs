@@ -25,6 +25,7 @@ use std::sync::Arc;
 use vkrt::gpu::{Context, ContextOptions};
 use vkrt::render::{Backend, InstanceOrder, SceneGpu};
 use vkrt::scene::load::{self, SceneOptions};
+use vkrt::scene::triangle_order::TriangleOrder;
 use vkrt::scene::Scene;
 
 /// A mistake in the command line: exit code 2.
@@ -134,16 +135,18 @@ fn check_image(width: u32, height: u32, spp: u32) -> anyhow::Result<()> {
 }
 
 fn upload(ctx: &Arc<Context>, scene: &Scene) -> anyhow::Result<Arc<SceneGpu>> {
-    upload_with(ctx, scene, InstanceOrder::Morton)
+    upload_with(ctx, scene, InstanceOrder::Morton, TriangleOrder::Morton)
 }
 
 fn upload_with(
     ctx: &Arc<Context>,
     scene: &Scene,
     order: InstanceOrder,
+    triangle_order: TriangleOrder,
 ) -> anyhow::Result<Arc<SceneGpu>> {
     let options = vkrt::render::UploadOptions {
         instance_order: order,
+        triangle_order,
         ..Default::default()
     };
     let scene_gpu = SceneGpu::upload_with(ctx, scene, &options)

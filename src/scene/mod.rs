@@ -14,6 +14,7 @@ pub mod load;
 pub mod material;
 pub mod morton;
 pub mod texture;
+pub mod triangle_order;
 
 pub use camera::{Camera, NamedCamera, Projection};
 pub use environment::Environment;
@@ -329,6 +330,15 @@ impl Scene {
         for mesh in &mut self.meshes {
             for prim in &mut mesh.primitives {
                 morton::sort_triangles(&prim.positions, &mut prim.indices);
+            }
+        }
+    }
+
+    /// Reorders every primitive's triangles into `order` (scene/triangle_order.rs).
+    pub fn sort_triangles(&mut self, order: triangle_order::TriangleOrder) {
+        for mesh in &mut self.meshes {
+            for prim in &mut mesh.primitives {
+                triangle_order::sort_triangles(&prim.positions, &mut prim.indices, order);
             }
         }
     }

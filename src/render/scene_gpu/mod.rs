@@ -18,6 +18,7 @@ mod set0;
 pub mod textures;
 
 use crate::scene::lights::{LightKind, LightSet};
+use crate::scene::triangle_order::TriangleOrder;
 use crate::scene::{AlphaMode, Environment, Material, PunctualKind, Scene, TextureRef};
 use ash::vk;
 pub use features::SceneFeatures;
@@ -30,6 +31,8 @@ use textures::TextureSet;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct UploadOptions {
     pub instance_order: InstanceOrder,
+    /// The order the BLAS builds get each primitive's triangles in (lavapipe's BVH follows it).
+    pub triangle_order: TriangleOrder,
     /// The scratch memory one batch of BLAS builds may use (a larger BLAS is built alone).
     pub blas_scratch_budget: u64,
     pub blas_compaction: accel::Compaction,
@@ -39,6 +42,7 @@ impl Default for UploadOptions {
     fn default() -> Self {
         UploadOptions {
             instance_order: InstanceOrder::Morton,
+            triangle_order: TriangleOrder::Morton,
             blas_scratch_budget: accel::DEFAULT_BLAS_SCRATCH_BUDGET,
             blas_compaction: accel::Compaction::default(),
         }
@@ -318,8 +322,10 @@ impl SceneGpu {
             .validate()
             .map_err(|e| GpuError::Invalid(format!("scene '{}': {e}", scene.name)))?;
         // Front ends sort at load (`Scene::sort_triangles_morton`); a scene that is not sorted
-        // yet is sorted in a copy, so the caller's is left as it is.
-        let scene: std::borrow::Cow<Scene> = if scene.triangles_sorted_morton() {
+        // yet is sorted in a copy, so the caller's is left as it is. Another order is the
+        // caller's (`vkrt bench --triangle-order`), already applied.
+        let keep = options.triangle_order != TriangleOrder::Morton;
+        let scene: std::borrow::Cow<Scene> = if keep || scene.triangles_sorted_morton() {
             std::borrow::Cow::Borrowed(scene)
         } else {
             let mut copy = scene.clone();
