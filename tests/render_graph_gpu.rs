@@ -296,14 +296,21 @@ fn the_path_tracer_graph_dumps_as_dot_and_aliases_its_transients() {
                 report.memory.allocated < report.memory.physical,
                 "the picture and the samples do not share memory: {report:?}"
             );
-            assert_eq!(submitted.host_bytes, 12 + 16 * 16 * 4);
+            assert_eq!(
+                submitted.host_bytes,
+                std::mem::size_of::<vkrt::render::gpu_types::PathTraceStats>() as u64 + 16 * 16 * 4
+            );
         } else {
             assert_eq!(
                 report.passes, 7,
                 "the display pass is not culled: {report:?}"
             );
             assert!(!has("display"));
-            assert_eq!(submitted.host_bytes, 12, "only the counters leave the GPU");
+            assert_eq!(
+                submitted.host_bytes,
+                std::mem::size_of::<vkrt::render::gpu_types::PathTraceStats>() as u64,
+                "only the counters leave the GPU"
+            );
         }
     }
     // The techniques' pipelines go before the runtime: its frames must be done.

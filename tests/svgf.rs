@@ -73,7 +73,22 @@ fn still_errors(
     checkpoints: &[u32],
 ) -> Vec<(u32, f64, f64)> {
     let scene_gpu = Arc::new(SceneGpu::upload(&gpu.ctx, scene).expect("upload"));
-    let mut r = renderer(gpu, &scene_gpu, &scene.camera, temporal);
+    // Independent samples: each frame as noisy as a real-time frame is. (With Sobol and roulette
+    // from bounce 5 a 48x48 frame is clean enough that after 64 frames the plain accumulation
+    // matches the filter, and the test would no longer be about filtering.)
+    let independent = vkrt::session::RenderSettings {
+        sampler: vkrt::render::SamplerKind::Independent,
+        ..pt(5)
+    };
+    let mut r = SvgfSession::new(
+        &gpu.ctx,
+        scene_gpu.clone(),
+        &scene.camera,
+        settings(),
+        &independent,
+        temporal,
+    )
+    .expect("svgf renderer");
     let mut out = Vec::new();
     let mut frames = 0;
     for &k in checkpoints {
@@ -90,10 +105,10 @@ fn still_errors(
 
 const CHECKPOINTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];
 
-/// Measured (lavapipe, 48x48 Cornell box, depth 8, reference 2 x 1024 spp): relMSE after 1, 2,
-/// 4, 8, 16, 32, 64 frames 9.3e-2, 4.0e-2, 3.6e-2, 2.1e-2, 1.2e-2, 4.6e-3, 2.6e-3 against the
-/// accumulation's 3.0e-1 ... 3.2e-3 (3.3x lower on the first frame, 1.2x after 64); planted
-/// one-sample history: 9.3e-2, 8.6e-2, 1.26e-1, ... 1.24e-1 (it rises, and never falls below).
+/// Measured (lavapipe, 48x48 Cornell box, depth 8, independent samples, reference 2 x 1024 spp):
+/// relMSE after 1, 2, 4, 8, 16, 32, 64 frames 9.5e-2, 7.9e-2, 3.3e-2, 2.0e-2, 1.5e-2, 5.8e-3,
+/// 2.8e-3 against the accumulation's 2.7e-1 ... 4.5e-3 (2.8x lower on the first frame, 1.6x after
+/// 64); the planted one-sample history rises and never falls below the first frame's.
 #[test]
 fn a_still_camera_lowers_the_error_frame_by_frame() {
     let Some(gpu) = common::gpu("a_still_camera_lowers_the_error_frame_by_frame") else {
