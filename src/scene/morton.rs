@@ -120,7 +120,7 @@ pub fn sort_triangles(positions: &[Vec3], indices: &mut [u32]) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(in crate::scene) mod tests {
     use super::*;
 
     /// Centroid code of each triangle, quantised the same way `sort_triangles` does.
@@ -141,7 +141,8 @@ mod tests {
         c.iter().map(|&p| morton_code((p - lo) * inv)).collect()
     }
 
-    fn sorted_triples(indices: &[u32]) -> Vec<[u32; 3]> {
+    /// The triangles as a sorted list of index triples (an order-free view, for the orders' tests).
+    pub(in crate::scene) fn sorted_triples(indices: &[u32]) -> Vec<[u32; 3]> {
         let mut t: Vec<[u32; 3]> = indices
             .chunks_exact(3)
             .map(|t| [t[0], t[1], t[2]])

@@ -279,6 +279,7 @@ pub fn mean_step(positions: &[Vec3], indices: &[u32]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::morton::tests::sorted_triples;
 
     const ORDERS: [TriangleOrder; 3] = [
         TriangleOrder::Morton,
@@ -318,15 +319,6 @@ mod tests {
             tris.swap(k, j);
         }
         (positions, tris.into_iter().flatten().collect())
-    }
-
-    fn sorted_triples(indices: &[u32]) -> Vec<[u32; 3]> {
-        let mut t: Vec<[u32; 3]> = indices
-            .chunks_exact(3)
-            .map(|t| [t[0], t[1], t[2]])
-            .collect();
-        t.sort();
-        t
     }
 
     #[test]
