@@ -2,7 +2,8 @@
 //! path tracer traced. On each backend, over a few samples of the Cornell box: the replay's ray
 //! count equals the path tracer's (a log that missed the shadow rays, or a replay that stopped
 //! early, would not), some of them hit and some miss (the box is open towards the camera), and
-//! both passes were timed.
+//! both passes were timed. With three samples per dispatch the log holds three paths per pixel
+//! and the replay traces them all.
 
 use crate::common;
 
@@ -30,22 +31,26 @@ fn the_replay_traces_the_path_tracers_own_rays() {
             );
             continue;
         }
-        let mut s = settings(24, 20, 32, 5);
-        s.backend = backend;
-        let mut bench =
-            RawRayBench::new(&t.ctx, scene_gpu.clone(), &scene.camera, s).expect("raw-ray bench");
-        let r = bench.measure(3).expect("measure");
-        println!("{}: {r:?}", backend.name());
-        assert_eq!(r.samples, 3);
-        // Camera rays alone are one per pixel and sample; NEE and bounces add more.
-        assert!(r.path_rays > 2 * 24 * 20 * 3, "{r:?}");
-        assert_eq!(
-            r.raw_rays,
-            r.path_rays,
-            "{}: the replay traced other rays",
-            backend.name()
-        );
-        assert!(r.raw_hits > 0 && r.raw_hits < r.raw_rays, "{r:?}");
-        assert!(r.path_seconds > 0.0 && r.raw_seconds > 0.0, "{r:?}");
+        for per_dispatch in [1, 3] {
+            let mut s = settings(24, 20, 32, 5);
+            s.backend = backend;
+            s.samples_per_dispatch = per_dispatch;
+            let mut bench = RawRayBench::new(&t.ctx, scene_gpu.clone(), &scene.camera, s)
+                .expect("raw-ray bench");
+            let r = bench.measure(3).expect("measure");
+            println!("{} x{per_dispatch}: {r:?}", backend.name());
+            let samples = 3 * per_dispatch;
+            assert_eq!(r.samples, samples);
+            // Camera rays alone are one per pixel and sample; NEE and bounces add more.
+            assert!(r.path_rays > 2 * 24 * 20 * samples as u64, "{r:?}");
+            assert_eq!(
+                r.raw_rays,
+                r.path_rays,
+                "{} x{per_dispatch}: the replay traced other rays",
+                backend.name()
+            );
+            assert!(r.raw_hits > 0 && r.raw_hits < r.raw_rays, "{r:?}");
+            assert!(r.path_seconds > 0.0 && r.raw_seconds > 0.0, "{r:?}");
+        }
     }
 }

@@ -28,11 +28,6 @@ const float T_MAX = 1.0e30;
 // despite the longer paths (scripts/mitsuba/compare.py, one run, both binaries alternating).
 const uint RR_START_DEPTH = 5u;
 
-struct PathResult {
-    vec3 radiance;
-    uint rays;
-};
-
 // The shading frame at a vertex, built once and used for every direction there.
 struct ShadingFrame {
     vec3 t;
@@ -75,165 +70,188 @@ float mis_bsdf_weight(float pdf_bsdf, float pdf_light) {
     return pdf_bsdf >= BSDF_DELTA_PDF ? 1.0 : power_heuristic(pdf_bsdf, pdf_light);
 }
 
-PathResult trace_path(vec3 origin, vec3 direction, inout Sampler smp) {
-    PathResult result;
-    result.radiance = vec3(0.0);
-    result.rays = 0u;
-    vec3 throughput = vec3(1.0);
-    float bsdf_pdf_prev = 0.0; // solid-angle pdf of the direction that reached the current vertex
+// A path between vertices: what it carries and where it goes next.
+struct PathState {
+    vec3 origin;
+    vec3 direction;
+    vec3 throughput;
+    vec3 radiance;       // what the path has gathered so far
+    float bsdf_pdf_prev; // solid-angle pdf of the direction that reached the current vertex
     // Ray cone (texture level of detail): width at the origin and spread angle.
-    float cone_width = camera.pixel_width;
-    float cone_spread = camera.pixel_spread;
-    Media media = media_air();
+    float cone_width;
+    float cone_spread;
+    Media media;
+    uint depth;
+    uint rays;
+};
 
-    for (uint depth = 0u;; ++depth) {
-        log_ray(origin, direction, T_MAX, RAY_CLOSEST);
-        Hit hit = trace_closest(origin, direction, T_MAX);
-        result.rays += 1u;
-        if (media.count > 0u) {
-            // Beer-Lambert along the segment (an absorbing medium that never ends absorbs all).
-            // (VKRT_PLANTED_NO_ABSORPTION: tests/glass_mitsuba.rs shows that forgetting it is seen.)
+PathState path_start(vec3 origin, vec3 direction) {
+    PathState st;
+    st.origin = origin;
+    st.direction = direction;
+    st.throughput = vec3(1.0);
+    st.radiance = vec3(0.0);
+    st.bsdf_pdf_prev = 0.0;
+    st.cone_width = camera.pixel_width;
+    st.cone_spread = camera.pixel_spread;
+    st.media = media_air();
+    st.depth = 0u;
+    st.rays = 0u;
+    return st;
+}
+
+// One vertex of the path: trace its ray, gather what it finds, and choose the next direction.
+// False when the path has ended. A step is the unit of work, not a path, so that an invocation
+// can start its next sample as soon as one ends (lib/pathtrace_pixel.glsl).
+bool path_step(inout PathState st, inout Sampler smp) {
+    log_ray(st.origin, st.direction, T_MAX, RAY_CLOSEST);
+    Hit hit = trace_closest(st.origin, st.direction, T_MAX);
+    st.rays += 1u;
+    if (st.media.count > 0u) {
+        // Beer-Lambert along the segment (an absorbing medium that never ends absorbs all).
+        // (VKRT_PLANTED_NO_ABSORPTION: tests/glass_mitsuba.rs shows that forgetting it is seen.)
 #ifndef VKRT_PLANTED_NO_ABSORPTION
-            throughput *= medium_transmittance(media_top(media), hit.valid ? hit.t : T_MAX);
+        st.throughput *= medium_transmittance(media_top(st.media), hit.valid ? hit.t : T_MAX);
 #endif
-        }
-        if (!hit.valid) {
-            // Escaped: the environment, weighted against next-event estimation finding it.
-            vec3 le = env_radiance(direction);
-            AOV_MISS(le);
-            if (any(greaterThan(le, vec3(0.0)))) {
+    }
+    if (!hit.valid) {
+        // Escaped: the environment, weighted against next-event estimation finding it.
+        vec3 le = env_radiance(st.direction);
+        AOV_MISS(le);
+        if (any(greaterThan(le, vec3(0.0)))) {
 #ifdef VKRT_TEST_NO_LIGHT_SAMPLING
-                float weight = 1.0; // BSDF sampling alone (tests/environment_sampling.rs)
+            float weight = 1.0; // BSDF sampling alone (tests/environment_sampling.rs)
 #else
-                float weight = depth == 0u ? 1.0 : mis_bsdf_weight(bsdf_pdf_prev, env_light_pdf(direction));
+            float weight = st.depth == 0u ? 1.0 : mis_bsdf_weight(st.bsdf_pdf_prev, env_light_pdf(st.direction));
 #endif
-                result.radiance += throughput * le * weight;
-            }
-            break;
+            st.radiance += st.throughput * le * weight;
         }
-        Surface s = surface_from_hit(hit, direction);
-        cone_width += cone_spread * hit.t;
-        ShadingPoint sp = shade(s, direction, cone_width);
-        if (sp.bsdf.transmission > 0.0) {
-            sp.bsdf.eta = media_eta(media, s.material, s.front_face);
-        }
+        return false;
+    }
+    Surface s = surface_from_hit(hit, st.direction);
+    st.cone_width += st.cone_spread * hit.t;
+    ShadingPoint sp = shade(s, st.direction, st.cone_width);
+    if (sp.bsdf.transmission > 0.0) {
+        sp.bsdf.eta = media_eta(st.media, s.material, s.front_face);
+    }
 
-        // Emission found by BSDF sampling, weighted against NEE's chance of finding the same point.
-        if (s.front_face && s.light_index != NO_LIGHT) {
-            float weight = 1.0;
+    // Emission found by BSDF sampling, weighted against NEE's chance of finding the same point.
+    if (s.front_face && s.light_index != NO_LIGHT) {
+        float weight = 1.0;
 #ifndef VKRT_TEST_NO_LIGHT_SAMPLING
-            if (depth > 0u) {
-                // geometric_normal faces the ray, and on a front face that is the emitting side.
-                float cos_light = -dot(direction, s.geometric_normal);
-                // With no light table (every emitter weighs 0) NEE never samples it: weight 1.
-                float pdf_light = frame.light_count > 0u ? triangle_light_pdf(s.light_index, hit.t, cos_light) : 0.0;
-                weight = mis_bsdf_weight(bsdf_pdf_prev, pdf_light);
-            }
+        if (st.depth > 0u) {
+            // geometric_normal faces the ray, and on a front face that is the emitting side.
+            float cos_light = -dot(st.direction, s.geometric_normal);
+            // With no light table (every emitter weighs 0) NEE never samples it: weight 1.
+            float pdf_light = frame.light_count > 0u ? triangle_light_pdf(s.light_index, hit.t, cos_light) : 0.0;
+            weight = mis_bsdf_weight(st.bsdf_pdf_prev, pdf_light);
+        }
 #endif
-            result.radiance += throughput * sp.emission * weight;
-            AOV_EMISSION(depth, sp.emission);
-        }
-        // The last vertex is not shaded, unless the AOVs still want it (AOV_WANTS_VERTEX is false
-        // without them, so the renderer's loop ends here as it always did).
-        bool last = depth >= params.max_depth;
-        if (last && !AOV_WANTS_VERTEX(depth)) {
-            break;
-        }
+        st.radiance += st.throughput * sp.emission * weight;
+        AOV_EMISSION(st.depth, sp.emission);
+    }
+    // The last vertex is not shaded, unless the AOVs still want it (AOV_WANTS_VERTEX is false
+    // without them, so the renderer's loop ends here as it always did).
+    bool last = st.depth >= params.max_depth;
+    if (last && !AOV_WANTS_VERTEX(st.depth)) {
+        return false;
+    }
 
-        vec3 ng = s.geometric_normal;
-        vec3 n = sp.normal;
-        // A shading normal that hides the viewer (normal maps, interpolation) cannot be shaded
-        // consistently: fall back to the geometric normal there.
-        if (dot(-direction, n) <= 1e-6) {
-            n = ng;
-        }
-        ShadingFrame shading;
-        if (sp.bsdf.anisotropy <= 0.0 || !frame_along(n, sp.anisotropy_direction, shading)) {
-            shading = frame_around(n);
-            sp.bsdf.anisotropy = 0.0;
-        }
-        vec3 wo = to_local(shading, -direction);
-        sp.bsdf.coat_normal = to_local(shading, sp.coat_normal);
-        // What the lobes look like from wo: shared by next-event estimation and the bounce.
-        BsdfLobes lobes = bsdf_lobes(sp.bsdf, wo);
-        AOV_VERTEX(depth, hit.t, s.position, direction, n, sp.bsdf, lobes, wo);
-        if (last) {
-            break;
-        }
-        vec3 p = offset_ray(s.position, ng);
-        sampler_bounce(smp, depth);
+    vec3 ng = s.geometric_normal;
+    vec3 n = sp.normal;
+    // A shading normal that hides the viewer (normal maps, interpolation) cannot be shaded
+    // consistently: fall back to the geometric normal there.
+    if (dot(-st.direction, n) <= 1e-6) {
+        n = ng;
+    }
+    ShadingFrame shading;
+    if (sp.bsdf.anisotropy <= 0.0 || !frame_along(n, sp.anisotropy_direction, shading)) {
+        shading = frame_around(n);
+        sp.bsdf.anisotropy = 0.0;
+    }
+    vec3 wo = to_local(shading, -st.direction);
+    sp.bsdf.coat_normal = to_local(shading, sp.coat_normal);
+    // What the lobes look like from wo: shared by next-event estimation and the bounce.
+    BsdfLobes lobes = bsdf_lobes(sp.bsdf, wo);
+    AOV_VERTEX(st.depth, hit.t, s.position, st.direction, n, sp.bsdf, lobes, wo);
+    if (last) {
+        return false;
+    }
+    vec3 p = offset_ray(s.position, ng);
+    sampler_bounce(smp, st.depth);
 
 #ifdef VKRT_TEST_NO_LIGHT_SAMPLING
-        // BSDF sampling alone: the light sample is drawn (the same random numbers and bindings as
-        // the renderer) and dropped.
-        if (frame.light_count > 0u) {
-            sample_light(s.position, smp);
-        }
+    // BSDF sampling alone: the light sample is drawn (the same random numbers and bindings as
+    // the renderer) and dropped.
+    if (frame.light_count > 0u) {
+        sample_light(s.position, smp);
+    }
 #else
-        // A transmissive surface sees lights on both sides; a shadow ray to the far side starts
-        // there and crosses the medium beyond (shadow rays stop at every surface, glass too, so
-        // what glass focuses, caustics, comes from BSDF sampling alone).
-        bool transmissive = lobes.glass_weight > 0.0;
-        if (frame.light_count > 0u) {
-            LightSample ls = sample_light(s.position, smp);
-            float side = dot(ls.direction, ng);
-            vec3 wi = to_local(shading, ls.direction);
-            bool far = side < 0.0;
-            if (ls.pdf > 0.0 && (side > 0.0 || transmissive) && (wi.z < 0.0) == far &&
-                any(greaterThan(ls.radiance, vec3(0.0)))) {
-                float pdf_bsdf;
-                vec3 f = bsdf_eval_pdf_lobes(lobes, wo, wi, pdf_bsdf);
-                if (any(greaterThan(f, vec3(0.0)))) {
-                    // Stop just short of an area light so the light itself does not occlude.
-                    float t_max = ls.distance >= DISTANT ? T_MAX : ls.distance * (1.0 - 1.0e-4);
-                    vec3 origin_light = far ? offset_ray(s.position, -ng) : p;
-                    result.rays += 1u;
-                    log_ray(origin_light, ls.direction, t_max, RAY_SHADOW);
-                    if (trace_visible(origin_light, ls.direction, t_max)) {
-                        float weight = ls.delta ? 1.0 : power_heuristic(ls.pdf, pdf_bsdf);
-                        vec3 contribution = throughput * f * ls.radiance * (weight / ls.pdf);
-                        uint medium = far ? media_beyond(media, s.material, s.front_face) : media_top(media);
-                        if (medium != NO_MEDIUM) {
-                            contribution *= medium_transmittance(medium, ls.distance);
-                        }
-                        result.radiance += contribution;
+    // A transmissive surface sees lights on both sides; a shadow ray to the far side starts
+    // there and crosses the medium beyond (shadow rays stop at every surface, glass too, so
+    // what glass focuses, caustics, comes from BSDF sampling alone).
+    bool transmissive = lobes.glass_weight > 0.0;
+    if (frame.light_count > 0u) {
+        LightSample ls = sample_light(s.position, smp);
+        float side = dot(ls.direction, ng);
+        vec3 wi = to_local(shading, ls.direction);
+        bool far = side < 0.0;
+        if (ls.pdf > 0.0 && (side > 0.0 || transmissive) && (wi.z < 0.0) == far &&
+            any(greaterThan(ls.radiance, vec3(0.0)))) {
+            float pdf_bsdf;
+            vec3 f = bsdf_eval_pdf_lobes(lobes, wo, wi, pdf_bsdf);
+            if (any(greaterThan(f, vec3(0.0)))) {
+                // Stop just short of an area light so the light itself does not occlude.
+                float t_max = ls.distance >= DISTANT ? T_MAX : ls.distance * (1.0 - 1.0e-4);
+                vec3 origin_light = far ? offset_ray(s.position, -ng) : p;
+                st.rays += 1u;
+                log_ray(origin_light, ls.direction, t_max, RAY_SHADOW);
+                if (trace_visible(origin_light, ls.direction, t_max)) {
+                    float weight = ls.delta ? 1.0 : power_heuristic(ls.pdf, pdf_bsdf);
+                    vec3 contribution = st.throughput * f * ls.radiance * (weight / ls.pdf);
+                    uint medium = far ? media_beyond(st.media, s.material, s.front_face) : media_top(st.media);
+                    if (medium != NO_MEDIUM) {
+                        contribution *= medium_transmittance(medium, ls.distance);
                     }
+                    st.radiance += contribution;
                 }
             }
         }
+    }
 #endif
 
-        BsdfSample bs;
-        vec3 u = sampler_bsdf(smp);
-        if (!bsdf_sample_lobes(lobes, wo, u, params.vndf_variant, bs)) {
-            break;
-        }
-        direction = from_local(shading, bs.wi);
-        // On the other side of the geometric surface than the lobe meant: a shading-normal
-        // artefact, not light transport.
-        if (bs.transmitted ? dot(direction, ng) >= 0.0 : dot(direction, ng) <= 0.0) {
-            break;
-        }
-        bsdf_pdf_prev = bs.pdf;
-        throughput *= bs.weight;
-        origin = p;
-        if (bs.transmitted) {
-            origin = offset_ray(s.position, -ng);
-            media_cross(media, s.material, s.front_face);
-        }
-        // Past a bounce the cone spreads like the lobe (about 1 / sqrt(pdf) radians): a rough
-        // bounce sees textures blurred, a mirror keeps the camera's footprint.
-        cone_spread = max(cone_spread, min(inversesqrt(max(bs.pdf, 1e-8)), 1.0));
-
-        if (depth + 1u >= RR_START_DEPTH) {
-            float survive = min(max_component(throughput), 0.95);
-            if (survive <= 0.0 || sampler_roulette(smp) >= survive) {
-                break;
-            }
-            throughput /= survive;
-        }
+    BsdfSample bs;
+    vec3 u = sampler_bsdf(smp);
+    if (!bsdf_sample_lobes(lobes, wo, u, params.vndf_variant, bs)) {
+        return false;
     }
-    return result;
+    st.direction = from_local(shading, bs.wi);
+    // On the other side of the geometric surface than the lobe meant: a shading-normal
+    // artefact, not light transport.
+    if (bs.transmitted ? dot(st.direction, ng) >= 0.0 : dot(st.direction, ng) <= 0.0) {
+        return false;
+    }
+    st.bsdf_pdf_prev = bs.pdf;
+    st.throughput *= bs.weight;
+    st.origin = p;
+    if (bs.transmitted) {
+        st.origin = offset_ray(s.position, -ng);
+        media_cross(st.media, s.material, s.front_face);
+    }
+    // Past a bounce the cone spreads like the lobe (about 1 / sqrt(pdf) radians): a rough
+    // bounce sees textures blurred, a mirror keeps the camera's footprint.
+    st.cone_spread = max(st.cone_spread, min(inversesqrt(max(bs.pdf, 1e-8)), 1.0));
+
+    if (st.depth + 1u >= RR_START_DEPTH) {
+        float survive = min(max_component(st.throughput), 0.95);
+        if (survive <= 0.0 || sampler_roulette(smp) >= survive) {
+            return false;
+        }
+        st.throughput /= survive;
+    }
+
+    st.depth += 1u;
+    return true;
 }
 
 #endif

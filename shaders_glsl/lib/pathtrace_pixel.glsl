@@ -65,63 +65,86 @@ void trace_pixel(uvec2 pixel) {
     float depth = 0.0, hits = 0.0, emitters = 0.0;
     vec3 welford_mean = vec3(0.0), welford_m2 = vec3(0.0);
 #endif
-    for (uint i = 0u; i < params.samples_per_dispatch; ++i) {
+    // Path regeneration (Novak et al. 2010, "GPU computing: dynamic work generation"): the loop's
+    // unit is one vertex, and an invocation whose path ends starts its next sample at once. The
+    // device runs invocations in lock-step groups (SIMD lanes on lavapipe, warps on a GPU), and a
+    // loop of whole paths would keep every lane waiting for the group's longest path each sample;
+    // this one waits once, for the longest sum. Each sample's arithmetic is the same either way.
+    uint i = 0u;
+    Sampler smp;
+    PathState path;
 #ifdef VKRT_ADAPTIVE
-        // Each half is a sequence of its own, indices 0, 1, 2, ... within it under a scramble of
-        // its own: the cross-fitting needs the halves independent, and one Owen scramble shared
-        // by both would make B's points fill the strata A's left empty (B's stopping would then
-        // depend on A's samples).
-        uint global = params.sample_index + i;
-        uint half_id = (global >> ADAPTIVE_BLOCK_LOG2) & 1u;
-        uint block_mask = (1u << ADAPTIVE_BLOCK_LOG2) - 1u;
-        uint half_index = ((global >> (ADAPTIVE_BLOCK_LOG2 + 1u)) << ADAPTIVE_BLOCK_LOG2) | (global & block_mask);
-        Sampler smp = sampler_init(pixel_index, half_index, params.seed ^ (half_id * 0x9e3779b9u), params.sampler_kind);
-#else
-        Sampler smp = sampler_init(pixel_index, params.sample_index + i, params.seed, params.sampler_kind);
+    uint half_id;
 #endif
-        vec3 origin, direction;
-        camera_ray(vec2(pixel), sampler_camera(smp), origin, direction);
-        AOV_BEGIN();
-        PathResult path = trace_path(origin, direction, smp);
+    bool start = true;
+    while (params.samples_per_dispatch > 0u) {
+        if (start) {
+#ifdef VKRT_ADAPTIVE
+            // Each half is a sequence of its own, indices 0, 1, 2, ... within it under a scramble of
+            // its own: the cross-fitting needs the halves independent, and one Owen scramble shared
+            // by both would make B's points fill the strata A's left empty (B's stopping would then
+            // depend on A's samples).
+            uint global = params.sample_index + i;
+            half_id = (global >> ADAPTIVE_BLOCK_LOG2) & 1u;
+            uint block_mask = (1u << ADAPTIVE_BLOCK_LOG2) - 1u;
+            uint half_index = ((global >> (ADAPTIVE_BLOCK_LOG2 + 1u)) << ADAPTIVE_BLOCK_LOG2) | (global & block_mask);
+            smp = sampler_init(pixel_index, half_index, params.seed ^ (half_id * 0x9e3779b9u), params.sampler_kind);
+#else
+            smp = sampler_init(pixel_index, params.sample_index + i, params.seed, params.sampler_kind);
+#endif
+            vec3 origin, direction;
+            camera_ray(vec2(pixel), sampler_camera(smp), origin, direction);
+            AOV_BEGIN();
+            path = path_start(origin, direction);
+            start = false;
+        }
+        if (path_step(path, smp)) {
+            continue;
+        }
         rays += path.rays;
         vec3 c = path.radiance;
         if (any(isnan(c)) || any(isinf(c))) {
             invalid += 1u;
-            continue;
-        }
-        if (params.clamp_radiance > 0.0) {
-            float m = max_component(c);
-            if (m > params.clamp_radiance) {
-                c *= params.clamp_radiance / m;
-            }
-        }
-        sum += c;
-        accepted += 1u;
-#ifdef VKRT_ADAPTIVE
-        float l = luminance(c);
-        if (half_id != 0u) {
-            sum_b += c;
-            accepted_b += 1.0;
-            sum_sq.y += l * l;
         } else {
-            sum_sq.x += l * l;
-        }
+            if (params.clamp_radiance > 0.0) {
+                float m = max_component(c);
+                if (m > params.clamp_radiance) {
+                    c *= params.clamp_radiance / m;
+                }
+            }
+            sum += c;
+            accepted += 1u;
+#ifdef VKRT_ADAPTIVE
+            float l = luminance(c);
+            if (half_id != 0u) {
+                sum_b += c;
+                accepted_b += 1.0;
+                sum_sq.y += l * l;
+            } else {
+                sum_sq.x += l * l;
+            }
 #endif
 #ifdef VKRT_AOV
-        albedo += path_aov.albedo;
-        normal += path_aov.normal;
-        if (path_aov.hit) {
-            depth += path_aov.depth;
-            position += path_aov.position;
-            hits += 1.0;
-            // A sample whose radiance is mostly the hit's own emission (a light, not an
-            // emissive texture's black texels) counts as seeing an emitter.
-            emitters += path_aov.emitted > 0.0 && path_aov.emitted >= 0.5 * luminance(c) ? 1.0 : 0.0;
-        }
-        vec3 delta = c - welford_mean;
-        welford_mean += delta / float(accepted);
-        welford_m2 += delta * (c - welford_mean);
+            albedo += path_aov.albedo;
+            normal += path_aov.normal;
+            if (path_aov.hit) {
+                depth += path_aov.depth;
+                position += path_aov.position;
+                hits += 1.0;
+                // A sample whose radiance is mostly the hit's own emission (a light, not an
+                // emissive texture's black texels) counts as seeing an emitter.
+                emitters += path_aov.emitted > 0.0 && path_aov.emitted >= 0.5 * luminance(c) ? 1.0 : 0.0;
+            }
+            vec3 delta = c - welford_mean;
+            welford_mean += delta / float(accepted);
+            welford_m2 += delta * (c - welford_mean);
 #endif
+        }
+        i += 1u;
+        if (i >= params.samples_per_dispatch) {
+            break;
+        }
+        start = true;
     }
     ray_log_end();
     uint before = atomicAdd(stats.rays_lo, rays);

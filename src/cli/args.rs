@@ -288,6 +288,10 @@ pub struct BenchArgs {
     /// Measured samples per pixel (after 2 warm-up samples); with `--mode ao`, measured frames.
     #[arg(long, default_value_t = 64)]
     pub spp: u32,
+    /// Samples per pixel in each dispatch, for the path tracer and `--raw-rays` (whose ray log
+    /// then holds that many paths per pixel, and whose bare replay traces them all in one loop).
+    #[arg(long, default_value_t = 1)]
+    pub samples_per_dispatch: u32,
     /// What to time: the path tracer's backends, or the AO pipeline's frame time at full
     /// resolution, half resolution, interleaved, and both (with the ratio to full resolution).
     #[arg(long, value_enum, default_value = "pt")]

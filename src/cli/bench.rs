@@ -20,6 +20,9 @@ use vkrt::session::{Progressive, RenderSettings};
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     check_image(args.width, args.height, args.spp)?;
+    if args.samples_per_dispatch == 0 {
+        return Err(usage("--samples-per-dispatch must be at least 1"));
+    }
     let mut scene = load_scene(
         &args.scene,
         args.width as f32 / args.height as f32,
@@ -77,6 +80,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             backend,
             width: args.width,
             height: args.height,
+            samples_per_dispatch: args.samples_per_dispatch,
             ..Default::default()
         };
         let mut tracer = Progressive::new(&ctx, scene_gpu.clone(), &scene.camera, settings)?;
@@ -160,7 +164,9 @@ fn bench_raw_rays(
     backends: &[(Backend, f64)],
 ) -> anyhow::Result<()> {
     println!();
-    println!("traversal ceiling: the path tracer's rays traced again bare, {} frames of 1 spp (device time per pass)", args.spp);
+    let per_frame = args.samples_per_dispatch;
+    let frames = args.spp.div_ceil(per_frame);
+    println!("traversal ceiling: the path tracer's rays traced again bare, {frames} frames of {per_frame} spp (device time per pass)");
     println!("| scene | backend | size | path tracer Mrays/s | bare Mrays/s | path / bare | rays replayed | bare hits |");
     println!("|---|---|---|---|---|---|---|---|");
     for &(backend, _) in backends {
@@ -168,10 +174,11 @@ fn bench_raw_rays(
             backend,
             width: args.width,
             height: args.height,
+            samples_per_dispatch: per_frame,
             ..Default::default()
         };
         let mut bench = RawRayBench::new(ctx, scene_gpu.clone(), &scene.camera, settings)?;
-        let r = bench.measure(args.spp)?;
+        let r = bench.measure(frames)?;
         println!(
             "| {} | {} | {}x{} | {:.3} | {:.3} | {:.3} | {:.4} | {:.3} |",
             scene.name,

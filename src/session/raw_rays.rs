@@ -15,7 +15,7 @@ use std::sync::Arc;
 /// What the measured frames traced, and how long each timed pass took on the device.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RawRayReport {
-    /// Samples per pixel measured (one frame each).
+    /// Samples per pixel measured.
     pub samples: u32,
     /// Rays the path tracer traced, and its passes' device time.
     pub path_rays: u64,
@@ -74,7 +74,15 @@ impl RawRayBench {
         Ok(RawRayBench {
             runtime: FrameRuntime::new(ctx, scene, 1, "raw rays")?,
             compose: Compose::new(ctx)?,
-            rays: RawRays::new(ctx, backend, &features, camera, w, h)?,
+            rays: RawRays::new(
+                ctx,
+                backend,
+                &features,
+                camera,
+                w,
+                h,
+                settings.samples_per_dispatch,
+            )?,
             settings,
             backend,
         })
@@ -84,14 +92,15 @@ impl RawRayBench {
         self.backend
     }
 
-    /// Measures `samples` samples per pixel (sample indices 0..samples), one frame each, after
-    /// one unmeasured frame.
-    pub fn measure(&mut self, samples: u32) -> GpuResult<RawRayReport> {
-        self.frame(samples)?;
+    /// Measures `frames` frames of the settings' samples per dispatch each (sample indices from
+    /// 0 on), after one unmeasured frame.
+    pub fn measure(&mut self, frames: u32) -> GpuResult<RawRayReport> {
+        let per_frame = self.rays.samples_per_dispatch();
+        self.frame(frames * per_frame)?;
         let mut report = RawRayReport::default();
-        for k in 0..samples {
-            let r = self.frame(k)?;
-            report.samples += 1;
+        for k in 0..frames {
+            let r = self.frame(k * per_frame)?;
+            report.samples += r.samples;
             report.path_rays += r.path_rays;
             report.path_seconds += r.path_seconds;
             report.raw_rays += r.raw_rays;
@@ -101,10 +110,11 @@ impl RawRayBench {
         Ok(report)
     }
 
-    /// One frame for sample `index`, waited for.
+    /// One frame for the samples from `index` on, waited for.
     fn frame(&mut self, index: u32) -> GpuResult<RawRayReport> {
         let s = &self.settings;
-        let params = s.params(index, 1);
+        let per_frame = self.rays.samples_per_dispatch();
+        let params = s.params(index, per_frame);
         let mut frame = self.runtime.begin()?;
         let declared = self.compose.raw_rays(&mut frame, &self.rays, &params);
         // A frame begun is always submitted, so the frame slots stay in step.
@@ -128,7 +138,7 @@ impl RawRayBench {
                 .ok_or_else(|| GpuError::Invalid(format!("the frame has no pass '{name}'")))
         };
         Ok(RawRayReport {
-            samples: 1,
+            samples: per_frame,
             path_rays: path[0].rays(),
             path_seconds: ms("trace")? * 1e-3,
             raw_rays: raw[0].rays(),

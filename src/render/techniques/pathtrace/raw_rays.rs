@@ -28,8 +28,8 @@ use crate::scene::Camera;
 use ash::vk;
 use std::sync::Arc;
 
-/// Rays the log keeps per pixel; a path's rays past this are traced by the path tracer but not
-/// replayed (`RawRayReport::kept` says how many were).
+/// Rays the log keeps per pixel and sample; a pixel's rays past this many times its samples are
+/// traced by the path tracer but not replayed (`RawRayReport::kept` says how many were).
 pub const RAY_LOG_CAPACITY: u64 = 48;
 
 const COUNTERS: HostKey<PathTraceStats> = HostKey::new("path counters");
@@ -50,6 +50,8 @@ pub struct RawRays {
     camera: Versioned<CameraConstants>,
     width: u32,
     height: u32,
+    /// Samples each pixel's invocation traces per frame (the log holds that many paths).
+    samples_per_dispatch: u32,
 }
 
 impl RawRays {
@@ -62,6 +64,7 @@ impl RawRays {
         camera: &Camera,
         width: u32,
         height: u32,
+        samples_per_dispatch: u32,
     ) -> GpuResult<RawRays> {
         Ok(RawRays {
             trace: TracePipeline::path_trace(
@@ -80,10 +83,16 @@ impl RawRays {
             camera: Versioned::unique(camera_constants(camera, width, height)),
             width,
             height,
+            samples_per_dispatch: samples_per_dispatch.max(1),
         })
     }
 
-    /// Adds the frame's passes for the sample of `params` (one sample per pixel).
+    /// Samples per pixel in each frame.
+    pub fn samples_per_dispatch(&self) -> u32 {
+        self.samples_per_dispatch
+    }
+
+    /// Adds the frame's passes for the samples of `params` (`samples_per_dispatch` per pixel).
     pub fn add_passes<'a>(
         &'a self,
         frame: &mut Frame<'_, 'a>,
@@ -105,7 +114,7 @@ impl RawRays {
         let record_counters = g.graph().transient_buffer("record counters", stats_size);
         let log = g
             .graph()
-            .transient_buffer("ray log", pixels * RAY_LOG_CAPACITY * LOGGED_RAY_SIZE);
+            .transient_buffer("ray log", pixels * self.log_capacity() * LOGGED_RAY_SIZE);
         let counts = g.graph().transient_buffer("ray counts", pixels * 4);
         g.fill_buffer("clear counters", counters, 0);
         g.fill_buffer("clear raw counters", raw_counters, 0);
@@ -140,5 +149,10 @@ impl RawRays {
         let replay = this.replay.launch(pass, w, h)?;
         g.keep(replay);
         Ok(RawRaysOutputs { path, raw })
+    }
+
+    /// Rays the log keeps per pixel.
+    fn log_capacity(&self) -> u64 {
+        RAY_LOG_CAPACITY * self.samples_per_dispatch as u64
     }
 }
