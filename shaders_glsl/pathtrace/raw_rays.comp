@@ -4,8 +4,9 @@
 #extension GL_EXT_ray_query : require
 #extension GL_GOOGLE_include_directive : require
 
-layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in; // lib/launch.glsl assumes 8x8
 
+#include "launch.glsl"
 #include "raw_rays.glsl"
 #include "scene.glsl"
 
@@ -19,5 +20,5 @@ bool trace_raw(vec3 origin, vec3 direction, float t_max, bool shadow) {
 }
 
 void main() {
-    replay_pixel(gl_GlobalInvocationID.xy);
+    replay_pixel(launch_pixel());
 }

@@ -8,8 +8,9 @@
 #include "query_trace.glsl"
 #include "pathtrace_pixel.glsl"
 
-layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in; // lib/launch.glsl assumes 8x8
 
+#include "launch.glsl"
 void main() {
-    trace_pixel(gl_GlobalInvocationID.xy);
+    trace_pixel(launch_pixel());
 }

@@ -5,11 +5,12 @@
 #extension GL_GOOGLE_include_directive : require
 #define VKRT_ADAPTIVE
 
-layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in; // lib/launch.glsl assumes 8x8
 
+#include "launch.glsl"
 #include "query_trace.glsl"
 #include "pathtrace_pixel.glsl"
 
 void main() {
-    trace_pixel(gl_GlobalInvocationID.xy);
+    trace_pixel(launch_pixel());
 }
