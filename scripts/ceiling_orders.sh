@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The traversal ceiling (`vkrt bench --raw-rays`, "bare Mrays/s") and the path tracer's ray rate
-# with each primitive's triangles in each BLAS input order (issue 30 item 4): Morton (the
-# default), a recursive median split, the leaf order of a binned-SAH BVH. Orders alternate
+# with each primitive's triangles in each BLAS input order (issue 30 item 4): Morton, a
+# recursive median split, the leaf order of a binned-SAH BVH, and the median split with
+# area-chosen axes (the default). Orders alternate
 # within each round so drifting machine load hits them alike. Then each ordering function's
 # time on 1M shuffled triangles, extrapolated to 16M (an ignored unit test that prints).
 #
@@ -82,7 +83,7 @@ SCENES=(cornell)
 HELMET=/work/shared/assets/DamagedHelmet/DamagedHelmet.gltf
 [ -f "$HELMET" ] && SCENES+=("$HELMET")
 SCENES+=("$BUMPY")
-ORDERS=(morton median sah)
+ORDERS=(morton median sah median-sah)
 
 LOG=$OUT/runs.log
 : >"$LOG"
@@ -91,15 +92,15 @@ echo "|---|---|---|---|---|---|---|---|"
 for round in $(seq 1 "$ROUNDS"); do
     for scene in "${SCENES[@]}"; do
         # Rotate the orders' start each round, so none is always first.
-        for k in 0 1 2; do
-            order=${ORDERS[$(((k + round - 1) % 3))]}
+        for k in "${!ORDERS[@]}"; do
+            order=${ORDERS[$(((k + round - 1) % ${#ORDERS[@]}))]}
             text=$("$VKRT" bench "$scene" --raw-rays --backend "$BACKEND" --width "$SIZE" \
                 --height "$SIZE" --spp "$SPP" --triangle-order "$order" 2>&1) || {
                 echo "$text" >&2
                 exit 1
             }
             printf '### round %s %s %s\n%s\n' "$round" "$scene" "$order" "$text" >>"$LOG"
-            tri=$(sed -n 's/^triangle order: [a-z]* over \([0-9]*\) triangles, computed in \([0-9.]*\) ms.*/\1 \2/p' <<<"$text")
+            tri=$(sed -n 's/^triangle order: [a-z-]* over \([0-9]*\) triangles, computed in \([0-9.]*\) ms.*/\1 \2/p' <<<"$text")
             # The traversal ceiling's row: | scene | backend | size | path | bare | ratio | ...
             row=$(awk -F'|' '/traversal ceiling/ {c = 1; next} c && $3 ~ /'"$BACKEND"'/ {print $5, $6, $7; exit}' <<<"$text")
             read -r ntri ms <<<"$tri"

@@ -34,7 +34,7 @@ fn the_noise_view_shows_each_pixels_relative_error_as_its_cpu_twin_does() {
     };
     let ctx = &gpu.ctx;
     let mut scene = vkrt::scene::builtin::cornell_box();
-    scene.sort_triangles_morton();
+    scene.sort_triangles(vkrt::scene::triangle_order::TriangleOrder::default());
     let scene_gpu = Arc::new(SceneGpu::upload(ctx, &scene).expect("upload"));
     let features = scene_gpu.features;
     let mut runtime = FrameRuntime::new(ctx, scene_gpu, 2, "noise view").expect("runtime");

@@ -92,7 +92,7 @@ fn streamed_uploads_through_a_small_staging_buffer_arrive_whole() {
 
 fn render(ctx: &Arc<vkrt::gpu::Context>, budget: u64, compaction: Compaction) -> Vec<f32> {
     let mut scene = cornell_box();
-    scene.sort_triangles_morton();
+    scene.sort_triangles(vkrt::scene::triangle_order::TriangleOrder::default());
     let options = UploadOptions {
         blas_scratch_budget: budget,
         blas_compaction: compaction,
@@ -154,7 +154,7 @@ fn an_environment_map_beyond_the_device_limit_is_an_error_naming_it() {
     };
     let max = t.ctx.limits.max_image_dimension_2d;
     let mut scene = cornell_box();
-    scene.sort_triangles_morton();
+    scene.sort_triangles(vkrt::scene::triangle_order::TriangleOrder::default());
     for (width, height, texels) in [(max + 1, 1, max as usize + 1), (4, 2, 7)] {
         scene.environment = Environment::Map(EnvironmentMap {
             name: "made in code".into(),

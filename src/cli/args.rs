@@ -321,9 +321,10 @@ pub struct BenchArgs {
     #[arg(long, value_enum, default_value = "morton")]
     pub instance_order: InstanceOrder,
     /// The order of each primitive's triangles for the BLAS build, applied at load before the
-    /// upload: along a Morton curve (what every front end builds), a recursive median split
-    /// along the longest axis, or the leaf order of a binned-SAH BVH.
-    #[arg(long, value_enum, default_value = "morton")]
+    /// upload: a median split whose axes the halves' areas choose (what every front end
+    /// builds), along a Morton curve, a recursive median split along the longest axis, or the
+    /// leaf order of a binned-SAH BVH.
+    #[arg(long, value_enum, default_value = "median-sah")]
     pub triangle_order: TriangleOrder,
     #[command(flatten)]
     pub device: DeviceArgs,

@@ -127,8 +127,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     check_validation(&ctx)
 }
 
-/// `--triangle-order`: reorders the (already Morton-sorted) scene's triangles (the upload is
-/// told to keep that order); prints the time it took and how local the order is.
+/// `--triangle-order`: reorders the scene's triangles (sorted at load in the default order; the
+/// upload keeps the one applied here); prints the time it took and how local the order is.
 fn apply_triangle_order(scene: &mut Scene, order: TriangleOrder) {
     use vkrt::scene::triangle_order;
     let triangles: usize = (scene.meshes.iter())

@@ -114,10 +114,10 @@ fn load_scene(args: &SceneArgs, aspect: f32, lit: bool) -> anyhow::Result<Scene>
             loaded.scene.name,
         );
     }
-    // Sorted once here (the BVH builder wants Morton order), so the upload need not copy the
-    // scene to sort it; the content hash sees this order.
+    // Sorted once here (lavapipe's BVH follows the order it is given), so the upload need not
+    // copy the scene to sort it; the content hash sees this order.
     let mut scene = loaded.scene;
-    scene.sort_triangles_morton();
+    scene.sort_triangles(TriangleOrder::default());
     Ok(scene)
 }
 
@@ -135,7 +135,7 @@ fn check_image(width: u32, height: u32, spp: u32) -> anyhow::Result<()> {
 }
 
 fn upload(ctx: &Arc<Context>, scene: &Scene) -> anyhow::Result<Arc<SceneGpu>> {
-    upload_with(ctx, scene, InstanceOrder::Morton, TriangleOrder::Morton)
+    upload_with(ctx, scene, InstanceOrder::Morton, TriangleOrder::default())
 }
 
 fn upload_with(

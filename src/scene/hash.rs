@@ -1,9 +1,9 @@
 //! The scene's content hash: what `vkrt render --resume` and `vkrt merge` check before they
 //! combine samples, so samples of one scene are never folded into another's image.
 //!
-//! It covers everything that changes what a pixel converges to: geometry (in its Morton order),
-//! materials, textures and their images, samplers, instances, punctual lights, the rendering
-//! camera and the environment. Names (of meshes, materials, lights, the scene) and the list of
+//! It covers everything that changes what a pixel converges to: geometry (in the triangle
+//! order the front end sorted it into), materials, textures and their images, samplers,
+//! instances, punctual lights, the rendering camera and the environment. Names (of meshes, materials, lights, the scene) and the list of
 //! other cameras do not change a pixel, so renaming a material keeps the hash. Bulk arrays are
 //! hashed as bytes; small records as their `Debug` text, which prints every float exactly (the
 //! shortest text that reads back to the same bits). XXH3 is a specified algorithm, so the hash is

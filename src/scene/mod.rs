@@ -150,6 +150,11 @@ pub struct Scene {
     /// The glTF file's extensionsUsed (empty for built-in scenes), for the viewer's panel and
     /// `vkrt info`; `gltf::SUPPORTED_EXTENSIONS` tells which vkrt reads.
     pub extensions_used: Vec<String>,
+    /// The order `sort_triangles` last put every primitive's triangles in (`None`: as built or
+    /// loaded). The upload orders a copy when this is not the order it builds with, so code that
+    /// edits the meshes after sorting should reset it (a stale value costs traversal speed on
+    /// lavapipe, not correctness).
+    pub triangles_in: Option<triangle_order::TriangleOrder>,
 }
 
 impl Scene {
@@ -174,6 +179,7 @@ impl Scene {
             camera,
             environment: Environment::None,
             extensions_used: Vec::new(),
+            triangles_in: None,
         }
     }
 
@@ -317,30 +323,16 @@ impl Scene {
         material.emission * Vec3::from(peak.map(|b| texture::srgb_to_linear(b as f32 / 255.0)))
     }
 
-    /// True when every primitive's triangles are in `sort_triangles_morton`'s order.
-    pub fn triangles_sorted_morton(&self) -> bool {
-        (self.meshes.iter())
-            .flat_map(|m| &m.primitives)
-            .all(|p| morton::triangles_sorted(&p.positions, &p.indices))
-    }
-
-    /// Reorders every primitive's triangles along a Morton curve of their centroids. BVH builders
-    /// that keep the given order (lavapipe's) trace hundreds of times slower on badly ordered meshes.
-    pub fn sort_triangles_morton(&mut self) {
-        for mesh in &mut self.meshes {
-            for prim in &mut mesh.primitives {
-                morton::sort_triangles(&prim.positions, &mut prim.indices);
-            }
-        }
-    }
-
-    /// Reorders every primitive's triangles into `order` (scene/triangle_order.rs).
+    /// Reorders every primitive's triangles into `order` (scene/triangle_order.rs). BVH builders
+    /// that keep the given order (lavapipe's) trace hundreds of times slower on badly ordered
+    /// meshes, and the order they are given sets how good their tree is.
     pub fn sort_triangles(&mut self, order: triangle_order::TriangleOrder) {
         for mesh in &mut self.meshes {
             for prim in &mut mesh.primitives {
                 triangle_order::sort_triangles(&prim.positions, &mut prim.indices, order);
             }
         }
+        self.triangles_in = Some(order);
     }
 
     /// Checks everything the GPU will index; a broken scene must fail here, not in a shader.

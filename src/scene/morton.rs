@@ -3,8 +3,8 @@
 //!
 //! Lavapipe's BVH builder keeps the order it is given, for triangles in a BLAS and for
 //! instances in a TLAS, so a badly ordered input traces hundreds of times slower there. Sorting
-//! along a space-filling curve puts neighbours next to each other, which is all a build that
-//! splits the input in order needs.
+//! along a space-filling curve puts neighbours next to each other. Instances are built in this
+//! order; triangles in scene/triangle_order.rs's default, whose trees trace faster.
 
 use glam::Vec3;
 
@@ -79,49 +79,14 @@ pub fn morton_order(points: &[Vec3]) -> Vec<usize> {
     order.into_iter().map(|(_, i)| i).collect()
 }
 
-/// True when the triangles are already in `sort_triangles`' order (their centroids' Morton codes
-/// never decrease), checked without allocating: a scene sorted once at load is not copied to be
-/// sorted again at upload.
-pub fn triangles_sorted(positions: &[Vec3], indices: &[u32]) -> bool {
-    let centroid = |t: &[u32]| -> Option<Vec3> {
-        let p = |i: u32| positions.get(i as usize).copied();
-        Some((p(t[0])? + p(t[1])? + p(t[2])?) / 3.0)
-    };
-    let triangles = || indices.chunks_exact(3).map(centroid);
-    let cube = UnitCube::around(triangles().flatten());
-    let mut last = 0u64;
-    // An index out of range is not "sorted": the upload's validation reports it.
-    triangles().all(|c| {
-        let Some(c) = c else { return false };
-        let code = cube.code(c);
-        let in_order = code >= last;
-        last = code;
-        in_order
-    })
-}
-
-/// Reorders the triangles (index triples, each kept intact so winding is preserved) by the Morton
-/// code of their centroids (`morton_order`).
-pub fn sort_triangles(positions: &[Vec3], indices: &mut [u32]) {
-    let triangles = indices.len() / 3;
-    if triangles < 2 {
-        return;
-    }
-    let centroids: Vec<Vec3> = indices
-        .chunks_exact(3)
-        .map(|t| {
-            (positions[t[0] as usize] + positions[t[1] as usize] + positions[t[2] as usize]) / 3.0
-        })
-        .collect();
-    let original = indices[..3 * triangles].to_vec();
-    for (dst, src) in morton_order(&centroids).into_iter().enumerate() {
-        indices[3 * dst..3 * dst + 3].copy_from_slice(&original[3 * src..3 * src + 3]);
-    }
-}
-
 #[cfg(test)]
 pub(in crate::scene) mod tests {
     use super::*;
+    use crate::scene::triangle_order::{self, TriangleOrder};
+
+    fn sort_triangles(positions: &[Vec3], indices: &mut [u32]) {
+        triangle_order::sort_triangles(positions, indices, TriangleOrder::Morton);
+    }
 
     /// Centroid code of each triangle, quantised the same way `sort_triangles` does.
     fn codes(positions: &[Vec3], indices: &[u32]) -> Vec<u64> {
@@ -198,24 +163,17 @@ pub(in crate::scene) mod tests {
             "the input should start unsorted"
         );
 
-        assert!(!triangles_sorted(&positions, &indices));
         sort_triangles(&positions, &mut indices);
         assert!(codes(&positions, &indices).windows(2).all(|w| w[0] <= w[1]));
         // Comparing exact triples (not sorted within a triple) also checks winding is kept.
         assert_eq!(sorted_triples(&indices), before);
-        // Sorted is recognised, and sorting again changes nothing (the sort is stable): a scene
-        // sorted at load uploads without a second copy and with the same order.
-        assert!(triangles_sorted(&positions, &indices));
+        // Sorting again changes nothing (the sort is stable).
         let again = {
             let mut i = indices.clone();
             sort_triangles(&positions, &mut i);
             i
         };
         assert_eq!(again, indices);
-        // An index out of range is not "sorted": the upload's validation reports it.
-        let mut bad = indices.clone();
-        bad[0] = 600;
-        assert!(!triangles_sorted(&positions, &bad));
     }
 
     #[test]

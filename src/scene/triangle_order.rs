@@ -1,16 +1,22 @@
 //! The order a primitive's triangles are handed to the BLAS build in.
 //!
 //! Lavapipe builds its BVH from the order it is given (scene/morton.rs), so the order decides
-//! the tree it builds. Three orders, each a pure reordering of the index triples (a triangle's
+//! the tree it builds. Four orders, each a pure reordering of the index triples (a triangle's
 //! own vertex order, its winding, is kept):
 //!
-//! - `Morton`: along a Morton curve of the centroids (morton.rs), what every front end uses;
+//! - `Morton`: along a Morton curve of the centroids (morton.rs);
 //! - `Median`: a recursive median split along the longest axis of the centroids' bounds, the
 //!   halves in place (`select_nth_unstable_by`), O(n log n);
 //! - `Sah`: the leaf order of a CPU BVH built by binned SAH (16 bins, leaves of at most 4
-//!   triangles), depth first.
+//!   triangles), depth first;
+//! - `MedianSah` (the default, what every front end uses): the median split with each split's
+//!   axis the one whose halves' triangle bounds have the least area. Against Morton, lavapipe's
+//!   bare ray rate was 1.18x on the Cornell box, 1.49x on DamagedHelmet and 2.2x on a
+//!   524k-triangle mesh, the best of the four on each (scripts/ceiling_orders.sh, 2 rounds).
+//!   A split at the middle of the count suits a builder that follows its input, and the area
+//!   rule picks the axis SAH would among such splits.
 //!
-//! Both splitting orders partition one index array in place with an explicit stack, so the
+//! The splitting orders partition one index array in place with an explicit stack, so the
 //! array ends in leaf order with no tree kept.
 
 use super::morton;
@@ -20,16 +26,24 @@ use glam::Vec3;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum TriangleOrder {
     /// Along a Morton curve of the centroids.
-    #[default]
     Morton,
     /// A recursive median split along the longest axis of the centroids' bounds.
     Median,
     /// The leaf order of a binned-SAH BVH (16 bins, leaves of at most 4 triangles).
     Sah,
+    /// A recursive split at the middle of the count, as the median order, along the axis whose
+    /// halves' bounds have the least surface area: the default, the best of the four on every
+    /// scene measured (scripts/ceiling_orders.sh).
+    #[default]
+    MedianSah,
 }
 
 /// A range no longer split by the median order.
 const MEDIAN_LEAF: usize = 2;
+/// The median-SAH order's axis choice: on a sample of this many triangles, in ranges larger than
+/// `AXIS_SAMPLE_FROM`.
+const AXIS_SAMPLE: usize = 256;
+const AXIS_SAMPLE_FROM: usize = 4 * AXIS_SAMPLE;
 /// The SAH build's largest leaf, and its bin count.
 const SAH_LEAF: usize = 4;
 const SAH_BINS: usize = 16;
@@ -84,6 +98,64 @@ fn median_order(centroids: &[Vec3]) -> Vec<u32> {
         // The far half first, so the near one is split next (depth first, no matter here).
         stack.push((begin + mid, end));
         stack.push((begin, begin + mid));
+    }
+    order
+}
+
+/// `median_order` with each split's axis chosen by the surface area of the halves' triangle
+/// bounds (equal counts, so that is SAH's cost) instead of the centroids' longest extent. A
+/// range larger than `AXIS_SAMPLE_FROM` chooses its axis on an evenly strided sample of
+/// `AXIS_SAMPLE` of its triangles and then splits once; smaller ones try all three axes. On 1M
+/// triangles that takes 1.75-2.5x the median order's time (0.66-0.90 s here), and the sample
+/// did not change the ceiling measurably (DamagedHelmet, a 524k-triangle mesh).
+fn median_sah_order(prims: &[Prim]) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..prims.len() as u32).collect();
+    let mut stack = vec![(0usize, order.len())];
+    let split = |v: &mut [u32], axis: usize| {
+        let mid = v.len() / 2;
+        v.select_nth_unstable_by(mid, |&a, &b| {
+            prims[a as usize].centre[axis].total_cmp(&prims[b as usize].centre[axis])
+        });
+    };
+    let span = |v: &[u32]| {
+        v.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &i| (lo.min(prims[i as usize].lo), hi.max(prims[i as usize].hi)),
+        )
+    };
+    // The axis whose median split leaves the least area (the last axis tried stays split).
+    let best_axis = |v: &mut [u32]| {
+        let mid = v.len() / 2;
+        let mut best = (f32::INFINITY, 0usize);
+        for axis in 0..3 {
+            split(v, axis);
+            let (llo, lhi) = span(&v[..mid]);
+            let (rlo, rhi) = span(&v[mid..]);
+            let cost = half_area(llo, lhi) + half_area(rlo, rhi);
+            if cost < best.0 {
+                best = (cost, axis);
+            }
+        }
+        best.1
+    };
+    while let Some((begin, end)) = stack.pop() {
+        let n = end - begin;
+        if n <= MEDIAN_LEAF {
+            continue;
+        }
+        let range = &mut order[begin..end];
+        if n > AXIS_SAMPLE_FROM {
+            let mut sample: Vec<u32> = range.iter().step_by(n / AXIS_SAMPLE).copied().collect();
+            let axis = best_axis(&mut sample);
+            split(range, axis);
+        } else {
+            let axis = best_axis(range);
+            if axis != 2 {
+                split(range, axis);
+            }
+        }
+        stack.push((begin + n / 2, end));
+        stack.push((begin, begin + n / 2));
     }
     order
 }
@@ -225,7 +297,7 @@ pub fn triangle_order(
             .map(|i| i as u32)
             .collect(),
         TriangleOrder::Median => median_order(&c),
-        TriangleOrder::Sah => {
+        TriangleOrder::Sah | TriangleOrder::MedianSah => {
             let prims: Vec<Prim> = indices
                 .chunks_exact(3)
                 .map(|t| {
@@ -238,7 +310,11 @@ pub fn triangle_order(
                     }
                 })
                 .collect();
-            sah_order(&prims)
+            if order == TriangleOrder::Sah {
+                sah_order(&prims)
+            } else {
+                median_sah_order(&prims)
+            }
         }
     })
 }
@@ -281,10 +357,11 @@ mod tests {
     use super::*;
     use crate::scene::morton::tests::sorted_triples;
 
-    const ORDERS: [TriangleOrder; 3] = [
+    const ORDERS: [TriangleOrder; 4] = [
         TriangleOrder::Morton,
         TriangleOrder::Median,
         TriangleOrder::Sah,
+        TriangleOrder::MedianSah,
     ];
 
     fn lcg(state: &mut u64) -> u64 {
@@ -377,6 +454,36 @@ mod tests {
             assert_eq!(bad, [0, 1, 2, 3, 9, 1]);
             assert!(triangle_order(&positions, &bad, order).is_none());
         }
+    }
+    /// Long thin triangles whose centroids spread further along x (1.4) than along y (1.0),
+    /// but which overlap along x: the longest-axis median splits x, the area rule splits y,
+    /// whose halves are 10x smaller. The first half must be one row (one value of y).
+    #[test]
+    fn median_sah_splits_where_the_halves_are_smallest() {
+        let mut positions = Vec::new();
+        let mut indices = Vec::new();
+        for k in [3u32, 6, 0, 5, 2, 7, 4, 1] {
+            let (a, y) = (0.2 * k as f32, (k % 2) as f32);
+            let base = positions.len() as u32;
+            positions.extend([
+                Vec3::new(a, y, 0.0),
+                Vec3::new(a + 10.0, y, 0.0),
+                Vec3::new(a + 10.0, y + 0.1, 0.0),
+            ]);
+            indices.extend([base, base + 1, base + 2]);
+        }
+        let first_half_rows = |order: TriangleOrder| {
+            let mut i = indices.clone();
+            sort_triangles(&positions, &mut i, order);
+            let rows: std::collections::BTreeSet<u32> = i[..12]
+                .iter()
+                .map(|&v| positions[v as usize].y as u32)
+                .collect();
+            rows.len()
+        };
+        assert_eq!(first_half_rows(TriangleOrder::MedianSah), 1);
+        // The longest-axis median splits along x, mixing the rows (so the scene tells them apart).
+        assert_eq!(first_half_rows(TriangleOrder::Median), 2);
     }
 
     /// Not a timed test: prints each order's time on 1M shuffled triangles and a linear-log

@@ -44,7 +44,7 @@ impl Default for UploadOptions {
     fn default() -> Self {
         UploadOptions {
             instance_order: InstanceOrder::Morton,
-            triangle_order: TriangleOrder::Morton,
+            triangle_order: TriangleOrder::default(),
             blas_scratch_budget: accel::DEFAULT_BLAS_SCRATCH_BUDGET,
             blas_compaction: accel::Compaction::default(),
         }
@@ -246,15 +246,13 @@ impl SceneGpu {
         scene
             .validate()
             .map_err(|e| GpuError::Invalid(format!("scene '{}': {e}", scene.name)))?;
-        // Front ends sort at load (`Scene::sort_triangles_morton`); a scene that is not sorted
-        // yet is sorted in a copy, so the caller's is left as it is. Another order is the
-        // caller's (`vkrt bench --triangle-order`), already applied.
-        let keep = options.triangle_order != TriangleOrder::Morton;
-        let scene: std::borrow::Cow<Scene> = if keep || scene.triangles_sorted_morton() {
+        // Front ends sort at load (`Scene::sort_triangles`); a scene not yet in the order this
+        // upload builds with is sorted in a copy, so the caller's is left as it is.
+        let scene: std::borrow::Cow<Scene> = if scene.triangles_in == Some(options.triangle_order) {
             std::borrow::Cow::Borrowed(scene)
         } else {
             let mut copy = scene.clone();
-            copy.sort_triangles_morton();
+            copy.sort_triangles(options.triangle_order);
             std::borrow::Cow::Owned(copy)
         };
         let scene = &*scene;

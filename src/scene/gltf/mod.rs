@@ -383,6 +383,7 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
         camera: Camera::look_at(glam::Vec3::Z, glam::Vec3::ZERO, 45f32.to_radians()),
         environment: Environment::None,
         extensions_used: root.extensions_used.clone(),
+        triangles_in: None,
     };
     scene.camera = choose_camera(&scene, options)?;
     scene

@@ -7,6 +7,7 @@ use crate::gpu::GpuResult;
 use crate::render::runtime::FrameRuntime;
 use crate::render::SceneGpu;
 use crate::scene::load::{self, SceneOptions};
+use crate::scene::triangle_order::TriangleOrder;
 use crate::scene::{Environment, Scene};
 use crate::viewer::settings::SceneInfo;
 use std::sync::Arc;
@@ -25,7 +26,7 @@ pub fn load_scene(source: &str, aspect: f32) -> anyhow::Result<Scene> {
     }
     // Sorted once here, so the upload (and every re-upload) need not copy the scene to sort it.
     let mut scene = loaded.scene;
-    scene.sort_triangles_morton();
+    scene.sort_triangles(TriangleOrder::default());
     Ok(scene)
 }
 
