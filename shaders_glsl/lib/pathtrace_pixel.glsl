@@ -17,7 +17,7 @@ layout(set = SET_VIEW, binding = 5, rgba32f) uniform writeonly image2D aov_momen
 #endif
 
 #ifdef VKRT_ADAPTIVE
-// Adaptive sampling (post/adaptive.comp says the rule): the sample indices in aligned blocks of
+// Adaptive sampling (lib/adaptive_fold.glsl says the rule): the sample indices in aligned blocks of
 // 2^ADAPTIVE_BLOCK_LOG2 alternate between half A and half B (an aligned power-of-two block of
 // Owen-scrambled Sobol points is itself stratified, even and odd indices are not), and a pixel
 // whose halves have both converged takes no more.
@@ -65,11 +65,13 @@ void trace_pixel(uvec2 pixel) {
     float depth = 0.0, hits = 0.0, emitters = 0.0;
     vec3 welford_mean = vec3(0.0), welford_m2 = vec3(0.0);
 #endif
-    // Path regeneration (Novak et al. 2010, "GPU computing: dynamic work generation"): the loop's
-    // unit is one vertex, and an invocation whose path ends starts its next sample at once. The
-    // device runs invocations in lock-step groups (SIMD lanes on lavapipe, warps on a GPU), and a
-    // loop of whole paths would keep every lane waiting for the group's longest path each sample;
-    // this one waits once, for the longest sum. Each sample's arithmetic is the same either way.
+    // Path regeneration (Novak, Havran and Dachsbacher 2010, "Path Regeneration for Interactive
+    // Path Tracing"): the loop's unit is one vertex, and an invocation whose path ends starts its
+    // next sample at once. The device runs invocations in lock-step groups (SIMD lanes on
+    // lavapipe, warps on a GPU), and a loop of whole paths would keep every lane waiting for the
+    // group's longest path each sample; this one waits once, for the longest sum. Each sample's
+    // arithmetic is the same either way. (On lavapipe it gains nothing at one sample per
+    // dispatch, the default, and keeps more samples per dispatch from losing: README.)
     uint i = 0u;
     Sampler smp;
     PathState path;
@@ -77,7 +79,7 @@ void trace_pixel(uvec2 pixel) {
     uint half_id;
 #endif
     bool start = true;
-    while (params.samples_per_dispatch > 0u) {
+    while (i < params.samples_per_dispatch) {
         if (start) {
 #ifdef VKRT_ADAPTIVE
             // Each half is a sequence of its own, indices 0, 1, 2, ... within it under a scramble of
@@ -141,9 +143,6 @@ void trace_pixel(uvec2 pixel) {
 #endif
         }
         i += 1u;
-        if (i >= params.samples_per_dispatch) {
-            break;
-        }
         start = true;
     }
     ray_log_end();

@@ -40,7 +40,7 @@ pub fn morton_code(p: Vec3) -> u64 {
 }
 
 /// The bounding box of the finite points among `points`, as the map onto the unit cube that
-/// Morton codes are taken in. Sorting and checking a sort must quantise alike, so both use it.
+/// Morton codes are taken in (`morton_order` quantises in it).
 struct UnitCube {
     lo: Vec3,
     inv: Vec3,

@@ -117,12 +117,7 @@ fn median_sah_order(prims: &[Prim]) -> Vec<u32> {
             prims[a as usize].centre[axis].total_cmp(&prims[b as usize].centre[axis])
         });
     };
-    let span = |v: &[u32]| {
-        v.iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), &i| (lo.min(prims[i as usize].lo), hi.max(prims[i as usize].hi)),
-        )
-    };
+    let span = |v: &[u32]| prim_bounds(prims, v);
     // The axis whose median split leaves the least area (the last axis tried stays split).
     let best_axis = |v: &mut [u32]| {
         let mid = v.len() / 2;
@@ -168,6 +163,14 @@ struct Prim {
     centre: Vec3,
 }
 
+/// The bounds of the triangles `ids` of `prims`.
+fn prim_bounds(prims: &[Prim], ids: &[u32]) -> (Vec3, Vec3) {
+    ids.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &i| (lo.min(prims[i as usize].lo), hi.max(prims[i as usize].hi)),
+    )
+}
+
 fn half_area(lo: Vec3, hi: Vec3) -> f32 {
     let e = (hi - lo).max(Vec3::ZERO);
     e.x * e.y + e.y * e.z + e.z * e.x
@@ -187,10 +190,7 @@ fn sah_order(prims: &[Prim]) -> Vec<u32> {
         }
         let range = &mut order[begin..end];
         let (clo, chi) = bounds(range.iter().map(|&i| prims[i as usize].centre));
-        let (nlo, nhi) = range.iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), &i| (lo.min(prims[i as usize].lo), hi.max(prims[i as usize].hi)),
-        );
+        let (nlo, nhi) = prim_bounds(prims, range);
         let node_area = half_area(nlo, nhi);
         // (cost, axis, first bin on the right)
         let mut best: Option<(f32, usize, usize)> = None;
@@ -290,32 +290,28 @@ pub fn triangle_order(
     indices: &[u32],
     order: TriangleOrder,
 ) -> Option<Vec<u32>> {
-    let c = centroids(positions, indices)?;
+    let prims = || -> Option<Vec<Prim>> {
+        (indices.chunks_exact(3))
+            .map(|t| {
+                let p = |i: u32| positions.get(i as usize).copied();
+                let [a, b, c] = [p(t[0])?, p(t[1])?, p(t[2])?];
+                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+                Some(Prim {
+                    lo,
+                    hi,
+                    centre: (lo + hi) * 0.5,
+                })
+            })
+            .collect()
+    };
     Some(match order {
-        TriangleOrder::Morton => morton::morton_order(&c)
+        TriangleOrder::Morton => morton::morton_order(&centroids(positions, indices)?)
             .into_iter()
             .map(|i| i as u32)
             .collect(),
-        TriangleOrder::Median => median_order(&c),
-        TriangleOrder::Sah | TriangleOrder::MedianSah => {
-            let prims: Vec<Prim> = indices
-                .chunks_exact(3)
-                .map(|t| {
-                    let [a, b, c] = [t[0], t[1], t[2]].map(|i| positions[i as usize]);
-                    let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-                    Prim {
-                        lo,
-                        hi,
-                        centre: (lo + hi) * 0.5,
-                    }
-                })
-                .collect();
-            if order == TriangleOrder::Sah {
-                sah_order(&prims)
-            } else {
-                median_sah_order(&prims)
-            }
-        }
+        TriangleOrder::Median => median_order(&centroids(positions, indices)?),
+        TriangleOrder::Sah => sah_order(&prims()?),
+        TriangleOrder::MedianSah => median_sah_order(&prims()?),
     })
 }
 
@@ -489,7 +485,7 @@ mod tests {
     /// Not a timed test: prints each order's time on 1M shuffled triangles and a linear-log
     /// extrapolation to 16M. `cargo test --release --lib triangle_order -- --ignored --nocapture`.
     #[test]
-    #[ignore]
+    #[ignore = "a timing printout for scripts/ceiling_orders.sh, not a check"]
     fn print_order_times_at_1m() {
         let (positions, shuffled) = shuffled_grid(708, 3); // 2 x 708^2 = 1.0M triangles
         let n = shuffled.len() / 3;
