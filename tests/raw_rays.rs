@@ -2,8 +2,9 @@
 //! path tracer traced. On each backend, over a few samples of the Cornell box: the replay's ray
 //! count equals the path tracer's (a log that missed the shadow rays, or a replay that stopped
 //! early, would not), some of them hit and some miss (the box is open towards the camera), and
-//! both passes were timed. With three samples per dispatch the log holds three paths per pixel
-//! and the replay traces them all.
+//! both passes were timed. With eight samples per dispatch the log holds eight paths per pixel
+//! and the replay traces them all: more than one sample's capacity (48 rays), so a log that
+//! did not grow with the samples per dispatch would drop rays (seen failing).
 
 use crate::common;
 
@@ -31,7 +32,7 @@ fn the_replay_traces_the_path_tracers_own_rays() {
             );
             continue;
         }
-        for per_dispatch in [1, 3] {
+        for per_dispatch in [1, 8] {
             let mut s = settings(24, 20, 32, 5);
             s.backend = backend;
             s.samples_per_dispatch = per_dispatch;
