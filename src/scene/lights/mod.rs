@@ -6,6 +6,7 @@
 //! table that picks among the weights.
 
 mod alias;
+pub mod bvh;
 mod triangles;
 
 pub use alias::{alias_column, AliasTable};
