@@ -57,6 +57,7 @@ fn the_noise_view_shows_each_pixels_relative_error_as_its_cpu_twin_does() {
         clamp_radiance: 0.0,
         vndf_variant: 1,
         sampler_kind: 0,
+        light_sampler: 0,
     };
     let dispatches: Vec<PathTraceParams> = (0..3).map(|k| params(2 * k)).collect();
     let mut frame = runtime.begin().expect("begin");

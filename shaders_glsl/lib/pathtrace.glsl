@@ -77,6 +77,10 @@ struct PathState {
     vec3 throughput;
     vec3 radiance;       // what the path has gathered so far
     float bsdf_pdf_prev; // solid-angle pdf of the direction that reached the current vertex
+    // The previous vertex's point and normal, which chose its light sample: MIS at an emitter
+    // the bounce from there hit needs the pmf the light sampler gave it there.
+    vec3 select_point;
+    vec3 select_normal;
     // Ray cone (texture level of detail): width at the origin and spread angle.
     float cone_width;
     float cone_spread;
@@ -92,6 +96,8 @@ PathState path_start(vec3 origin, vec3 direction) {
     st.throughput = vec3(1.0);
     st.radiance = vec3(0.0);
     st.bsdf_pdf_prev = 0.0;
+    st.select_point = origin;
+    st.select_normal = vec3(0.0);
     st.cone_width = camera.pixel_width;
     st.cone_spread = camera.pixel_spread;
     st.media = media_air();
@@ -122,7 +128,7 @@ bool path_step(inout PathState st, inout Sampler smp) {
 #ifdef VKRT_TEST_NO_LIGHT_SAMPLING
             float weight = 1.0; // BSDF sampling alone (tests/environment_sampling.rs)
 #else
-            float weight = st.depth == 0u ? 1.0 : mis_bsdf_weight(st.bsdf_pdf_prev, env_light_pdf(st.direction));
+            float weight = st.depth == 0u ? 1.0 : mis_bsdf_weight(st.bsdf_pdf_prev, env_light_pdf(params.light_sampler, st.direction));
 #endif
             st.radiance += st.throughput * le * weight;
         }
@@ -143,7 +149,9 @@ bool path_step(inout PathState st, inout Sampler smp) {
             // geometric_normal faces the ray, and on a front face that is the emitting side.
             float cos_light = -dot(st.direction, s.geometric_normal);
             // With no light table (every emitter weighs 0) NEE never samples it: weight 1.
-            float pdf_light = frame.light_count > 0u ? triangle_light_pdf(s.light_index, hit.t, cos_light) : 0.0;
+            float pdf_light = frame.light_count > 0u
+                ? triangle_light_pdf(params.light_sampler, s.light_index, st.select_point, st.select_normal, hit.t, cos_light)
+                : 0.0;
             weight = mis_bsdf_weight(st.bsdf_pdf_prev, pdf_light);
         }
 #endif
@@ -184,7 +192,7 @@ bool path_step(inout PathState st, inout Sampler smp) {
     // BSDF sampling alone: the light sample is drawn (the same random numbers and bindings as
     // the renderer) and dropped.
     if (frame.light_count > 0u) {
-        sample_light(s.position, smp);
+        sample_light(params.light_sampler, s.position, n, smp);
     }
 #else
     // A transmissive surface sees lights on both sides; a shadow ray to the far side starts
@@ -192,7 +200,7 @@ bool path_step(inout PathState st, inout Sampler smp) {
     // what glass focuses, caustics, comes from BSDF sampling alone).
     bool transmissive = lobes.glass_weight > 0.0;
     if (frame.light_count > 0u) {
-        LightSample ls = sample_light(s.position, smp);
+        LightSample ls = sample_light(params.light_sampler, s.position, n, smp);
         float side = dot(ls.direction, ng);
         vec3 wi = to_local(shading, ls.direction);
         bool far = side < 0.0;
@@ -232,6 +240,8 @@ bool path_step(inout PathState st, inout Sampler smp) {
         return false;
     }
     st.bsdf_pdf_prev = bs.pdf;
+    st.select_point = s.position;
+    st.select_normal = n;
     st.throughput *= bs.weight;
     st.origin = p;
     if (bs.transmitted) {

@@ -11,6 +11,7 @@ layout(push_constant, std430) uniform PathTraceParams {
     float clamp_radiance;    // firefly clamp on a sample's max component; 0 = off
     uint vndf_variant;       // VNDF_HEITZ or VNDF_CAPS (bsdf.glsl)
     uint sampler_kind;       // SAMPLER_INDEPENDENT or SAMPLER_SOBOL (sampler.glsl)
+    uint light_sampler;      // LIGHT_SAMPLER_BVH, _POWER or _UNIFORM (lights.glsl)
 } params;
 
 // Per-pass counters, reset before each submission and read back after it.

@@ -18,8 +18,8 @@ layout(set = SET_FRAME, binding = 0, std140) uniform FrameConstants {
     vec4 env_radiance_rotation; // rgb uniform radiance, w rotation about +Y (radians)
     uint env_width;
     uint env_height;
-    uint frame_pad0;
-    uint frame_pad1;
+    uint light_infinite_first;  // lights before it are in the light BVH, the rest are infinite
+    float light_tree_share;     // the local lights' share of all lights' power
 } frame;
 
 layout(set = SET_FRAME, binding = 1) uniform accelerationStructureEXT tlas;
@@ -31,7 +31,8 @@ layout(set = SET_FRAME, binding = 5, std430) readonly buffer Materials { Materia
 layout(set = SET_FRAME, binding = 6, std430) readonly buffer Lights { LightData lights[]; };
 layout(set = SET_FRAME, binding = 7) uniform sampler2D environment_map;
 layout(set = SET_FRAME, binding = 8, std430) readonly buffer EnvDistribution { EnvTexel env_texels[]; };
+layout(set = SET_FRAME, binding = 9, std430) readonly buffer LightNodes { LightNode light_nodes[]; };
 // Every material texture; runtime-sized, partially bound (descriptor indexing).
-layout(set = SET_FRAME, binding = 9) uniform sampler2D textures[];
+layout(set = SET_FRAME, binding = 10) uniform sampler2D textures[];
 
 #endif

@@ -87,6 +87,22 @@ struct LightData {
     vec4 p2_alias_prob;  // w: alias-table probability of keeping this entry
     vec4 emission_alias; // rgb radiance / intensity / irradiance, w alias index (uint bits)
     uvec4 info;          // x kind, y geometry row, z primitive, w range (float bits, 0 = none)
+    uvec4 tree;          // xy the trail to the light's leaf of the light BVH (bit k: the second
+                         // child at depth k; x the low word), for a light before
+                         // frame.light_infinite_first
+};
+
+// A node of the light BVH over the local lights (src/scene/lights/bvh.rs builds it,
+// lib/light_bvh.glsl descends it): its lights' bounds, power and orientation cone.
+// What the importance needs is stored rather than the bounds' corners, so that it is computed
+// once at upload rather than at every visit.
+struct LightNode {
+    vec4 centre_phi; // the bounds' centre, w the power (0: no light)
+    vec4 half_cos_o; // half the bounds' extent, w cos of the normals' spread about the axis
+    vec4 w_cos_e;    // the cone's axis, w cos of how far past the spread the emission reaches
+    uvec4 child;     // x the first child (the second follows it), or LIGHT_LEAF | light;
+                     // y sin of the spread (float bits), z the half-diagonal (float bits),
+                     // w 1 where the children are chosen by power alone
 };
 
 // The environment map's alias table: one entry per texel, weights luminance x sin(theta).

@@ -23,6 +23,7 @@ void main() {
     x += lights[0].p0_area;
     x += textureLod(environment_map, vec2(0.5), 0.0);
     x.y += env_texels[0].prob;
+    x += light_nodes[0].centre_phi;
     x += textureLod(textures[nonuniformEXT(int(x.w))], vec2(0.5), 0.0);
     x.z += float(rayQueryGetIntersectionTypeEXT(q, true));
     sink = x;

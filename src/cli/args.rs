@@ -5,7 +5,7 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use vkrt::output::aov::Aov;
 use vkrt::render::techniques::ao::AoFilter;
-use vkrt::render::{Backend, InstanceOrder, SamplerKind, Vndf};
+use vkrt::render::{Backend, InstanceOrder, LightSampler, SamplerKind, Vndf};
 use vkrt::scene::triangle_order::TriangleOrder;
 
 #[derive(Parser)]
@@ -165,6 +165,10 @@ pub struct RenderArgs {
     /// (PCG) numbers; recorded in the EXR as vkrt.sampler.
     #[arg(long, value_enum, default_value = "sobol")]
     pub sampler: SamplerKind,
+    /// How next-event estimation picks a light: the light BVH (by importance at the shading
+    /// point), by power, or uniformly; recorded in the EXR as vkrt.lightSampler.
+    #[arg(long, value_enum, default_value = "bvh")]
+    pub light_sampler: LightSampler,
     /// Samples per pixel [default: 256, or with --resume the resumed file's]: the sample
     /// indices 0..SPP.
     #[arg(long, conflicts_with = "samples")]
@@ -314,6 +318,17 @@ pub struct BenchArgs {
     /// denoise takes, and the spp at which the noisy image matches the denoised one at 16.
     #[arg(long, conflicts_with = "samplers")]
     pub denoise: bool,
+    /// Compare the light samplers (bvh, power, uniform): per-pixel relMSE and FLIP at `--spp`
+    /// samples and at the time power took for them, against a reference of `--reference-spp`
+    /// samples (two independent halves, whose own noise is taken away).
+    #[arg(long, conflicts_with_all = ["samplers", "denoise"])]
+    pub light_samplers: bool,
+    /// Bounces of the comparisons' renders (`--samplers`, `--denoise`, `--light-samplers`).
+    #[arg(long, default_value_t = 32)]
+    pub max_depth: u32,
+    /// The light sampler the path tracer is timed with (and `--samplers` and `--denoise` use).
+    #[arg(long, value_enum, default_value = "bvh")]
+    pub light_sampler: LightSampler,
     #[arg(long, default_value_t = 4096)]
     pub reference_spp: u32,
     /// The order of the TLAS build's instances: along a Morton curve (what every front end

@@ -58,6 +58,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         super::bench_denoise::run(&args, &ctx, &scene, &scene_gpu)?;
         return check_validation(&ctx);
     }
+    if args.light_samplers {
+        super::bench_lights::run(&args, &ctx, &scene, &scene_gpu)?;
+        return check_validation(&ctx);
+    }
     let pixels = args.width as f64 * args.height as f64;
     println!("device: {} ({})", ctx.report.name, ctx.report.driver);
     if scene.instances.len() > 1 {
@@ -81,6 +85,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             width: args.width,
             height: args.height,
             samples_per_dispatch: args.samples_per_dispatch,
+            light_sampler: args.light_sampler,
             ..Default::default()
         };
         let mut tracer = Progressive::new(&ctx, scene_gpu.clone(), &scene.camera, settings)?;
@@ -175,6 +180,7 @@ fn bench_raw_rays(
             width: args.width,
             height: args.height,
             samples_per_dispatch: per_frame,
+            light_sampler: args.light_sampler,
             ..Default::default()
         };
         let mut bench = RawRayBench::new(ctx, scene_gpu.clone(), &scene.camera, settings)?;

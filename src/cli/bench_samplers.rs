@@ -21,6 +21,8 @@ pub fn settings(args: &BenchArgs, sampler: SamplerKind, seed: u32) -> RenderSett
         height: args.height,
         sampler,
         seed,
+        light_sampler: args.light_sampler,
+        max_depth: args.max_depth,
         backend: args.backend.unwrap_or_default(),
         ..Default::default()
     }

@@ -7,6 +7,7 @@
 pub mod args;
 pub mod bench;
 mod bench_denoise;
+mod bench_lights;
 mod bench_samplers;
 pub mod cameras;
 pub mod export;

@@ -126,6 +126,7 @@ pub(super) fn run(
         samples_per_dispatch: args.samples_per_dispatch,
         vndf: args.vndf,
         sampler: args.sampler,
+        light_sampler: args.light_sampler,
         aov: trace_aovs,
         adaptive: args.adaptive(),
         checkpoint_every: Some(checkpoint_every(args)),
@@ -232,6 +233,7 @@ fn identity(args: &RenderArgs, scene: &vkrt::scene::Scene) -> RenderIdentity {
         clamp: args.clamp,
         vndf: vndf_name(args.vndf).into(),
         adaptive: adaptive_text(args.adaptive()),
+        light_sampler: args.light_sampler.name().into(),
     }
 }
 

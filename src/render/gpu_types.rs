@@ -91,6 +91,39 @@ pub struct GpuLight {
     pub emission_alias: [f32; 4],
     /// x: LightKind; y: geometry row; z: primitive; w: range (f32 bits, 0 = infinite).
     pub info: [u32; 4],
+    /// xy: the light's trail in the light BVH (`LightBvh::trails`), low word first.
+    pub tree: [u32; 4],
+}
+
+/// `LightNode` in scene_types.glsl: a node of the light BVH (`scene::lights::bvh::LightNode`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuLightNode {
+    pub centre_phi: [f32; 4],
+    pub half_cos_o: [f32; 4],
+    pub w_cos_e: [f32; 4],
+    /// x: the first child, or `bvh::LEAF | light`; y: sin of the spread; z: the half-diagonal
+    /// (f32 bits); w: 1 where the children are chosen by power (`LightNode::by_power`).
+    pub child: [u32; 4],
+}
+
+impl From<&crate::scene::lights::bvh::LightNode> for GpuLightNode {
+    fn from(n: &crate::scene::lights::bvh::LightNode) -> GpuLightNode {
+        let b = &n.bounds;
+        let (c, h) = (0.5 * (b.lo + b.hi), 0.5 * (b.hi - b.lo));
+        let sin_o = (1.0 - b.cos_o * b.cos_o).max(0.0).sqrt();
+        GpuLightNode {
+            centre_phi: [c.x, c.y, c.z, b.phi],
+            half_cos_o: [h.x, h.y, h.z, b.cos_o],
+            w_cos_e: [b.w.x, b.w.y, b.w.z, b.cos_e],
+            child: [
+                n.child,
+                sin_o.to_bits(),
+                h.length().to_bits(),
+                u32::from(n.by_power),
+            ],
+        }
+    }
 }
 
 /// `EnvTexel` in scene.glsl: the environment map's alias table, one entry per texel.
@@ -313,6 +346,23 @@ mod tests {
                 ("p2_alias_prob", offset_of!(GpuLight, p2_alias_prob)),
                 ("emission_alias", offset_of!(GpuLight, emission_alias)),
                 ("info", offset_of!(GpuLight, info)),
+                ("tree", offset_of!(GpuLight, tree)),
+            ],
+        );
+    }
+
+    #[test]
+    fn light_node_matches_the_shader() {
+        let (array, members) = element(0, 9);
+        assert_struct(
+            members,
+            array.array_stride as usize,
+            size_of::<GpuLightNode>(),
+            &[
+                ("centre_phi", offset_of!(GpuLightNode, centre_phi)),
+                ("half_cos_o", offset_of!(GpuLightNode, half_cos_o)),
+                ("w_cos_e", offset_of!(GpuLightNode, w_cos_e)),
+                ("child", offset_of!(GpuLightNode, child)),
             ],
         );
     }

@@ -20,4 +20,4 @@ pub mod scene_gpu;
 pub mod techniques;
 
 pub use scene_gpu::{tlas_order_spread, InstanceOrder, SceneFeatures, SceneGpu, UploadOptions};
-pub use techniques::pathtrace::options::{Adaptive, Backend, SamplerKind, Vndf};
+pub use techniques::pathtrace::options::{Adaptive, Backend, LightSampler, SamplerKind, Vndf};

@@ -4,7 +4,7 @@
 
 use crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT;
 use crate::render::gpu_types::PathTraceParams;
-use crate::render::{Adaptive, Backend, SamplerKind, Vndf};
+use crate::render::{Adaptive, Backend, LightSampler, SamplerKind, Vndf};
 use std::time::Duration;
 
 #[derive(Clone, Debug)]
@@ -25,6 +25,8 @@ pub struct RenderSettings {
     pub vndf: Vndf,
     /// Where each path's random numbers come from.
     pub sampler: SamplerKind,
+    /// How next-event estimation picks its light.
+    pub light_sampler: LightSampler,
     /// Submissions the GPU may have queued while the CPU records the next.
     pub frames_in_flight: usize,
     /// Ray queries in compute or the ray-tracing pipeline; both compute the same estimator.
@@ -75,6 +77,7 @@ impl RenderSettings {
             clamp_radiance: self.clamp.unwrap_or(0.0),
             vndf_variant: self.vndf.shader_value(),
             sampler_kind: self.sampler.shader_value(),
+            light_sampler: self.light_sampler.shader_value(),
         }
     }
 }
@@ -91,6 +94,7 @@ impl Default for RenderSettings {
             target_submission: Duration::from_millis(100),
             vndf: Vndf::default(),
             sampler: SamplerKind::default(),
+            light_sampler: LightSampler::default(),
             frames_in_flight: DEFAULT_FRAMES_IN_FLIGHT,
             backend: Backend::Auto,
             aov: false,

@@ -415,7 +415,7 @@ impl Driver {
 
 /// Logs each setting the UI changed, by its script name (tests read these lines).
 fn log_changes(before: &Settings, after: &Settings) {
-    let pairs: [(&str, String, String); 14] = [
+    let pairs: [(&str, String, String); 15] = [
         ("view", before.view.name().into(), after.view.name().into()),
         (
             "pt.target_spp",
@@ -441,6 +441,11 @@ fn log_changes(before: &Settings, after: &Settings) {
             "pt.noise_threshold",
             format!("{:?}", before.noise_threshold),
             format!("{:?}", after.noise_threshold),
+        ),
+        (
+            "pt.light_sampler",
+            before.light_sampler.name().to_string(),
+            after.light_sampler.name().to_string(),
         ),
         (
             "pt.env_strength",

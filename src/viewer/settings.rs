@@ -4,6 +4,7 @@
 
 use super::script::{Value, View};
 use crate::render::techniques::ao::{AoFilter, AoSettings};
+use crate::render::LightSampler;
 
 /// Settings that change the image. Each has a name (`view`, `pt.max_depth`, `ao.half_res`...)
 /// that scripts, the log and the UI share.
@@ -19,6 +20,9 @@ pub struct Settings {
     /// Adaptive sampling's threshold (`pt.noise_threshold T|off`, `vkrt render
     /// --noise-threshold`): converged pixels stop taking samples.
     pub noise_threshold: Option<f32>,
+    /// How next-event estimation picks its light (`pt.light_sampler bvh|power|uniform`, `vkrt
+    /// render --light-sampler`).
+    pub light_sampler: LightSampler,
     pub env_strength: f32,
     pub env_rotation_deg: f32,
     pub ao_radius: Option<f32>,
@@ -42,6 +46,7 @@ impl Default for Settings {
             max_depth: 8,
             clamp: None,
             noise_threshold: None,
+            light_sampler: LightSampler::default(),
             env_strength: 1.0,
             env_rotation_deg: 0.0,
             ao_radius: None,
@@ -109,6 +114,20 @@ impl Settings {
             "pt.max_depth" => self.max_depth = count(1.0, 64.0)?,
             "pt.clamp" => self.clamp = positive_or_off(name, value)?,
             "pt.noise_threshold" => self.noise_threshold = positive_or_off(name, value)?,
+            "pt.light_sampler" => {
+                let samplers = [
+                    LightSampler::Bvh,
+                    LightSampler::Power,
+                    LightSampler::Uniform,
+                ];
+                self.light_sampler = match value {
+                    Value::Word(w) => samplers.into_iter().find(|s| s.name() == w),
+                    _ => None,
+                }
+                .ok_or_else(|| {
+                    format!("pt.light_sampler takes bvh, power or uniform, not {value:?}")
+                })?;
+            }
             "pt.env_strength" => {
                 let s = number()?;
                 if !(s.is_finite() && s >= 0.0) {
@@ -179,7 +198,8 @@ impl Settings {
 
     /// Whether the path tracer's image depends on a difference between `self` and `other`.
     pub(super) fn path_traced_differs(&self, other: &Settings) -> bool {
-        (self.max_depth, self.clamp) != (other.max_depth, other.clamp)
+        (self.max_depth, self.clamp, self.light_sampler)
+            != (other.max_depth, other.clamp, other.light_sampler)
     }
 
     /// Whether SVGF filters this frame's picture.

@@ -5,6 +5,7 @@
 use super::app::{App, Settings};
 use super::script::View;
 use crate::render::techniques::ao::AoFilter;
+use crate::render::LightSampler;
 use std::collections::BTreeMap;
 
 /// What the panels asked for besides setting changes.
@@ -112,6 +113,19 @@ fn render_section(ui: &mut egui::Ui, app: &mut App, note: &mut Note<'_>) {
                     Some(t)
                 }
             };
+            let r = egui::ComboBox::from_label("light sampler")
+                .selected_text(s.light_sampler.name())
+                .show_ui(ui, |ui| {
+                    for l in [
+                        LightSampler::Bvh,
+                        LightSampler::Power,
+                        LightSampler::Uniform,
+                    ] {
+                        ui.selectable_value(&mut s.light_sampler, l, l.name());
+                    }
+                })
+                .response;
+            note("pt.light_sampler", &r);
             let mut clamp = s.clamp.is_some();
             let r = ui.checkbox(&mut clamp, "firefly clamp");
             note("pt.clamp_on", &r);

@@ -13,6 +13,8 @@ mod ggx_f64;
 mod gltf_writer;
 #[path = "../support/golden.rs"]
 mod golden;
+#[path = "../support/light_bvh_f64.rs"]
+mod light_bvh_f64;
 #[path = "../support/lobe_bins.rs"]
 mod lobe_bins;
 #[path = "../data/models/Beacon/make_beacon.rs"]
@@ -83,6 +85,8 @@ mod graph_dot;
 mod graph_random;
 #[path = "../instance_order.rs"]
 mod instance_order;
+#[path = "../light_bvh.rs"]
+mod light_bvh;
 #[path = "../light_transport.rs"]
 mod light_transport;
 #[path = "../lights.rs"]

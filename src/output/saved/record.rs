@@ -3,8 +3,8 @@
 //! combined, and which samples an image holds.
 //!
 //! Two images estimate the same pixels with the same sequence of samples exactly when their
-//! [`RenderIdentity`] is equal: scene content, size, seed, sampler, path depth, clamp and VNDF
-//! sampler. The backend is recorded but not part of it (both backends compute one estimator).
+//! [`RenderIdentity`] is equal: scene content, size, seed, sampler, path depth, clamp, VNDF
+//! sampler, adaptive sampling and light sampler. The backend is recorded but not part of it (both backends compute one estimator).
 //! The sample indices an image holds are its `done` ranges of the one sequence; a render asked
 //! for `asked` and stopped early (a signal, a time limit) holds a prefix of it.
 
@@ -25,6 +25,8 @@ pub struct RenderIdentity {
     pub vndf: String,
     /// Adaptive sampling as `adaptive_text` writes it ("off" without).
     pub adaptive: String,
+    /// `LightSampler::name`.
+    pub light_sampler: String,
 }
 
 /// A field on which two records differ: its attribute name and both values as written.
@@ -36,7 +38,7 @@ pub struct Mismatch {
 }
 
 impl RenderIdentity {
-    fn fields(&self) -> [(&'static str, String); 8] {
+    fn fields(&self) -> [(&'static str, String); 9] {
         [
             ("vkrt.sceneHash", self.scene_hash.clone()),
             ("size", format!("{}x{}", self.width, self.height)),
@@ -46,6 +48,7 @@ impl RenderIdentity {
             ("vkrt.clamp", clamp_text(self.clamp)),
             ("vkrt.vndf", self.vndf.clone()),
             ("vkrt.adaptive", self.adaptive.clone()),
+            ("vkrt.lightSampler", self.light_sampler.clone()),
         ]
     }
 
@@ -104,6 +107,7 @@ impl RenderRecord {
             ("vkrt.clamp", clamp_text(self.identity.clamp)),
             ("vkrt.vndf", self.identity.vndf.clone()),
             ("vkrt.adaptive", self.identity.adaptive.clone()),
+            ("vkrt.lightSampler", self.identity.light_sampler.clone()),
             (
                 "vkrt.samplesPerDispatch",
                 self.samples_per_dispatch.to_string(),
@@ -175,6 +179,9 @@ impl RenderRecord {
                 vndf: text("vkrt.vndf")?.to_string(),
                 // Files from before adaptive sampling sampled every pixel.
                 adaptive: (attrs.get("vkrt.adaptive").cloned()).unwrap_or_else(|| "off".into()),
+                // Files from before the light BVH picked lights by power.
+                light_sampler: (attrs.get("vkrt.lightSampler").cloned())
+                    .unwrap_or_else(|| "power".into()),
             },
             samples_per_dispatch: number("vkrt.samplesPerDispatch")?,
             backend: attrs.get("vkrt.backend").cloned().unwrap_or_default(),
@@ -289,6 +296,7 @@ mod tests {
                 clamp: Some(10.5),
                 vndf: "caps".into(),
                 adaptive: "off".into(),
+                light_sampler: "uniform".into(),
             },
             samples_per_dispatch: 2,
             backend: "ray query".into(),

@@ -9,7 +9,7 @@ use crate::gpu::memory::{
 use crate::gpu::sampler::{Sampler, SamplerDesc};
 use crate::gpu::{Context, GpuError, GpuResult};
 use crate::render::gpu_types::{
-    FrameConstants, GpuEnvTexel, GpuGeometry, GpuLight, GpuMaterial, GpuVertex,
+    FrameConstants, GpuEnvTexel, GpuGeometry, GpuLight, GpuLightNode, GpuMaterial, GpuVertex,
 };
 pub mod features;
 pub mod instance_order;
@@ -60,6 +60,7 @@ pub struct SceneGpu {
     pub geometries: Buffer,
     pub materials: Buffer,
     pub lights: Buffer,
+    pub light_nodes: Buffer,
     pub frame: Buffer,
     pub environment_map: Image,
     pub environment_sampler: Sampler,
@@ -72,6 +73,8 @@ pub struct SceneGpu {
     pub draws: Vec<Draw>,
     pub light_count: usize,
     pub light_power: f32,
+    /// Bytes of the light table and of the light BVH's nodes on the GPU.
+    pub light_bytes: (usize, usize),
     /// What the integrator's pipelines are specialized to.
     pub features: SceneFeatures,
     /// How long the upload's steps took.
@@ -86,6 +89,8 @@ pub struct UploadTimings {
     pub blas: std::time::Duration,
     pub tlas: std::time::Duration,
     pub textures: std::time::Duration,
+    /// The light set on the CPU: emissive triangles, the alias table and the light BVH.
+    pub lights: std::time::Duration,
 }
 
 /// A rasterized draw of one primitive of one instance: 32-bit indices local to the primitive.
@@ -104,6 +109,11 @@ fn transform_3x4(m: &glam::Mat4) -> [f32; 12] {
     let mut out = [0.0; 12];
     out.copy_from_slice(&r[..12]);
     out
+}
+
+/// A light BVH trail as `LightData.tree`: low word, high word.
+fn trail_words(trail: u64) -> [u32; 4] {
+    [trail as u32, (trail >> 32) as u32, 0, 0]
 }
 
 fn light_table(set: &LightSet, scene: &Scene) -> Vec<GpuLight> {
@@ -125,6 +135,7 @@ fn light_table(set: &LightSet, scene: &Scene) -> Vec<GpuLight> {
                 t.primitive,
                 u32::from(t.mirrored),
             ],
+            tree: trail_words(set.bvh.trails[i]),
         });
     }
     for (k, l) in set.punctual.iter().enumerate() {
@@ -149,6 +160,7 @@ fn light_table(set: &LightSet, scene: &Scene) -> Vec<GpuLight> {
             p2_alias_prob: [spot[0], spot[1], spot[2], table.prob[i]],
             emission_alias: [l.intensity.x, l.intensity.y, l.intensity.z, alias(i)],
             info: [kind as u32, 0, 0, l.range.unwrap_or(0.0).to_bits()],
+            tree: trail_words(set.bvh.trails.get(i).copied().unwrap_or(0)),
         });
     }
     if let Some(e) = set.environment {
@@ -257,7 +269,9 @@ impl SceneGpu {
         };
         let scene = &*scene;
         // Lights index triangles in their final (sorted) order: primitive ids must match.
+        let t = std::time::Instant::now();
         let light_set = LightSet::collect(scene);
+        timings.lights = t.elapsed();
 
         // Per mesh, per primitive: (first index, vertex offset).
         let mut prim_ranges: Vec<Vec<(u32, u32)>> = Vec::with_capacity(scene.meshes.len());
@@ -417,6 +431,12 @@ impl SceneGpu {
         let features = SceneFeatures::of(&materials, &light_rows, environment_map_used);
         let materials = upload_buffer(ctx, &materials, storage, "scene materials")?;
         let lights = upload_buffer(ctx, &light_rows, storage, "scene lights")?;
+        let node_rows: Vec<GpuLightNode> = light_set.bvh.nodes.iter().map(Into::into).collect();
+        let light_nodes = upload_buffer(ctx, &node_rows, storage, "scene light nodes")?;
+        let light_bytes = (
+            std::mem::size_of_val(&light_rows[..]),
+            std::mem::size_of_val(&node_rows[..]),
+        );
         let light_count = if light_set.table.is_some() {
             light_set.len()
         } else {
@@ -464,7 +484,8 @@ impl SceneGpu {
                 ],
                 env_width,
                 env_height,
-                ..Default::default()
+                light_infinite_first: light_set.infinite_first,
+                light_tree_share: light_set.tree_share,
             }],
         )?;
         log::info!(
@@ -493,6 +514,7 @@ impl SceneGpu {
                 geometries: &geometry_buffer,
                 materials: &materials,
                 lights: &lights,
+                light_nodes: &light_nodes,
                 environment_map: &environment_map,
                 environment_sampler: &environment_sampler,
                 environment_distribution: &environment_distribution,
@@ -507,6 +529,7 @@ impl SceneGpu {
             geometries: geometry_buffer,
             materials,
             lights,
+            light_nodes,
             frame,
             environment_map,
             environment_sampler,
@@ -518,6 +541,7 @@ impl SceneGpu {
             draws,
             light_count,
             light_power: light_set.total_power,
+            light_bytes,
             features,
             timings,
         })

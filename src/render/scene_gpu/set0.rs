@@ -24,6 +24,7 @@ pub struct SceneSetParts<'s> {
     pub geometries: &'s Buffer,
     pub materials: &'s Buffer,
     pub lights: &'s Buffer,
+    pub light_nodes: &'s Buffer,
     pub environment_map: &'s Image,
     pub environment_sampler: &'s Sampler,
     pub environment_distribution: &'s Buffer,
@@ -59,6 +60,7 @@ impl SceneSetParts<'_> {
                 ),
             ),
             ("EnvDistribution", buffer(self.environment_distribution)),
+            ("LightNodes", buffer(self.light_nodes)),
         ]
     }
 }

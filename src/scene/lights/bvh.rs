@@ -1,15 +1,22 @@
-//! WORK IN PROGRESS (issue 31, not wired into the renderer): a BVH over the local lights
-//! (emissive triangles, point and spot lights) after pbrt-v4's `BVHLightSampler`. Each node
-//! keeps its lights' power, bounds and orientation cone; a shading point descends it choosing
-//! each child by `importance`, and a light's pmf is the product of the choices along its trail
-//! of child bits, so `pmf` is exactly what `sample` used. Infinite lights (directional, the
-//! environment) stay outside the tree.
+//! A BVH over the local lights (emissive triangles, point and spot lights) after pbrt-v4's
+//! `BVHLightSampler`: each node keeps its lights' power, bounds and orientation cone, and the
+//! path tracer (shaders_glsl/lib/light_bvh.glsl) descends it from a shading point, choosing each
+//! child in proportion to its importance there. A light's selection probability is the product
+//! of the choices along its trail of child bits, so the pmf that MIS evaluates at a light a BSDF
+//! ray hit is exactly what sampling used. Infinite lights (directional, the environment) stay
+//! outside the tree (lib/lights.glsl picks among them by power).
+//!
+//! This module builds the tree only; the importance lives in GLSL, and its f64 model in
+//! tests/support/light_bvh_f64.rs.
 
 use glam::Vec3;
 
+use super::triangles::LightTriangle;
+use crate::scene::{PunctualKind, PunctualLight};
+
 /// Bounds of a set of lights (pbrt-v4's `LightBounds`): where they are, how much they emit, and
-/// in which directions. `cos_o` bounds the normals' spread around `w`, `cos_e` how far past that
-/// the emission reaches (pi/2 for a Lambertian emitter).
+/// in which directions. `cos_o` bounds the emitters' normals' spread around `w`; `cos_e` how far
+/// past that spread the emission reaches (pi/2 for a Lambertian emitter).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightBounds {
     pub lo: Vec3,
@@ -20,29 +27,58 @@ pub struct LightBounds {
     pub cos_e: f32,
 }
 
-/// cos(max(0, a - b)) from the sines and cosines of a and b.
-fn cos_sub_clamped(sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32) -> f32 {
-    if cos_a > cos_b {
-        return 1.0;
-    }
-    cos_a * cos_b + sin_a * sin_b
-}
-
-/// sin(max(0, a - b)).
-fn sin_sub_clamped(sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32) -> f32 {
-    if cos_a > cos_b {
-        return 0.0;
-    }
-    sin_a * cos_b - cos_a * sin_b
-}
-
-fn safe_sqrt(x: f32) -> f32 {
-    x.max(0.0).sqrt()
-}
-
 impl LightBounds {
+    /// What nothing emits: the union's identity.
+    pub const NONE: LightBounds = LightBounds {
+        lo: Vec3::ZERO,
+        hi: Vec3::ZERO,
+        phi: 0.0,
+        w: Vec3::Z,
+        cos_o: 1.0,
+        cos_e: 1.0,
+    };
+
+    /// A one-sided Lambertian triangle: its normal alone, emitting up to pi/2 past it.
+    pub fn triangle(t: &LightTriangle) -> LightBounds {
+        LightBounds {
+            lo: t.p0.min(t.p1).min(t.p2),
+            hi: t.p0.max(t.p1).max(t.p2),
+            phi: t.power(),
+            w: t.normal(),
+            cos_o: 1.0,
+            cos_e: 0.0,
+        }
+    }
+
+    /// A point or spot light of luminous intensity `i` (None for a directional light). As in
+    /// pbrt-v4 a spot's power counts the whole sphere: its cone (full intensity inside the inner
+    /// angle, falling off to the outer) is the orientation bound's to express, not the power's.
+    pub fn punctual(l: &PunctualLight, i: f32) -> Option<LightBounds> {
+        let phi = 4.0 * std::f32::consts::PI * i;
+        let (w, cos_o, cos_e) = match l.kind {
+            PunctualKind::Point => (Vec3::Z, -1.0, 0.0),
+            PunctualKind::Spot {
+                inner_cone,
+                outer_cone,
+            } => (
+                l.direction.normalize_or_zero(),
+                inner_cone.cos(),
+                (outer_cone - inner_cone).max(0.0).cos(),
+            ),
+            PunctualKind::Directional => return None,
+        };
+        Some(LightBounds {
+            lo: l.position,
+            hi: l.position,
+            phi,
+            w,
+            cos_o,
+            cos_e,
+        })
+    }
+
     /// The union of two bounds; the cone is the smallest one around both (pbrt-v4's
-    /// `DirectionCone Union`), widened to the whole sphere where that is simplest.
+    /// `DirectionCone Union`).
     pub fn union(&self, o: &LightBounds) -> LightBounds {
         if self.phi <= 0.0 {
             return *o;
@@ -61,124 +97,95 @@ impl LightBounds {
         }
     }
 
-    /// The importance of these lights at point `p` with surface normal `n` (zero for none, as in a
-    /// medium): power over clamped squared distance, times the best cosine the cone allows
-    /// towards `p`, times the best cosine at the receiver.
-    pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
-        if self.phi <= 0.0 {
-            return 0.0;
-        }
-        let pc = 0.5 * (self.lo + self.hi);
-        let d2 = p
-            .distance_squared(pc)
-            .max(0.5 * (self.hi - self.lo).length());
-        let wi = (p - pc).normalize_or_zero();
-        let cos_w = self.w.dot(wi);
-        let sin_w = safe_sqrt(1.0 - cos_w * cos_w);
-        // The cone of directions the box subtends from p (everything when p is inside).
-        let (cos_b, sin_b) = subtended(self.lo, self.hi, p);
-        let sin_o = safe_sqrt(1.0 - self.cos_o * self.cos_o);
-        let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, self.cos_o);
-        let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, self.cos_o);
-        let cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
-        if cos_p <= self.cos_e {
-            return 0.0;
-        }
-        let mut importance = self.phi * cos_p / d2;
-        if n != Vec3::ZERO {
-            let cos_i = wi.dot(n).abs();
-            let sin_i = safe_sqrt(1.0 - cos_i * cos_i);
-            importance *= cos_sub_clamped(sin_i, cos_i, sin_b, cos_b);
-        }
-        importance.max(0.0)
+    pub fn centre(&self) -> Vec3 {
+        0.5 * (self.lo + self.hi)
     }
 }
 
-/// (cos, sin) of the half-angle of the cone from `p` that bounds the box `lo..hi`.
-fn subtended(lo: Vec3, hi: Vec3, p: Vec3) -> (f32, f32) {
-    let centre = 0.5 * (lo + hi);
-    let radius2 = (0.5 * (hi - lo)).length_squared();
-    let d2 = p.distance_squared(centre);
-    if d2 < radius2 {
-        return (-1.0, 0.0);
-    }
-    let sin2 = radius2 / d2;
-    (safe_sqrt(1.0 - sin2), sin2.sqrt())
-}
-
-/// The smallest cone around two cones (axis, cosine of half-angle).
+/// The smallest cone around two cones (axis, cosine of the half-angle); the whole sphere is
+/// cos -1.
 fn cone_union(wa: Vec3, cos_a: f32, wb: Vec3, cos_b: f32) -> (Vec3, f32) {
+    use std::f32::consts::PI;
     let theta_a = cos_a.clamp(-1.0, 1.0).acos();
     let theta_b = cos_b.clamp(-1.0, 1.0).acos();
     let theta_d = wa.dot(wb).clamp(-1.0, 1.0).acos();
-    if (theta_d + theta_b).min(std::f32::consts::PI) <= theta_a {
+    if (theta_d + theta_b).min(PI) <= theta_a {
         return (wa, cos_a);
     }
-    if (theta_d + theta_a).min(std::f32::consts::PI) <= theta_b {
+    if (theta_d + theta_a).min(PI) <= theta_b {
         return (wb, cos_b);
     }
     let theta_o = 0.5 * (theta_a + theta_d + theta_b);
-    if theta_o >= std::f32::consts::PI {
+    if theta_o >= PI {
         return (wa, -1.0);
     }
-    // Rotate wa towards wb by theta_o - theta_a.
-    let theta_r = theta_o - theta_a;
+    // Turn wa towards wb until the cone's edge reaches a's far edge.
     let axis = wa.cross(wb);
-    if axis.length_squared() < 1e-12 {
+    if axis.length_squared() == 0.0 {
         return (wa, -1.0);
     }
-    let w = glam::Quat::from_axis_angle(axis.normalize(), theta_r) * wa;
+    let w = glam::Quat::from_axis_angle(axis.normalize(), theta_o - theta_a) * wa;
     (w.normalize(), theta_o.cos())
 }
 
-/// One node: an interior node's children, or a leaf's light.
+/// Set in `LightNode::child` of a leaf, over its light's index.
+pub const LEAF: u32 = 1 << 31;
+
+/// One node: its lights' bounds, and for an interior node its first child (the second is the
+/// next node), for a leaf `LEAF | light`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum LightNode {
-    Interior {
-        bounds: LightBounds,
-        children: [u32; 2],
-    },
-    Leaf {
-        bounds: LightBounds,
-        light: u32,
-    },
+pub struct LightNode {
+    pub bounds: LightBounds,
+    pub child: u32,
+    /// An interior node whose children emit in one and the same cone (the two triangles of a
+    /// quad, a flat emissive mesh): the descent splits it by power alone. Their importance
+    /// differs only in distance, which matters only near them, and skipping its arithmetic is
+    /// what keeps a scene lit by one quad (the Cornell box) as fast as power sampling.
+    pub by_power: bool,
 }
 
-impl LightNode {
-    pub fn bounds(&self) -> &LightBounds {
-        match self {
-            LightNode::Interior { bounds, .. } | LightNode::Leaf { bounds, .. } => bounds,
-        }
-    }
-}
-
-/// The tree over a list of lights' bounds; `trails[i]` is light i's path from the root, bit k
-/// set where step k goes to the second child, and `depths[i]` its length.
-#[derive(Clone, Debug, Default)]
+/// The tree over a list of lights' bounds. `nodes[0]` is the root; without lights it is a leaf
+/// of no power. `trails[i]` is light i's path from the root: bit k set where step k goes to the
+/// second child (0 for a light left out of the tree, whose pmf is 0).
+#[derive(Clone, Debug)]
 pub struct LightBvh {
     pub nodes: Vec<LightNode>,
-    pub trails: Vec<u32>,
-    pub depths: Vec<u32>,
+    pub trails: Vec<u64>,
 }
 
-/// Deepest trail a u32 holds.
-const MAX_DEPTH: u32 = 32;
+/// Deepest a trail may go (a u64 holds it; the GPU keeps it as two u32 words).
+pub const MAX_DEPTH: u32 = 64;
+
+/// Buckets per axis of the binned split search (pbrt-v4's 12).
+const BUCKETS: usize = 12;
 
 impl LightBvh {
-    /// Builds the tree: each range split at the middle of its count along the longest axis of
-    /// its lights' centres (a balanced tree, so no trail is deeper than log2(n) + 1). Lights of
-    /// zero power are left out; their pmf is 0.
+    /// Builds the tree top-down, one light per leaf, splitting each range where pbrt-v4's
+    /// surface area orientation heuristic is least over 12 buckets of its lights' centres on
+    /// each axis (`split_cost`), and at the middle of the count where no bucket boundary splits
+    /// it or where the heuristic's tree could grow deeper than a trail holds. Each level costs
+    /// O(n) (binning and partitioning), so the build is O(n log n) in time for the trees the
+    /// heuristic makes, and O(n) in memory (2n - 1 nodes). Lights of zero power are left out.
     pub fn build(lights: &[LightBounds]) -> LightBvh {
+        assert!(
+            lights.len() < LEAF as usize,
+            "a light index must leave the leaf bit free"
+        );
         let mut bvh = LightBvh {
-            nodes: Vec::new(),
+            nodes: vec![LightNode {
+                bounds: LightBounds::NONE,
+                child: LEAF,
+                by_power: false,
+            }],
             trails: vec![0; lights.len()],
-            depths: vec![0; lights.len()],
         };
         let mut order: Vec<u32> = (0..lights.len() as u32)
             .filter(|&i| lights[i as usize].phi > 0.0)
             .collect();
         if !order.is_empty() {
-            bvh.build_range(lights, &mut order, 0, 0);
+            bvh.nodes.reserve(2 * order.len() - 2);
+            let centres: Vec<Vec3> = lights.iter().map(LightBounds::centre).collect();
+            bvh.build_range(lights, &centres, &mut order, 0, 0, 0);
         }
         bvh
     }
@@ -186,118 +193,152 @@ impl LightBvh {
     fn build_range(
         &mut self,
         lights: &[LightBounds],
+        centres: &[Vec3],
         range: &mut [u32],
-        trail: u32,
+        slot: usize,
+        trail: u64,
         depth: u32,
-    ) -> u32 {
-        let index = self.nodes.len() as u32;
-        if range.len() == 1 || depth + 1 >= MAX_DEPTH {
-            // A range that reaches MAX_DEPTH (only with more than 2^31 lights) would need a
-            // wider trail; the balanced split never gets there.
-            let light = range[0];
-            self.nodes.push(LightNode::Leaf {
-                bounds: lights[light as usize],
-                light,
-            });
+    ) -> LightBounds {
+        if let [light] = *range {
+            let bounds = lights[light as usize];
+            self.nodes[slot] = LightNode {
+                bounds,
+                child: LEAF | light,
+                by_power: false,
+            };
             self.trails[light as usize] = trail;
-            self.depths[light as usize] = depth;
-            return index;
+            return bounds;
         }
-        let centre = |i: u32| 0.5 * (lights[i as usize].lo + lights[i as usize].hi);
-        let (lo, hi) = range.iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), &i| (lo.min(centre(i)), hi.max(centre(i))),
-        );
-        let e = hi - lo;
-        let axis = if e.x >= e.y && e.x >= e.z {
-            0
-        } else if e.y >= e.z {
-            1
-        } else {
-            2
-        };
-        let mid = range.len() / 2;
-        range.select_nth_unstable_by(mid, |&a, &b| centre(a)[axis].total_cmp(&centre(b)[axis]));
-        self.nodes.push(LightNode::Leaf {
-            bounds: lights[range[0] as usize],
-            light: 0,
-        }); // placeholder
+        // Room for a balanced tree below this node keeps every trail within MAX_DEPTH bits.
+        let balanced_depth = usize::BITS - (range.len() - 1).leading_zeros();
+        let mid = match depth + balanced_depth + 1 < MAX_DEPTH {
+            true => split(lights, centres, range),
+            false => None,
+        }
+        .unwrap_or_else(|| {
+            let mid = range.len() / 2;
+            let axis = centre_bounds(centres, range).1.max_position();
+            range.select_nth_unstable_by(mid, |&a, &b| {
+                centres[a as usize][axis].total_cmp(&centres[b as usize][axis])
+            });
+            mid
+        });
+        let first = self.nodes.len();
+        self.nodes.extend([self.nodes[0]; 2]);
         let (left, right) = range.split_at_mut(mid);
-        let a = self.build_range(lights, left, trail, depth + 1);
-        let b = self.build_range(lights, right, trail | (1 << depth), depth + 1);
-        let bounds = self.nodes[a as usize]
-            .bounds()
-            .union(self.nodes[b as usize].bounds());
-        self.nodes[index as usize] = LightNode::Interior {
+        let a = self.build_range(lights, centres, left, first, trail, depth + 1);
+        let b = self.build_range(
+            lights,
+            centres,
+            right,
+            first + 1,
+            trail | (1 << depth),
+            depth + 1,
+        );
+        let bounds = a.union(&b);
+        // One cone up to rounding: a quad's two triangles' normals differ in their last bits.
+        let same_cone = a.w.dot(b.w) >= 1.0 - 1e-6
+            && (a.cos_o - b.cos_o).abs() <= 1e-6
+            && (a.cos_e - b.cos_e).abs() <= 1e-6;
+        self.nodes[slot] = LightNode {
             bounds,
-            children: [a, b],
+            child: first as u32,
+            by_power: same_cone,
         };
-        index
+        bounds
     }
 
-    /// Picks a light for point `p` (normal `n`) with `u` in [0, 1): its index and the probability
-    /// of having picked it, or None when no light matters there.
-    pub fn sample(&self, p: Vec3, n: Vec3, mut u: f32) -> Option<(u32, f32)> {
-        let mut node = 0usize;
-        let mut pmf = 1.0f32;
-        loop {
-            match self.nodes.get(node)? {
-                LightNode::Leaf { light, bounds } => {
-                    return (bounds.importance(p, n) > 0.0).then_some((*light, pmf));
-                }
-                LightNode::Interior { children, .. } => {
-                    let ia = self.nodes[children[0] as usize].bounds().importance(p, n);
-                    let ib = self.nodes[children[1] as usize].bounds().importance(p, n);
-                    if !(ia + ib > 0.0) {
-                        return None;
-                    }
-                    let pa = ia / (ia + ib);
-                    if u < pa {
-                        u = (u / pa).min(1.0 - f32::EPSILON);
-                        pmf *= pa;
-                        node = children[0] as usize;
-                    } else {
-                        u = ((u - pa) / (1.0 - pa)).min(1.0 - f32::EPSILON);
-                        pmf *= 1.0 - pa;
-                        node = children[1] as usize;
-                    }
-                }
+    /// Bytes the tree takes on the GPU (`GpuLightNode`, 64 each).
+    pub fn gpu_bytes(&self) -> usize {
+        64 * self.nodes.len()
+    }
+}
+
+/// The low corner and the extent of the lights' centres.
+fn centre_bounds(centres: &[Vec3], range: &[u32]) -> (Vec3, Vec3) {
+    let (lo, hi) = range.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &i| (lo.min(centres[i as usize]), hi.max(centres[i as usize])),
+    );
+    (lo, hi - lo)
+}
+
+/// pbrt-v4's `EvaluateCost`: power x the orientation cone's measure x the box's surface area,
+/// times how much longer the node's longest side is than the split axis (`kr`), which favours
+/// cutting long boxes across.
+fn split_cost(b: &LightBounds, kr: f32) -> f32 {
+    use std::f32::consts::PI;
+    if b.phi <= 0.0 {
+        return 0.0;
+    }
+    let theta_o = b.cos_o.clamp(-1.0, 1.0).acos();
+    let theta_e = b.cos_e.clamp(-1.0, 1.0).acos();
+    let theta_w = (theta_o + theta_e).min(PI);
+    let sin_o = (1.0 - b.cos_o * b.cos_o).max(0.0).sqrt();
+    let m_omega = 2.0 * PI * (1.0 - b.cos_o)
+        + PI / 2.0
+            * (2.0 * theta_w * sin_o - (theta_o - 2.0 * theta_w).cos() - 2.0 * theta_o * sin_o
+                + b.cos_o);
+    let d = b.hi - b.lo;
+    let area = 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
+    b.phi * m_omega * kr * area
+}
+
+/// Partitions `range` at the bucket boundary of least `split_cost` over the three axes, and
+/// returns where the second part starts; None where no boundary separates the centres.
+fn split(lights: &[LightBounds], centres: &[Vec3], range: &mut [u32]) -> Option<usize> {
+    let (lo, extent) = centre_bounds(centres, range);
+    let node = range
+        .iter()
+        .fold(LightBounds::NONE, |b, &i| b.union(&lights[i as usize]));
+    let diagonal = node.hi - node.lo;
+    let bucket = |i: u32, axis: usize| -> usize {
+        let t = (centres[i as usize][axis] - lo[axis]) / extent[axis];
+        ((t * BUCKETS as f32) as usize).min(BUCKETS - 1)
+    };
+    let mut best: Option<(f32, usize, usize)> = None;
+    for axis in 0..3 {
+        if !(extent[axis] > 0.0) {
+            continue;
+        }
+        let mut buckets = [LightBounds::NONE; BUCKETS];
+        for &i in range.iter() {
+            let b = &mut buckets[bucket(i, axis)];
+            *b = b.union(&lights[i as usize]);
+        }
+        let kr = if diagonal[axis] > 0.0 {
+            diagonal.max_element() / diagonal[axis]
+        } else {
+            1.0
+        };
+        // below[k] bounds buckets 0..=k; the sweep from the top pairs it with k+1..
+        let mut below = [LightBounds::NONE; BUCKETS];
+        let mut acc = LightBounds::NONE;
+        for k in 0..BUCKETS {
+            acc = acc.union(&buckets[k]);
+            below[k] = acc;
+        }
+        let mut above = LightBounds::NONE;
+        for k in (0..BUCKETS - 1).rev() {
+            above = above.union(&buckets[k + 1]);
+            if below[k].phi <= 0.0 || above.phi <= 0.0 {
+                continue;
+            }
+            let cost = split_cost(&below[k], kr) + split_cost(&above, kr);
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, axis, k));
             }
         }
     }
-
-    /// The probability that `sample` picks `light` at `p` (normal `n`), from its trail.
-    pub fn pmf(&self, p: Vec3, n: Vec3, light: u32) -> f32 {
-        let Some(&trail) = self.trails.get(light as usize) else {
-            return 0.0;
-        };
-        let mut node = 0usize;
-        let mut pmf = 1.0f32;
-        let mut depth = 0;
-        loop {
-            match self.nodes.get(node) {
-                None => return 0.0,
-                Some(LightNode::Leaf { light: l, bounds }) => {
-                    return if *l == light && bounds.importance(p, n) > 0.0 {
-                        pmf
-                    } else {
-                        0.0
-                    };
-                }
-                Some(LightNode::Interior { children, .. }) => {
-                    let ia = self.nodes[children[0] as usize].bounds().importance(p, n);
-                    let ib = self.nodes[children[1] as usize].bounds().importance(p, n);
-                    if !(ia + ib > 0.0) {
-                        return 0.0;
-                    }
-                    let second = trail >> depth & 1 == 1;
-                    pmf *= if second { ib } else { ia } / (ia + ib);
-                    node = children[usize::from(second)] as usize;
-                    depth += 1;
-                }
-            }
+    let (_, axis, k) = best?;
+    let mut mid = 0;
+    for j in 0..range.len() {
+        if bucket(range[j], axis) <= k {
+            range.swap(j, mid);
+            mid += 1;
         }
     }
+    (mid > 0 && mid < range.len()).then_some(mid)
 }
 
 #[cfg(test)]
@@ -311,50 +352,115 @@ mod tests {
         (*s >> 40) as f32 / (1u64 << 24) as f32
     }
 
-    /// A grid of small one-sided quads facing down (Lambertian emitters), of varied power.
+    /// Small boxes of varied power and orientation, a few of no power.
     fn lights(n: usize, s: &mut u64) -> Vec<LightBounds> {
         (0..n)
-            .map(|_| {
+            .map(|i| {
                 let c = Vec3::new(lcg(s) * 10.0, 3.0 + lcg(s), lcg(s) * 10.0);
+                let w = Vec3::new(lcg(s) - 0.5, -1.0, lcg(s) - 0.5).normalize();
                 LightBounds {
                     lo: c - Vec3::splat(0.05),
                     hi: c + Vec3::splat(0.05),
-                    phi: 0.1 + lcg(s) * 5.0,
-                    w: Vec3::NEG_Y,
-                    cos_o: 1.0,
-                    cos_e: 0.0,
+                    phi: if i % 17 == 3 { 0.0 } else { 0.1 + lcg(s) * 5.0 },
+                    w,
+                    cos_o: 0.9 + 0.1 * lcg(s),
+                    cos_e: lcg(s) * 0.5,
                 }
             })
             .collect()
     }
 
-    #[test]
-    fn the_pmf_sums_to_one_and_is_what_sample_used() {
-        let mut s = 7;
-        let l = lights(200, &mut s);
-        let bvh = LightBvh::build(&l);
-        for _ in 0..20 {
-            let p = Vec3::new(lcg(&mut s) * 10.0, 0.0, lcg(&mut s) * 10.0);
-            let n = Vec3::Y;
-            let total: f64 = (0..l.len() as u32)
-                .map(|i| f64::from(bvh.pmf(p, n, i)))
-                .sum();
-            assert!((total - 1.0).abs() < 1e-4, "sum {total}");
-            for _ in 0..50 {
-                let (light, pmf) = bvh.sample(p, n, lcg(&mut s)).expect("a light");
-                let again = bvh.pmf(p, n, light);
-                assert!((pmf - again).abs() <= 1e-5 * pmf, "{pmf} vs {again}");
+    /// The angle between two unit vectors, robust near 0.
+    fn angle(a: Vec3, b: Vec3) -> f32 {
+        2.0 * ((a - b).length() * 0.5).clamp(0.0, 1.0).asin()
+    }
+
+    /// Every node bounds its children: box, power, the cone (with f32 slack) and cos_e.
+    fn check_node(bvh: &LightBvh, lights: &[LightBounds], i: usize, trail: u64, depth: u32) {
+        let node = bvh.nodes[i];
+        assert!(depth < MAX_DEPTH);
+        if node.child & LEAF != 0 {
+            let light = (node.child & !LEAF) as usize;
+            assert_eq!(node.bounds, lights[light]);
+            assert_eq!(bvh.trails[light], trail, "light {light}'s trail");
+            return;
+        }
+        let c = node.child as usize;
+        let mut phi = 0.0;
+        for k in 0..2 {
+            let b = bvh.nodes[c + k].bounds;
+            phi += b.phi;
+            assert!(node.bounds.lo.cmple(b.lo).all() && node.bounds.hi.cmpge(b.hi).all());
+            assert!(node.bounds.cos_e <= b.cos_e);
+            if node.bounds.cos_o > -1.0 {
+                let theta_o = node.bounds.cos_o.acos();
+                let theta = angle(node.bounds.w, b.w) + b.cos_o.clamp(-1.0, 1.0).acos();
+                assert!(
+                    theta <= theta_o + 1e-4,
+                    "node {i}: cone {theta_o} misses a child's {theta}"
+                );
             }
+            check_node(bvh, lights, c + k, trail | ((k as u64) << depth), depth + 1);
+        }
+        assert!((phi - node.bounds.phi).abs() <= 1e-5 * phi);
+    }
+
+    #[test]
+    fn nodes_bound_their_children_and_trails_lead_to_their_leaves() {
+        let mut s = 7;
+        for n in [1, 2, 3, 200, 1000] {
+            let l = lights(n, &mut s);
+            let bvh = LightBvh::build(&l);
+            let live = l.iter().filter(|b| b.phi > 0.0).count();
+            assert_eq!(bvh.nodes.len(), (2 * live).max(2) - 1, "{n} lights");
+            check_node(&bvh, &l, 0, 0, 0);
+            let leaves = bvh.nodes.iter().filter(|n| n.child & LEAF != 0).count();
+            assert_eq!(leaves, live.max(1));
         }
     }
 
     #[test]
-    fn a_light_facing_away_is_never_picked() {
-        let mut s = 3;
-        let mut l = lights(16, &mut s);
-        l[5].w = Vec3::Y; // faces up, away from the floor
+    fn a_tree_the_heuristic_would_make_deep_keeps_its_trails_within_64_bits() {
+        // Each light twice as far out as the last: the cheapest split peels one light off.
+        let l: Vec<LightBounds> = (0..300)
+            .map(|i| {
+                let c = Vec3::new(1.3f32.powi(i), 0.0, 0.0);
+                LightBounds {
+                    lo: c,
+                    hi: c,
+                    phi: 1.0,
+                    w: Vec3::Z,
+                    cos_o: -1.0,
+                    cos_e: 0.0,
+                }
+            })
+            .collect();
         let bvh = LightBvh::build(&l);
-        let p = 0.5 * (l[5].lo + l[5].hi) - Vec3::new(0.0, 3.0, 0.0);
-        assert_eq!(bvh.pmf(p, Vec3::Y, 5), 0.0);
+        check_node(&bvh, &l, 0, 0, 0);
+        // Past 32 levels (the GPU's second trail word is used) and stopped short of 64.
+        let deepest = bvh.trails.iter().map(|t| 64 - t.leading_zeros()).max();
+        assert!(
+            deepest.is_some_and(|d| d > 32 && d <= MAX_DEPTH),
+            "{deepest:?}"
+        );
+    }
+
+    #[test]
+    fn no_lights_make_one_leaf_of_no_power() {
+        let bvh = LightBvh::build(&[LightBounds::NONE; 3]);
+        assert_eq!(bvh.nodes.len(), 1);
+        assert_eq!(bvh.nodes[0].bounds.phi, 0.0);
+        assert_eq!(bvh.trails, [0; 3]);
+    }
+
+    #[test]
+    fn cone_union_contains_both_and_is_tight_for_opposites() {
+        let (w, c) = cone_union(Vec3::Y, 1.0, Vec3::X, 1.0);
+        assert!((c - std::f32::consts::FRAC_PI_4.cos()).abs() < 1e-6);
+        assert!(w.abs_diff_eq(Vec3::new(1.0, 1.0, 0.0).normalize(), 1e-6));
+        let (_, c) = cone_union(Vec3::Y, 1.0, Vec3::NEG_Y, 1.0);
+        assert_eq!(c, -1.0);
+        let (w, c) = cone_union(Vec3::Y, 0.5, Vec3::Y, 0.9);
+        assert_eq!((w, c), (Vec3::Y, 0.5));
     }
 }

@@ -1,15 +1,17 @@
-//! Emissive triangles in world space, and the alias table that picks one in proportion to its power,
-//! for next-event estimation on the GPU.
+//! Every light of a scene for next-event estimation on the GPU: the emissive triangles in world
+//! space, the punctual lights and the environment, with what each of the three light samplers
+//! (`--light-sampler bvh|power|uniform`, lib/lights.glsl) reads.
 //!
 //! The light set (here) lists every light in the order of the GPU light table and weighs each by
-//! power; `triangles` extracts the emissive triangles from the scene, and `alias` builds the
-//! table that picks among the weights.
+//! power; `triangles` extracts the emissive triangles from the scene, `alias` builds the table
+//! that picks among the weights (`power`), and `bvh` the tree over the local lights (`bvh`).
 
 mod alias;
 pub mod bvh;
 mod triangles;
 
 pub use alias::{alias_column, AliasTable};
+pub use bvh::{LightBounds, LightBvh};
 pub use triangles::LightTriangle;
 
 use std::f32::consts::PI;
@@ -45,11 +47,15 @@ pub enum LightKind {
     Environment = 4,
 }
 
-/// Every light of a scene, in the order of the GPU light table: emissive triangles, then punctual
-/// lights, then the environment. One alias table picks among all of them by power.
-#[derive(Clone, Debug, Default)]
+/// Every light of a scene, in the order of the GPU light table: emissive triangles, point and spot
+/// lights, then the infinite lights (directional lights and the environment), so that the BVH
+/// sampler finds the infinite lights as one range. One alias table picks among all of them by
+/// power; the BVH covers the local lights (those before `infinite_first`).
+#[derive(Clone, Debug)]
 pub struct LightSet {
     pub triangles: Vec<LightTriangle>,
+    /// The scene's punctual lights, point and spot before directional (each group in the
+    /// scene's order).
     pub punctual: Vec<PunctualLight>,
     /// Index of the environment's entry, when the scene has one that emits.
     pub environment: Option<u32>,
@@ -62,6 +68,13 @@ pub struct LightSet {
     pub geometry_offset: Vec<u32>,
     /// Sum of the entries' powers.
     pub total_power: f32,
+    /// The first infinite light's index: every light before it is in `bvh`.
+    pub infinite_first: u32,
+    /// The local lights' share of `total_power`: the BVH sampler descends the tree with this
+    /// probability and picks an infinite light by its power otherwise, so that an infinite
+    /// light's pmf is the same under `bvh` as under `power`.
+    pub tree_share: f32,
+    pub bvh: LightBvh,
     /// Radius of the scene's bounding sphere: directional and environment light power is the flux
     /// through a disc of this radius.
     pub scene_radius: f32,
@@ -88,10 +101,14 @@ impl LightSet {
         let scene_radius = (0.5 * (hi - lo).length()).max(1e-3);
 
         let (triangles, geometry_offset) = emissive_triangles(scene);
+        let mut punctual = scene.lights.clone();
+        punctual.sort_by_key(|l| l.kind == PunctualKind::Directional);
 
         let mut weights: Vec<f32> = triangles.iter().map(LightTriangle::power).collect();
-        for l in &scene.lights {
+        let mut bounds: Vec<LightBounds> = triangles.iter().map(LightBounds::triangle).collect();
+        for l in &punctual {
             let i = selection_luminance(l.intensity);
+            bounds.extend(LightBounds::punctual(l, i));
             weights.push(match l.kind {
                 PunctualKind::Point => 4.0 * PI * i,
                 // The cone's solid angle, counting the smooth falloff as half in (pbrt's estimate).
@@ -109,14 +126,25 @@ impl LightSet {
             // Irradiance from a uniform sky is PI L on each side; pbrt counts the whole sphere.
             weights.push(distant_power(4.0 * PI * env_mean, scene_radius));
         }
-        let total_power = weights.iter().map(|&w| f64::from(w)).sum::<f64>() as f32;
+        let total = weights.iter().map(|&w| f64::from(w)).sum::<f64>();
+        let local = weights[..bounds.len()]
+            .iter()
+            .map(|&w| f64::from(w))
+            .sum::<f64>();
         LightSet {
             table: AliasTable::new(&weights),
             triangles,
-            punctual: scene.lights.clone(),
+            punctual,
             environment,
             geometry_offset,
-            total_power,
+            total_power: total as f32,
+            infinite_first: bounds.len() as u32,
+            tree_share: if total > 0.0 {
+                (local / total) as f32
+            } else {
+                0.0
+            },
+            bvh: LightBvh::build(&bounds),
             scene_radius,
             scene_centre,
         }

@@ -67,7 +67,13 @@ impl App {
             scene: self.info.name.clone(),
             max_depth: self.settings.max_depth,
             denoiser,
-            attributes: Vec::new(),
+            attributes: match path_traced {
+                true => vec![(
+                    "vkrt.lightSampler".into(),
+                    self.settings.light_sampler.name().into(),
+                )],
+                false => Vec::new(),
+            },
         };
         crate::output::write_exr_layers(path, w, h, &rgba, &layers, &meta)?;
         Ok(())

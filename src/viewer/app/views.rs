@@ -101,6 +101,7 @@ impl App {
                 svgf.reset();
             }
             self.applied.max_depth = self.settings.max_depth;
+            self.applied.light_sampler = self.settings.light_sampler;
             self.applied.clamp = self.settings.clamp;
             // The time target counts from the accumulation's first sample.
             if self.pt_samples == 0 {
@@ -120,6 +121,7 @@ impl App {
                 clamp_radiance: self.settings.clamp.unwrap_or(0.0),
                 vndf_variant: Vndf::default().shader_value(),
                 sampler_kind: SamplerKind::default().shader_value(),
+                light_sampler: self.settings.light_sampler.shader_value(),
             }));
         }
         let output = match view {

@@ -2,7 +2,8 @@
 //!
 //! - `heightfield --triangles N -o FILE.glb`: one mesh of about N unique triangles;
 //! - `instances --count N [--meshes K] [--seed S] -o FILE.glb`: N nodes over K small meshes;
-//! - `textures --count N --size S [-o DIR]`: N quads, each with its own S x S PNG.
+//! - `textures --count N --size S [-o DIR]`: N quads, each with its own S x S PNG;
+//! - `lights --count N [--seed S] -o FILE.glb`: N small emissive quads among walls over a floor.
 //!
 //! Every scene has a perspective camera that frames it from above at an angle and a directional
 //! light (KHR_lights_punctual), so vkrt renders it as generated, with no default environment.
@@ -12,6 +13,7 @@
 mod gltf;
 mod heightfield;
 mod instances;
+mod lights;
 mod textures;
 mod vec3;
 
@@ -48,6 +50,17 @@ enum Command {
         /// Distinct meshes: box, tetrahedron, octahedron, sphere, then prisms.
         #[arg(long, default_value_t = 4)]
         meshes: u32,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// N small emissive quads (2N emissive triangles) of four powers, low over a floor among
+    /// walls, and no other light (GLB): the many-light scene.
+    Lights {
+        /// Light quads; k, M or G suffixes as for --triangles.
+        #[arg(long, value_parser = parse_count, default_value = "10000")]
+        count: u64,
         #[arg(long, default_value_t = 1)]
         seed: u64,
         #[arg(short, long)]
@@ -117,6 +130,21 @@ fn main() -> Result<()> {
                 w.triangles,
                 w.unique,
                 w.bytes
+            )
+        }
+        Command::Lights {
+            count,
+            seed,
+            output,
+        } => {
+            let w = lights::write(&output, count, seed)?;
+            format!(
+                "scene-gen: wrote {}: {} triangles ({} unique), {} bytes, {} emissive triangles",
+                output.display(),
+                w.triangles,
+                w.triangles,
+                w.bytes,
+                w.emissive
             )
         }
         Command::Textures {

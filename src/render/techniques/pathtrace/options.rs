@@ -70,6 +70,40 @@ impl Vndf {
     }
 }
 
+/// How next-event estimation picks the light it samples. Also the command line's
+/// `--light-sampler`; each is unbiased, with its own variance (and random sequence).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum LightSampler {
+    /// The light BVH: local lights by their importance at the shading point (distance, power,
+    /// orientation; pbrt-v4's `BVHLightSampler`), infinite lights beside it by power.
+    #[default]
+    Bvh,
+    /// One alias table over every light by power, wherever the shading point is.
+    Power,
+    /// Every light alike.
+    Uniform,
+}
+
+impl LightSampler {
+    /// The shader's LIGHT_SAMPLER_BVH / _POWER / _UNIFORM (lib/lights.glsl).
+    pub fn shader_value(self) -> u32 {
+        match self {
+            LightSampler::Bvh => 0,
+            LightSampler::Power => 1,
+            LightSampler::Uniform => 2,
+        }
+    }
+
+    /// As the command line and the EXR's `vkrt.lightSampler` write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            LightSampler::Bvh => "bvh",
+            LightSampler::Power => "power",
+            LightSampler::Uniform => "uniform",
+        }
+    }
+}
+
 /// Where a path's random numbers come from. Also the command line's `--sampler`; both are
 /// counter-based on (pixel, sample index, seed) and give the same estimator (unbiased either way).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
