@@ -19,6 +19,7 @@
 
 use crate::common;
 
+use crate::common::compute::dispatch_with_sets;
 use crate::common::stats::{chi_square_p, sidak};
 use ash::vk;
 use common::{gpu, luminance_blocks, settings};
@@ -26,7 +27,6 @@ use glam::{Mat4, Vec2, Vec3};
 use std::f64::consts::PI;
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
-use vkrt::gpu::commands::{memory_barrier, one_shot, Access};
 use vkrt::gpu::descriptors::{write_named, Descriptor, DescriptorSet};
 use vkrt::gpu::memory::{upload_buffer, Buffer, Location};
 use vkrt::gpu::pipeline::ComputePipeline;
@@ -298,31 +298,13 @@ fn draw(ctx: &Arc<Context>, map: &EnvironmentMap, sampler: EnvSampler, seed: u32
         DescriptorSet::new(ctx, &pipeline.layout, 2, "env sampling records").expect("set 2");
     pass_set.write_buffer(0, &records).expect("write 2");
     let words = [N, seed, 0];
-    one_shot(ctx, |cmd| unsafe {
-        let layout = pipeline.layout.raw;
-        ctx.device
-            .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
-        for set in [&scene_set, &pass_set] {
-            ctx.device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                layout,
-                set.set,
-                &[set.raw],
-                &[],
-            );
-        }
-        ctx.device.cmd_push_constants(
-            cmd,
-            layout,
-            pipeline.layout.push_stages,
-            0,
-            bytemuck::cast_slice(&words),
-        );
-        ctx.device.cmd_dispatch(cmd, N.div_ceil(64), 1, 1);
-        memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
-    })
-    .expect("dispatch");
+    dispatch_with_sets(
+        ctx,
+        &pipeline,
+        &[&scene_set, &pass_set],
+        bytemuck::cast_slice(&words),
+        N.div_ceil(64),
+    );
     let flat: Vec<[f32; 4]> = records.read(0, 2 * N as usize).expect("read");
     flat.chunks_exact(2)
         .map(|r| Draw {

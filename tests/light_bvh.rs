@@ -15,14 +15,14 @@
 //!   pmf without its parents' share must fail the pick-equals-pmf and sum checks.
 
 use crate::common;
+use crate::common::compute::dispatch_with_sets;
 use crate::common::stats::{chi_square_p, sidak};
 use crate::light_bvh_f64::{self as model, Mode, V};
 
 use ash::vk;
-use common::gpu;
+use common::{gpu, lcg};
 use glam::{Mat4, Vec3};
 use std::sync::Arc;
-use vkrt::gpu::commands::{memory_barrier, one_shot, Access};
 use vkrt::gpu::descriptors::{write_named, DescriptorSet};
 use vkrt::gpu::memory::{upload_buffer, Buffer, Location};
 use vkrt::gpu::pipeline::ComputePipeline;
@@ -40,13 +40,6 @@ use vkrt::shaders::{
 const PER_POINT: u32 = 40_000;
 const POINTS: usize = 12;
 const MODES: [(Mode, u32); 3] = [(Mode::Bvh, 0), (Mode::Power, 1), (Mode::Uniform, 2)];
-
-fn lcg(s: &mut u64) -> f32 {
-    *s = s
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*s >> 40) as f32 / (1u64 << 24) as f32
-}
 
 fn unit(s: &mut u64) -> Vec3 {
     loop {
@@ -290,31 +283,13 @@ impl Harness {
             light_sampler,
             keep_scene_bindings: 0,
         };
-        one_shot(ctx, |cmd| unsafe {
-            let layout = pipeline.layout.raw;
-            ctx.device
-                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
-            for set in [&scene_set, &pass_set] {
-                ctx.device.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::COMPUTE,
-                    layout,
-                    set.set,
-                    &[set.raw],
-                    &[],
-                );
-            }
-            ctx.device.cmd_push_constants(
-                cmd,
-                layout,
-                pipeline.layout.push_stages,
-                0,
-                bytemuck::bytes_of(&params),
-            );
-            ctx.device.cmd_dispatch(cmd, count.div_ceil(64), 1, 1);
-            memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
-        })
-        .expect("dispatch");
+        dispatch_with_sets(
+            ctx,
+            &pipeline,
+            &[&scene_set, &pass_set],
+            bytemuck::bytes_of(&params),
+            count.div_ceil(64),
+        );
         records.read(0, count as usize).expect("read")
     }
 }

@@ -142,12 +142,7 @@ fn triangle_irradiance(q: [Vec3; 3], le: f64) -> f64 {
 /// the scene and the closed-form radiance of the floor at one bounce.
 fn many_lights() -> (Scene, f64) {
     let mut s = 9u64;
-    let mut next = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut next = || common::lcg(&mut s);
     let floor = Primitive {
         positions: vec![
             Vec3::new(-10.0, 0.0, -10.0),

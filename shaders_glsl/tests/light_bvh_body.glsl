@@ -13,6 +13,7 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 #include "bindings.glsl"
 #include "lights.glsl"
 #include "rng.glsl"
+#include "scene_bindings.glsl"
 
 layout(push_constant, std430) uniform LightBvhParams {
     uint count; // invocations
@@ -20,24 +21,11 @@ layout(push_constant, std430) uniform LightBvhParams {
     uint task;
     uint per_point;
     uint light_sampler;
-    uint keep_scene_bindings; // never set by the test: see below
+    uint keep_scene_bindings; // never set by the test: scene_bindings.glsl says why
 } params;
 
 layout(set = SET_PASS, binding = 0, std430) writeonly buffer Records { vec4 records[]; };
 layout(set = SET_PASS, binding = 1, std430) readonly buffer Points { vec4 points[]; };
-
-// The binding convention numbers set 0 without gaps, and the optimizer drops what is unused: touch
-// the scene bindings this test does not need behind a flag it never sets, so that the shader
-// keeps the scene layout up to the light nodes (binding 9) and binds the scene's own set.
-vec4 touch_scene_bindings() {
-    rayQueryEXT rq;
-    rayQueryInitializeEXT(rq, tlas, gl_RayFlagsNoneEXT, 0xFF, vec3(0.0), 0.0, vec3(0.0, 1.0, 0.0), 1.0);
-    rayQueryProceedEXT(rq);
-    return vertices[0].position_u + vec4(float(indices[0]), float(geometries[0].material),
-                                         rayQueryGetIntersectionTEXT(rq, false), 0.0) +
-           materials[0].base_color + texelFetch(environment_map, ivec2(0), 0) +
-           vec4(env_texels[0].prob);
-}
 
 void main() {
     uint i = gl_GlobalInvocationID.x;

@@ -115,6 +115,7 @@ pub(super) fn run(
     let backend = resolve_backend(&ctx, args.backend)?;
     let scene_gpu = upload(&ctx, &scene)?;
     let upload_timings = scene_gpu.timings;
+    let (light_count, light_bytes) = (scene_gpu.light_count, scene_gpu.light_bytes);
     let after_upload = (ProcessMemory::now().resident, ctx.allocated_bytes());
     let settings = RenderSettings {
         backend,
@@ -197,6 +198,12 @@ pub(super) fn run(
         mib(after_upload.1),
     );
     log::info!("textures uploaded in {:.3} s", t(upload_timings.textures));
+    println!(
+        "vkrt: {light_count} lights: light set and BVH built in {:.3} s; light table {:.2} MiB, light BVH {:.2} MiB on the device",
+        t(upload_timings.lights),
+        mib(light_bytes.0 as u64),
+        mib(light_bytes.1 as u64),
+    );
     check_validation(&ctx)?;
     Ok(())
 }

@@ -434,7 +434,8 @@ mod tests {
         assert_eq!(size_of::<GpuGeometry>(), 16);
         assert_eq!(size_of::<GpuTextureSlot>(), 32);
         assert_eq!(size_of::<GpuMaterial>(), 144 + 13 * 32);
-        assert_eq!(size_of::<GpuLight>(), 80);
+        assert_eq!(size_of::<GpuLight>(), 96);
+        assert_eq!(size_of::<GpuLightNode>(), 64);
         assert_eq!(size_of::<GpuEnvTexel>(), 16);
         assert_eq!(size_of::<PathTraceStats>(), 16);
     }

@@ -292,4 +292,19 @@ mod tests {
             assert!(e.contains("pt.target_time"), "{e}");
         }
     }
+
+    #[test]
+    fn the_light_sampler_is_named_and_restarts_the_accumulation() {
+        let mut s = Settings::default();
+        assert_eq!(s.light_sampler, LightSampler::Bvh);
+        let before = s.clone();
+        s.set("pt.light_sampler", &Value::Word("power".into()))
+            .expect("power");
+        assert_eq!(s.light_sampler, LightSampler::Power);
+        assert!(s.path_traced_differs(&before));
+        let e = s
+            .set("pt.light_sampler", &Value::Word("alias".into()))
+            .unwrap_err();
+        assert!(e.contains("bvh, power or uniform"), "{e}");
+    }
 }

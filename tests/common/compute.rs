@@ -77,3 +77,35 @@ pub fn draw_vec4s<P: bytemuck::Pod>(
 ) -> Vec<[f32; 4]> {
     Program::new(ctx, shader).draw(params, count)
 }
+
+/// One dispatch of `groups` workgroups of `pipeline` with `sets` bound (each at its own set
+/// number) under push constants `params`, waited for, its writes visible to the host: how the
+/// sampling tests that read the scene's own set 0 run their shaders.
+pub fn dispatch_with_sets(
+    ctx: &Arc<Context>,
+    pipeline: &ComputePipeline,
+    sets: &[&DescriptorSet],
+    params: &[u8],
+    groups: u32,
+) {
+    one_shot(ctx, |cmd| unsafe {
+        let layout = pipeline.layout.raw;
+        ctx.device
+            .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
+        for set in sets {
+            ctx.device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                layout,
+                set.set,
+                &[set.raw],
+                &[],
+            );
+        }
+        ctx.device
+            .cmd_push_constants(cmd, layout, pipeline.layout.push_stages, 0, params);
+        ctx.device.cmd_dispatch(cmd, groups, 1, 1);
+        memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::HOST_READ);
+    })
+    .expect("dispatch");
+}

@@ -221,3 +221,12 @@ pub fn worst_byte_difference(a: &[u8], b: &[u8]) -> u8 {
         .max()
         .unwrap_or(0)
 }
+
+/// A uniform number in [0, 1) from a 64-bit LCG (Knuth's MMIX constants): the tests' scenes
+/// and points are made from fixed seeds.
+pub fn lcg(state: &mut u64) -> f32 {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*state >> 40) as f32 / (1u64 << 24) as f32
+}

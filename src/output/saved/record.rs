@@ -348,6 +348,13 @@ mod tests {
             (m.field, m.ours.as_str(), m.theirs.as_str()),
             ("vkrt.clamp", "10.5", "none")
         );
+        // A file from before the light BVH picked lights by power, and says so by omission.
+        let mut b = a.clone();
+        b.remove("vkrt.lightSampler");
+        let old = RenderRecord::from_attributes(8, 4, &b).expect("an older file");
+        assert_eq!(old.identity.light_sampler, "power");
+        let m = r.identity.mismatch(&old.identity).expect("differs");
+        assert_eq!(m.field, "vkrt.lightSampler");
         let mut other = r.identity.clone();
         other.width = 9;
         assert_eq!(r.identity.mismatch(&other).map(|m| m.field), Some("size"));

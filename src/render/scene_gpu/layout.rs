@@ -138,6 +138,7 @@ mod tests {
                 "Lights",
                 "environment_map",
                 "EnvDistribution",
+                "LightNodes",
                 "textures"
             ]
         );

@@ -298,7 +298,8 @@ fn split(lights: &[LightBounds], centres: &[Vec3], range: &mut [u32]) -> Option<
     };
     let mut best: Option<(f32, usize, usize)> = None;
     for axis in 0..3 {
-        if !(extent[axis] > 0.0) {
+        // Centres that coincide along this axis (or a NaN extent) give no boundary to cut at.
+        if extent[axis].is_nan() || extent[axis] <= 0.0 {
             continue;
         }
         let mut buckets = [LightBounds::NONE; BUCKETS];

@@ -304,6 +304,62 @@ mod tests {
     }
 
     #[test]
+    fn infinite_lights_come_last_and_the_tree_holds_the_rest() {
+        use crate::scene::{Environment, PunctualKind, PunctualLight};
+        let mut s = scene(
+            vec![quad("light", 0.5, 0.5, true, 0)],
+            vec![Material::emitter("light", Vec3::ZERO, Vec3::splat(2.0))],
+            vec![Instance {
+                mesh: 0,
+                transform: Mat4::IDENTITY,
+            }],
+        );
+        let light = |name: &str, kind| PunctualLight {
+            name: name.into(),
+            kind,
+            intensity: Vec3::ONE,
+            position: Vec3::Y,
+            direction: Vec3::NEG_Y,
+            range: None,
+        };
+        s.lights = vec![
+            light("sun", PunctualKind::Directional),
+            light("bulb", PunctualKind::Point),
+            light(
+                "spot",
+                PunctualKind::Spot {
+                    inner_cone: 0.2,
+                    outer_cone: 0.4,
+                },
+            ),
+        ];
+        s.environment = Environment::Uniform(Vec3::splat(0.1));
+        let lights = LightSet::collect(&s);
+        let names: Vec<&str> = lights.punctual.iter().map(|l| l.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["bulb", "spot", "sun"],
+            "directional lights after the others"
+        );
+        assert_eq!(
+            lights.infinite_first, 4,
+            "two triangles, a point and a spot in the tree"
+        );
+        assert_eq!(lights.environment, Some(5));
+        let pmf = &lights.table.as_ref().unwrap().pmf;
+        let local: f32 = pmf[..4].iter().sum();
+        assert!((lights.tree_share - local).abs() < 1e-6);
+        // Every local light has a leaf its trail leads to.
+        let leaves = lights
+            .bvh
+            .nodes
+            .iter()
+            .filter(|n| n.child & bvh::LEAF != 0)
+            .count();
+        assert_eq!(leaves, 4);
+    }
+
+    #[test]
     fn degenerate_triangles_are_listed_with_zero_weight() {
         let mut m = quad("light", 0.5, 0.5, true, 0);
         m.primitives[0].indices.extend_from_slice(&[0, 0, 1]); // zero area, still primitive 2

@@ -105,7 +105,8 @@ fn walls() -> Geometry {
     g
 }
 
-/// `count` quads facing down-ish (up to 60 degrees off -Y), 0.2 to 0.9 m over the floor, each of
+/// `count` quads facing down-ish (up to 60 degrees off -Y), 0.2 to 0.9 m over the floor (plus
+/// their side, so that none dips into it), each of
 /// a random kind; one geometry per kind.
 fn lights(count: u64, seed: u64) -> Vec<Geometry> {
     let mut rng = Rng(seed);
@@ -115,7 +116,8 @@ fn lights(count: u64, seed: u64) -> Vec<Geometry> {
         let kind = ((rng.next() * POWERS.len() as f64) as usize).min(POWERS.len() - 1);
         let c = [
             (rng.next() * 2.0 - 1.0) * (HALF - 0.2),
-            0.2 + 0.7 * rng.next(),
+            // Over the floor whatever the tilt: a quad's corner is side / sqrt(2) from its centre.
+            side + 0.2 + 0.7 * rng.next(),
             (rng.next() * 2.0 - 1.0) * (HALF - 0.2),
         ];
         // The emitting normal: -Y tilted by up to 60 degrees towards a random azimuth.
@@ -269,7 +271,7 @@ mod tests {
                 );
                 let side = dot(sub(p(1), p(0)), sub(p(1), p(0))).sqrt();
                 assert!((side - QUAD * (1e4f64 / 500.0).sqrt()).abs() < 1e-5);
-                assert!(p(0)[1] > 0.1 && p(0)[1] < 1.0);
+                assert!(p(0)[1] > 0.1 && p(0)[1] < 1.0 + 2.0 * side);
             }
         }
     }
