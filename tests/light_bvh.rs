@@ -337,7 +337,29 @@ fn fit(h: &Harness, shader: &Shader, mode: Mode, value: u32) -> Fit {
     out
 }
 
-/// Per point, the sum over lights of light_select_pmf, and the worst difference from the model.
+/// Whether light `i` sends any light to p at all (unshadowed): a triangle whose front faces p,
+/// any point light, a spot whose outer cone holds p. The tree may give only these a pmf of 0 if
+/// the cone test is conservative, so every one of them must get more.
+fn reaches(set: &LightSet, i: usize, p: V) -> bool {
+    let p = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+    if let Some(t) = set.triangles.get(i) {
+        return (p - t.p0).dot(t.normal()) > 1e-3;
+    }
+    match set
+        .punctual
+        .get(i - set.triangles.len())
+        .map(|l| (l.kind, l))
+    {
+        Some((PunctualKind::Point, _)) => true,
+        Some((PunctualKind::Spot { outer_cone, .. }, l)) => {
+            (p - l.position).normalize().dot(l.direction) > outer_cone.cos() + 1e-3
+        }
+        _ => false,
+    }
+}
+
+/// Per point, the sum over lights of light_select_pmf, and the worst difference from the model;
+/// under bvh, every light that reaches a point must have a pmf there.
 fn sums(h: &Harness, shader: &Shader, mode: Mode, value: u32) -> (Vec<f64>, f64) {
     let lights = h.set.len();
     let records = h.run(shader, 1, value, (lights * POINTS) as u32);
@@ -349,6 +371,14 @@ fn sums(h: &Harness, shader: &Shader, mode: Mode, value: u32) -> (Vec<f64>, f64)
         .map(|(k, &(p, n))| {
             let want = model::pmfs(&h.set, mode, p, n);
             let got = &records[k * lights..(k + 1) * lights];
+            if mode == Mode::Bvh {
+                for (i, g) in got.iter().enumerate() {
+                    assert!(
+                        g[0] > 0.0 || !reaches(&h.set, i, p),
+                        "light {i} reaches point {k} but the tree gives it no pmf"
+                    );
+                }
+            }
             // Relative, but absolute for pmfs under 1e-4 (f32 rounding of unlikely lights).
             for (g, w) in got.iter().zip(&want) {
                 worst = worst.max((g[0] as f64 - w).abs() / w.max(1e-4));

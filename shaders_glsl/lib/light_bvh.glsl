@@ -90,10 +90,9 @@ float light_first_share(vec2 ia, vec2 ib) {
 }
 
 // The probability of descending from node `parent` (whose children start at `child`) to its
-// first child. Children that emit in
-// one cone (src/scene/lights/bvh.rs's LightNode::by_power) go by power alone. So do children of
-// which neither can reach p although their parent seemed to (its bounds are looser): neither
-// can light p, and so the pmfs of all lights still sum to 1 wherever the root can reach p.
+// first child. Two touching lights of one cone (src/scene/lights/bvh.rs's LightNode::by_power)
+// go by power alone. So do children of which neither can reach p although their parent seemed
+// to (its bounds are looser): neither can light p, and so the pmfs of all lights sum to 1.
 float light_children_share(uint parent, uint child, vec3 p, vec3 n) {
     float phi_a = light_nodes[child].centre_phi.w;
     float phi_b = light_nodes[child + 1u].centre_phi.w;
@@ -108,7 +107,9 @@ float light_children_share(uint parent, uint child, vec3 p, vec3 n) {
     return light_first_share(ia, ib);
 }
 
-// Picks a local light for point p (normal n) with u in [0, 1): false where none can matter.
+// Picks a local light for point p (normal n) with u in [0, 1). False only for a tree of one
+// light (or none) that cannot reach p; a deeper tree always picks one (see
+// light_children_share), and a light that cannot reach p then gives NEE nothing to trace.
 bool light_bvh_sample(vec3 p, vec3 n, float u, out uint light, out float pmf) {
     light = 0u;
     pmf = 0.0;

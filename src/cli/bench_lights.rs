@@ -1,6 +1,7 @@
 //! `vkrt bench --light-samplers`: the error each light sampler (bvh, power, uniform) leaves at
 //! `--spp` samples and at the time `power` took for them, against one high-spp reference of the
-//! same scene, rendered with `--light-sampler`; and each sampler's time per sample against
+//! same scene, rendered with `--light-sampler` (bvh by default, power for a reference that owes
+//! nothing to the tree); and each sampler's time per sample against
 //! power's, measured with the samplers taking turns dispatch by dispatch.
 
 use super::args::BenchArgs;

@@ -137,10 +137,11 @@ pub const LEAF: u32 = 1 << 31;
 pub struct LightNode {
     pub bounds: LightBounds,
     pub child: u32,
-    /// An interior node whose children emit in one and the same cone (the two triangles of a
-    /// quad, a flat emissive mesh): the descent splits it by power alone. Their importance
-    /// differs only in distance, which matters only near them, and skipping its arithmetic is
-    /// what keeps a scene lit by one quad (the Cornell box) as fast as power sampling.
+    /// An interior node whose children are two lights that touch and emit in one cone (a
+    /// quad's two triangles): the descent splits it by power alone. Their importances differ
+    /// only by how far each part of one flat emitter is, which matters only close to it, and
+    /// skipping that arithmetic is what keeps a scene lit by one quad (the Cornell box) as fast
+    /// as power sampling. Lights apart, or nodes of several, keep their importance.
     pub by_power: bool,
 }
 
@@ -236,14 +237,17 @@ impl LightBvh {
             depth + 1,
         );
         let bounds = a.union(&b);
-        // One cone up to rounding: a quad's two triangles' normals differ in their last bits.
+        // One cone up to rounding (a quad's two triangles' normals differ in their last bits),
+        // two leaves, and boxes that touch.
+        let leaves = range.len() == 2;
+        let touch = a.lo.cmple(b.hi + 1e-6).all() && b.lo.cmple(a.hi + 1e-6).all();
         let same_cone = a.w.dot(b.w) >= 1.0 - 1e-6
             && (a.cos_o - b.cos_o).abs() <= 1e-6
             && (a.cos_e - b.cos_e).abs() <= 1e-6;
         self.nodes[slot] = LightNode {
             bounds,
             child: first as u32,
-            by_power: same_cone,
+            by_power: leaves && touch && same_cone,
         };
         bounds
     }
@@ -444,6 +448,36 @@ mod tests {
             deepest.is_some_and(|d| d > 32 && d <= MAX_DEPTH),
             "{deepest:?}"
         );
+    }
+
+    #[test]
+    fn only_two_touching_lights_of_one_cone_split_by_power() {
+        let panel = |x: f32| LightBounds {
+            lo: Vec3::new(x, 2.0, 0.0),
+            hi: Vec3::new(x + 1.0, 2.0, 1.0),
+            phi: 1.0,
+            w: Vec3::NEG_Y,
+            cos_o: 1.0,
+            cos_e: 0.0,
+        };
+        // A quad's two halves touch: by power.
+        let bvh = LightBvh::build(&[panel(0.0), panel(1.0)]);
+        assert!(bvh.nodes[0].by_power);
+        // A row of ceiling panels apart, all facing down: importance at every node.
+        let row: Vec<LightBounds> = (0..8).map(|i| panel(3.0 * i as f32)).collect();
+        let bvh = LightBvh::build(&row);
+        assert!(bvh.nodes.iter().all(|n| !n.by_power));
+        // Point lights (one "cone": the whole sphere), apart: importance too.
+        let points: Vec<LightBounds> = (0..4)
+            .map(|i| LightBounds {
+                lo: Vec3::splat(i as f32),
+                hi: Vec3::splat(i as f32),
+                w: Vec3::Z,
+                cos_o: -1.0,
+                ..panel(0.0)
+            })
+            .collect();
+        assert!(LightBvh::build(&points).nodes.iter().all(|n| !n.by_power));
     }
 
     #[test]
