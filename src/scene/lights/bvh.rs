@@ -251,11 +251,6 @@ impl LightBvh {
         };
         bounds
     }
-
-    /// Bytes the tree takes on the GPU (`GpuLightNode`, 64 each).
-    pub fn gpu_bytes(&self) -> usize {
-        64 * self.nodes.len()
-    }
 }
 
 /// The low corner and the extent of the lights' centres.
@@ -292,10 +287,13 @@ fn split_cost(b: &LightBounds, kr: f32) -> f32 {
 /// returns where the second part starts; None where no boundary separates the centres.
 fn split(lights: &[LightBounds], centres: &[Vec3], range: &mut [u32]) -> Option<usize> {
     let (lo, extent) = centre_bounds(centres, range);
-    let node = range
-        .iter()
-        .fold(LightBounds::NONE, |b, &i| b.union(&lights[i as usize]));
-    let diagonal = node.hi - node.lo;
+    // The node's box alone (its cone is not needed here, and a fold of cone unions over the
+    // range would cost as much as one axis's binning).
+    let (node_lo, node_hi) = range.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &i| (lo.min(lights[i as usize].lo), hi.max(lights[i as usize].hi)),
+    );
+    let diagonal = node_hi - node_lo;
     let bucket = |i: u32, axis: usize| -> usize {
         let t = (centres[i as usize][axis] - lo[axis]) / extent[axis];
         ((t * BUCKETS as f32) as usize).min(BUCKETS - 1)
