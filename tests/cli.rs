@@ -449,6 +449,55 @@ fn broken_scene_files_exit_1_naming_the_file() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A buffer URI that climbs out of the model's folder is exit 1 naming it, from every front end
+/// that loads scenes, and nothing is written; `--allow-outside-paths` lets it load.
+#[test]
+fn uris_outside_the_models_folder_need_allow_outside_paths() {
+    let dir = temp_dir("outside-paths");
+    let model = dir.join("model");
+    std::fs::create_dir_all(&model).unwrap();
+    let writer = gltf_writer::export_scene(&vkrt::scene::builtin::cornell_box());
+    std::fs::write(dir.join("cornell.bin"), &writer.bin).unwrap();
+    let file = model.join("cornell.gltf");
+    let doc = writer.with_buffer(Some("../cornell.bin".into()));
+    std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let (file, png) = (file.to_str().unwrap(), dir.join("x.png"));
+    let png = png.to_str().unwrap();
+    for args in [
+        vec!["render", file, "-o", png],
+        vec!["bench", file],
+        vec!["cameras", file],
+        vec!["view", file, "--headless", "--frames", "1"],
+    ] {
+        let out = vkrt(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {}", stderr(&out));
+        let err = stderr(&out);
+        assert!(
+            err.contains("'../cornell.bin' climbs out") && err.contains("--allow-outside-paths"),
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!Path::new(png).exists());
+    let out = vkrt(&["cameras", file, "--allow-outside-paths"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let out = vkrt(&[
+        "render",
+        file,
+        "--allow-outside-paths",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "--spp",
+        "1",
+        "-o",
+        png,
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(Path::new(png).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn gltf_files_render_with_a_default_or_given_environment() {
     let Some(_gpu) = common::gpu("gltf_files_render_with_a_default_or_given_environment") else {

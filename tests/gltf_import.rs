@@ -264,7 +264,11 @@ fn generated_tangents_follow_uv_orientation_on_suzanne() {
     doc["materials"][0]["normalTexture"] = json!({ "index": 0 });
     let path = dir.join("suzanne_no_tangents.gltf");
     std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
-    let generated = load_ok(&path);
+    let outside = LoadOptions {
+        allow_outside_paths: true,
+        ..LoadOptions::default()
+    };
+    let generated = load(&path, &outside).unwrap_or_else(|e| panic!("{e}"));
     let (a, g) = (
         &authored.meshes[0].primitives[0],
         &generated.meshes[0].primitives[0],
@@ -492,6 +496,7 @@ fn cameras_perspective_orthographic_and_choice() {
             &LoadOptions {
                 camera: Some(camera),
                 aspect: 1.0,
+                ..LoadOptions::default()
             },
         )
     };
@@ -536,6 +541,7 @@ fn no_camera_frames_the_bounds() {
         &LoadOptions {
             camera: None,
             aspect: 2.0,
+            ..LoadOptions::default()
         },
     )
     .unwrap();
@@ -549,6 +555,7 @@ fn no_camera_frames_the_bounds() {
         &LoadOptions {
             camera: Some(CameraChoice::Index(0)),
             aspect: 2.0,
+            ..LoadOptions::default()
         },
     )
     .unwrap_err();
@@ -1133,6 +1140,67 @@ fn accessor_past_the_end_of_its_view_and_view_past_its_buffer() {
             path.display()
         )
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// URIs stay inside the model's folder
+
+/// A model in `root/model/` whose buffer and texture are files in `root/`, beside its folder:
+/// every way of naming them from the model leaves the folder, and is refused naming the URI
+/// unless `allow_outside_paths`. The same files inside the folder load.
+#[test]
+fn uris_that_leave_the_models_folder_are_refused_unless_allowed() {
+    let root = tmp("outside_paths");
+    let model = root.join("model");
+    std::fs::create_dir_all(model.join("sub")).unwrap();
+    let w = one_triangle();
+    std::fs::write(root.join("secret.bin"), &w.bin).unwrap();
+    std::fs::write(root.join("secret.png"), png(1, 1, [9, 8, 7, 255])).unwrap();
+    std::os::unix::fs::symlink(root.join("secret.bin"), model.join("link.bin")).unwrap();
+    let secret = root.join("secret.bin").to_str().unwrap().to_string();
+    let allowed = LoadOptions {
+        allow_outside_paths: true,
+        ..LoadOptions::default()
+    };
+    for (uri, why) in [
+        (secret.clone(), "is an absolute path"),
+        (format!("file://{secret}"), "is a file: URI"),
+        ("../secret.bin".to_string(), "climbs out with '..'"),
+        ("sub/../../secret.bin".to_string(), "climbs out with '..'"),
+        ("%2E%2E/secret.bin".to_string(), "climbs out with '..'"),
+        ("link.bin".to_string(), "resolves through a symbolic link"),
+    ] {
+        let path = model.join("t.gltf");
+        let doc = w.with_buffer(Some(uri.clone()));
+        std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+        let e = load_err(&path);
+        assert!(
+            e.starts_with(&format!("{}: buffer 0: URI '{uri}' {why}", path.display()))
+                && e.contains("--allow-outside-paths"),
+            "{uri}: {e}"
+        );
+        let scene = load(&path, &allowed).unwrap_or_else(|e| panic!("{uri}: {e}"));
+        assert_eq!(scene.meshes[0].primitives[0].positions, TRI, "{uri}");
+    }
+    // An image is held to the same rule as a buffer.
+    let path = model.join("textured.gltf");
+    textured_triangle(json!({ "uri": "../secret.png", "name": "albedo" })).write_embedded(&path);
+    let e = load_err(&path);
+    assert!(
+        e.starts_with(&format!(
+            "{}: image 0 ('albedo'): URI '../secret.png' climbs out",
+            path.display()
+        )),
+        "{e}"
+    );
+    let scene = load(&path, &allowed).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.images[0].width, 1);
+    // Inside the folder, through '..' that stays in it, loads without leave.
+    std::fs::write(model.join("inside.bin"), &w.bin).unwrap();
+    let path = model.join("inside.gltf");
+    let doc = w.with_buffer(Some("sub/../inside.bin".into()));
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    assert_eq!(load_ok(&path).meshes[0].primitives[0].positions, TRI);
 }
 
 fn textured_triangle(image: serde_json::Value) -> GltfWriter {

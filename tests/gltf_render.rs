@@ -287,6 +287,7 @@ fn load_model(file: &str) -> Scene {
         &LoadOptions {
             camera: None,
             aspect: 1.0,
+            ..LoadOptions::default()
         },
     )
     .unwrap_or_else(|e| panic!("{file}: {e}"));
@@ -342,6 +343,7 @@ fn gltf_cornell_box_renders_like_the_built_in_one() {
         &LoadOptions {
             camera: None,
             aspect: 1.0,
+            ..LoadOptions::default()
         },
     )
     .expect("load");

@@ -73,6 +73,11 @@ pub struct MergeArgs {
 pub struct CamerasArgs {
     /// A glTF 2.0 file (.gltf or .glb) or a built-in scene name.
     pub scene: String,
+    /// Let the glTF file's buffer and image URIs name files outside its folder: absolute
+    /// paths, `file:` URIs, `..` that climbs out and symbolic links that point out. Without it
+    /// they are refused, so a scene from elsewhere cannot render any file vkrt can read.
+    #[arg(long)]
+    pub allow_outside_paths: bool,
 }
 
 #[derive(Args)]
@@ -107,6 +112,11 @@ pub struct ViewArgs {
     /// albedo, ao-raw, ao-temporal, ao-spatial.
     #[arg(long, default_value = "pt")]
     pub view: String,
+    /// Let the glTF file's buffer and image URIs name files outside its folder: absolute
+    /// paths, `file:` URIs, `..` that climbs out and symbolic links that point out. Without it
+    /// they are refused, so a scene from elsewhere cannot render any file vkrt can read.
+    #[arg(long)]
+    pub allow_outside_paths: bool,
     #[command(flatten)]
     pub device: DeviceArgs,
 }
@@ -152,6 +162,11 @@ pub struct SceneArgs {
         allow_negative_numbers = true
     )]
     pub env_rotate: f32,
+    /// Let the glTF file's buffer and image URIs name files outside its folder: absolute
+    /// paths, `file:` URIs, `..` that climbs out and symbolic links that point out. Without it
+    /// they are refused, so a scene from elsewhere cannot render any file vkrt can read.
+    #[arg(long)]
+    pub allow_outside_paths: bool,
 }
 
 #[derive(Args)]

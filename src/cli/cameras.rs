@@ -13,6 +13,7 @@ pub fn run(args: CamerasArgs) -> anyhow::Result<()> {
         env_rotate_deg: 0.0,
         aspect: 1.0,
         lit: false,
+        allow_outside_paths: args.allow_outside_paths,
     };
     let loaded = match load::load(&options) {
         Ok(loaded) => loaded,

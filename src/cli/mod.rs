@@ -103,6 +103,7 @@ fn load_scene(args: &SceneArgs, aspect: f32, lit: bool) -> anyhow::Result<Scene>
         env_rotate_deg: args.env_rotate,
         aspect,
         lit,
+        allow_outside_paths: args.allow_outside_paths,
     };
     let loaded = match load::load(&options) {
         Ok(loaded) => loaded,

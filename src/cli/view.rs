@@ -46,5 +46,6 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         device_index: args.device.device,
         view,
         memory_limit: super::memory_limit(&args.device)?,
+        allow_outside_paths: args.allow_outside_paths,
     })
 }

@@ -29,6 +29,8 @@ pub struct SceneOptions<'a> {
     /// Whether the render uses the scene's lights. AO does not, so it gets no default
     /// environment (which would only cost an upload).
     pub lit: bool,
+    /// `--allow-outside-paths`: see [`gltf::LoadOptions::allow_outside_paths`].
+    pub allow_outside_paths: bool,
 }
 
 impl<'a> SceneOptions<'a> {
@@ -41,6 +43,7 @@ impl<'a> SceneOptions<'a> {
             env_rotate_deg: 0.0,
             aspect,
             lit: true,
+            allow_outside_paths: false,
         }
     }
 }
@@ -147,6 +150,7 @@ pub fn load(options: &SceneOptions) -> Result<LoadedScene, LoadError> {
                     &gltf::LoadOptions {
                         camera,
                         aspect: options.aspect,
+                        allow_outside_paths: options.allow_outside_paths,
                     },
                 )?
             }

@@ -41,6 +41,8 @@ pub struct ViewerOptions {
     pub view: View,
     /// `--memory-limit`: device memory vkrt may use per device-local heap.
     pub memory_limit: Option<u64>,
+    /// `--allow-outside-paths`: glTF URIs may leave the file's folder.
+    pub allow_outside_paths: bool,
 }
 
 /// Runs the viewer until the window closes or the frames are done.
@@ -79,8 +81,10 @@ fn context(
 }
 
 fn make_app(ctx: &Arc<Context>, options: &ViewerOptions) -> anyhow::Result<app::App> {
-    let scene = app::load_scene(&options.scene, options.width as f32 / options.height as f32)?;
+    let aspect = options.width as f32 / options.height as f32;
+    let scene = app::load_scene(&options.scene, aspect, options.allow_outside_paths)?;
     let mut app = app::App::new(ctx, scene, &options.scene, (options.width, options.height))?;
     app.settings.view = options.view;
+    app.allow_outside_paths = options.allow_outside_paths;
     Ok(app)
 }

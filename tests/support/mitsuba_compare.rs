@@ -35,6 +35,7 @@ pub fn scene(folder: &str, file: &str) -> Scene {
         &LoadOptions {
             camera: None,
             aspect: WIDTH as f32 / HEIGHT as f32,
+            ..LoadOptions::default()
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));

@@ -4,14 +4,13 @@
 
 use std::borrow::Cow;
 use std::collections::HashMap;
-use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use gltf::json;
 
-use super::buffers::{describe_uri, read_uri};
 use super::error::{object_name, Fault, GltfErrorKind, Result};
+use super::uris::{describe_uri, read_uri, ModelFolder};
 use crate::scene::texture::{check_claimed_size, DEFLATE_MAX_RATIO, MAX_IMAGE_DIMENSION};
 use crate::scene::Image;
 
@@ -36,7 +35,7 @@ fn image_name(img: &json::Image, i: usize) -> String {
 fn encoded<'a>(
     root: &json::Root,
     buffers: &'a [Vec<u8>],
-    base: &Path,
+    folder: ModelFolder,
     i: usize,
 ) -> Result<Encoded<'a>> {
     let img = &root.images[i];
@@ -46,7 +45,7 @@ fn encoded<'a>(
     let (source, bytes) = match (&img.uri, img.buffer_view) {
         (Some(uri), _) => (
             describe_uri(uri),
-            Cow::Owned(read_uri(uri, base).map_err(fail)?),
+            Cow::Owned(read_uri(uri, folder).map_err(fail)?),
         ),
         (None, Some(v)) => {
             let source = format!("buffer view {}", v.value());
@@ -245,7 +244,7 @@ fn gib(bytes: u64) -> String {
 pub(crate) fn load_images(
     root: &json::Root,
     buffers: &[Vec<u8>],
-    base: &Path,
+    folder: ModelFolder,
     used: &[bool],
 ) -> Result<(Vec<Image>, Vec<u32>)> {
     let n = root.images.len();
@@ -277,7 +276,7 @@ pub(crate) fn load_images(
             canonical[i] = canonical[first];
             continue;
         }
-        let e = encoded(root, buffers, base, i)?;
+        let e = encoded(root, buffers, folder, i)?;
         let key = (e.bytes.len(), xxhash_rust::xxh3::xxh3_64(&e.bytes));
         let same = by_content.get(&key).and_then(|candidates| {
             candidates

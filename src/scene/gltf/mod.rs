@@ -1,5 +1,8 @@
 //! glTF 2.0 import (`.gltf` with external or data-URI resources, and `.glb`) into a [`Scene`].
 //!
+//! External URIs resolve under the file's folder and may not leave it (see `uris.rs`) unless
+//! [`LoadOptions::allow_outside_paths`].
+//!
 //! Supported: the default scene's node hierarchy (matrix or T x R x S), meshes shared by every
 //! node that places them, triangle lists, strips and fans, indexed or not, with POSITION, NORMAL,
 //! TANGENT, TEXCOORD_0/1, COLOR_0 through any accessor layout (byteStride, normalized and quantized
@@ -22,6 +25,7 @@ mod images;
 mod materials;
 mod meshes;
 mod nodes;
+mod uris;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -62,6 +66,11 @@ pub struct LoadOptions {
     pub camera: Option<CameraChoice>,
     /// Image width / height, for framing a scene that has no camera.
     pub aspect: f32,
+    /// Read buffer and image URIs that leave the glTF file's folder: absolute paths, `file:`
+    /// URIs, `..` that climbs out of it and symbolic links that point out of it. Off, such a
+    /// URI is an error naming it, so an untrusted scene cannot render any file the process can
+    /// read into its image.
+    pub allow_outside_paths: bool,
 }
 
 impl Default for LoadOptions {
@@ -69,6 +78,7 @@ impl Default for LoadOptions {
         LoadOptions {
             camera: None,
             aspect: 1.0,
+            allow_outside_paths: false,
         }
     }
 }
@@ -312,9 +322,12 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     check_extensions(&root)?;
     check_primitive_accessors(&root)?;
     validate_schema(&root)?;
-    let base = path.parent().unwrap_or(Path::new(""));
+    let folder = uris::ModelFolder {
+        dir: path.parent().unwrap_or(Path::new("")),
+        allow_outside: options.allow_outside_paths,
+    };
 
-    let buffers = buffers::load_buffers(&root, base, blob)?;
+    let buffers = buffers::load_buffers(&root, folder, blob)?;
     let (samplers, mut textures) = materials::load_textures(&root)?;
     let mut used = vec![false; root.images.len()];
     for t in &textures {
@@ -322,7 +335,7 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
             *u = true;
         }
     }
-    let (images, canonical) = images::load_images(&root, &buffers, base, &used)?;
+    let (images, canonical) = images::load_images(&root, &buffers, folder, &used)?;
     // Textures of images with the same source or bytes share the one decoded copy.
     for t in &mut textures {
         if let Some(&c) = canonical.get(t.image as usize) {

@@ -77,6 +77,8 @@ pub struct App {
     pub error: Option<String>,
     pub open_path: String,
     pub screenshot_path: String,
+    /// `--allow-outside-paths`, for the files the scene panel opens too.
+    pub allow_outside_paths: bool,
 }
 
 impl App {
@@ -122,6 +124,7 @@ impl App {
             error: None,
             open_path: String::new(),
             screenshot_path: "vkrt-view.png".into(),
+            allow_outside_paths: false,
         };
         app.say(format!("opened {source}"));
         Ok(app)
@@ -156,7 +159,7 @@ impl App {
         let aspect = self.size.0 as f32 / self.size.1 as f32;
         let (strength, rotation) = (self.settings.env_strength, self.settings.env_rotation_deg);
         // The environment settings carry over: applied before the one upload.
-        match load_scene(source, aspect).and_then(|mut scene| {
+        match load_scene(source, aspect, self.allow_outside_paths).and_then(|mut scene| {
             let base = scene.environment.clone();
             scene.environment = adjusted_environment(&base, strength, rotation);
             let gpu = Arc::new(SceneGpu::upload(&self.ctx, &scene)?);

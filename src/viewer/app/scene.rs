@@ -15,8 +15,11 @@ use std::time::{Duration, Instant};
 
 /// Loads a built-in scene or a glTF file, lit the way `vkrt render` lights it (through the
 /// library's one scene loader).
-pub fn load_scene(source: &str, aspect: f32) -> anyhow::Result<Scene> {
-    let loaded = load::load(&SceneOptions::new(Some(source), aspect))?;
+pub fn load_scene(source: &str, aspect: f32, allow_outside_paths: bool) -> anyhow::Result<Scene> {
+    let loaded = load::load(&SceneOptions {
+        allow_outside_paths,
+        ..SceneOptions::new(Some(source), aspect)
+    })?;
     // The same warning as vkrt render's: the picture is lit by a sky the file did not ask for.
     if let Some(reason) = loaded.default_environment {
         log::warn!(
