@@ -4,13 +4,18 @@
 //! - Chi-square: directions drawn by the GLSL env_sample itself (shaders_glsl/tests/
 //!   env_sampling.comp, with the scene's own set 0: frame constants and alias table) are binned in
 //!   the map's (u, v) and fitted against the map's pdf computed here in f64 from the texels alone
-//!   (luminance x sin(theta) of each texel's centre, normalised over the sphere with the
-//!   equirectangular Jacobian d(omega) = 2 pi^2 sin(theta) du dv), never from the alias table.
+//!   (luminance x sin(theta) at each texel's centre, interpolated bilinearly as the radiance is,
+//!   normalised over the sphere with the equirectangular Jacobian d(omega) = 2 pi^2 sin(theta)
+//!   du dv), never from the alias table.
 //!   1e6 samples, bins expected under 5 pooled, significance 0.01 Sidak-corrected over the fits
 //!   that must pass (DESIGN.md). Per sample, env_pdf at the drawn direction must equal that pdf.
 //!   Planted samplers the same fit must reject: weights without sin(theta) (a table built from
-//!   luminance alone, run through the real GLSL sampler), a fallback to the uniform sphere, and the
-//!   rotation applied with the wrong sign.
+//!   luminance alone, run through the real GLSL sampler), the sampler of an unfiltered map (uniform
+//!   within its texel: it never lands beside a black texel where the filtered map is lit), a
+//!   fallback to the uniform sphere, and the rotation applied with the wrong sign.
+//! - Lookup: camera rays through both backends see the map bilinearly filtered (an f64 model over
+//!   each pixel), across the u seam and up to the clamped zenith; a planted nearest-texel lookup
+//!   must fail the same bound.
 //! - Variance: a Lambert floor under a map with a small bright sun and a dim sky, one bounce. The
 //!   real path tracer (NEE with the map's sampler + MIS) must have a per-sample variance far below
 //!   BSDF sampling alone, and a planted uniform-sphere env sampler must fail the same bound. All
@@ -38,9 +43,10 @@ use vkrt::scene::lights::AliasTable;
 use vkrt::scene::{Camera, Environment, Instance, Material, Mesh, Primitive, Scene};
 use vkrt::session::RenderSettings;
 use vkrt::shaders::{
-    Shader, TESTS_ENV_SAMPLING_COMP, TESTS_ENV_SAMPLING_ROTATION_SIGN_COMP,
-    TESTS_ENV_SAMPLING_UNIFORM_COMP, TESTS_TRACE_BSDF_ONLY_RGEN,
-    TESTS_TRACE_ENV_ROTATION_SIGN_RGEN, TESTS_TRACE_UNIFORM_ENV_RGEN,
+    Shader, TESTS_ENV_SAMPLING_BOX_COMP, TESTS_ENV_SAMPLING_COMP,
+    TESTS_ENV_SAMPLING_ROTATION_SIGN_COMP, TESTS_ENV_SAMPLING_UNIFORM_COMP,
+    TESTS_TRACE_BSDF_ONLY_RGEN, TESTS_TRACE_ENV_NEAREST_RGEN, TESTS_TRACE_ENV_ROTATION_SIGN_RGEN,
+    TESTS_TRACE_UNIFORM_ENV_RGEN,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -60,8 +66,10 @@ fn luminance(c: Vec3) -> f64 {
 }
 
 /// 32x16, strongly non-uniform and without symmetry under any turn about +Y: a sky brightening
-/// along u and towards the zenith, a bright 2-texel spot, a black patch (pdf exactly 0: nothing
-/// may land there) and a dim coloured ground.
+/// along u and towards the zenith, a bright 2-texel spot, a 6x4 black patch (between its texels'
+/// centres the filtered map and the pdf are exactly 0, so nothing may land there; its rim is
+/// black texels but filtered from the lit ones beside it, so it must be sampled) and a dim
+/// coloured ground.
 fn chi_square_map(rotation: f32) -> EnvironmentMap {
     let (w, h) = (32u32, 16u32);
     let mut texels = Vec::with_capacity((w * h) as usize);
@@ -71,7 +79,7 @@ fn chi_square_map(rotation: f32) -> EnvironmentMap {
                 Vec3::new(60.0, 50.0, 40.0)
             } else if (x, y) == (10, 5) {
                 Vec3::new(20.0, 15.0, 10.0)
-            } else if (20..24).contains(&x) && (3..5).contains(&y) {
+            } else if (19..25).contains(&x) && (2..6).contains(&y) {
                 Vec3::ZERO
             } else if y >= h / 2 {
                 Vec3::new(0.06, 0.05, 0.04)
@@ -93,9 +101,10 @@ fn chi_square_map(rotation: f32) -> EnvironmentMap {
 }
 
 /// The map's pdf, written from its definition: each texel weighs luminance x sin(theta at its
-/// centre); within a texel the density is uniform in (u, v), so in solid angle it is
-/// weight / (Z sin(theta)) with Z = sum of weights x 2 pi^2 / (W H), the integral of the
-/// per-(u, v) density over the sphere under d(omega) = 2 pi^2 sin(theta) du dv.
+/// centre), and the density in (u, v) is those weights interpolated between texel centres as
+/// the radiance is ([`bilinear`]). In solid angle it is that over Z sin(theta), with Z = sum of
+/// weights x 2 pi^2 / (W H), the integral of the per-(u, v) density over the sphere under
+/// d(omega) = 2 pi^2 sin(theta) du dv (interpolation keeps the mean).
 struct MapPdf {
     width: usize,
     height: usize,
@@ -138,9 +147,9 @@ impl MapPdf {
         y * self.width + x
     }
 
-    /// Solid-angle density of texel `t`'s share at polar angle sin(theta).
-    fn texel_pdf(&self, t: usize, sin_theta: f64) -> f64 {
-        self.weights[t] / (self.z * sin_theta)
+    /// Solid-angle density at (u, v), at polar angle sin(theta).
+    fn pdf(&self, u: f64, v: f64, sin_theta: f64) -> f64 {
+        bilinear(self.width, self.height, u, v, |t| self.weights[t]) / (self.z * sin_theta)
     }
 
     /// The bin of SUB x SUB per texel that (u, v) falls in.
@@ -152,14 +161,19 @@ impl MapPdf {
     }
 
     /// Each bin's probability: the solid-angle pdf times the Jacobian, integrated over the bin.
-    /// The sin(theta) of the Jacobian cancels the pdf's, leaving weight 2 pi^2 / Z x bin area.
+    /// The sin(theta) of the Jacobian cancels the pdf's, leaving the interpolated weight x
+    /// 2 pi^2 / Z over the bin. A bin is a quarter of a texel, where the interpolation is
+    /// bilinear (it bends only on lines through texel centres), so its mean over the bin is its
+    /// value at the bin's centre.
     fn bin_probabilities(&self) -> Vec<f64> {
         let (bw, bh) = (self.width * SUB, self.height * SUB);
         let area = 1.0 / (bw * bh) as f64;
         (0..bw * bh)
             .map(|b| {
-                let t = (b / bw / SUB) * self.width + (b % bw) / SUB;
-                self.weights[t] * 2.0 * PI * PI / self.z * area
+                let u = ((b % bw) as f64 + 0.5) / bw as f64;
+                let v = ((b / bw) as f64 + 0.5) / bh as f64;
+                let w = bilinear(self.width, self.height, u, v, |t| self.weights[t]);
+                w * 2.0 * PI * PI / self.z * area
             })
             .collect()
     }
@@ -172,6 +186,8 @@ enum EnvSampler {
     Renderer,
     /// Planted: the real GLSL sampler over a table whose weights forgot sin(theta).
     NoSinTheta,
+    /// Planted: uniform within the texel it picks, as for an unfiltered map.
+    Box,
     /// Planted: env_sample and env_pdf of a map fall back to the uniform sphere.
     UniformFallback,
     /// Planted: env_sample turns the map by -rotation instead of +rotation.
@@ -182,6 +198,7 @@ impl EnvSampler {
     fn shader(self) -> &'static Shader {
         match self {
             EnvSampler::Renderer | EnvSampler::NoSinTheta => &TESTS_ENV_SAMPLING_COMP,
+            EnvSampler::Box => &TESTS_ENV_SAMPLING_BOX_COMP,
             EnvSampler::UniformFallback => &TESTS_ENV_SAMPLING_UNIFORM_COMP,
             EnvSampler::RotationSign => &TESTS_ENV_SAMPLING_ROTATION_SIGN_COMP,
         }
@@ -323,6 +340,8 @@ struct Fit {
     pdf_mismatches: usize,
     /// Samples whose env_sample pdf is not bit-equal to env_pdf at the same direction.
     sample_pdf_differs: usize,
+    /// Samples in black texels (the filter lights their rims from the texels beside them).
+    rim: usize,
 }
 
 /// Relative f32 accuracy of env_pdf at a direction with cos(theta) = y: the shader's sin(theta)
@@ -335,56 +354,59 @@ fn pdf_tolerance(sin2_theta: f64) -> f64 {
 /// How env_pdf at one drawn direction compares with the independent pdf.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum PdfCheck {
-    /// The pdf of the texel the direction is in, within f32 accuracy; the error over the tolerance.
+    /// The pdf at the direction, within f32 accuracy; the error over the tolerance.
     Agrees(f64),
-    /// The pdf of a texel across an edge less than EDGE_BAND away.
-    Neighbour,
+    /// Within the pdf's range over directions less than NEAR texel widths away.
+    Near,
     Differs,
 }
 
-/// Texel widths within which env_pdf may read the neighbouring texel: the shader maps the direction
-/// back with f32 atan and acos, which Vulkan lets be far less exact than the rest (lavapipe's are
-/// off by up to 3e-4 texel widths here, measured); a direction the sampler drew just inside an edge
-/// can come back just outside it. 1e-3 leaves a margin of 3; it covers 0.4% of the samples, and
-/// in practice about 0.02% land on the neighbour.
-const EDGE_BAND: f64 = 1e-3;
+/// Texel widths within which env_pdf may have read the pdf: the shader maps the direction back
+/// with f32 atan and acos, which Vulkan lets be far less exact than the rest (lavapipe's are off by
+/// up to 3e-4 texel widths here, measured), and where the interpolated pdf falls steeply (towards
+/// 0 beside the black patch) that is more than f32 accuracy. 1e-3 leaves a margin of 3.
+const NEAR: f64 = 1e-3;
 
 fn check_pdf(pdf: &MapPdf, d: [f64; 3], gpu_pdf: f64) -> PdfCheck {
     let (u, v) = pdf.uv(d);
     let sin2 = (1.0 - d[1] * d[1]).max(1e-30);
     let sin_theta = sin2.sqrt();
-    let error = |t: usize| {
-        let want = pdf.texel_pdf(t, sin_theta);
-        if want == 0.0 {
-            // A black texel: only an exact 0 agrees.
-            if gpu_pdf == 0.0 {
-                0.0
-            } else {
-                f64::INFINITY
-            }
+    let tolerance = pdf_tolerance(sin2);
+    let want = pdf.pdf(u, v, sin_theta);
+    let error = if want == 0.0 {
+        // Where the filtered map is black: only an exact 0 agrees.
+        if gpu_pdf == 0.0 {
+            0.0
         } else {
-            (gpu_pdf - want).abs() / want / pdf_tolerance(sin2)
+            f64::INFINITY
         }
+    } else {
+        (gpu_pdf - want).abs() / want / tolerance
     };
-    let own = error(pdf.texel(u, v));
-    if own <= 1.0 {
-        return PdfCheck::Agrees(own);
+    if error <= 1.0 {
+        return PdfCheck::Agrees(error);
     }
-    let (fx, fy) = (u * pdf.width as f64, v * pdf.height as f64);
-    let off_edge = |f: f64| (f - f.round()).abs();
-    let mut neighbours = Vec::new();
-    if off_edge(fx) < EDGE_BAND {
-        for du in [-EDGE_BAND, EDGE_BAND] {
-            neighbours.push(pdf.texel((u + du / pdf.width as f64).rem_euclid(1.0), v));
+    // The interpolation is bilinear between lines through texel centres, so over a small box its
+    // extremes lie on the corners of the pieces those lines cut it into: the box's corners, and
+    // the lines' crossings of its edges and of each other.
+    let stops = |c: f64, n: usize| {
+        let d = NEAR / n as f64;
+        let mut at = vec![c - d, c + d];
+        let centre = ((c * n as f64 - 0.5).round() + 0.5) / n as f64;
+        if (centre - c).abs() < d {
+            at.push(centre);
+        }
+        at
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for uu in stops(u, pdf.width) {
+        for vv in stops(v, pdf.height) {
+            let p = pdf.pdf(uu.rem_euclid(1.0), vv.clamp(0.0, 1.0), sin_theta);
+            (lo, hi) = (lo.min(p), hi.max(p));
         }
     }
-    if off_edge(fy) < EDGE_BAND {
-        for dv in [-EDGE_BAND, EDGE_BAND] {
-            neighbours.push(pdf.texel(u, (v + dv / pdf.height as f64).clamp(0.0, 1.0)));
-        }
-    }
-    if neighbours.into_iter().any(|t| error(t) <= 1.0) {
-        PdfCheck::Neighbour
+    if gpu_pdf >= lo * (1.0 - tolerance) && gpu_pdf <= hi * (1.0 + tolerance) {
+        PdfCheck::Near
     } else {
         PdfCheck::Differs
     }
@@ -396,20 +418,35 @@ fn fit(ctx: &Arc<Context>, rotation: f32, sampler: EnvSampler) -> Fit {
     let pdf = MapPdf::new(&map);
     let draws = draw(ctx, &map, sampler, 17 + rotation.to_bits() % 1000);
     let mut observed = vec![0u64; pdf.width * pdf.height * SUB * SUB];
-    let (mut pdf_mismatches, mut sample_pdf_differs, mut neighbours, mut worst) = (0, 0, 0, 0.0f64);
+    let (mut pdf_mismatches, mut sample_pdf_differs, mut near, mut worst) = (0, 0, 0, 0.0f64);
+    let mut rim = 0;
     for s in &draws {
         let d = s.d.map(f64::from);
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         let d = d.map(|c| c / len);
         let (u, v) = pdf.uv(d);
         observed[pdf.bin(u, v)] += 1;
+        rim += usize::from(pdf.weights[pdf.texel(u, v)] == 0.0);
         if s.pdf_sampled.to_bits() != s.pdf_evaluated.to_bits() {
             sample_pdf_differs += 1;
         }
         match check_pdf(&pdf, d, s.pdf_evaluated as f64) {
             PdfCheck::Agrees(e) => worst = worst.max(e),
-            PdfCheck::Neighbour => neighbours += 1,
-            PdfCheck::Differs => pdf_mismatches += 1,
+            PdfCheck::Near => near += 1,
+            PdfCheck::Differs => {
+                pdf_mismatches += 1;
+                if pdf_mismatches <= 3 {
+                    let (u, v) = pdf.uv(d);
+                    let sin_theta = (1.0 - d[1] * d[1]).sqrt();
+                    println!(
+                        "env_pdf {} at {d:?} (u {u}, v {v}, texel {} x {} y): model {}",
+                        s.pdf_evaluated,
+                        u * pdf.width as f64,
+                        v * pdf.height as f64,
+                        pdf.pdf(u, v, sin_theta)
+                    );
+                }
+            }
         }
     }
     let expected: Vec<f64> = pdf
@@ -422,11 +459,12 @@ fn fit(ctx: &Arc<Context>, rotation: f32, sampler: EnvSampler) -> Fit {
         p,
         pdf_mismatches,
         sample_pdf_differs,
+        rim,
     };
     println!(
         "{sampler:?}, rotation {rotation}: chi-square p = {p:.3e}, {pdf_mismatches} env_pdf mismatches, \
-         {neighbours} neighbour's pdf at an edge, worst error {worst:.2} x the tolerance elsewhere, \
-         {sample_pdf_differs} sampled pdfs != env_pdf, {:.1} s",
+         {near} within {NEAR} texels, worst error {worst:.2} x the tolerance elsewhere, \
+         {sample_pdf_differs} sampled pdfs != env_pdf, {rim} in black texels, {:.1} s",
         started.elapsed().as_secs_f64()
     );
     out
@@ -470,6 +508,13 @@ fn env_sample_follows_the_maps_pdf() {
             f.sample_pdf_differs, 0,
             "rotation {rotation}: env_sample's pdf is not env_pdf"
         );
+        // The black patch's rim gets about 0.8% of the draws: the sampler reaches wherever the
+        // filtered map is lit (the chi-square says in the right proportion).
+        assert!(
+            f.rim > 1000,
+            "rotation {rotation}: {} draws in black texels",
+            f.rim
+        );
     }
 }
 
@@ -486,6 +531,20 @@ fn a_sampler_without_sin_theta_is_rejected() {
     );
     // Its env_pdf follows its own table, so the per-sample check sees it too.
     assert!(f.pdf_mismatches > (N / 2) as usize, "{f:?}");
+}
+
+#[test]
+fn a_sampler_of_the_unfiltered_map_is_rejected() {
+    let Some(gpu) = gpu("a_sampler_of_the_unfiltered_map_is_rejected") else {
+        return;
+    };
+    let f = fit(&gpu.ctx, 0.0, EnvSampler::Box);
+    assert!(
+        f.p < fit_significance(),
+        "p = {:.3e}: the unfiltered map's sampler passed",
+        f.p
+    );
+    assert_eq!(f.rim, 0, "{f:?}");
 }
 
 #[test]
@@ -530,8 +589,8 @@ const Z: f64 = 4.5;
 /// variance is about albedo^2 L_sun^2 x 0.006; the map's sampler picks the sun's texel two thirds
 /// of the time, and a uniform-sphere sampler only Omega / 4 pi = 0.24% of the time, which MIS can
 /// barely add to what cosine sampling already finds. Measured on lavapipe (seed 23, 16 x 32 spp,
-/// 32x32 pixels): the renderer 0.0027, the planted uniform sphere 0.79. The bound sits at their
-/// geometric mean (0.046): 18x above the one, 16x below the other, where the ratio's own
+/// 32x32 pixels): the renderer 0.0033, the planted uniform sphere 0.81. The bound sits at their
+/// geometric mean (0.052): 15x above the one, 16x below the other, where the ratio's own
 /// sampling error is a few percent (the baseline sees about 3,000 sun hits).
 const VARIANCE_RATIO_BOUND: f64 = 0.05;
 
@@ -561,18 +620,33 @@ fn sun_map(rotation: f32) -> EnvironmentMap {
     }
 }
 
-/// Luminance leaving a Lambert floor of `albedo` (facing +Y) under `map`, nearest texels as the
-/// shader reads them: albedo / pi x the sum over the upper rows of L x the integral of cos(theta)
-/// over the texel, (2 pi / W) (sin^2 theta1 - sin^2 theta0) / 2. A turn about +Y changes nothing.
+/// Luminance leaving a Lambert floor of `albedo` (facing +Y) under `map`, filtered as the shader
+/// reads it: albedo / pi x the integral over the upper hemisphere of L cos(theta) d(omega), with
+/// d(omega) = 2 pi^2 sin(theta) du dv. Over a whole turn in u the filtered map's mean at v is the
+/// blend of its two nearest rows' means (each row's interpolation repeats), so only v needs
+/// quadrature: midpoint, 1024 steps a row (the blend bends only at row centres, on step edges).
+/// A turn about +Y changes nothing.
 fn floor_luminance(map: &EnvironmentMap, albedo: f64) -> f64 {
     let (w, h) = (map.width as usize, map.height as usize);
+    let rows: Vec<f64> = (0..h)
+        .map(|y| {
+            (0..w)
+                .map(|x| luminance(map.texels[y * w + x]))
+                .sum::<f64>()
+                / w as f64
+        })
+        .collect();
+    const STEPS: usize = 1024;
+    let dv = 1.0 / (h * STEPS) as f64;
     let mut e = 0.0;
-    for y in 0..h / 2 {
-        let (t0, t1) = (PI * y as f64 / h as f64, PI * (y + 1) as f64 / h as f64);
-        let band = (2.0 * PI / w as f64) * (t1.sin().powi(2) - t0.sin().powi(2)) / 2.0;
-        for x in 0..w {
-            e += luminance(map.texels[y * w + x]) * band;
-        }
+    for k in 0..h * STEPS / 2 {
+        let v = (k as f64 + 0.5) * dv;
+        let p = v * h as f64 - 0.5;
+        let (y0, a) = (p.floor(), p - p.floor());
+        let row = |y: f64| rows[y.clamp(0.0, h as f64 - 1.0) as usize];
+        let l = (1.0 - a) * row(y0) + a * row(y0 + 1.0);
+        let theta = PI * v;
+        e += l * theta.cos() * 2.0 * PI * PI * theta.sin() * dv;
     }
     albedo / PI * e
 }
@@ -720,5 +794,133 @@ fn a_sampler_rotating_the_wrong_way_fails_the_mean_check() {
     assert!(
         z.abs() > Z,
         "a sampler turning the map the wrong way passed the mean check (z = {z:.2})"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// The lookup
+
+/// A W x H grid of values (`value(y * W + x)`) at (u, v), in f64 from the definition of the
+/// filter: bilinear between the four nearest texel centres (at ((x + 1/2) / W, (y + 1/2) / H)),
+/// repeating in u and clamped in v.
+fn bilinear(w: usize, h: usize, u: f64, v: f64, value: impl Fn(usize) -> f64) -> f64 {
+    let (px, py) = (u * w as f64 - 0.5, v * h as f64 - 0.5);
+    let (x0, y0) = (px.floor(), py.floor());
+    let (ax, ay) = (px - x0, py - y0);
+    let at = |x: f64, y: f64| {
+        let x = x.rem_euclid(w as f64) as usize;
+        let y = y.clamp(0.0, h as f64 - 1.0) as usize;
+        value(y * w + x)
+    };
+    (1.0 - ay) * ((1.0 - ax) * at(x0, y0) + ax * at(x0 + 1.0, y0))
+        + ay * ((1.0 - ax) * at(x0, y0 + 1.0) + ax * at(x0 + 1.0, y0 + 1.0))
+}
+
+/// The map's filtered radiance at (u, v).
+fn bilinear_f64(map: &EnvironmentMap, u: f64, v: f64) -> [f64; 3] {
+    let (w, h) = (map.width as usize, map.height as usize);
+    [0, 1, 2].map(|c| bilinear(w, h, u, v, |t| map.texels[t][c] as f64))
+}
+
+/// 8x4 texels of unrelated colours in [0, 1]: every edge between texels is a step.
+fn patchwork_map(rotation: f32) -> EnvironmentMap {
+    let mut state = 0x5eed_u64;
+    let mut rng = || common::lcg(&mut state);
+    let texels = (0..32).map(|_| Vec3::new(rng(), rng(), rng())).collect();
+    EnvironmentMap {
+        name: "patchwork".into(),
+        width: 8,
+        height: 4,
+        texels,
+        rotation,
+    }
+}
+
+const SKY_PIXELS: u32 = 24;
+const SKY_SPP: u32 = 64;
+
+/// The largest difference, over pixels and channels, between what camera rays saw of the
+/// patchwork sky (through the seam at u = 0 and up to the zenith, where v clamps) and the mean of
+/// the f64 bilinear map over each pixel (8x8 points), with the tolerance for that pixel.
+fn sky_error(ctx: &Arc<Context>, backend: Backend, raygen: Option<&'static Shader>) -> f64 {
+    let map = patchwork_map(0.3);
+    let mut scene = floor_scene(map.clone(), 0.5);
+    // Looking towards +Z (the map's seam) 50 degrees up with an 80-degree field: the floor is
+    // out of sight and the top rows of the image reach the zenith.
+    let up = 50f64.to_radians().tan() as f32;
+    scene.camera = Camera::look_at(
+        Vec3::new(0.0, 0.5, 0.0),
+        Vec3::new(0.0, 0.5 + up, 1.0),
+        80f32.to_radians(),
+    );
+    let s = RenderSettings {
+        backend,
+        raygen_override: raygen,
+        ..settings(SKY_PIXELS, SKY_PIXELS, 1, 5)
+    };
+    let rgba = common::render(ctx, &scene, s, SKY_SPP);
+    let r = scene.camera.transform;
+    let t = (40f64.to_radians()).tan();
+    let n = SKY_PIXELS as f64;
+    let rotation = map.rotation as f64;
+    const SUB: usize = 8;
+    let mut worst = 0.0f64;
+    for j in 0..SKY_PIXELS as usize {
+        for i in 0..SKY_PIXELS as usize {
+            let mut want = [0.0; 3];
+            for (sy, sx) in (0..SUB * SUB).map(|k| (k / SUB, k % SUB)) {
+                let ndc_x = (i as f64 + (sx as f64 + 0.5) / SUB as f64) / n * 2.0 - 1.0;
+                let ndc_y = (j as f64 + (sy as f64 + 0.5) / SUB as f64) / n * 2.0 - 1.0;
+                let local = Vec3::new((ndc_x * t) as f32, (-ndc_y * t) as f32, -1.0);
+                let d = r.transform_vector3(local).normalize().as_dvec3();
+                let u = (0.5 + (d.x.atan2(-d.z) + rotation) / (2.0 * PI)).rem_euclid(1.0);
+                let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+                let l = bilinear_f64(&map, u, v);
+                for c in 0..3 {
+                    want[c] += l[c] / (SUB * SUB) as f64;
+                }
+            }
+            let p = (j * SKY_PIXELS as usize + i) * 4;
+            for c in 0..3 {
+                worst = worst.max((rgba[p + c] as f64 - want[c]).abs());
+            }
+        }
+    }
+    println!(
+        "{backend:?}, planted {}: worst pixel error {worst:.4}",
+        raygen.is_some()
+    );
+    worst
+}
+
+/// Within a pixel the map varies by a few percent of its range (a pixel spans 3.3 degrees, a
+/// texel 45); 64 jittered samples average it to well under 1%. A nearest-texel lookup is off by
+/// up to a texel's whole step (about 0.5 here).
+const SKY_TOLERANCE: f64 = 0.02;
+
+#[test]
+fn camera_rays_see_the_map_filtered_bilinearly() {
+    let Some(gpu) = gpu("camera_rays_see_the_map_filtered_bilinearly") else {
+        return;
+    };
+    for backend in [Backend::Query, Backend::Pipeline] {
+        let e = sky_error(&gpu.ctx, backend, None);
+        assert!(e < SKY_TOLERANCE, "{backend:?}: the sky is off by {e:.4}");
+    }
+}
+
+#[test]
+fn a_nearest_texel_lookup_is_rejected() {
+    let Some(gpu) = gpu("a_nearest_texel_lookup_is_rejected") else {
+        return;
+    };
+    let e = sky_error(
+        &gpu.ctx,
+        Backend::Pipeline,
+        Some(&TESTS_TRACE_ENV_NEAREST_RGEN),
+    );
+    assert!(
+        e >= SKY_TOLERANCE,
+        "a nearest-texel sky passed: off by {e:.4}"
     );
 }

@@ -264,9 +264,9 @@ fn test_map(rotation: f32) -> EnvironmentMap {
     }
 }
 
-/// Irradiance on a plane with normal n from the map (nearest texels, as the shader reads it):
-/// each texel's radiance times the integral of max(0, n.w) over its solid angle, by midpoint
-/// quadrature with 32x32 points per texel.
+/// Irradiance on a plane with normal n from the map (filtered bilinearly, as the shader reads
+/// it): the integral of L max(0, n.w) over the sphere, by midpoint quadrature with 32x32 points
+/// per texel (the filter bends only on lines through texel centres, which are step edges).
 fn irradiance(map: &EnvironmentMap, n: Vec3) -> [f64; 3] {
     const SUB: u32 = 32;
     let env = Environment::Map(map.clone());

@@ -1,6 +1,7 @@
 //! The environment: light from infinitely far away, which glTF itself cannot describe. Either a
-//! uniform radiance or an equirectangular map, importance-sampled by a 2-D distribution over its
-//! texels (an alias table over texels weighted by luminance x sin(theta), O(1) to sample).
+//! uniform radiance or an equirectangular map, filtered bilinearly (repeating in u, clamped in v)
+//! wherever a ray reaches it, and importance-sampled through an alias table over its texels (O(1)
+//! to sample) in a way that follows the filtered map: see [`EnvironmentMap::weights`].
 //!
 //! Mapping (shared with shaders_glsl/lib/environment.glsl): +Y is up; u = 0.5 + atan2(x, -z) / 2pi,
 //! v = acos(y) / pi, so the image centre looks down -Z (glTF's default view direction) and rows go
@@ -161,9 +162,12 @@ impl EnvironmentMap {
         Ok(map)
     }
 
-    /// Sampling weights: luminance x sin(theta) of each texel's centre, so that the pdf in solid
-    /// angle follows radiance. Zero-luminance texels that still carry colour keep a tiny weight,
-    /// so no direction that emits is impossible to sample.
+    /// Sampling weights: luminance x sin(theta) of each texel's centre. The sampler picks a texel
+    /// by its weight and moves from its centre by a tent (triangle) offset a texel wide either
+    /// way, so its density in (u, v) is these weights interpolated bilinearly, as the radiance
+    /// is: the pdf in solid angle follows the filtered map, and is positive wherever it is.
+    /// Zero-luminance texels that still carry colour keep a tiny weight, so no direction that
+    /// emits is impossible to sample.
     pub fn weights(&self) -> Vec<f32> {
         let (w, h) = (self.width as usize, self.height as usize);
         let mut out = Vec::with_capacity(w * h);
@@ -176,6 +180,23 @@ impl EnvironmentMap {
             }
         }
         out
+    }
+
+    /// The filtered radiance at map coordinates (u, v) in [0,1]^2: bilinear between the four
+    /// nearest texel centres, repeating in u and clamped in v (as lib/environment.glsl reads it).
+    pub fn bilinear(&self, u: f32, v: f32) -> Vec3 {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let (px, py) = (u * w as f32 - 0.5, v * h as f32 - 0.5);
+        let (fx, fy) = (px.floor(), py.floor());
+        let (ax, ay) = (px - fx, py - fy);
+        let x0 = (fx as i64).rem_euclid(w);
+        let x1 = (x0 + 1) % w;
+        let y0 = (fy as i64).clamp(0, h - 1);
+        let y1 = (fy as i64 + 1).clamp(0, h - 1);
+        let t = |x: i64, y: i64| self.texels[(y * w + x) as usize];
+        let top = t(x0, y0).lerp(t(x1, y0), ax);
+        let bottom = t(x0, y1).lerp(t(x1, y1), ax);
+        top.lerp(bottom, ay)
     }
 
     pub fn distribution(&self) -> Option<AliasTable> {
@@ -214,16 +235,14 @@ pub fn uv_to_direction(u: f32, v: f32, rotation: f32) -> Vec3 {
 }
 
 impl Environment {
-    /// Radiance arriving from direction `d` (nearest texel, as the shader does).
+    /// Radiance arriving from direction `d` (filtered as the shader filters it).
     pub fn radiance(&self, d: Vec3) -> Vec3 {
         match self {
             Environment::None => Vec3::ZERO,
             Environment::Uniform(l) => *l,
             Environment::Map(m) => {
                 let (u, v) = direction_to_uv(d, m.rotation);
-                let x = ((u * m.width as f32) as u32).min(m.width - 1);
-                let y = ((v * m.height as f32) as u32).min(m.height - 1);
-                m.texels[(y * m.width + x) as usize]
+                m.bilinear(u, v)
             }
         }
     }
@@ -284,6 +303,27 @@ mod tests {
         assert_eq!(w[1], 0.0);
         assert!((w[2] - 2.0 * s).abs() < 1e-6);
         assert!(w[3] > 0.0, "blue still carries light and must be sampled");
+    }
+
+    #[test]
+    fn the_lookup_is_bilinear_repeating_in_u_and_clamped_in_v() {
+        let map = EnvironmentMap {
+            name: "t".into(),
+            width: 2,
+            height: 2,
+            texels: vec![Vec3::ZERO, Vec3::ONE, Vec3::splat(2.0), Vec3::splat(4.0)],
+            rotation: 0.0,
+        };
+        // Texel centres are exact; halfway between is the mean; the seam blends the last
+        // column with the first; above the top centre the top row holds.
+        assert_eq!(map.bilinear(0.25, 0.25), Vec3::ZERO);
+        assert_eq!(map.bilinear(0.75, 0.75), Vec3::splat(4.0));
+        assert_eq!(map.bilinear(0.5, 0.25), Vec3::splat(0.5));
+        assert_eq!(map.bilinear(0.0, 0.25), Vec3::splat(0.5));
+        assert!((map.bilinear(0.999_999, 0.25).x - 0.5).abs() < 1e-5);
+        assert_eq!(map.bilinear(0.25, 0.0), Vec3::ZERO);
+        assert_eq!(map.bilinear(0.25, 0.5), Vec3::splat(1.0));
+        assert_eq!(map.bilinear(0.5, 1.0), Vec3::splat(3.0));
     }
 
     fn temp(name: &str) -> std::path::PathBuf {
