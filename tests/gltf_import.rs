@@ -2206,3 +2206,64 @@ fn files_requiring_sheen_and_anisotropy_load() {
         );
     }
 }
+
+#[test]
+fn iridescence_values_defaults_errors_and_a_file_requiring_it() {
+    let dir = tmp("iridescence");
+    let path = dir.join("i.gltf");
+    const EXT: &str = "KHR_materials_iridescence";
+    materials_file_requiring(
+        &path,
+        &[
+            json!({ "name": "none" }),
+            json!({ "name": "soap", "extensions": { EXT: {
+                "iridescenceFactor": 0.75,
+                "iridescenceTexture": { "index": 0 },
+                "iridescenceIor": 1.45,
+                "iridescenceThicknessMinimum": 250.0,
+                "iridescenceThicknessMaximum": 900.0,
+                "iridescenceThicknessTexture": { "index": 0, "texCoord": 1 },
+            } } }),
+            json!({ "name": "defaults", "extensions": { EXT: {} } }),
+        ],
+        &[EXT],
+    );
+    let scene = load_ok(&path);
+    assert!(scene.extensions_used.iter().any(|e| e == EXT));
+    let by_name = |n: &str| scene.materials.iter().find(|m| m.name == n).expect(n);
+    assert_eq!(by_name("none").iridescence, None);
+    let i = by_name("soap").iridescence.expect("iridescence");
+    assert_eq!(
+        (i.factor, i.ior, i.thickness_min, i.thickness_max),
+        (0.75, 1.45, 250.0, 900.0)
+    );
+    assert_eq!(i.texture.map(|t| t.texture), Some(0));
+    assert_eq!(i.thickness_texture.map(|t| t.tex_coord), Some(1));
+    let d = by_name("defaults")
+        .iridescence
+        .expect("present with defaults");
+    assert_eq!(
+        (d.factor, d.ior, d.thickness_min, d.thickness_max, d.texture),
+        (0.0, 1.3, 100.0, 400.0, None)
+    );
+    for (bad, message) in [
+        (
+            json!({ "iridescenceFactor": 1.5 }),
+            "iridescenceFactor 1.5 is not a number in [0, 1]",
+        ),
+        (
+            json!({ "iridescenceIor": 0.5 }),
+            "iridescenceIor 0.5 is not a number >= 1",
+        ),
+        (
+            json!({ "iridescenceThicknessMaximum": -1.0 }),
+            "iridescenceThicknessMaximum -1.0 is not a number of nm >= 0",
+        ),
+        (json!([1]), "[1] is not an object"),
+    ] {
+        let path = dir.join("bad.gltf");
+        materials_file(&path, &[json!({ "name": "m", "extensions": { EXT: bad } })]);
+        let e = load_err(&path);
+        assert!(e.contains(&format!("{EXT}: {message}")), "{e}");
+    }
+}

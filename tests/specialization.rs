@@ -10,16 +10,16 @@ use vkrt::render::{Backend, SceneFeatures, SceneGpu};
 use vkrt::scene::environment::EnvironmentMap;
 use vkrt::scene::gltf::{load, LoadOptions};
 use vkrt::scene::{
-    builtin, AlphaMode, Anisotropy, Clearcoat, Environment, PunctualKind, PunctualLight, Scene,
-    Sheen, Volume,
+    builtin, AlphaMode, Anisotropy, Clearcoat, Environment, Iridescence, PunctualKind,
+    PunctualLight, Scene, Sheen, Volume,
 };
 use vkrt::session::{Progressive, RenderSettings};
 
 const SIZE: u32 = 24;
 const SPP: u32 = 4;
 
-/// Beacon (textures, a normal map, tangents derived from its UVs) with a coat, sheen and
-/// anisotropy on its material, under an environment map and a point light.
+/// Beacon (textures, a normal map, tangents derived from its UVs) with a coat, sheen,
+/// anisotropy and iridescence on its material, under an environment map and a point light.
 fn layered_beacon() -> Scene {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -42,6 +42,11 @@ fn layered_beacon() -> Scene {
             strength: 0.9,
             rotation: 0.7,
             texture: None,
+        });
+        m.iridescence = Some(Iridescence {
+            factor: 1.0,
+            thickness_max: 600.0,
+            ..Iridescence::default()
         });
     }
     // A sky brighter towards the zenith and warmer on one side, so where it is sampled matters.
@@ -131,7 +136,7 @@ fn each_scene_uses_the_features_it_was_given() {
     assert_eq!(features(&builtin::cornell_box()).to_string(), "none");
     assert_eq!(
         features(&layered_beacon()).to_string(),
-        "textures, normal maps, clearcoat, sheen, anisotropy, environment map, punctual lights"
+        "textures, normal maps, clearcoat, sheen, anisotropy, environment map, punctual lights, iridescence"
     );
     assert_eq!(
         features(&cut_out_and_glass_box()).to_string(),
@@ -178,7 +183,7 @@ fn every_feature_changes_its_scenes_picture() {
     };
     let ctx = &gpu.ctx;
     type Case = (&'static str, fn() -> Scene, fn(&mut Scene));
-    let cases: [Case; 10] = [
+    let cases: [Case; 11] = [
         // Every texture: the normal map is one too.
         ("textures", layered_beacon, |s| {
             for m in &mut s.materials {
@@ -199,6 +204,9 @@ fn every_feature_changes_its_scenes_picture() {
         }),
         ("anisotropy", layered_beacon, |s| {
             s.materials.iter_mut().for_each(|m| m.anisotropy = None)
+        }),
+        ("iridescence", layered_beacon, |s| {
+            s.materials.iter_mut().for_each(|m| m.iridescence = None)
         }),
         ("environment map", layered_beacon, |s| {
             s.environment = Environment::Uniform(glam::Vec3::splat(1.5))

@@ -45,10 +45,21 @@
 // alpha_x = mix(alpha, 1, strength^2), alpha_y = alpha. The layering's bound holds for it (its
 // albedo with F = 1 is at most 1, and tests/anisotropic_bsdf.rs checks the Schlick part by f64
 // quadrature). The glass and the coat stay isotropic, as the extension asks.
+//
+// Iridescence (KHR_materials_iridescence): the thin film's reflectance (lib/iridescence.glsl) at
+// the microfacet's v.h replaces the specular lobe's Schlick Fresnel by the factor, as the
+// extension defines, over the dielectric's F0 (ior and specular colour) and over the metal's
+// base colour; the dielectric share keeps its specular factor. The film may reflect more than
+// Schlick where its interference is constructive, so the diffuse below is layered by the larger
+// of the two bounds (the film's reflectance at wo.z in the same Schlick-shaped bound, exact for
+// smooth surfaces), and the film's reflectance is capped at 1 per channel (the colour-matching
+// integral can leave the Rec. 709 gamut above 1 for saturated colours).
 #ifndef VKRT_BSDF_GLSL
 #define VKRT_BSDF_GLSL
 
+#include "features.glsl"
 #include "ggx.glsl"
+#include "iridescence.glsl"
 #include "sampling.glsl"
 
 struct BsdfMaterial {
@@ -67,6 +78,9 @@ struct BsdfMaterial {
     vec3 sheen_color;    // KHR_materials_sheen colour x texture (0 = none)
     float sheen_roughness;
     float anisotropy;    // KHR_materials_anisotropy strength x texture, along local x (0 = none)
+    float iridescence;   // KHR_materials_iridescence factor x texture (0 = none)
+    float iridescence_ior;
+    float iridescence_thickness; // nm
 };
 
 const uint VNDF_HEITZ = 0u;
@@ -119,6 +133,13 @@ struct BsdfLobes {
     float sheen_lambda_o; // the sheen's masking Lambda at wo
     vec3 sheen_albedo;  // sheen times its albedo bound
     float p_sheen;      // probability of sampling the sheen lobe
+    float iridescence;  // the film's factor (0: Schlick alone)
+    float film_ior;
+    float film_thickness;
+    vec3 film_f0_dielectric; // the bases the film lies on: the dielectric's F0 and the metal's
+    vec3 film_f0_metal;
+    float film_w_dielectric; // the specular lobe's shares of each (what f0 and f90 sum)
+    float film_w_metal;
 };
 
 // The Lambert lobe's share of the samples.
@@ -158,6 +179,28 @@ vec3 fresnel_schlick(vec3 f0, vec3 f90, float cos_vh) {
     float w = clamp(1.0 - cos_vh, 0.0, 1.0);
     float w2 = w * w;
     return f0 + (f90 - f0) * (w2 * w2 * w);
+}
+
+// The thin film's reflectance over the specular lobe's two bases, by their shares.
+vec3 film_fresnel(BsdfLobes l, float cos_vh) {
+    vec3 f = vec3(0.0);
+    if (l.film_w_dielectric > 0.0) {
+        f += l.film_w_dielectric * min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, cos_vh, l.film_thickness, l.film_f0_dielectric));
+    }
+    if (l.film_w_metal > 0.0) {
+        f += l.film_w_metal * min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, cos_vh, l.film_thickness, l.film_f0_metal));
+    }
+    return f;
+}
+
+// The specular lobe's Fresnel at the microfacet's v.h: Schlick, with the film mixed in.
+vec3 specular_fresnel(BsdfLobes l, float cos_vh) {
+    vec3 schlick = fresnel_schlick(l.f0, l.f90, cos_vh);
+    // (Not `!FEATURE_IRIDESCENCE || ...`: spirq cannot evaluate a negated specialization constant.)
+    if (FEATURE_IRIDESCENCE && l.iridescence > 0.0) {
+        return mix(schlick, film_fresnel(l, cos_vh), l.iridescence);
+    }
+    return schlick;
 }
 
 BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
@@ -220,6 +263,24 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
         bound.y += GGX_ANISO_SCHLICK_MARGIN;
     }
     vec3 e_dielectric = f0_dielectric * bound.x + (f90_dielectric - f0_dielectric) * bound.y;
+    l.iridescence = FEATURE_IRIDESCENCE ? clamp(m.iridescence, 0.0, 1.0) : 0.0;
+    l.film_ior = m.iridescence_ior;
+    l.film_thickness = m.iridescence_thickness;
+    l.film_f0_dielectric = min(vec3(r * r) * m.specular_color, vec3(1.0));
+    l.film_f0_metal = m.base_color;
+    l.film_w_dielectric = below * opaque * m.specular;
+    l.film_w_metal = below * m.metallic;
+    vec3 e_lobe = l.f0 * bound.x + (l.f90 - l.f0) * bound.y;
+    if (l.iridescence > 0.0) {
+        // The film's reflectance at the normal angle in the same bound's shape (F0 = F90 = it).
+        vec3 film = film_fresnel(l, wo.z) * bound.x;
+        vec3 film_dielectric = m.specular * min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, wo.z, l.film_thickness, l.film_f0_dielectric)) * bound.x;
+#ifndef VKRT_PLANTED_IRIDESCENCE_NO_LAYERING
+        // (Planted, tests/iridescence.rs: the diffuse layered by Schlick alone.)
+        e_dielectric = max(e_dielectric, mix(e_dielectric, film_dielectric, l.iridescence));
+#endif
+        e_lobe = mix(e_lobe, film, l.iridescence);
+    }
     l.diffuse = below * opaque * m.base_color * max(vec3(0.0), 1.0 - e_dielectric);
     l.glass_weight = below * (1.0 - m.metallic) * transmission;
     l.glass.tint = m.base_color;
@@ -229,7 +290,7 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     l.glass.thin = m.thin_walled;
     // Lobe choice by estimated albedo: the same bound for the specular lobe's reflectance, and
     // the glass's reflectance at the normal plus the tinted rest.
-    vec3 e_spec = l.f0 * bound.x + (l.f90 - l.f0) * bound.y;
+    vec3 e_spec = e_lobe;
     float w_spec = max(0.0, e_spec.x + e_spec.y + e_spec.z);
     float w_diffuse = max(0.0, l.diffuse.x + l.diffuse.y + l.diffuse.z);
     l.glass_albedo = vec3(0.0);
@@ -279,7 +340,7 @@ vec3 bsdf_eval_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
         f += l.sheen * sheen_eval(wo, wi, h, l.sheen_alpha, l.sheen_lambda_o);
     }
     f += l.diffuse * (INV_PI * wi.z);
-    vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
+    vec3 fresnel = specular_fresnel(l, dot(wo, h));
     // f_spec cos = F D G2 / (4 wo.z wi.z) * wi.z
     f += fresnel * (ggx_d_aniso(h, l.spec_alpha) * smith_g2_aniso(wo, wi, l.spec_alpha) / (4.0 * wo.z));
     return f;
@@ -350,7 +411,7 @@ vec3 bsdf_eval_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
     }
     f += l.diffuse * (INV_PI * wi.z);
     float d = ggx_d_aniso(h, l.spec_alpha);
-    vec3 fresnel = fresnel_schlick(l.f0, l.f90, dot(wo, h));
+    vec3 fresnel = specular_fresnel(l, dot(wo, h));
     f += fresnel * (d * smith_g2_aniso(wo, wi, l.spec_alpha) / (4.0 * wo.z));
     float spec = smith_g1_aniso(wo, l.spec_alpha) * d / (4.0 * wo.z);
     pdf += l.p_spec * spec + p_diffuse(l) * (wi.z * INV_PI);

@@ -19,5 +19,6 @@ layout(constant_id = 6) const bool FEATURE_SHEEN = true;            // KHR_mater
 layout(constant_id = 7) const bool FEATURE_ANISOTROPY = true;       // KHR_materials_anisotropy
 layout(constant_id = 8) const bool FEATURE_ENVIRONMENT_MAP = true;  // an equirectangular environment
 layout(constant_id = 9) const bool FEATURE_PUNCTUAL_LIGHTS = true;  // point, spot or directional lights
+layout(constant_id = 10) const bool FEATURE_IRIDESCENCE = true;     // KHR_materials_iridescence
 
 #endif

@@ -174,6 +174,23 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     sp.bsdf.sheen_color = clamp(sheen_color, vec3(0.0), vec3(1.0));
     sp.bsdf.sheen_roughness = clamp(sheen_roughness, 0.0, 1.0);
 
+    // KHR_materials_iridescence: the factor x texture red; the thickness between the minimum and
+    // the maximum by the thickness texture's green, the maximum without one.
+    float iridescence = FEATURE_IRIDESCENCE ? m.iridescence.x : 0.0;
+    float film_thickness = m.iridescence.w;
+    if (iridescence > 0.0) {
+        if (has_texture(m.iridescence_tex)) {
+            iridescence *= sample_slot(m.iridescence_tex, s.uv0, s.uv1, uv_lod).r;
+        }
+        if (has_texture(m.iridescence_thickness_tex)) {
+            float g = sample_slot(m.iridescence_thickness_tex, s.uv0, s.uv1, uv_lod).g;
+            film_thickness = mix(m.iridescence.z, m.iridescence.w, g);
+        }
+    }
+    sp.bsdf.iridescence = clamp(iridescence, 0.0, 1.0);
+    sp.bsdf.iridescence_ior = m.iridescence.y;
+    sp.bsdf.iridescence_thickness = max(film_thickness, 0.0);
+
     // KHR_materials_anisotropy: a direction in tangent space (texture rg, else +x) turned by the
     // rotation, taken to world space by the front face's tangent frame. Without a tangent frame
     // (no tangents and no UVs to derive them) there is no direction: the lobe stays isotropic.

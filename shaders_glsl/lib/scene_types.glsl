@@ -54,6 +54,7 @@ struct MaterialData {
     vec4 clearcoat;                       // x factor, y roughness, z normal-map scale
     vec4 sheen;                           // rgb colour, w roughness
     vec4 anisotropy;                      // x strength, y cos, z sin of the rotation
+    vec4 iridescence;                     // x factor, y film IOR, z-w thickness min, max (nm)
     uvec4 flags;                          // x alpha mode, y 1 = encloses a volume, z-w unused
     TextureSlot base_color_tex;
     TextureSlot metallic_roughness_tex;
@@ -68,6 +69,8 @@ struct MaterialData {
     TextureSlot sheen_color_tex;
     TextureSlot sheen_roughness_tex;
     TextureSlot anisotropy_tex;
+    TextureSlot iridescence_tex;
+    TextureSlot iridescence_thickness_tex;
 };
 
 const uint LIGHT_TRIANGLE = 0u;

@@ -70,6 +70,9 @@ BsdfMaterial material(float roughness) {
     m.sheen_color = vec3(0.0);
     m.sheen_roughness = 0.0;
     m.anisotropy = 0.0;
+    m.iridescence = 0.0;
+    m.iridescence_ior = 1.3;
+    m.iridescence_thickness = 400.0;
     return m;
 }
 
@@ -130,6 +133,9 @@ void main() {
         m.sheen_color = vec3(0.0);
         m.sheen_roughness = 0.0;
         m.anisotropy = 0.0;
+        m.iridescence = 0.0;
+        m.iridescence_ior = 1.3;
+        m.iridescence_thickness = 400.0;
         r0 = vec4(bsdf_eval(m, p0.xyz, p1.xyz), bsdf_pdf(m, p0.xyz, p1.xyz));
         r1.x = bsdf_specular_probability(m, p0.xyz);
         float fused_pdf;

@@ -29,7 +29,7 @@ layout(push_constant, std430) uniform GlassTestParams {
     vec4 ior_eta_transmission_specular;
     vec4 coat;              // clearcoat factor, its roughness, the coat normal's tilt (radians, about y)
     vec4 sheen;             // sheen colour, its roughness
-    vec4 anisotropy;        // strength (along local x)
+    vec4 anisotropy;        // strength (along local x); iridescence factor, film IOR, thickness (nm)
     uint mode;
     uint variant;           // VNDF_HEITZ, VNDF_CAPS
     uint thin;              // 1: thin-walled
@@ -55,6 +55,9 @@ BsdfMaterial material(float eta) {
     m.sheen_color = params.sheen.rgb;
     m.sheen_roughness = params.sheen.w;
     m.anisotropy = params.anisotropy.x;
+    m.iridescence = params.anisotropy.y;
+    m.iridescence_ior = params.anisotropy.z;
+    m.iridescence_thickness = params.anisotropy.w;
     return m;
 }
 

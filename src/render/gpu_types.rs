@@ -63,6 +63,9 @@ pub struct GpuMaterial {
     pub sheen: [f32; 4],
     /// KHR_materials_anisotropy: x strength, y cos and z sin of the rotation; w unused.
     pub anisotropy: [f32; 4],
+    /// KHR_materials_iridescence: x factor, y the film's IOR, z and w the thickness's minimum
+    /// and maximum (nm).
+    pub iridescence: [f32; 4],
     /// x: alpha mode (0 opaque, 1 mask, 2 blend); y: 1 when the mesh encloses a volume
     /// (KHR_materials_volume), 0 thin-walled; z, w unused.
     pub flags: [u32; 4],
@@ -79,6 +82,8 @@ pub struct GpuMaterial {
     pub sheen_color_tex: GpuTextureSlot,
     pub sheen_roughness_tex: GpuTextureSlot,
     pub anisotropy_tex: GpuTextureSlot,
+    pub iridescence_tex: GpuTextureSlot,
+    pub iridescence_thickness_tex: GpuTextureSlot,
 }
 
 /// `LightData` in scene.glsl: an emissive triangle, a punctual light or the environment.
@@ -283,6 +288,7 @@ mod tests {
                 ("clearcoat", offset_of!(GpuMaterial, clearcoat)),
                 ("sheen", offset_of!(GpuMaterial, sheen)),
                 ("anisotropy", offset_of!(GpuMaterial, anisotropy)),
+                ("iridescence", offset_of!(GpuMaterial, iridescence)),
                 ("flags", offset_of!(GpuMaterial, flags)),
                 ("base_color_tex", offset_of!(GpuMaterial, base_color_tex)),
                 (
@@ -315,9 +321,14 @@ mod tests {
                     offset_of!(GpuMaterial, sheen_roughness_tex),
                 ),
                 ("anisotropy_tex", offset_of!(GpuMaterial, anisotropy_tex)),
+                ("iridescence_tex", offset_of!(GpuMaterial, iridescence_tex)),
+                (
+                    "iridescence_thickness_tex",
+                    offset_of!(GpuMaterial, iridescence_thickness_tex),
+                ),
             ],
         );
-        let slot = &members[9];
+        let slot = &members[10];
         assert_eq!(slot.ty, "struct TextureSlot");
         let slot_members: Vec<_> = slot.members.iter().map(|m| (&*m.name, m.offset)).collect();
         assert_eq!(
@@ -433,7 +444,7 @@ mod tests {
         assert_eq!(size_of::<GpuVertex>(), 64);
         assert_eq!(size_of::<GpuGeometry>(), 16);
         assert_eq!(size_of::<GpuTextureSlot>(), 32);
-        assert_eq!(size_of::<GpuMaterial>(), 144 + 13 * 32);
+        assert_eq!(size_of::<GpuMaterial>(), 160 + 15 * 32);
         assert_eq!(size_of::<GpuLight>(), 96);
         assert_eq!(size_of::<GpuLightNode>(), 64);
         assert_eq!(size_of::<GpuEnvTexel>(), 16);

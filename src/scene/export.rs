@@ -105,6 +105,9 @@ pub fn export(
         if m.anisotropy.is_some_and(|a| a.strength > 0.0) {
             return Err(unsupported(what(), "it is anisotropic"));
         }
+        if m.iridescence.is_some_and(|i| i.factor > 0.0) {
+            return Err(unsupported(what(), "it is iridescent"));
+        }
     }
     let mut files = Vec::new();
     let mut shapes = Vec::new();

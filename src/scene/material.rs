@@ -104,7 +104,38 @@ pub struct Material {
     pub sheen: Option<Sheen>,
     /// KHR_materials_anisotropy: stretches the base's GGX specular lobe along a direction.
     pub anisotropy: Option<Anisotropy>,
+    /// KHR_materials_iridescence: a thin film over the base, its Fresnel in place of Schlick's.
+    pub iridescence: Option<Iridescence>,
     pub alpha_mode: AlphaMode,
+}
+
+/// KHR_materials_iridescence: a dielectric thin film on the surface (Belcour and Barla 2017).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Iridescence {
+    /// iridescenceFactor (x texture red): how much of the Fresnel is the film's.
+    pub factor: f32,
+    pub texture: Option<TextureRef>,
+    /// iridescenceIor: the film's IOR.
+    pub ior: f32,
+    /// The film's thickness in nm: mix(minimum, maximum, thickness texture green), the maximum
+    /// without a texture.
+    pub thickness_min: f32,
+    pub thickness_max: f32,
+    pub thickness_texture: Option<TextureRef>,
+}
+
+impl Default for Iridescence {
+    /// The extension's defaults.
+    fn default() -> Self {
+        Self {
+            factor: 0.0,
+            texture: None,
+            ior: 1.3,
+            thickness_min: 100.0,
+            thickness_max: 400.0,
+            thickness_texture: None,
+        }
+    }
 }
 
 /// KHR_materials_sheen: back-scattering of fibres (Estevez and Kulla 2017's Charlie lobe).
@@ -231,6 +262,7 @@ impl Default for Material {
             clearcoat: None,
             sheen: None,
             anisotropy: None,
+            iridescence: None,
             alpha_mode: AlphaMode::Opaque,
         }
     }
@@ -295,6 +327,10 @@ impl Material {
                 .as_ref()
                 .and_then(|s| s.roughness_texture.as_ref()),
             self.anisotropy.as_ref().and_then(|a| a.texture.as_ref()),
+            self.iridescence.as_ref().and_then(|i| i.texture.as_ref()),
+            self.iridescence
+                .as_ref()
+                .and_then(|i| i.thickness_texture.as_ref()),
         ]
         .into_iter()
         .flatten()

@@ -19,7 +19,8 @@ pub mod triangle_order;
 pub use camera::{Camera, NamedCamera, Projection};
 pub use environment::Environment;
 pub use material::{
-    AlphaMode, Anisotropy, Clearcoat, Material, Sheen, TextureRef, TextureTransform, Volume,
+    AlphaMode, Anisotropy, Clearcoat, Iridescence, Material, Sheen, TextureRef, TextureTransform,
+    Volume,
 };
 pub use texture::{Filter, Image, Sampler, Texture, Wrap};
 

@@ -13,6 +13,8 @@ mod ggx_f64;
 mod gltf_writer;
 #[path = "../support/golden.rs"]
 mod golden;
+#[path = "../support/iridescence_f64.rs"]
+mod iridescence_f64;
 #[path = "../support/light_bvh_f64.rs"]
 mod light_bvh_f64;
 #[path = "../support/lobe_bins.rs"]
@@ -85,6 +87,8 @@ mod graph_dot;
 mod graph_random;
 #[path = "../instance_order.rs"]
 mod instance_order;
+#[path = "../iridescence.rs"]
+mod iridescence;
 #[path = "../light_bvh.rs"]
 mod light_bvh;
 #[path = "../light_transport.rs"]

@@ -17,6 +17,7 @@ pub struct SceneFeatures {
     pub clearcoat: bool,
     pub sheen: bool,
     pub anisotropy: bool,
+    pub iridescence: bool,
     pub environment_map: bool,
     pub punctual_lights: bool,
 }
@@ -32,6 +33,7 @@ impl SceneFeatures {
         clearcoat: true,
         sheen: true,
         anisotropy: true,
+        iridescence: true,
         environment_map: true,
         punctual_lights: true,
     };
@@ -51,6 +53,7 @@ impl SceneFeatures {
             clearcoat: any(&|m| m.clearcoat[0] > 0.0),
             sheen: any(&|m| m.sheen[..3].iter().any(|&c| c > 0.0)),
             anisotropy: any(&|m| m.anisotropy[0] > 0.0),
+            iridescence: any(&|m| m.iridescence[0] > 0.0),
             environment_map,
             punctual_lights: lights.iter().any(|l| {
                 [LightKind::Point, LightKind::Spot, LightKind::Directional]
@@ -61,7 +64,7 @@ impl SceneFeatures {
     }
 
     /// Each feature with its constant's name in lib/features.glsl.
-    pub fn named(&self) -> [(&'static str, bool); 10] {
+    pub fn named(&self) -> [(&'static str, bool); 11] {
         [
             ("FEATURE_TEXTURES", self.textures),
             ("FEATURE_NORMAL_MAPS", self.normal_maps),
@@ -73,6 +76,7 @@ impl SceneFeatures {
             ("FEATURE_ANISOTROPY", self.anisotropy),
             ("FEATURE_ENVIRONMENT_MAP", self.environment_map),
             ("FEATURE_PUNCTUAL_LIGHTS", self.punctual_lights),
+            ("FEATURE_IRIDESCENCE", self.iridescence),
         ]
     }
 
@@ -101,7 +105,7 @@ impl std::fmt::Display for SceneFeatures {
     }
 }
 
-fn slots(m: &GpuMaterial) -> [GpuTextureSlot; 13] {
+fn slots(m: &GpuMaterial) -> [GpuTextureSlot; 15] {
     [
         m.base_color_tex,
         m.metallic_roughness_tex,
@@ -116,6 +120,8 @@ fn slots(m: &GpuMaterial) -> [GpuTextureSlot; 13] {
         m.sheen_color_tex,
         m.sheen_roughness_tex,
         m.anisotropy_tex,
+        m.iridescence_tex,
+        m.iridescence_thickness_tex,
     ]
 }
 
@@ -145,6 +151,8 @@ mod tests {
             sheen_color_tex: none,
             sheen_roughness_tex: none,
             anisotropy_tex: none,
+            iridescence_tex: none,
+            iridescence_thickness_tex: none,
             ..GpuMaterial::default()
         }
     }
@@ -199,6 +207,11 @@ mod tests {
             ("anisotropy", {
                 let mut m = plain();
                 m.anisotropy[0] = 0.3;
+                m
+            }),
+            ("iridescence", {
+                let mut m = plain();
+                m.iridescence[0] = 0.5;
                 m
             }),
         ];

@@ -53,6 +53,9 @@ pub(super) fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
         anisotropy: m.anisotropy.map_or([0.0, 1.0, 0.0, 0.0], |a| {
             [a.strength, a.rotation.cos(), a.rotation.sin(), 0.0]
         }),
+        iridescence: m.iridescence.map_or([0.0, 1.3, 100.0, 400.0], |i| {
+            [i.factor, i.ior, i.thickness_min, i.thickness_max]
+        }),
         flags: [alpha_mode, m.volume.is_some() as u32, 0, 0],
         base_color_tex: texture_slot(&m.base_color_texture, textures, true),
         metallic_roughness_tex: texture_slot(&m.metallic_roughness_texture, textures, false),
@@ -79,5 +82,11 @@ pub(super) fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
             false,
         ),
         anisotropy_tex: texture_slot(&m.anisotropy.and_then(|a| a.texture), textures, false),
+        iridescence_tex: texture_slot(&m.iridescence.and_then(|i| i.texture), textures, false),
+        iridescence_thickness_tex: texture_slot(
+            &m.iridescence.and_then(|i| i.thickness_texture),
+            textures,
+            false,
+        ),
     }
 }

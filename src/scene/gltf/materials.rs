@@ -1,6 +1,7 @@
 //! Materials (spec Appendix B with KHR_materials_emissive_strength, KHR_materials_specular,
 //! KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat,
-//! KHR_materials_sheen, KHR_materials_anisotropy and KHR_texture_transform on every slot),
+//! KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence and
+//! KHR_texture_transform on every slot),
 //! samplers and textures.
 
 use glam::{Vec2, Vec3, Vec4};
@@ -10,8 +11,8 @@ use gltf::json::Value;
 
 use super::error::{object_name, Fault, GltfErrorKind, Result};
 use crate::scene::{
-    AlphaMode, Anisotropy, Clearcoat, Filter, Material, Sampler, Sheen, Texture, TextureRef,
-    TextureTransform, Volume, Wrap,
+    AlphaMode, Anisotropy, Clearcoat, Filter, Iridescence, Material, Sampler, Sheen, Texture,
+    TextureRef, TextureTransform, Volume, Wrap,
 };
 
 /// The extension's members, read from JSON where the gltf crate does not parse it (the normal
@@ -138,6 +139,10 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
             Some(v) => Some(load_anisotropy(&slots, v)?),
             None => None,
         };
+        let iridescence = match ext.and_then(|e| e.others.get("KHR_materials_iridescence")) {
+            Some(v) => Some(load_iridescence(&slots, v)?),
+            None => None,
+        };
         let volume = match ext.and_then(|e| e.volume.as_ref()) {
             Some(v) => load_volume(&slots, v)?,
             None => None,
@@ -202,6 +207,7 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
             clearcoat,
             sheen,
             anisotropy,
+            iridescence,
             alpha_mode,
         });
     }
@@ -337,6 +343,52 @@ fn bad_sheen_color(slots: &Slots, x: &Value) -> Fault {
         slots.object.clone(),
         format!("KHR_materials_sheen: sheenColorFactor {x} is not 3 numbers in [0, 1]"),
     )
+}
+
+/// KHR_materials_iridescence (the gltf crate does not parse it). Present is Some, even with the
+/// default factor 0.
+fn load_iridescence(slots: &Slots, v: &Value) -> Result<Iridescence> {
+    const EXT: &str = "KHR_materials_iridescence";
+    extension_object(slots, EXT, v)?;
+    let d = Iridescence::default();
+    // A number of at least `min`, or the default when absent.
+    let at_least = |key: &str, min: f64, default: f32, what: &str| -> Result<f32> {
+        match v.get(key) {
+            None => Ok(default),
+            Some(x) => match x.as_f64() {
+                Some(f) if f >= min && f.is_finite() => Ok(f as f32),
+                _ => Err(Fault::new(
+                    GltfErrorKind::Invalid,
+                    slots.object.clone(),
+                    format!("{EXT}: {key} {x} is not {what}"),
+                )),
+            },
+        }
+    };
+    let thickness_min = at_least(
+        "iridescenceThicknessMinimum",
+        0.0,
+        d.thickness_min,
+        "a number of nm >= 0",
+    )?;
+    let thickness_max = at_least(
+        "iridescenceThicknessMaximum",
+        0.0,
+        d.thickness_max,
+        "a number of nm >= 0",
+    )?;
+    Ok(Iridescence {
+        factor: unit_number(slots, EXT, v, "iridescenceFactor")?,
+        texture: texture_from_value(slots, "iridescenceTexture", v.get("iridescenceTexture"))?,
+        ior: at_least("iridescenceIor", 1.0, d.ior, "a number >= 1")?,
+        thickness_min,
+        thickness_max,
+        thickness_texture: texture_from_value(
+            slots,
+            "iridescenceThicknessTexture",
+            v.get("iridescenceThicknessTexture"),
+        )?,
+    })
 }
 
 /// KHR_materials_anisotropy (the gltf crate does not parse it). Present is Some, even with the

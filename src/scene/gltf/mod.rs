@@ -8,8 +8,8 @@
 //! TANGENT, TEXCOORD_0/1, COLOR_0 through any accessor layout (byteStride, normalized and quantized
 //! components, sparse); metallic-roughness materials with KHR_materials_emissive_strength,
 //! KHR_materials_specular, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume,
-//! KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy and
-//! KHR_texture_transform; PNG and JPEG images;
+//! KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy,
+//! KHR_materials_iridescence and KHR_texture_transform; PNG and JPEG images;
 //! samplers; perspective and orthographic cameras; KHR_lights_punctual. Missing normals give flat
 //! shading; missing tangents under a normal texture are generated with MikkTSpace.
 //!
@@ -49,6 +49,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_clearcoat",
     "KHR_materials_sheen",
     "KHR_materials_anisotropy",
+    "KHR_materials_iridescence",
     "KHR_texture_transform",
     "KHR_mesh_quantization",
 ];
