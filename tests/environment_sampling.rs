@@ -53,7 +53,8 @@ use vkrt::shaders::{
 // The chi-square fit
 
 const N: u32 = 1_000_000;
-/// Bins per texel along each axis: the sampler must also be uniform in (u, v) inside a texel.
+/// Bins per texel along each axis: within a texel the sampler must follow the interpolated pdf
+/// too (each bin is a quarter texel, where it is bilinear).
 const SUB: usize = 2;
 /// A rotation that is not a multiple of a texel's width, so a wrong sign cannot land on the grid.
 const ROTATION: f32 = 1.0;

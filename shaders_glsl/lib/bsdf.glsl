@@ -49,11 +49,14 @@
 // Iridescence (KHR_materials_iridescence): the thin film's reflectance (lib/iridescence.glsl) at
 // the microfacet's v.h replaces the specular lobe's Schlick Fresnel by the factor, as the
 // extension defines, over the dielectric's F0 (ior and specular colour) and over the metal's
-// base colour; the dielectric share keeps its specular factor. The film may reflect more than
-// Schlick where its interference is constructive, so the diffuse below is layered by the larger
-// of the two bounds (the film's reflectance at wo.z in the same Schlick-shaped bound, exact for
-// smooth surfaces), and the film's reflectance is capped at 1 per channel (the colour-matching
-// integral can leave the Rec. 709 gamut above 1 for saturated colours).
+// base colour; the dielectric share keeps its specular factor. The transmissive share (the glass
+// lobe) keeps its exact Fresnel without the film. The film may reflect more than Schlick where
+// its interference is constructive, so the diffuse below is layered by the larger of the two
+// (the film's reflectance at wo.z in the same Schlick-shaped bound). That is exact for smooth
+// surfaces but not a bound for rough ones, whose microfacets see the film at other angles:
+// tests/iridescence.rs measures white furnaces up to 1.006, so the "<= 1" above holds for
+// iridescent materials only to that. The film's reflectance is capped at 1 per channel (the
+// colour-matching integral can leave the Rec. 709 gamut above 1 for saturated colours).
 #ifndef VKRT_BSDF_GLSL
 #define VKRT_BSDF_GLSL
 
@@ -273,8 +276,13 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     vec3 e_lobe = l.f0 * bound.x + (l.f90 - l.f0) * bound.y;
     if (l.iridescence > 0.0) {
         // The film's reflectance at the normal angle in the same bound's shape (F0 = F90 = it).
-        vec3 film = film_fresnel(l, wo.z) * bound.x;
-        vec3 film_dielectric = m.specular * min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, wo.z, l.film_thickness, l.film_f0_dielectric)) * bound.x;
+        vec3 film_dielectric = min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, wo.z, l.film_thickness, l.film_f0_dielectric));
+        vec3 film = l.film_w_dielectric * film_dielectric;
+        if (l.film_w_metal > 0.0) {
+            film += l.film_w_metal * min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, wo.z, l.film_thickness, l.film_f0_metal));
+        }
+        film *= bound.x;
+        film_dielectric *= m.specular * bound.x;
 #ifndef VKRT_PLANTED_IRIDESCENCE_NO_LAYERING
         // (Planted, tests/iridescence.rs: the diffuse layered by Schlick alone.)
         e_dielectric = max(e_dielectric, mix(e_dielectric, film_dielectric, l.iridescence));

@@ -48,7 +48,8 @@ vec3 iridescence_sensitivity(float opd, vec3 shift) {
 // outside_ior, over a base of normal-incidence reflectance base_f0 (per channel), for a film of
 // IOR film_ior and `thickness` nm.
 vec3 iridescence_fresnel(float outside_ior, float film_ior, float cos_1, float thickness, vec3 base_f0) {
-    // A film thinning to nothing fades into the outside medium, so that thickness 0 is no film.
+    // A film thinning to nothing fades into the outside medium (thickness 0 keeps a residue of
+    // the interference terms, about 1%: the material turns the film off there).
     float eta_2 = mix(outside_ior, film_ior, smoothstep(0.0, 0.03, thickness));
     float sin2_2 = (outside_ior / eta_2) * (outside_ior / eta_2) * (1.0 - cos_1 * cos_1);
     float cos2_2 = 1.0 - sin2_2;

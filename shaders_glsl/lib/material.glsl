@@ -187,7 +187,9 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
             film_thickness = mix(m.iridescence.z, m.iridescence.w, g);
         }
     }
-    sp.bsdf.iridescence = clamp(iridescence, 0.0, 1.0);
+    // No film at all where it is 0 nm thick (the formula would keep a residue of about 1%), as
+    // the extension's sample renderer does.
+    sp.bsdf.iridescence = film_thickness > 0.0 ? clamp(iridescence, 0.0, 1.0) : 0.0;
     sp.bsdf.iridescence_ior = m.iridescence.y;
     sp.bsdf.iridescence_thickness = max(film_thickness, 0.0);
 

@@ -132,22 +132,31 @@ fn resolve(uri: &str, folder: ModelFolder) -> Result<PathBuf, String> {
         return refuse("climbs out with '..'");
     }
     let path = folder.dir.join(relative);
-    // A link inside the folder may point anywhere (git keeps symbolic links). A file that does
-    // not exist is left for the read to report.
+    // A link inside the folder may point anywhere (git keeps symbolic links), so the file read is
+    // the one its links resolve to, checked to be inside: a path that cannot be resolved is not
+    // read at all (a link to a pipe under /proc opens but does not resolve), and a link swapped
+    // after the check changes nothing.
     let dir = if folder.dir.as_os_str().is_empty() {
         Path::new(".")
     } else {
         folder.dir
     };
-    if let (Ok(real_dir), Ok(real)) = (dir.canonicalize(), path.canonicalize()) {
-        if !real.starts_with(&real_dir) {
-            return refuse(&format!(
-                "resolves through a symbolic link to {}",
-                real.display()
-            ));
-        }
+    let unreadable = |e: std::io::Error| {
+        format!(
+            "cannot read {} ({}): {e}",
+            describe_uri(uri),
+            path.display()
+        )
+    };
+    let real_dir = dir.canonicalize().map_err(unreadable)?;
+    let real = path.canonicalize().map_err(unreadable)?;
+    if !real.starts_with(&real_dir) {
+        return refuse(&format!(
+            "resolves through a symbolic link to {}",
+            real.display()
+        ));
     }
-    Ok(path)
+    Ok(real)
 }
 
 /// `/p`, `\p` and `C:...` all name a file wherever the model is, on some system.
@@ -260,7 +269,9 @@ mod tests {
             "a/b/../../x.bin",
             "..x.bin",
         ] {
-            assert_eq!(resolve(uri, inside()).unwrap(), Path::new(uri));
+            // Inside the folder: not refused, only missing.
+            let e = resolve(uri, inside()).unwrap_err();
+            assert!(e.starts_with(&format!("cannot read '{uri}'")), "{uri}: {e}");
         }
     }
 
