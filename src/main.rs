@@ -24,6 +24,7 @@ fn main() -> ExitCode {
         Command::Export(args) => cli::export::run(args),
         Command::Merge(args) => cli::merge::run(args),
         Command::Cameras(args) => cli::cameras::run(args),
+        Command::SceneInfo(args) => cli::scene_info::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

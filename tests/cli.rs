@@ -498,6 +498,57 @@ fn uris_outside_the_models_folder_need_allow_outside_paths() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `vkrt scene-info` lists what a file holds; `--variant` must name one of its variants (exit 1
+/// listing them) and is a usage error on a built-in scene (exit 2).
+#[test]
+fn scene_info_lists_cameras_variants_animations_extensions_and_lights() {
+    let dir = temp_dir("scene-info");
+    let mut writer = gltf_writer::export_scene(&vkrt::scene::builtin::cornell_box());
+    writer.root["extensions"] =
+        serde_json::json!({ "KHR_materials_variants": { "variants": [{ "name": "Night" }] } });
+    writer.root["animations"] =
+        serde_json::json!([{ "name": "door", "channels": [], "samplers": [] }]);
+    writer.use_extension("KHR_materials_variants", false);
+    writer.use_extension("EXT_something_else", false);
+    let file = dir.join("box.gltf");
+    writer.write_embedded(&file);
+    let file = file.to_str().unwrap();
+    let out = vkrt(&["scene-info", file]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    for line in [
+        "scene: box",
+        "variants: 1\n0\tNight",
+        "animations: 1\n0\tdoor",
+        "extensions: 5\n0\tKHR_materials_specular (read)",
+        "3\tKHR_materials_variants (read)\n4\tEXT_something_else (ignored)",
+        "lights: 0 point, 0 spot, 0 directional, 2 emissive triangles, environment none",
+    ] {
+        assert!(text.contains(line), "{line:?} not in:\n{text}");
+    }
+    let png = dir.join("x.png");
+    let out = vkrt(&[
+        "render",
+        file,
+        "--variant",
+        "Day",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("no variant named 'Day' (the file's variants are 'Night')"),
+        "{}",
+        stderr(&out)
+    );
+    assert_usage_error(
+        &["render", "--variant", "Night", "-o", png.to_str().unwrap()],
+        "--variant",
+    );
+    assert!(!png.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn gltf_files_render_with_a_default_or_given_environment() {
     let Some(_gpu) = common::gpu("gltf_files_render_with_a_default_or_given_environment") else {

@@ -1307,7 +1307,7 @@ fn unsupported_required_extension_fails_unknown_used_one_warns() {
     assert_eq!(
         load_err(&path),
         format!(
-            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_texture_transform, KHR_mesh_quantization)",
+            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence, KHR_materials_variants, KHR_texture_transform, KHR_mesh_quantization)",
             path.display()
         )
     );
@@ -2266,4 +2266,78 @@ fn iridescence_values_defaults_errors_and_a_file_requiring_it() {
         let e = load_err(&path);
         assert!(e.contains(&format!("{EXT}: {message}")), "{e}");
     }
+}
+
+/// KHR_materials_variants: a primitive's mappings give the chosen variant its material; a
+/// primitive without a mapping for it, and every primitive without `--variant`, keeps its own.
+/// A variant the file lacks is an error listing the file's. Animations are listed by name.
+#[test]
+fn material_variants_choose_materials_and_animations_are_listed() {
+    let dir = tmp("variants");
+    let path = dir.join("v.gltf");
+    let mut w = GltfWriter::new();
+    let mapped = w.simple_mesh(&TRI, None, None);
+    let plain = w.simple_mesh(&TRI, None, None);
+    let (a, b) = (
+        w.node(json!({ "mesh": mapped })),
+        w.node(json!({ "mesh": plain })),
+    );
+    w.scene(&[a, b]);
+    for name in ["default", "red", "green"] {
+        w.add("materials", json!({ "name": name }));
+    }
+    w.root["meshes"][mapped]["primitives"][0]["material"] = json!(0);
+    w.root["meshes"][mapped]["primitives"][0]["extensions"] = json!({
+        "KHR_materials_variants": { "mappings": [
+            { "material": 1, "variants": [0] },
+            { "material": 2, "variants": [1, 2] },
+        ] }
+    });
+    w.root["meshes"][plain]["primitives"][0]["material"] = json!(0);
+    w.root["extensions"] = json!({ "KHR_materials_variants": { "variants": [
+        { "name": "Red" }, { "name": "Green" }, { "name": "Also green" },
+    ] } });
+    w.root["animations"] = json!([{ "name": "spin", "channels": [], "samplers": [] }, { "channels": [], "samplers": [] }]);
+    w.use_extension("KHR_materials_variants", true);
+    w.write_embedded(&path);
+    let with = |variant: Option<&str>| {
+        load(
+            &path,
+            &LoadOptions {
+                variant: variant.map(str::to_string),
+                ..LoadOptions::default()
+            },
+        )
+    };
+    let materials = |s: &Scene| -> Vec<String> {
+        s.meshes
+            .iter()
+            .map(|m| s.materials[m.primitives[0].material as usize].name.clone())
+            .collect()
+    };
+    let scene = with(None).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.variants, ["Red", "Green", "Also green"]);
+    assert_eq!(scene.animations, ["spin", "animation 1"]);
+    assert_eq!(materials(&scene), ["default", "default"]);
+    for (variant, want) in [("Red", "red"), ("Green", "green"), ("Also green", "green")] {
+        let s = with(Some(variant)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(materials(&s), [want, "default"], "{variant}");
+    }
+    let e = with(Some("Blue")).expect_err("no such variant");
+    assert_eq!(e.kind, GltfErrorKind::Variant);
+    assert!(
+        e.to_string().contains(
+            "no variant named 'Blue' (the file's variants are 'Red', 'Green', 'Also green')"
+        ),
+        "{e}"
+    );
+    // A mapping naming a variant the file lacks is an error once variants are chosen.
+    w.root["meshes"][mapped]["primitives"][0]["extensions"]["KHR_materials_variants"]["mappings"]
+        [0]["variants"] = json!([7]);
+    w.write_embedded(&path);
+    let e = with(Some("Red")).expect_err("bad mapping").to_string();
+    assert!(
+        e.contains("KHR_materials_variants: mapping 0: variant 7 does not exist"),
+        "{e}"
+    );
 }

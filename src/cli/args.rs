@@ -34,6 +34,10 @@ pub enum Command {
     Merge(MergeArgs),
     /// List a scene's glTF cameras, one `INDEX<TAB>NAME` line each (for `render --camera`).
     Cameras(CamerasArgs),
+    /// What a scene holds: its cameras, material variants (`--variant`), animations, glTF
+    /// extensions (read or ignored) and lights; a `section: count` line, then `INDEX<TAB>NAME`
+    /// lines.
+    SceneInfo(CamerasArgs),
     /// Write a scene for another renderer: world-space OBJ files and scene.json (camera,
     /// environment, materials), for the Mitsuba 3 comparison (scripts/mitsuba/).
     Export(ExportArgs),
@@ -162,6 +166,10 @@ pub struct SceneArgs {
         allow_negative_numbers = true
     )]
     pub env_rotate: f32,
+    /// A KHR_materials_variants variant, by name: the primitives that map it take its materials
+    /// (`vkrt scene-info` lists the file's variants). Without it, the default materials.
+    #[arg(long, value_name = "NAME")]
+    pub variant: Option<String>,
     /// Let the glTF file's buffer and image URIs name files outside its folder: absolute
     /// paths, `file:` URIs, `..` that climbs out and symbolic links that point out. Without it
     /// they are refused, so a scene from elsewhere cannot render any file vkrt can read.

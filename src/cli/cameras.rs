@@ -14,6 +14,7 @@ pub fn run(args: CamerasArgs) -> anyhow::Result<()> {
         aspect: 1.0,
         lit: false,
         allow_outside_paths: args.allow_outside_paths,
+        variant: None,
     };
     let loaded = match load::load(&options) {
         Ok(loaded) => loaded,

@@ -17,6 +17,7 @@ pub mod merge;
 pub mod render;
 mod render_pt;
 mod report;
+pub mod scene_info;
 mod test_hold;
 pub mod view;
 
@@ -104,6 +105,7 @@ fn load_scene(args: &SceneArgs, aspect: f32, lit: bool) -> anyhow::Result<Scene>
         aspect,
         lit,
         allow_outside_paths: args.allow_outside_paths,
+        variant: args.variant.as_deref(),
     };
     let loaded = match load::load(&options) {
         Ok(loaded) => loaded,

@@ -31,6 +31,8 @@ pub struct SceneOptions<'a> {
     pub lit: bool,
     /// `--allow-outside-paths`: see [`gltf::LoadOptions::allow_outside_paths`].
     pub allow_outside_paths: bool,
+    /// `--variant`: a KHR_materials_variants variant by name; only for files.
+    pub variant: Option<&'a str>,
 }
 
 impl<'a> SceneOptions<'a> {
@@ -44,6 +46,7 @@ impl<'a> SceneOptions<'a> {
             aspect,
             lit: true,
             allow_outside_paths: false,
+            variant: None,
         }
     }
 }
@@ -79,6 +82,8 @@ pub enum LoadError {
     NoSuchScene(String),
     #[error("--camera chooses among a glTF file's cameras; built-in scenes have one")]
     CameraOnBuiltin,
+    #[error("--variant chooses among a glTF file's material variants; built-in scenes have none")]
+    VariantOnBuiltin,
     #[error("--env-rotate needs --env FILE")]
     EnvRotateWithoutEnv,
     #[error(transparent)]
@@ -151,6 +156,7 @@ pub fn load(options: &SceneOptions) -> Result<LoadedScene, LoadError> {
                         camera,
                         aspect: options.aspect,
                         allow_outside_paths: options.allow_outside_paths,
+                        variant: options.variant.map(str::to_string),
                     },
                 )?
             }
@@ -159,6 +165,9 @@ pub fn load(options: &SceneOptions) -> Result<LoadedScene, LoadError> {
     };
     if options.camera.is_some() && !from_file {
         return Err(LoadError::CameraOnBuiltin);
+    }
+    if options.variant.is_some() && !from_file {
+        return Err(LoadError::VariantOnBuiltin);
     }
     if let Some(env) = options.env {
         scene.environment = parse_environment(env, options.env_rotate_deg)?;

@@ -151,6 +151,10 @@ pub struct Scene {
     /// The glTF file's extensionsUsed (empty for built-in scenes), for the viewer's panel and
     /// `vkrt info`; `gltf::SUPPORTED_EXTENSIONS` tells which vkrt reads.
     pub extensions_used: Vec<String>,
+    /// KHR_materials_variants' names, in the file's order (`--variant` chooses one).
+    pub variants: Vec<String>,
+    /// The file's animations by name ("animation N" where unnamed); the rest pose renders.
+    pub animations: Vec<String>,
     /// The order `sort_triangles` last put every primitive's triangles in (`None`: as built or
     /// loaded). The upload orders a copy when this is not the order it builds with, so code that
     /// edits the meshes after sorting should reset it (a stale value costs traversal speed on
@@ -180,6 +184,8 @@ impl Scene {
             camera,
             environment: Environment::None,
             extensions_used: Vec::new(),
+            variants: Vec::new(),
+            animations: Vec::new(),
             triangles_in: None,
         }
     }

@@ -26,6 +26,8 @@ pub enum GltfErrorKind {
     Extension,
     /// `LoadOptions::camera` names a camera the file does not have.
     Camera,
+    /// `LoadOptions::variant` names a variant the file does not have.
+    Variant,
     /// Anything else the file gets wrong (node cycles, the finished scene failing validation).
     Invalid,
 }

@@ -10,6 +10,7 @@ use gltf::json::validation::Checked;
 
 use super::accessors::AccessorReader;
 use super::error::{object_name, Fault, GltfErrorKind, Result};
+use super::variants;
 use crate::scene::{Material, Mesh, Primitive, TextureRef};
 
 /// What meshes need from the rest of the import: the materials (for their normal textures) and
@@ -19,6 +20,8 @@ pub(crate) struct MeshContext<'a> {
     pub buffers: &'a [Vec<u8>],
     pub materials: &'a mut Vec<Material>,
     pub default_material: Option<u32>,
+    /// KHR_materials_variants: the chosen variant and how many the file has.
+    pub variant: Option<(usize, usize)>,
 }
 
 impl MeshContext<'_> {
@@ -168,7 +171,13 @@ fn load_primitive(
         return Ok(None);
     }
 
-    let material = match prim.material {
+    let mapped = match ctx.variant {
+        Some((v, count)) => {
+            variants::mapped_material(prim, v, count, ctx.root.materials.len(), object)?
+        }
+        None => None,
+    };
+    let material = match mapped.map(|m| json::Index::new(m as u32)).or(prim.material) {
         Some(i) if (i.value()) < ctx.root.materials.len() => i.value() as u32,
         Some(i) => {
             return Err(fail(

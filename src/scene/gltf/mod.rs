@@ -9,7 +9,8 @@
 //! components, sparse); metallic-roughness materials with KHR_materials_emissive_strength,
 //! KHR_materials_specular, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume,
 //! KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy,
-//! KHR_materials_iridescence and KHR_texture_transform; PNG and JPEG images;
+//! KHR_materials_iridescence, KHR_materials_variants (`LoadOptions::variant`) and
+//! KHR_texture_transform; PNG and JPEG images;
 //! samplers; perspective and orthographic cameras; KHR_lights_punctual. Missing normals give flat
 //! shading; missing tangents under a normal texture are generated with MikkTSpace.
 //!
@@ -26,6 +27,7 @@ mod materials;
 mod meshes;
 mod nodes;
 mod uris;
+mod variants;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -50,6 +52,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_sheen",
     "KHR_materials_anisotropy",
     "KHR_materials_iridescence",
+    "KHR_materials_variants",
     "KHR_texture_transform",
     "KHR_mesh_quantization",
 ];
@@ -67,6 +70,9 @@ pub struct LoadOptions {
     pub camera: Option<CameraChoice>,
     /// Image width / height, for framing a scene that has no camera.
     pub aspect: f32,
+    /// KHR_materials_variants: the variant whose materials the primitives take (`--variant`);
+    /// `None` keeps every primitive's default material.
+    pub variant: Option<String>,
     /// Read buffer and image URIs that leave the glTF file's folder: absolute paths, `file:`
     /// URIs, `..` that climbs out of it and symbolic links that point out of it. Off, such a
     /// URI is an error naming it, so an untrusted scene cannot render any file the process can
@@ -79,6 +85,7 @@ impl Default for LoadOptions {
         LoadOptions {
             camera: None,
             aspect: 1.0,
+            variant: None,
             allow_outside_paths: false,
         }
     }
@@ -323,6 +330,12 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     check_extensions(&root)?;
     check_primitive_accessors(&root)?;
     validate_schema(&root)?;
+    // Before any buffer or image is read: a variant the file lacks fails at once.
+    let variant_names = variants::names(&root)?;
+    let variant = match &options.variant {
+        Some(name) => Some((variants::choose(&variant_names, name)?, variant_names.len())),
+        None => None,
+    };
     let folder = uris::ModelFolder {
         dir: path.parent().unwrap_or(Path::new("")),
         allow_outside: options.allow_outside_paths,
@@ -355,6 +368,7 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
         buffers: &buffers,
         materials: &mut materials,
         default_material: None,
+        variant,
     };
     for (&m, slot) in mesh_map.iter_mut() {
         let mesh = meshes::load_mesh(&mut ctx, m)?;
@@ -397,6 +411,10 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
         camera: Camera::look_at(glam::Vec3::Z, glam::Vec3::ZERO, 45f32.to_radians()),
         environment: Environment::None,
         extensions_used: root.extensions_used.clone(),
+        variants: variant_names,
+        animations: (root.animations.iter().enumerate())
+            .map(|(i, a)| a.name.clone().unwrap_or_else(|| format!("animation {i}")))
+            .collect(),
         triangles_in: None,
     };
     scene.camera = choose_camera(&scene, options)?;
