@@ -6,21 +6,7 @@ use super::usage;
 use vkrt::scene::load::{self, SceneOptions};
 
 pub fn run(args: CamerasArgs) -> anyhow::Result<()> {
-    let options = SceneOptions {
-        scene: Some(&args.scene),
-        camera: None,
-        env: Some("0"),
-        env_rotate_deg: 0.0,
-        aspect: 1.0,
-        lit: false,
-        allow_outside_paths: args.allow_outside_paths,
-        variant: None,
-    };
-    let loaded = match load::load(&options) {
-        Ok(loaded) => loaded,
-        Err(e) if e.is_usage() => return Err(usage(e.to_string())),
-        Err(e) => return Err(e.into()),
-    };
+    let loaded = load_for_listing(&args)?;
     if loaded.scene.cameras.is_empty() {
         eprintln!(
             "vkrt: '{}' places no camera (vkrt render frames it automatically)",
@@ -31,4 +17,24 @@ pub fn run(args: CamerasArgs) -> anyhow::Result<()> {
         println!("{i}\t{}", c.name);
     }
     Ok(())
+}
+
+/// The scene as `vkrt cameras` and `vkrt scene-info` read it: unlit (no default environment),
+/// through its first camera, with the file's default materials.
+pub fn load_for_listing(args: &CamerasArgs) -> anyhow::Result<load::LoadedScene> {
+    let options = SceneOptions {
+        scene: Some(&args.scene),
+        camera: None,
+        env: None,
+        env_rotate_deg: 0.0,
+        aspect: 1.0,
+        lit: false,
+        allow_outside_paths: args.allow_outside_paths,
+        variant: None,
+    };
+    match load::load(&options) {
+        Ok(loaded) => Ok(loaded),
+        Err(e) if e.is_usage() => Err(usage(e.to_string())),
+        Err(e) => Err(e.into()),
+    }
 }

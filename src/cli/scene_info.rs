@@ -5,27 +5,11 @@
 //! can read it as `vkrt cameras` is read.
 
 use super::args::CamerasArgs;
-use super::usage;
 use vkrt::scene::gltf::SUPPORTED_EXTENSIONS;
-use vkrt::scene::load::{self, SceneOptions};
 use vkrt::scene::{Environment, PunctualKind, Scene};
 
 pub fn run(args: CamerasArgs) -> anyhow::Result<()> {
-    let options = SceneOptions {
-        scene: Some(&args.scene),
-        camera: None,
-        env: None,
-        env_rotate_deg: 0.0,
-        aspect: 1.0,
-        lit: false,
-        allow_outside_paths: args.allow_outside_paths,
-        variant: None,
-    };
-    let loaded = match load::load(&options) {
-        Ok(loaded) => loaded,
-        Err(e) if e.is_usage() => return Err(usage(e.to_string())),
-        Err(e) => return Err(e.into()),
-    };
+    let loaded = super::cameras::load_for_listing(&args)?;
     print!("{}", describe(&loaded.scene));
     Ok(())
 }
