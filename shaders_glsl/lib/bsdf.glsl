@@ -184,14 +184,19 @@ vec3 fresnel_schlick(vec3 f0, vec3 f90, float cos_vh) {
     return f0 + (f90 - f0) * (w2 * w2 * w);
 }
 
+// The lobes' thin film over a base of F0 `base_f0`, capped at 1 per channel.
+vec3 film_over(BsdfLobes l, float cos_vh, vec3 base_f0) {
+    return min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, cos_vh, l.film_thickness, base_f0));
+}
+
 // The thin film's reflectance over the specular lobe's two bases, by their shares.
 vec3 film_fresnel(BsdfLobes l, float cos_vh) {
     vec3 f = vec3(0.0);
     if (l.film_w_dielectric > 0.0) {
-        f += l.film_w_dielectric * min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, cos_vh, l.film_thickness, l.film_f0_dielectric));
+        f += l.film_w_dielectric * film_over(l, cos_vh, l.film_f0_dielectric);
     }
     if (l.film_w_metal > 0.0) {
-        f += l.film_w_metal * min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, cos_vh, l.film_thickness, l.film_f0_metal));
+        f += l.film_w_metal * film_over(l, cos_vh, l.film_f0_metal);
     }
     return f;
 }
@@ -275,19 +280,22 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     l.film_w_metal = below * m.metallic;
     vec3 e_lobe = l.f0 * bound.x + (l.f90 - l.f0) * bound.y;
     if (l.iridescence > 0.0) {
-        // The film's reflectance at the normal angle in the same bound's shape (F0 = F90 = it).
-        vec3 film_dielectric = min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, wo.z, l.film_thickness, l.film_f0_dielectric));
-        vec3 film = l.film_w_dielectric * film_dielectric;
-        if (l.film_w_metal > 0.0) {
-            film += l.film_w_metal * min(vec3(1.0), iridescence_fresnel(1.0, l.film_ior, wo.z, l.film_thickness, l.film_f0_metal));
-        }
-        film *= bound.x;
-        film_dielectric *= m.specular * bound.x;
+        // The film's reflectance at the view angle in the same bound's shape (F0 = F90 = it),
+        // each base's evaluated once for both the lobe's estimate and the diffuse's layering.
+        vec3 film = vec3(0.0);
+        if (l.film_w_dielectric > 0.0) {
+            vec3 film_dielectric = film_over(l, wo.z, l.film_f0_dielectric);
+            film += l.film_w_dielectric * film_dielectric;
 #ifndef VKRT_PLANTED_IRIDESCENCE_NO_LAYERING
-        // (Planted, tests/iridescence.rs: the diffuse layered by Schlick alone.)
-        e_dielectric = max(e_dielectric, mix(e_dielectric, film_dielectric, l.iridescence));
+            // (Planted, tests/iridescence.rs: the diffuse layered by Schlick alone.)
+            vec3 e_film = m.specular * film_dielectric * bound.x;
+            e_dielectric = max(e_dielectric, mix(e_dielectric, e_film, l.iridescence));
 #endif
-        e_lobe = mix(e_lobe, film, l.iridescence);
+        }
+        if (l.film_w_metal > 0.0) {
+            film += l.film_w_metal * film_over(l, wo.z, l.film_f0_metal);
+        }
+        e_lobe = mix(e_lobe, film * bound.x, l.iridescence);
     }
     l.diffuse = below * opaque * m.base_color * max(vec3(0.0), 1.0 - e_dielectric);
     l.glass_weight = below * (1.0 - m.metallic) * transmission;

@@ -159,12 +159,11 @@ fn resolve(uri: &str, folder: ModelFolder) -> Result<PathBuf, String> {
     Ok(real)
 }
 
-/// `/p`, `\p` and `C:...` all name a file wherever the model is, on some system.
+/// `/p`, `\p` (and so UNC paths) and `C:...` all name a file wherever the model is, on some
+/// system.
 fn is_absolute(path: &str) -> bool {
     let b = path.as_bytes();
-    Path::new(path).is_absolute()
-        || path.starts_with(['/', '\\'])
-        || (b.len() >= 2 && b[0].is_ascii_alphabetic() && b[1] == b':')
+    path.starts_with(['/', '\\']) || (b.len() >= 2 && b[0].is_ascii_alphabetic() && b[1] == b':')
 }
 
 /// Whether some prefix of the relative path is above its start ("a/../../b" is; "a/../b" is not).
