@@ -17,7 +17,7 @@ fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(args) => cli::render::run(args),
+        Command::Render(args) => cli::render::run(*args),
         Command::Info => cli::info::run(),
         Command::Bench(args) => cli::bench::run(args),
         Command::View(args) => cli::view::run(args),

@@ -161,6 +161,7 @@ fn params(mode: u32, c: &Case, variant: u32, seed: u32) -> Params {
         coat: [0.0; 4],
         sheen: [0.0; 4],
         anisotropy: [c.strength, 0.0, 0.0, 0.0],
+        diffuse_transmission: [1.0, 1.0, 1.0, 0.0],
         mode,
         variant,
         thin: 1,

@@ -60,6 +60,7 @@ fn params(mode: u32, degrees: f32, m: &Coated, seed: u32) -> Params {
         coat: [m.coat, m.coat_roughness, m.tilt, 0.0],
         sheen: [0.0; 4],
         anisotropy: [0.0; 4],
+        diffuse_transmission: [1.0, 1.0, 1.0, 0.0],
         mode,
         variant: seed % 2,
         thin: 1,

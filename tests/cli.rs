@@ -549,6 +549,83 @@ fn scene_info_lists_cameras_variants_animations_extensions_and_lights() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `--frames A..B --fps F` renders each frame posed at its time to numbered files: a glTF
+/// Cornell box whose light slides out of view over one second gives a bright frame 0 and a
+/// dark frame 2 (at 2 fps, t = 1). `--time` and `--frames` are usage errors where they cannot
+/// apply.
+#[test]
+fn frames_render_an_animation_to_numbered_files() {
+    let dir = temp_dir("frames");
+    let mut writer = gltf_writer::export_scene(&vkrt::scene::builtin::cornell_box());
+    // The light is the node of the emitting mesh: slide it 10 m up by t = 1.
+    let nodes = writer.root["nodes"].as_array().expect("nodes").len();
+    let light = (0..nodes)
+        .find(|&n| {
+            let mesh = writer.root["nodes"][n]["mesh"].as_u64();
+            mesh.is_some_and(|m| {
+                let material =
+                    writer.root["meshes"][m as usize]["primitives"][0]["material"].as_u64();
+                material.is_some_and(|k| writer.root["materials"][k as usize]["name"] == "light")
+            })
+        })
+        .expect("the light's node");
+    // Exported with a matrix, which glTF cannot animate: TRS instead (the box's nodes are at
+    // the identity).
+    let node = writer.root["nodes"][light].as_object_mut().expect("a node");
+    assert_eq!(
+        node.remove("matrix"),
+        Some(gltf_writer::matrix(&glam::Mat4::IDENTITY))
+    );
+    let times = writer.data(&[0.0f32, 1.0], gltf_writer::FLOAT, "SCALAR", 2, false);
+    let moves = writer.data(
+        &[0.0f32, 0.0, 0.0, 0.0, 10.0, 0.0],
+        gltf_writer::FLOAT,
+        "VEC3",
+        2,
+        false,
+    );
+    writer.root["animations"] = serde_json::json!([{
+        "samplers": [{ "input": times, "output": moves }],
+        "channels": [{ "sampler": 0, "target": { "node": light, "path": "translation" } }],
+    }]);
+    let file = dir.join("box.gltf");
+    writer.write_embedded(&file);
+    let file = file.to_str().unwrap();
+    let exr = dir.join("f.exr");
+    let exr_s = exr.to_str().unwrap();
+    assert_usage_error(&["render", "--time", "1", "-o", exr_s], "--time");
+    assert_usage_error(&["render", file, "--frames", "0..2", "-o", exr_s], "--fps");
+    assert_usage_error(
+        &[
+            "render", file, "--frames", "2..2", "--fps", "2", "-o", exr_s,
+        ],
+        "--frames",
+    );
+    assert!(!dir.join("f.0000.exr").exists());
+    let Some(_gpu) = common::gpu("frames_render_an_animation_to_numbered_files") else {
+        return;
+    };
+    let out = vkrt(&[
+        "render", file, "--frames", "0..3", "--fps", "2", "--width", "16", "--height", "16",
+        "--spp", "4", "-o", exr_s,
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let mean = |frame: u32| {
+        let path = dir.join(format!("f.{frame:04}.exr"));
+        let (_, _, rgba, _) =
+            vkrt::output::read_exr(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        rgba.iter().step_by(4).map(|&r| r as f64).sum::<f64>() / (16.0 * 16.0)
+    };
+    let (first, last) = (mean(0), mean(2));
+    println!("mean red: frame 0 {first:.4}, frame 2 {last:.4}");
+    assert!(dir.join("f.0001.exr").exists());
+    assert!(
+        first > 0.05 && last < 0.2 * first,
+        "the light did not leave: {first} then {last}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn gltf_files_render_with_a_default_or_given_environment() {
     let Some(_gpu) = common::gpu("gltf_files_render_with_a_default_or_given_environment") else {

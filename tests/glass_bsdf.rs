@@ -71,6 +71,7 @@ fn params(mode: u32, wo: [f32; 3], roughness: f32, side: Side, seed: u32) -> Par
         coat: [0.0; 4],
         sheen: [0.0; 4],
         anisotropy: [0.0; 4],
+        diffuse_transmission: [1.0, 1.0, 1.0, 0.0],
         mode,
         variant: VNDF_HEITZ,
         thin: (side == Side::Thin) as u32,

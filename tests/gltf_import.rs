@@ -1307,7 +1307,7 @@ fn unsupported_required_extension_fails_unknown_used_one_warns() {
     assert_eq!(
         load_err(&path),
         format!(
-            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence, KHR_materials_variants, KHR_texture_transform, KHR_mesh_quantization)",
+            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence, KHR_materials_diffuse_transmission, KHR_materials_dispersion, KHR_materials_variants, KHR_texture_transform, KHR_mesh_quantization)",
             path.display()
         )
     );
@@ -2265,6 +2265,83 @@ fn iridescence_values_defaults_errors_and_a_file_requiring_it() {
         materials_file(&path, &[json!({ "name": "m", "extensions": { EXT: bad } })]);
         let e = load_err(&path);
         assert!(e.contains(&format!("{EXT}: {message}")), "{e}");
+    }
+}
+
+#[test]
+fn diffuse_transmission_and_dispersion_values_defaults_errors_and_files_requiring_them() {
+    let dir = tmp("translucency");
+    let path = dir.join("t.gltf");
+    const DT: &str = "KHR_materials_diffuse_transmission";
+    const DISPERSION: &str = "KHR_materials_dispersion";
+    materials_file_requiring(
+        &path,
+        &[
+            json!({ "name": "none" }),
+            json!({ "name": "leaf", "extensions": { DT: {
+                "diffuseTransmissionFactor": 0.25,
+                "diffuseTransmissionTexture": { "index": 0 },
+                "diffuseTransmissionColorFactor": [1.0, 0.9, 0.85],
+                "diffuseTransmissionColorTexture": { "index": 0, "texCoord": 1 },
+            } } }),
+            json!({ "name": "defaults", "extensions": { DT: {}, DISPERSION: {} } }),
+            json!({ "name": "flint", "extensions": { DISPERSION: { "dispersion": 2.04 } } }),
+        ],
+        &[DT, DISPERSION],
+    );
+    let scene = load_ok(&path);
+    for ext in [DT, DISPERSION] {
+        assert!(scene.extensions_used.iter().any(|e| e == ext), "{ext}");
+    }
+    let by_name = |n: &str| scene.materials.iter().find(|m| m.name == n).expect(n);
+    assert_eq!(by_name("none").diffuse_transmission, None);
+    assert_eq!(by_name("none").dispersion, 0.0);
+    let d = by_name("leaf")
+        .diffuse_transmission
+        .expect("diffuse transmission");
+    assert_eq!((d.factor, d.color), (0.25, Vec3::new(1.0, 0.9, 0.85)));
+    assert_eq!(d.texture.map(|t| t.texture), Some(0));
+    assert_eq!(d.color_texture.map(|t| t.tex_coord), Some(1));
+    let defaults = by_name("defaults");
+    let d = defaults
+        .diffuse_transmission
+        .expect("present with defaults");
+    assert_eq!((d.factor, d.color, d.texture), (0.0, Vec3::ONE, None));
+    assert_eq!(defaults.dispersion, 0.0);
+    assert_eq!(by_name("flint").dispersion, 2.04);
+    for (ext, bad, message) in [
+        (
+            DT,
+            json!({ "diffuseTransmissionFactor": 1.5 }),
+            "diffuseTransmissionFactor 1.5 is not a number in [0, 1]",
+        ),
+        (
+            DT,
+            json!({ "diffuseTransmissionColorFactor": [1.0, 2.0, 0.0] }),
+            "diffuseTransmissionColorFactor [1.0,2.0,0.0] is not 3 numbers in [0, 1]",
+        ),
+        (
+            DT,
+            json!({ "diffuseTransmissionTexture": { "index": 7 } }),
+            "material 0 ('m'): diffuseTransmissionTexture: texture 7 does not exist",
+        ),
+        (DT, json!("thin"), "\"thin\" is not an object"),
+        (
+            DISPERSION,
+            json!({ "dispersion": -0.1 }),
+            "dispersion -0.1 is not a number >= 0",
+        ),
+        (
+            DISPERSION,
+            json!({ "dispersion": "high" }),
+            "dispersion \"high\" is not a number >= 0",
+        ),
+    ] {
+        let path = dir.join("bad.gltf");
+        materials_file(&path, &[json!({ "name": "m", "extensions": { ext: bad } })]);
+        let e = load_err(&path);
+        let named = message.starts_with("material") || e.contains(&format!("{ext}: {message}"));
+        assert!(named && e.contains(message), "{e}");
     }
 }
 

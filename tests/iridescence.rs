@@ -209,6 +209,7 @@ fn worst_furnace(shader: &Shader) -> (f64, String) {
                             coat: [0.0; 4],
                             sheen: [0.0; 4],
                             anisotropy: [0.0, 1.0, film, thickness],
+                            diffuse_transmission: [1.0, 1.0, 1.0, 0.0],
                             mode: MODE_FURNACE,
                             variant: seed % 2,
                             thin: 1,

@@ -212,6 +212,7 @@ fn params(mode: u32, degrees: f32, m: &Sheened, seed: u32) -> Params {
         coat: [0.0; 4],
         sheen: [m.sheen[0], m.sheen[1], m.sheen[2], m.sheen_roughness],
         anisotropy: [0.0; 4],
+        diffuse_transmission: [1.0, 1.0, 1.0, 0.0],
         mode,
         variant: seed % 2,
         thin: 1,

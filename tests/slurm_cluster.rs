@@ -916,6 +916,105 @@ fn vkrt_slurm_splits_the_samples_and_quotes_the_paths() {
 }
 
 #[test]
+fn vkrt_slurm_frames_an_animation_one_task_a_frame() {
+    // --frames A..B --fps F: task i renders frame A + i at its time, to frame-NNNN by the
+    // frame's own number; a frame already there is resumed.
+    let tmp = temp_dir("animation");
+    let fake = fake_vkrt(&tmp);
+    let out = tmp.join("out");
+    let scene = tmp.join("walk.gltf");
+    std::fs::write(&scene, "{}").unwrap();
+    let o = vkrt_slurm(&[
+        "--frames",
+        "10..13",
+        "--fps",
+        "24",
+        "--spp",
+        "16",
+        "--out",
+        s(&out),
+        "--vkrt",
+        s(&fake),
+        "--dry-run",
+        "--",
+        s(&scene),
+        "--camera",
+        "side",
+    ]);
+    assert!(o.status.success(), "dry run: {}", text(&o));
+    let script = out.join("slurm/frames.sbatch");
+    let body = std::fs::read_to_string(&script).expect("frames.sbatch");
+    assert!(body.contains("#SBATCH --array=0-2"), "{body}");
+    for (k, time) in [(0, "0.416666667"), (2, "0.5")] {
+        let run = Command::new("bash")
+            .arg(&script)
+            .env("SLURM_ARRAY_TASK_ID", k.to_string())
+            .env("SLURM_JOB_ID", "1")
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "task {k}: {}", text(&run));
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        let frame = out.join(format!("frames/frame-{:04}", 10 + k));
+        let want = format!(
+            "render\n{}\n--camera\nside\n--time\n{time}\n--samples\n0..16\n-o\n{}.exr\n-o\n{}.png\n",
+            s(&scene),
+            s(&frame),
+            s(&frame)
+        );
+        assert!(stdout.contains(&want), "task {k}: {stdout}");
+    }
+    for (args, says) in [
+        (vec!["--frames", "3..3", "--fps", "24"], "less than"),
+        (vec!["--frames", "0..3"], "needs --fps"),
+        (vec!["--frames", "0..3", "--fps", "0"], "positive"),
+        (vec!["--tasks", "2", "--fps", "24"], "--fps is for"),
+    ] {
+        let mut all = args.clone();
+        all.extend([
+            "--spp",
+            "4",
+            "--out",
+            s(&out),
+            "--vkrt",
+            s(&fake),
+            "--dry-run",
+            "--",
+            s(&scene),
+        ]);
+        let o = vkrt_slurm(&all);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(says),
+            "{args:?}: {}",
+            text(&o)
+        );
+    }
+    let mut all = vec![
+        "--frames",
+        "0..2",
+        "--fps",
+        "24",
+        "--spp",
+        "4",
+        "--out",
+        s(&out),
+    ];
+    all.extend(["--vkrt", s(&fake), "--dry-run", "--", s(&scene)]);
+    for after in [["--time", "1"], ["--camera", "all"], ["--fps", "3"]] {
+        let mut args = all.clone();
+        args.extend(after);
+        let o = vkrt_slurm(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{after:?} after '--': {}",
+            text(&o)
+        );
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+#[test]
 fn vkrt_slurm_refuses_what_it_cannot_do() {
     let tmp = temp_dir("refuse");
     let fake = fake_vkrt(&tmp);

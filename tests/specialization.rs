@@ -10,8 +10,8 @@ use vkrt::render::{Backend, SceneFeatures, SceneGpu};
 use vkrt::scene::environment::EnvironmentMap;
 use vkrt::scene::gltf::{load, LoadOptions};
 use vkrt::scene::{
-    builtin, AlphaMode, Anisotropy, Clearcoat, Environment, Iridescence, PunctualKind,
-    PunctualLight, Scene, Sheen, Volume,
+    builtin, AlphaMode, Anisotropy, Clearcoat, DiffuseTransmission, Environment, Iridescence,
+    PunctualKind, PunctualLight, Scene, Sheen, Volume,
 };
 use vkrt::session::{Progressive, RenderSettings};
 
@@ -78,12 +78,18 @@ fn layered_beacon() -> Scene {
     scene
 }
 
-/// The Cornell box with a cut-out (BLEND) red wall and a green wall of glass, under a uniform
-/// sky that comes in through both. The glass encloses an absorbing medium that never ends (the
-/// wall is one quad), so with the volume the sky seen through it is black.
+/// The Cornell box with a cut-out (BLEND) red wall, a green wall of dispersive glass and white
+/// walls that transmit diffusely, under a uniform sky that comes in through all of them. The
+/// glass encloses an absorbing medium that never ends (the wall is one quad), so with the
+/// volume the sky seen through it is black.
 fn cut_out_and_glass_box() -> Scene {
     let mut scene = builtin::cornell_box();
     scene.environment = Environment::Uniform(glam::Vec3::splat(0.5));
+    scene.materials[0].diffuse_transmission = Some(DiffuseTransmission {
+        factor: 0.5,
+        color: glam::Vec3::new(0.9, 0.6, 0.3),
+        ..DiffuseTransmission::default()
+    });
     scene.materials[1].base_color.w = 0.5;
     scene.materials[1].alpha_mode = AlphaMode::Blend;
     let green = &mut scene.materials[2];
@@ -94,6 +100,10 @@ fn cut_out_and_glass_box() -> Scene {
         attenuation_distance: 0.3,
         ..Volume::default()
     });
+    // It reflects (Material::diffuse has no specular): what it reflects is where the dispersive
+    // path's channel shows, since nothing comes back out of the medium.
+    green.specular = 1.0;
+    green.dispersion = 1.0;
     scene
 }
 
@@ -140,7 +150,7 @@ fn each_scene_uses_the_features_it_was_given() {
     );
     assert_eq!(
         features(&cut_out_and_glass_box()).to_string(),
-        "alpha, transmission, volumes"
+        "alpha, transmission, volumes, diffuse transmission, dispersion"
     );
 }
 
@@ -183,7 +193,7 @@ fn every_feature_changes_its_scenes_picture() {
     };
     let ctx = &gpu.ctx;
     type Case = (&'static str, fn() -> Scene, fn(&mut Scene));
-    let cases: [Case; 11] = [
+    let cases: [Case; 13] = [
         // Every texture: the normal map is one too.
         ("textures", layered_beacon, |s| {
             for m in &mut s.materials {
@@ -223,6 +233,14 @@ fn every_feature_changes_its_scenes_picture() {
         ("volumes", cut_out_and_glass_box, |s| {
             s.materials.iter_mut().for_each(|m| m.volume = None)
         }),
+        ("diffuse transmission", cut_out_and_glass_box, |s| {
+            s.materials
+                .iter_mut()
+                .for_each(|m| m.diffuse_transmission = None)
+        }),
+        ("dispersion", cut_out_and_glass_box, |s| {
+            s.materials.iter_mut().for_each(|m| m.dispersion = 0.0)
+        }),
     ];
     let mut reference: Vec<(String, Vec<f32>)> = Vec::new();
     for (feature, make, strip) in cases {
@@ -239,7 +257,7 @@ fn every_feature_changes_its_scenes_picture() {
         strip(&mut stripped);
         let without = SceneGpu::upload(ctx, &stripped).expect("upload").features;
         assert!(
-            !without.to_string().contains(feature),
+            !without.to_string().split(", ").any(|f| f == feature),
             "{feature}: still on after it was taken out ({without})"
         );
         let image = render(ctx, &stripped, Backend::Query, Some(SceneFeatures::ALL));

@@ -57,6 +57,13 @@
 // tests/iridescence.rs measures white furnaces up to 1.006, so the "<= 1" above holds for
 // iridescent materials only to that. The film's reflectance is capped at 1 per channel (the
 // colour-matching integral can leave the Rec. 709 gamut above 1 for saturated colours).
+//
+// Diffuse transmission (KHR_materials_diffuse_transmission): of the diffuse base under the
+// specular layer, the factor's share is a Lambert lobe on the far side in its own colour (not
+// the base colour), the rest the diffuse reflection, so with white colours the total is that of
+// the opaque base. Specular transmission (the glass lobe) takes its share first, as the
+// extension says. The far side is where the path goes on: through a thin wall, or into the
+// volume behind (the integrator's medium stack), with no IOR to bend it.
 #ifndef VKRT_BSDF_GLSL
 #define VKRT_BSDF_GLSL
 
@@ -84,6 +91,8 @@ struct BsdfMaterial {
     float iridescence;   // KHR_materials_iridescence factor x texture (0 = none)
     float iridescence_ior;
     float iridescence_thickness; // nm
+    float diffuse_transmission;  // KHR_materials_diffuse_transmission factor x texture (0 = none)
+    vec3 diffuse_transmission_color;
 };
 
 const uint VNDF_HEITZ = 0u;
@@ -143,11 +152,14 @@ struct BsdfLobes {
     vec3 film_f0_metal;
     float film_w_dielectric; // the specular lobe's shares of each (what f0 and f90 sum)
     float film_w_metal;
+    vec3 spec_albedo;   // the estimate of the specular lobe's albedo that weighs its choice
+    vec3 diffuse_t;     // albedo of the Lambert transmission lobe (diffuse transmission)
+    float p_dt;         // probability of sampling it
 };
 
 // The Lambert lobe's share of the samples.
 float p_diffuse(BsdfLobes l) {
-    return 1.0 - l.p_spec - l.p_glass - l.p_coat - l.p_sheen;
+    return 1.0 - l.p_spec - l.p_glass - l.p_coat - l.p_sheen - l.p_dt;
 }
 
 // The coat's Fresnel: IOR 1.5.
@@ -297,7 +309,17 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
         }
         e_lobe = mix(e_lobe, film * bound.x, l.iridescence);
     }
-    l.diffuse = below * opaque * m.base_color * max(vec3(0.0), 1.0 - e_dielectric);
+    // Diffuse transmission takes its share of the diffuse base below the specular layer, as
+    // the extension's mix(diffuse_brdf, diffuse_btdf) inside fresnel_mix does, so the white
+    // furnace's total stays that of the opaque base.
+    float dt = FEATURE_DIFFUSE_TRANSMISSION ? clamp(m.diffuse_transmission, 0.0, 1.0) : 0.0;
+    vec3 under_specular = below * opaque * max(vec3(0.0), 1.0 - e_dielectric);
+    l.diffuse = under_specular * (1.0 - dt) * m.base_color;
+#ifdef VKRT_PLANTED_DT_NO_LAYERING
+    l.diffuse_t = below * opaque * dt * m.diffuse_transmission_color; // tests/diffuse_transmission.rs
+#else
+    l.diffuse_t = under_specular * dt * m.diffuse_transmission_color;
+#endif
     l.glass_weight = below * (1.0 - m.metallic) * transmission;
     l.glass.tint = m.base_color;
     l.glass.eta = m.eta;
@@ -307,6 +329,7 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     // Lobe choice by estimated albedo: the same bound for the specular lobe's reflectance, and
     // the glass's reflectance at the normal plus the tinted rest.
     vec3 e_spec = e_lobe;
+    l.spec_albedo = e_lobe;
     float w_spec = max(0.0, e_spec.x + e_spec.y + e_spec.z);
     float w_diffuse = max(0.0, l.diffuse.x + l.diffuse.y + l.diffuse.z);
     l.glass_albedo = vec3(0.0);
@@ -316,7 +339,8 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     }
     float w_glass = max(0.0, l.glass_albedo.x + l.glass_albedo.y + l.glass_albedo.z);
     float w_coat = 3.0 * e_coat;
-    float w_sum = w_spec + w_diffuse + w_glass + w_coat;
+    float w_dt = max(0.0, l.diffuse_t.x + l.diffuse_t.y + l.diffuse_t.z);
+    float w_sum = w_spec + w_diffuse + w_glass + w_coat + w_dt;
     l.p_sheen = 0.0;
     if (sheen_max > 0.0) {
         float w_sheen = l.sheen_albedo.x + l.sheen_albedo.y + l.sheen_albedo.z;
@@ -326,6 +350,7 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     l.p_spec = w_sum > 0.0 ? w_spec / w_sum : 0.0;
     l.p_glass = w_sum > 0.0 ? w_glass / w_sum : 0.0;
     l.p_coat = w_sum > 0.0 ? w_coat / w_sum : 0.0;
+    l.p_dt = w_sum > 0.0 ? w_dt / w_sum : 0.0;
     return l;
 }
 
@@ -345,7 +370,7 @@ vec3 bsdf_eval_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
         f = l.glass_weight * glass_eval_pdf(l.glass, wo, wi, glass_pdf);
     }
     if (wi.z < 0.0) {
-        return f;
+        return f + l.diffuse_t * (INV_PI * -wi.z);
     }
     if (l.coat > 0.0) {
         float coat_pdf;
@@ -372,7 +397,7 @@ float bsdf_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi) {
         pdf *= l.p_glass;
     }
     if (wi.z < 0.0) {
-        return pdf;
+        return pdf + l.p_dt * (-wi.z * INV_PI);
     }
     if (l.p_coat > 0.0) {
         float coat_pdf;
@@ -413,7 +438,8 @@ vec3 bsdf_eval_pdf_lobes(BsdfLobes l, vec3 wo, vec3 wi, out float pdf) {
         pdf = l.p_glass * glass_pdf;
     }
     if (wi.z < 0.0) {
-        return f;
+        pdf += l.p_dt * (-wi.z * INV_PI);
+        return f + l.diffuse_t * (INV_PI * -wi.z);
     }
     if (l.coat > 0.0 || l.p_coat > 0.0) {
         float coat_pdf;
@@ -466,13 +492,25 @@ bool bsdf_sample_lobes(BsdfLobes l, vec3 wo, vec3 u, uint vndf_variant, out Bsdf
         }
         s.wi = g.wi;
         s.transmitted = g.transmitted;
-        if (g.transmitted) {
-            // Only the glass lobe reaches the far side: its own weight is the whole one.
+        if (g.transmitted && (l.p_dt <= 0.0 || g.pdf >= BSDF_DELTA_PDF)) {
+            // Only the glass lobe reaches the far side (or a delta does, which the diffuse
+            // transmission cannot): its own weight is the whole one.
             s.pdf = g.pdf >= BSDF_DELTA_PDF ? BSDF_DELTA_PDF : l.p_glass * g.pdf;
             s.weight = g.weight * (l.glass_weight / l.p_glass);
             return s.pdf > 0.0;
         }
         return bsdf_complete_sample(l, wo, g.wi, s);
+    }
+    if (u.x >= 1.0 - l.p_glass - l.p_dt) {
+        // Diffuse transmission: a cosine lobe on the far side.
+#ifdef VKRT_PLANTED_DT_UNIFORM
+        vec3 wi = sample_uniform_hemisphere(u.yz); // tests/diffuse_transmission.rs: not its pdf
+#else
+        vec3 wi = sample_cosine_hemisphere(u.yz);
+#endif
+        wi.z = -wi.z;
+        s.transmitted = true;
+        return wi.z < 0.0 && bsdf_complete_sample(l, wo, wi, s);
     }
     if (u.x >= l.p_spec && u.x < l.p_spec + l.p_coat) {
         // The coat lobe, about the coat's normal.

@@ -20,5 +20,7 @@ layout(constant_id = 7) const bool FEATURE_ANISOTROPY = true;       // KHR_mater
 layout(constant_id = 8) const bool FEATURE_ENVIRONMENT_MAP = true;  // an equirectangular environment
 layout(constant_id = 9) const bool FEATURE_PUNCTUAL_LIGHTS = true;  // point, spot or directional lights
 layout(constant_id = 10) const bool FEATURE_IRIDESCENCE = true;     // KHR_materials_iridescence
+layout(constant_id = 11) const bool FEATURE_DIFFUSE_TRANSMISSION = true; // KHR_materials_diffuse_transmission
+layout(constant_id = 12) const bool FEATURE_DISPERSION = true;      // KHR_materials_dispersion (volumes)
 
 #endif

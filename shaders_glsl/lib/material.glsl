@@ -193,6 +193,20 @@ ShadingPoint shade(Surface s, vec3 ray_dir, float cone_width) {
     sp.bsdf.iridescence_ior = m.iridescence.y;
     sp.bsdf.iridescence_thickness = max(film_thickness, 0.0);
 
+    // KHR_materials_diffuse_transmission: the factor x texture alpha, the colour x texture rgb.
+    float diffuse_transmission = FEATURE_DIFFUSE_TRANSMISSION ? m.diffuse_transmission.w : 0.0;
+    vec3 dt_color = m.diffuse_transmission.rgb;
+    if (diffuse_transmission > 0.0) {
+        if (has_texture(m.diffuse_transmission_tex)) {
+            diffuse_transmission *= sample_slot(m.diffuse_transmission_tex, s.uv0, s.uv1, uv_lod).a;
+        }
+        if (has_texture(m.diffuse_transmission_color_tex)) {
+            dt_color *= sample_slot(m.diffuse_transmission_color_tex, s.uv0, s.uv1, uv_lod).rgb;
+        }
+    }
+    sp.bsdf.diffuse_transmission = clamp(diffuse_transmission, 0.0, 1.0);
+    sp.bsdf.diffuse_transmission_color = clamp(dt_color, vec3(0.0), vec3(1.0));
+
     // KHR_materials_anisotropy: a direction in tangent space (texture rg, else +x) turned by the
     // rotation, taken to world space by the front face's tangent frame. Without a tangent frame
     // (no tangents and no UVs to derive them) there is no direction: the lobe stays isotropic.

@@ -11,6 +11,7 @@
 #ifndef VKRT_MEDIA_GLSL
 #define VKRT_MEDIA_GLSL
 
+#include "dispersion.glsl"
 #include "features.glsl"
 #include "scene.glsl"
 
@@ -35,8 +36,27 @@ bool material_has_volume(uint material) {
     return FEATURE_VOLUMES && materials[material].flags.y != 0u;
 }
 
-float medium_ior(uint material) {
-    return material == NO_MEDIUM ? 1.0 : materials[material].metallic_roughness_specular_ior.w;
+// The material's dispersion where it refracts (a transmissive volume; lib/dispersion.glsl), else 0.
+// src/render/scene_gpu/features.rs turns FEATURE_DISPERSION on by the same condition.
+float material_dispersion(uint material) {
+    // (Not `!FEATURE_DISPERSION || ...`: spirq cannot evaluate a negated specialization constant.)
+    if (FEATURE_DISPERSION && material != NO_MEDIUM) {
+        bool refracts = materials[material].flags.y != 0u && materials[material].transmission_sigma_a.x > 0.0;
+        return refracts ? materials[material].dispersion.x : 0.0;
+    }
+    return 0.0;
+}
+
+// The medium's IOR, at the wavelength of the path's channel once it has one.
+float medium_ior(uint material, uint channel) {
+    if (material == NO_MEDIUM) {
+        return 1.0;
+    }
+    float ior = materials[material].metallic_roughness_specular_ior.w;
+    if (FEATURE_DISPERSION && channel < NO_CHANNEL) {
+        ior = dispersed_ior(ior, material_dispersion(material), CHANNEL_WAVELENGTH_NM[channel]);
+    }
+    return ior;
 }
 
 vec3 medium_sigma_a(uint material) {
@@ -93,13 +113,22 @@ uint media_beyond(Media m, uint material, bool front_face) {
     return front_face ? material : media_outside_of(m, material);
 }
 
-// The glass lobe's eta at that surface: the far side's IOR over the near side's.
-float media_eta(Media m, uint material, bool front_face) {
-    float ior = medium_ior(material);
+// The glass lobe's eta at that surface: the far side's IOR over the near side's, at the
+// wavelength of the path's channel (NO_CHANNEL: none yet).
+float media_eta(Media m, uint material, bool front_face, uint channel) {
     if (!material_has_volume(material)) {
-        return ior; // thin-walled: glTF's Fresnel of the material against air
+        // Thin-walled: glTF's Fresnel of the material against air (no refraction to disperse).
+        return medium_ior(material, NO_CHANNEL);
     }
-    return front_face ? ior / medium_ior(media_top(m)) : medium_ior(media_outside_of(m, material)) / ior;
+    float ior = medium_ior(material, channel);
+#ifdef VKRT_PLANTED_DISPERSION_EXIT_BASE_IOR
+    if (!front_face) {
+        ior = medium_ior(material, NO_CHANNEL); // tests/dispersion.rs: leaving at the base IOR
+    }
+#endif
+    uint beyond = front_face ? media_top(m) : media_outside_of(m, material);
+    float other = medium_ior(beyond, channel);
+    return front_face ? ior / other : other / ior;
 }
 
 // A refraction through that surface: the path is now beyond it.

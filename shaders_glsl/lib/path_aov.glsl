@@ -75,14 +75,14 @@ void aov_vertex(uint depth, float t, vec3 position, vec3 direction, vec3 n, Bsdf
     vec3 e_glass = lobes.glass_albedo;
     if (mirror) {
         // A smooth mirror's reflectance is Fresnel at its normal; kept in case the path ends here.
-        path_aov.weight *= fresnel_schlick(lobes.f0, lobes.f90, wo.z) + e_glass;
+        path_aov.weight *= specular_fresnel(lobes, wo.z) + e_glass;
         path_aov.albedo = path_aov.weight;
         return;
     }
-    vec2 bound = ggx_albedo_bound(wo.z, m.roughness);
-    vec3 e_spec = lobes.f0 * bound.x + (lobes.f90 - lobes.f0) * bound.y;
-    // The coat's reflectance, by the bound it is layered with.
-    path_aov.albedo = path_aov.weight * (lobes.diffuse + e_spec + e_glass + vec3(lobes.coat_albedo) + lobes.sheen_albedo);
+    // The specular lobe's and the coat's reflectance by the bounds they are layered with (the
+    // film's where there is one); diffuse transmission counts with the diffuse, as glass does.
+    path_aov.albedo = path_aov.weight * (lobes.diffuse + lobes.diffuse_t + lobes.spec_albedo + e_glass +
+                                         vec3(lobes.coat_albedo) + lobes.sheen_albedo);
     path_aov.open = false;
 }
 

@@ -85,6 +85,7 @@ struct PathState {
     float cone_width;
     float cone_spread;
     Media media;
+    uint channel; // the colour channel kept since a dispersive interface, or NO_CHANNEL
     uint depth;
     uint rays;
 };
@@ -101,6 +102,7 @@ PathState path_start(vec3 origin, vec3 direction) {
     st.cone_width = camera.pixel_width;
     st.cone_spread = camera.pixel_spread;
     st.media = media_air();
+    st.channel = NO_CHANNEL;
     st.depth = 0u;
     st.rays = 0u;
     return st;
@@ -137,9 +139,6 @@ bool path_step(inout PathState st, inout Sampler smp) {
     Surface s = surface_from_hit(hit, st.direction);
     st.cone_width += st.cone_spread * hit.t;
     ShadingPoint sp = shade(s, st.direction, st.cone_width);
-    if (sp.bsdf.transmission > 0.0) {
-        sp.bsdf.eta = media_eta(st.media, s.material, s.front_face);
-    }
 
     // Emission found by BSDF sampling, weighted against NEE's chance of finding the same point.
     if (s.front_face && s.light_index != NO_LIGHT) {
@@ -164,6 +163,19 @@ bool path_step(inout PathState st, inout Sampler smp) {
     if (last && !AOV_WANTS_VERTEX(st.depth)) {
         return false;
     }
+    sampler_bounce(smp, st.depth);
+    if (sp.bsdf.transmission > 0.0) {
+        if (FEATURE_DISPERSION && st.channel == NO_CHANNEL && material_dispersion(s.material) > 0.0) {
+            // The first dispersive interface: keep one channel from here on (lib/dispersion.glsl).
+            st.channel = min(uint(sampler_channel(smp) * 3.0), 2u);
+#ifdef VKRT_PLANTED_DISPERSION_NO_PDF
+            st.throughput *= channel_weight(st.channel) / 3.0; // tests/dispersion.rs: pdf forgotten
+#else
+            st.throughput *= channel_weight(st.channel);
+#endif
+        }
+        sp.bsdf.eta = media_eta(st.media, s.material, s.front_face, st.channel);
+    }
 
     vec3 ng = s.geometric_normal;
     vec3 n = sp.normal;
@@ -186,7 +198,6 @@ bool path_step(inout PathState st, inout Sampler smp) {
         return false;
     }
     vec3 p = offset_ray(s.position, ng);
-    sampler_bounce(smp, st.depth);
 
 #ifdef VKRT_TEST_NO_LIGHT_SAMPLING
     // BSDF sampling alone: the light sample is drawn (the same random numbers and bindings as
@@ -198,7 +209,11 @@ bool path_step(inout PathState st, inout Sampler smp) {
     // A transmissive surface sees lights on both sides; a shadow ray to the far side starts
     // there and crosses the medium beyond (shadow rays stop at every surface, glass too, so
     // what glass focuses, caustics, comes from BSDF sampling alone).
-    bool transmissive = lobes.glass_weight > 0.0;
+#ifdef VKRT_PLANTED_DT_NO_FAR_NEE
+    bool transmissive = lobes.glass_weight > 0.0; // tests/diffuse_transmission.rs
+#else
+    bool transmissive = lobes.glass_weight > 0.0 || lobes.p_dt > 0.0;
+#endif
     if (frame.light_count > 0u) {
         LightSample ls = sample_light(params.light_sampler, s.position, n, smp);
         float side = dot(ls.direction, ng);

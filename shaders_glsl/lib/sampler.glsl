@@ -9,7 +9,7 @@
 //     per bounce d, from set 2 + 3d:
 //       light A        xy the light point, z the light choice, w the alias coin
 //       light B        xy the environment texel's point (x: a triangle's alpha coin),
-//                      z the environment texel choice
+//                      z the environment texel choice, w a dispersive path's channel
 //       bsdf           xy the direction, z the lobe, w Russian roulette
 //   Each set is stratified in itself and independent of the others (its own scramble).
 #ifndef VKRT_SAMPLER_GLSL
@@ -97,6 +97,15 @@ uint sampler_env_bits(inout Sampler s) {
         return sampler_bits(sampler_set(s, s.bounce_set + 1u).z);
     }
     return rng_next_uint(s.rng);
+}
+
+// The colour channel a path keeps at its first dispersive interface (lib/dispersion.glsl).
+// Independent: drawn only then, so other paths' streams are as they were.
+float sampler_channel(inout Sampler s) {
+    if (s.kind == SAMPLER_SOBOL) {
+        return sampler_set(s, s.bounce_set + 1u).w;
+    }
+    return rng_next(s.rng);
 }
 
 // The BSDF's u: x the lobe, yz the direction.

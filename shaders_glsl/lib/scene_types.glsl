@@ -55,6 +55,8 @@ struct MaterialData {
     vec4 sheen;                           // rgb colour, w roughness
     vec4 anisotropy;                      // x strength, y cos, z sin of the rotation
     vec4 iridescence;                     // x factor, y film IOR, z-w thickness min, max (nm)
+    vec4 diffuse_transmission;            // rgb colour, w factor
+    vec4 dispersion;                      // x 20 / the Abbe number (0: none), yzw unused
     uvec4 flags;                          // x alpha mode, y 1 = encloses a volume, z-w unused
     TextureSlot base_color_tex;
     TextureSlot metallic_roughness_tex;
@@ -71,6 +73,8 @@ struct MaterialData {
     TextureSlot anisotropy_tex;
     TextureSlot iridescence_tex;
     TextureSlot iridescence_thickness_tex;
+    TextureSlot diffuse_transmission_tex;
+    TextureSlot diffuse_transmission_color_tex;
 };
 
 const uint LIGHT_TRIANGLE = 0u;

@@ -73,6 +73,8 @@ BsdfMaterial material(float roughness) {
     m.iridescence = 0.0;
     m.iridescence_ior = 1.3;
     m.iridescence_thickness = 400.0;
+    m.diffuse_transmission = 0.0;
+    m.diffuse_transmission_color = vec3(1.0);
     return m;
 }
 
@@ -136,6 +138,8 @@ void main() {
         m.iridescence = 0.0;
         m.iridescence_ior = 1.3;
         m.iridescence_thickness = 400.0;
+        m.diffuse_transmission = 0.0;
+        m.diffuse_transmission_color = vec3(1.0);
         r0 = vec4(bsdf_eval(m, p0.xyz, p1.xyz), bsdf_pdf(m, p0.xyz, p1.xyz));
         r1.x = bsdf_specular_probability(m, p0.xyz);
         float fused_pdf;

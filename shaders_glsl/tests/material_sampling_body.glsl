@@ -1,6 +1,7 @@
 // Runs the renderer's layered material (lib/bsdf.glsl: the glass of lib/bsdf_dielectric.glsl, the
 // clearcoat, the sheen, anisotropy) for tests/glass_bsdf.rs, tests/clearcoat_bsdf.rs,
-// tests/sheen_bsdf.rs and tests/anisotropic_bsdf.rs. One vec4 an invocation; a sample
+// tests/sheen_bsdf.rs, tests/anisotropic_bsdf.rs, tests/iridescence.rs and
+// tests/diffuse_transmission.rs. One vec4 an invocation; a sample
 // or a pair spans several invocations, which redraw the same numbers (the generator is seeded by
 // the sample's index).
 
@@ -15,7 +16,8 @@ const uint MODE_SAMPLE = 0u;  // sample k = i / 3: (wi, flags: 0 failed, 1 refle
 const uint MODE_PAIRS = 1u;   // pair k = i / 4 of random directions wo (z > 0), wi (anywhere):
                               // (wo, 0), (wi, 0), (f(wo, wi) |wi.z|, pdf), and the same seen
                               // from the other side: wo' = mirror(wi), wi' = mirror(wo), eta' = 1/eta
-const uint MODE_LOBES = 3u;   // (p_spec, p_coat, p_glass, p_sheen) seen from wo
+const uint MODE_LOBES = 3u;   // (p_spec, p_coat, p_glass, p_sheen) seen from wo, and next
+                              // (p_dt, 0, 0, 0)
 const uint MODE_SHEEN = 4u;   // (the sheen's albedo bound x its colour's red, its Lambda at wo,
                               //  p_sheen, 0) seen from wo
 const uint MODE_FURNACE = 2u; // (mean weight.r, mean weight.r x eta^2 where transmitted,
@@ -30,6 +32,7 @@ layout(push_constant, std430) uniform GlassTestParams {
     vec4 coat;              // clearcoat factor, its roughness, the coat normal's tilt (radians, about y)
     vec4 sheen;             // sheen colour, its roughness
     vec4 anisotropy;        // strength (along local x); iridescence factor, film IOR, thickness (nm)
+    vec4 diffuse_transmission; // colour, factor
     uint mode;
     uint variant;           // VNDF_HEITZ, VNDF_CAPS
     uint thin;              // 1: thin-walled
@@ -58,6 +61,8 @@ BsdfMaterial material(float eta) {
     m.iridescence = params.anisotropy.y;
     m.iridescence_ior = params.anisotropy.z;
     m.iridescence_thickness = params.anisotropy.w;
+    m.diffuse_transmission = params.diffuse_transmission.w;
+    m.diffuse_transmission_color = params.diffuse_transmission.rgb;
     return m;
 }
 
@@ -120,7 +125,7 @@ void main() {
         r = vec4(l.sheen_albedo.r, l.sheen_lambda_o, l.p_sheen, 0.0);
     } else if (params.mode == MODE_LOBES) {
         BsdfLobes l = bsdf_lobes(material(eta), params.wo_roughness.xyz);
-        r = vec4(l.p_spec, l.p_coat, l.p_glass, l.p_sheen);
+        r = i == 0u ? vec4(l.p_spec, l.p_coat, l.p_glass, l.p_sheen) : vec4(l.p_dt, 0.0, 0.0, 0.0);
     } else {
         Rng rng = rng_init(i, 2u, params.seed);
         BsdfMaterial m = material(eta);

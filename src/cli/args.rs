@@ -22,7 +22,7 @@ pub struct Cli {
 #[derive(Subcommand)]
 pub enum Command {
     /// Render a scene headless to EXR and/or PNG.
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// List Vulkan devices and which ray-tracing paths each supports.
     Info,
     /// Render the embedded Cornell box and print samples/s and rays/s.
@@ -125,7 +125,7 @@ pub struct ViewArgs {
     pub device: DeviceArgs,
 }
 
-#[derive(Args)]
+#[derive(Args, Clone)]
 pub struct DeviceArgs {
     /// Use this device (index from `vkrt info`) instead of the best one.
     #[arg(long)]
@@ -170,6 +170,11 @@ pub struct SceneArgs {
     /// (`vkrt scene-info` lists the file's variants). Without it, the default materials.
     #[arg(long, value_name = "NAME")]
     pub variant: Option<String>,
+    /// Sample the glTF file's animations at this time, in seconds (node transforms, morph
+    /// weights and the skins they move; each animation clamped to its keys). Without it, the
+    /// rest pose.
+    #[arg(long, value_name = "SECONDS", value_parser = finite_seconds)]
+    pub time: Option<f32>,
     /// Let the glTF file's buffer and image URIs name files outside its folder: absolute
     /// paths, `file:` URIs, `..` that climbs out and symbolic links that point out. Without it
     /// they are refused, so a scene from elsewhere cannot render any file vkrt can read.
@@ -177,7 +182,7 @@ pub struct SceneArgs {
     pub allow_outside_paths: bool,
 }
 
-#[derive(Args)]
+#[derive(Args, Clone)]
 pub struct RenderArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
@@ -237,6 +242,14 @@ pub struct RenderArgs {
     /// Output file (.exr: linear float32 RGBA; .png: tonemapped sRGB). May be given twice.
     #[arg(short = 'o', long = "output")]
     pub outputs: Vec<PathBuf>,
+    /// Render the animation's frames A..B (A included, B not), frame N at --time N / FPS, each
+    /// to the outputs numbered as --camera all numbers them (`-o out/walk.exr` writes
+    /// out/walk.0010.exr for frame 10).
+    #[arg(long, value_name = "A..B", requires = "fps", conflicts_with_all = ["resume"])]
+    pub frames: Option<String>,
+    /// Frames per second of --frames.
+    #[arg(long, value_name = "F", requires = "frames")]
+    pub fps: Option<f32>,
     /// Clamp each sample's largest component to L (removes fireflies, adds bias). Off by default.
     #[arg(long, value_name = "L", allow_negative_numbers = true)]
     pub clamp: Option<f32>,
@@ -376,5 +389,13 @@ impl RenderArgs {
                 threshold,
                 min_spp: self.min_spp,
             })
+    }
+}
+
+/// `--time`: a finite number of seconds.
+fn finite_seconds(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(t) if t.is_finite() => Ok(t),
+        _ => Err(format!("'{s}' is not a finite number of seconds")),
     }
 }

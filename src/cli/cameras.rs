@@ -31,6 +31,7 @@ pub fn load_for_listing(args: &CamerasArgs) -> anyhow::Result<load::LoadedScene>
         lit: false,
         allow_outside_paths: args.allow_outside_paths,
         variant: None,
+        time: None,
     };
     match load::load(&options) {
         Ok(loaded) => Ok(loaded),

@@ -22,8 +22,20 @@ pub struct Interrupt {
     signal: Arc<AtomicUsize>,
 }
 
+/// The handlers once installed: a sequence of renders in one process (`--frames`) shares them,
+/// rather than stacking a set of handlers and a watcher thread per render.
+static INSTALLED: std::sync::Mutex<Option<(Arc<AtomicBool>, Arc<AtomicUsize>)>> =
+    std::sync::Mutex::new(None);
+
 impl Interrupt {
     pub fn install() -> anyhow::Result<Interrupt> {
+        let mut installed = INSTALLED.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((requested, signal)) = installed.as_ref() {
+            return Ok(Interrupt {
+                requested: requested.clone(),
+                signal: signal.clone(),
+            });
+        }
         let requested = Arc::new(AtomicBool::new(false));
         let signal = Arc::new(AtomicUsize::new(0));
         for sig in [SIGINT, SIGTERM] {
@@ -49,6 +61,7 @@ impl Interrupt {
                 "vkrt: {name}: finishing the submissions in flight, then saving (a second signal exits at once without saving)"
             );
         });
+        *installed = Some((requested.clone(), signal.clone()));
         Ok(Interrupt { requested, signal })
     }
 

@@ -15,6 +15,7 @@ pub mod info;
 pub mod interrupt;
 pub mod merge;
 pub mod render;
+mod render_frames;
 mod render_pt;
 mod report;
 pub mod scene_info;
@@ -106,6 +107,7 @@ fn load_scene(args: &SceneArgs, aspect: f32, lit: bool) -> anyhow::Result<Scene>
         lit,
         allow_outside_paths: args.allow_outside_paths,
         variant: args.variant.as_deref(),
+        time: args.time,
     };
     let loaded = match load::load(&options) {
         Ok(loaded) => loaded,

@@ -18,6 +18,9 @@ use vkrt::scene::Scene;
 use vkrt::session::AoSession;
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    if let (Some(frames), Some(fps)) = (&args.frames, args.fps) {
+        return super::render_frames::run(&args, frames, fps);
+    }
     check_image(
         args.width,
         args.height,
@@ -43,15 +46,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             ));
         }
     }
-    let outputs = if args.outputs.is_empty() {
-        vec![
-            PathBuf::from("out/render.exr"),
-            PathBuf::from("out/render.png"),
-        ]
-    } else {
-        args.outputs.clone()
-    };
-    let outputs = check_outputs(&outputs)?;
+    let outputs = check_outputs(&outputs(&args))?;
     // In the order given, each once.
     let aovs: Vec<Aov> = (args.aov.iter().enumerate())
         .filter(|(i, a)| !args.aov[..*i].contains(a))
@@ -95,6 +90,18 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         return render_ao(&args, &ctx, &scene, scene_gpu, ao_radius, &outputs);
     }
     render_pt::run(&args, &outputs, &aovs)
+}
+
+/// `-o`'s paths, or out/render.exr and out/render.png.
+pub(super) fn outputs(args: &RenderArgs) -> Vec<PathBuf> {
+    if args.outputs.is_empty() {
+        vec![
+            PathBuf::from("out/render.exr"),
+            PathBuf::from("out/render.png"),
+        ]
+    } else {
+        args.outputs.clone()
+    }
 }
 
 /// `vkrt render --mode ao`: accumulates `--spp` frames of AO and writes R=G=B (PNG: the AO

@@ -208,9 +208,9 @@ pub(super) fn run(
     Ok(())
 }
 
-/// `dir/name.ext` as `dir/name.NNNN.ext`: camera `index`'s file (`--camera all`), numbered as
-/// image sequences are.
-fn numbered(path: &std::path::Path, index: usize) -> PathBuf {
+/// `dir/name.ext` as `dir/name.NNNN.ext`: camera `index`'s file (`--camera all`) or frame
+/// `index`'s (`--frames`), numbered as image sequences are.
+pub(super) fn numbered(path: &std::path::Path, index: usize) -> PathBuf {
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())

@@ -1,6 +1,7 @@
 //! `vkrt scene-info SCENE`: what a scene holds that the command line can choose or that decides
-//! how it renders: its cameras (`--camera`), material variants (`--variant`), animations (the
-//! rest pose renders), the glTF extensions it uses and whether vkrt reads them, and its lights.
+//! how it renders: its cameras (`--camera`), material variants (`--variant`), animations
+//! (`--time` poses them), the glTF extensions it uses and whether vkrt reads them, and its
+//! lights.
 //! One `section: count` line per section, then one `INDEX<TAB>NAME` line per entry, so scripts
 //! can read it as `vkrt cameras` is read.
 

@@ -66,6 +66,10 @@ pub struct GpuMaterial {
     /// KHR_materials_iridescence: x factor, y the film's IOR, z and w the thickness's minimum
     /// and maximum (nm).
     pub iridescence: [f32; 4],
+    /// KHR_materials_diffuse_transmission: rgb colour (linear), w factor.
+    pub diffuse_transmission: [f32; 4],
+    /// KHR_materials_dispersion: x 20 / the Abbe number (0: none); yzw unused.
+    pub dispersion: [f32; 4],
     /// x: alpha mode (0 opaque, 1 mask, 2 blend); y: 1 when the mesh encloses a volume
     /// (KHR_materials_volume), 0 thin-walled; z, w unused.
     pub flags: [u32; 4],
@@ -84,6 +88,8 @@ pub struct GpuMaterial {
     pub anisotropy_tex: GpuTextureSlot,
     pub iridescence_tex: GpuTextureSlot,
     pub iridescence_thickness_tex: GpuTextureSlot,
+    pub diffuse_transmission_tex: GpuTextureSlot,
+    pub diffuse_transmission_color_tex: GpuTextureSlot,
 }
 
 /// `LightData` in scene.glsl: an emissive triangle, a punctual light or the environment.
@@ -289,6 +295,11 @@ mod tests {
                 ("sheen", offset_of!(GpuMaterial, sheen)),
                 ("anisotropy", offset_of!(GpuMaterial, anisotropy)),
                 ("iridescence", offset_of!(GpuMaterial, iridescence)),
+                (
+                    "diffuse_transmission",
+                    offset_of!(GpuMaterial, diffuse_transmission),
+                ),
+                ("dispersion", offset_of!(GpuMaterial, dispersion)),
                 ("flags", offset_of!(GpuMaterial, flags)),
                 ("base_color_tex", offset_of!(GpuMaterial, base_color_tex)),
                 (
@@ -326,9 +337,17 @@ mod tests {
                     "iridescence_thickness_tex",
                     offset_of!(GpuMaterial, iridescence_thickness_tex),
                 ),
+                (
+                    "diffuse_transmission_tex",
+                    offset_of!(GpuMaterial, diffuse_transmission_tex),
+                ),
+                (
+                    "diffuse_transmission_color_tex",
+                    offset_of!(GpuMaterial, diffuse_transmission_color_tex),
+                ),
             ],
         );
-        let slot = &members[10];
+        let slot = &members[12];
         assert_eq!(slot.ty, "struct TextureSlot");
         let slot_members: Vec<_> = slot.members.iter().map(|m| (&*m.name, m.offset)).collect();
         assert_eq!(
@@ -444,7 +463,7 @@ mod tests {
         assert_eq!(size_of::<GpuVertex>(), 64);
         assert_eq!(size_of::<GpuGeometry>(), 16);
         assert_eq!(size_of::<GpuTextureSlot>(), 32);
-        assert_eq!(size_of::<GpuMaterial>(), 160 + 15 * 32);
+        assert_eq!(size_of::<GpuMaterial>(), 192 + 17 * 32);
         assert_eq!(size_of::<GpuLight>(), 96);
         assert_eq!(size_of::<GpuLightNode>(), 64);
         assert_eq!(size_of::<GpuEnvTexel>(), 16);

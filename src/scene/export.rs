@@ -108,6 +108,9 @@ pub fn export(
         if m.iridescence.is_some_and(|i| i.factor > 0.0) {
             return Err(unsupported(what(), "it is iridescent"));
         }
+        if m.diffuse_transmission.is_some_and(|d| d.factor > 0.0) {
+            return Err(unsupported(what(), "it transmits diffusely"));
+        }
     }
     let mut files = Vec::new();
     let mut shapes = Vec::new();

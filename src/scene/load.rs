@@ -33,6 +33,8 @@ pub struct SceneOptions<'a> {
     pub allow_outside_paths: bool,
     /// `--variant`: a KHR_materials_variants variant by name; only for files.
     pub variant: Option<&'a str>,
+    /// `--time`: the file's animations at this many seconds; only for files.
+    pub time: Option<f32>,
 }
 
 impl<'a> SceneOptions<'a> {
@@ -47,6 +49,7 @@ impl<'a> SceneOptions<'a> {
             lit: true,
             allow_outside_paths: false,
             variant: None,
+            time: None,
         }
     }
 }
@@ -82,6 +85,8 @@ pub enum LoadError {
     NoSuchScene(String),
     #[error("--camera chooses among a glTF file's cameras; built-in scenes have one")]
     CameraOnBuiltin,
+    #[error("--time samples a glTF file's animations; built-in scenes have none")]
+    TimeOnBuiltin,
     #[error("--variant chooses among a glTF file's material variants; built-in scenes have none")]
     VariantOnBuiltin,
     #[error("--env-rotate needs --env FILE")]
@@ -157,6 +162,7 @@ pub fn load(options: &SceneOptions) -> Result<LoadedScene, LoadError> {
                         aspect: options.aspect,
                         allow_outside_paths: options.allow_outside_paths,
                         variant: options.variant.map(str::to_string),
+                        time: options.time,
                     },
                 )?
             }
@@ -168,6 +174,9 @@ pub fn load(options: &SceneOptions) -> Result<LoadedScene, LoadError> {
     }
     if options.variant.is_some() && !from_file {
         return Err(LoadError::VariantOnBuiltin);
+    }
+    if options.time.is_some() && !from_file {
+        return Err(LoadError::TimeOnBuiltin);
     }
     if let Some(env) = options.env {
         scene.environment = parse_environment(env, options.env_rotate_deg)?;

@@ -1,6 +1,8 @@
 //! glTF metallic-roughness materials with the extensions vkrt reads (KHR_materials_emissive_strength,
 //! KHR_materials_specular, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume,
-//! KHR_materials_clearcoat, KHR_texture_transform).
+//! KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy,
+//! KHR_materials_iridescence, KHR_materials_diffuse_transmission, KHR_materials_dispersion,
+//! KHR_texture_transform).
 
 use glam::{Vec2, Vec3, Vec4};
 
@@ -106,7 +108,39 @@ pub struct Material {
     pub anisotropy: Option<Anisotropy>,
     /// KHR_materials_iridescence: a thin film over the base, its Fresnel in place of Schlick's.
     pub iridescence: Option<Iridescence>,
+    /// KHR_materials_diffuse_transmission: a Lambertian transmission lobe sharing the diffuse
+    /// base's energy.
+    pub diffuse_transmission: Option<DiffuseTransmission>,
+    /// KHR_materials_dispersion: 20 / the Abbe number (0: none). It bends a refracting
+    /// (volume) transmission by wavelength; a thin-walled material does not refract, so it reads
+    /// nothing there.
+    pub dispersion: f32,
     pub alpha_mode: AlphaMode,
+}
+
+/// KHR_materials_diffuse_transmission: of the diffuse base under the specular layer, the share
+/// `factor` leaves through the far side as Lambertian transmission in `color`, the rest is the
+/// diffuse reflection of the base colour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiffuseTransmission {
+    /// diffuseTransmissionFactor (x texture alpha).
+    pub factor: f32,
+    pub texture: Option<TextureRef>,
+    /// diffuseTransmissionColorFactor (linear, x texture rgb, an sRGB texture).
+    pub color: Vec3,
+    pub color_texture: Option<TextureRef>,
+}
+
+impl Default for DiffuseTransmission {
+    /// The extension's defaults.
+    fn default() -> Self {
+        Self {
+            factor: 0.0,
+            texture: None,
+            color: Vec3::ONE,
+            color_texture: None,
+        }
+    }
 }
 
 /// KHR_materials_iridescence: a dielectric thin film on the surface (Belcour and Barla 2017).
@@ -263,6 +297,8 @@ impl Default for Material {
             sheen: None,
             anisotropy: None,
             iridescence: None,
+            diffuse_transmission: None,
+            dispersion: 0.0,
             alpha_mode: AlphaMode::Opaque,
         }
     }
@@ -298,41 +334,55 @@ impl Material {
         !matches!(self.alpha_mode, AlphaMode::Opaque)
     }
 
-    /// True when some light passes through the surface (KHR_materials_transmission).
+    /// True when some light passes straight through the surface (KHR_materials_transmission;
+    /// diffuse transmission scatters, so AO rays do not see through it).
     pub fn is_transmissive(&self) -> bool {
         self.transmission > 0.0
     }
 
+    /// Every texture the material names, the volume's thickness (which nothing samples) too.
     pub fn texture_refs(&self) -> impl Iterator<Item = &TextureRef> {
+        let thickness = self
+            .volume
+            .as_ref()
+            .and_then(|v| v.thickness_texture.as_ref());
+        self.texture_uses().map(|(r, _)| r).chain(thickness)
+    }
+
+    /// Every texture the shaders sample, with whether its slot holds colour (sRGB-encoded, as
+    /// glTF defines base colour, emissive, specular colour, sheen colour and diffuse
+    /// transmission colour) rather than data. The upload makes one view per (texture, space).
+    pub fn texture_uses(&self) -> impl Iterator<Item = (&TextureRef, bool)> {
+        let clearcoat = self.clearcoat.as_ref();
+        let sheen = self.sheen.as_ref();
+        let iridescence = self.iridescence.as_ref();
+        let dt = self.diffuse_transmission.as_ref();
         [
-            self.base_color_texture.as_ref(),
-            self.metallic_roughness_texture.as_ref(),
-            self.normal_texture.as_ref(),
-            self.emissive_texture.as_ref(),
-            self.specular_texture.as_ref(),
-            self.specular_color_texture.as_ref(),
-            self.transmission_texture.as_ref(),
-            self.volume
-                .as_ref()
-                .and_then(|v| v.thickness_texture.as_ref()),
-            self.clearcoat.as_ref().and_then(|c| c.texture.as_ref()),
-            self.clearcoat
-                .as_ref()
-                .and_then(|c| c.roughness_texture.as_ref()),
-            self.clearcoat
-                .as_ref()
-                .and_then(|c| c.normal_texture.as_ref()),
-            self.sheen.as_ref().and_then(|s| s.color_texture.as_ref()),
-            self.sheen
-                .as_ref()
-                .and_then(|s| s.roughness_texture.as_ref()),
-            self.anisotropy.as_ref().and_then(|a| a.texture.as_ref()),
-            self.iridescence.as_ref().and_then(|i| i.texture.as_ref()),
-            self.iridescence
-                .as_ref()
-                .and_then(|i| i.thickness_texture.as_ref()),
+            (self.base_color_texture.as_ref(), true),
+            (self.metallic_roughness_texture.as_ref(), false),
+            (self.normal_texture.as_ref(), false),
+            (self.emissive_texture.as_ref(), true),
+            (self.specular_texture.as_ref(), false),
+            (self.specular_color_texture.as_ref(), true),
+            (self.transmission_texture.as_ref(), false),
+            (clearcoat.and_then(|c| c.texture.as_ref()), false),
+            (clearcoat.and_then(|c| c.roughness_texture.as_ref()), false),
+            (clearcoat.and_then(|c| c.normal_texture.as_ref()), false),
+            (sheen.and_then(|s| s.color_texture.as_ref()), true),
+            (sheen.and_then(|s| s.roughness_texture.as_ref()), false),
+            (
+                self.anisotropy.as_ref().and_then(|a| a.texture.as_ref()),
+                false,
+            ),
+            (iridescence.and_then(|i| i.texture.as_ref()), false),
+            (
+                iridescence.and_then(|i| i.thickness_texture.as_ref()),
+                false,
+            ),
+            (dt.and_then(|d| d.texture.as_ref()), false),
+            (dt.and_then(|d| d.color_texture.as_ref()), true),
         ]
         .into_iter()
-        .flatten()
+        .filter_map(|(r, srgb)| r.map(|r| (r, srgb)))
     }
 }

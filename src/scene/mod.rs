@@ -19,8 +19,8 @@ pub mod triangle_order;
 pub use camera::{Camera, NamedCamera, Projection};
 pub use environment::Environment;
 pub use material::{
-    AlphaMode, Anisotropy, Clearcoat, Iridescence, Material, Sheen, TextureRef, TextureTransform,
-    Volume,
+    AlphaMode, Anisotropy, Clearcoat, DiffuseTransmission, Iridescence, Material, Sheen,
+    TextureRef, TextureTransform, Volume,
 };
 pub use texture::{Filter, Image, Sampler, Texture, Wrap};
 
@@ -153,7 +153,7 @@ pub struct Scene {
     pub extensions_used: Vec<String>,
     /// KHR_materials_variants' names, in the file's order (`--variant` chooses one).
     pub variants: Vec<String>,
-    /// The file's animations by name ("animation N" where unnamed); the rest pose renders.
+    /// The file's animations by name ("animation N" where unnamed) (`--time` poses them).
     pub animations: Vec<String>,
     /// The order `sort_triangles` last put every primitive's triangles in (`None`: as built or
     /// loaded). The upload orders a copy when this is not the order it builds with, so code that

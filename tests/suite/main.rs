@@ -32,6 +32,8 @@ mod mitsuba_compare;
 mod adaptive;
 #[path = "../allocators.rs"]
 mod allocators;
+#[path = "../animation.rs"]
+mod animation;
 #[path = "../anisotropic_bsdf.rs"]
 mod anisotropic_bsdf;
 #[path = "../anisotropic_frame.rs"]
@@ -59,6 +61,10 @@ mod cli_flags;
 mod denoise;
 #[path = "../determinism.rs"]
 mod determinism;
+#[path = "../diffuse_transmission.rs"]
+mod diffuse_transmission;
+#[path = "../dispersion.rs"]
+mod dispersion;
 #[path = "../docs.rs"]
 mod docs;
 #[path = "../environment_sampling.rs"]

@@ -20,8 +20,10 @@ pub struct Params {
     pub coat: [f32; 4],
     /// Sheen colour and roughness.
     pub sheen: [f32; 4],
-    /// Anisotropy strength (along local x); yzw unused.
+    /// Anisotropy strength (along local x); iridescence factor, film IOR, thickness (nm).
     pub anisotropy: [f32; 4],
+    /// Diffuse transmission colour and factor.
+    pub diffuse_transmission: [f32; 4],
     pub mode: u32,
     /// VNDF_HEITZ (0) or VNDF_CAPS (1).
     pub variant: u32,

@@ -18,6 +18,8 @@ pub struct SceneFeatures {
     pub sheen: bool,
     pub anisotropy: bool,
     pub iridescence: bool,
+    pub diffuse_transmission: bool,
+    pub dispersion: bool,
     pub environment_map: bool,
     pub punctual_lights: bool,
 }
@@ -34,6 +36,8 @@ impl SceneFeatures {
         sheen: true,
         anisotropy: true,
         iridescence: true,
+        diffuse_transmission: true,
+        dispersion: true,
         environment_map: true,
         punctual_lights: true,
     };
@@ -54,6 +58,11 @@ impl SceneFeatures {
             sheen: any(&|m| m.sheen[..3].iter().any(|&c| c > 0.0)),
             anisotropy: any(&|m| m.anisotropy[0] > 0.0),
             iridescence: any(&|m| m.iridescence[0] > 0.0),
+            diffuse_transmission: any(&|m| m.diffuse_transmission[3] > 0.0),
+            // media.glsl's material_dispersion: only a refracting (volume) transmission.
+            dispersion: any(&|m| {
+                m.dispersion[0] > 0.0 && m.transmission_sigma_a[0] > 0.0 && m.flags[1] != 0
+            }),
             environment_map,
             punctual_lights: lights.iter().any(|l| {
                 [LightKind::Point, LightKind::Spot, LightKind::Directional]
@@ -64,7 +73,7 @@ impl SceneFeatures {
     }
 
     /// Each feature with its constant's name in lib/features.glsl.
-    pub fn named(&self) -> [(&'static str, bool); 11] {
+    pub fn named(&self) -> [(&'static str, bool); 13] {
         [
             ("FEATURE_TEXTURES", self.textures),
             ("FEATURE_NORMAL_MAPS", self.normal_maps),
@@ -77,6 +86,8 @@ impl SceneFeatures {
             ("FEATURE_ENVIRONMENT_MAP", self.environment_map),
             ("FEATURE_PUNCTUAL_LIGHTS", self.punctual_lights),
             ("FEATURE_IRIDESCENCE", self.iridescence),
+            ("FEATURE_DIFFUSE_TRANSMISSION", self.diffuse_transmission),
+            ("FEATURE_DISPERSION", self.dispersion),
         ]
     }
 
@@ -105,7 +116,7 @@ impl std::fmt::Display for SceneFeatures {
     }
 }
 
-fn slots(m: &GpuMaterial) -> [GpuTextureSlot; 15] {
+fn slots(m: &GpuMaterial) -> [GpuTextureSlot; 17] {
     [
         m.base_color_tex,
         m.metallic_roughness_tex,
@@ -122,6 +133,8 @@ fn slots(m: &GpuMaterial) -> [GpuTextureSlot; 15] {
         m.anisotropy_tex,
         m.iridescence_tex,
         m.iridescence_thickness_tex,
+        m.diffuse_transmission_tex,
+        m.diffuse_transmission_color_tex,
     ]
 }
 
@@ -153,6 +166,8 @@ mod tests {
             anisotropy_tex: none,
             iridescence_tex: none,
             iridescence_thickness_tex: none,
+            diffuse_transmission_tex: none,
+            diffuse_transmission_color_tex: none,
             ..GpuMaterial::default()
         }
     }
@@ -214,11 +229,29 @@ mod tests {
                 m.iridescence[0] = 0.5;
                 m
             }),
+            ("diffuse transmission", {
+                let mut m = plain();
+                m.diffuse_transmission[3] = 0.5;
+                m
+            }),
         ];
         for (name, m) in cases {
             let f = SceneFeatures::of(&[plain(), m], &triangle, false);
             assert_eq!(f.to_string(), name);
         }
+        // Dispersion bends refraction only: thin-walled glass has none to specialize.
+        let mut glass = plain();
+        glass.dispersion[0] = 0.5;
+        glass.transmission_sigma_a[0] = 1.0;
+        assert_eq!(
+            SceneFeatures::of(&[glass], &triangle, false).to_string(),
+            "transmission"
+        );
+        glass.flags[1] = 1;
+        assert_eq!(
+            SceneFeatures::of(&[glass], &triangle, false).to_string(),
+            "transmission, volumes, dispersion"
+        );
         let mut normal = plain();
         normal.clearcoat_normal_tex = with_texture(normal.clearcoat_normal_tex);
         assert_eq!(

@@ -56,6 +56,10 @@ pub(super) fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
         iridescence: m.iridescence.map_or([0.0, 1.3, 100.0, 400.0], |i| {
             [i.factor, i.ior, i.thickness_min, i.thickness_max]
         }),
+        diffuse_transmission: m.diffuse_transmission.map_or([1.0, 1.0, 1.0, 0.0], |d| {
+            [d.color.x, d.color.y, d.color.z, d.factor]
+        }),
+        dispersion: [m.dispersion, 0.0, 0.0, 0.0],
         flags: [alpha_mode, m.volume.is_some() as u32, 0, 0],
         base_color_tex: texture_slot(&m.base_color_texture, textures, true),
         metallic_roughness_tex: texture_slot(&m.metallic_roughness_texture, textures, false),
@@ -87,6 +91,16 @@ pub(super) fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
             &m.iridescence.and_then(|i| i.thickness_texture),
             textures,
             false,
+        ),
+        diffuse_transmission_tex: texture_slot(
+            &m.diffuse_transmission.and_then(|d| d.texture),
+            textures,
+            false,
+        ),
+        diffuse_transmission_color_tex: texture_slot(
+            &m.diffuse_transmission.and_then(|d| d.color_texture),
+            textures,
+            true,
         ),
     }
 }

@@ -166,26 +166,9 @@ impl TextureSet {
     pub fn upload(ctx: &Arc<Context>, scene: &Scene) -> GpuResult<TextureSet> {
         let mut wanted: Vec<(u32, bool)> = Vec::new();
         for m in &scene.materials {
-            let srgb = [
-                (&m.base_color_texture, true),
-                (&m.metallic_roughness_texture, false),
-                (&m.normal_texture, false),
-                (&m.emissive_texture, true),
-                (&m.specular_texture, false),
-                (&m.specular_color_texture, true),
-                (&m.transmission_texture, false),
-                (&m.clearcoat.and_then(|c| c.texture), false),
-                (&m.clearcoat.and_then(|c| c.roughness_texture), false),
-                (&m.clearcoat.and_then(|c| c.normal_texture), false),
-                (&m.sheen.and_then(|s| s.color_texture), true),
-                (&m.sheen.and_then(|s| s.roughness_texture), false),
-                (&m.anisotropy.and_then(|a| a.texture), false),
-            ];
-            for (r, srgb) in srgb {
-                if let Some(r) = r {
-                    if !wanted.contains(&(r.texture, srgb)) {
-                        wanted.push((r.texture, srgb));
-                    }
+            for (r, srgb) in m.texture_uses() {
+                if !wanted.contains(&(r.texture, srgb)) {
+                    wanted.push((r.texture, srgb));
                 }
             }
         }

@@ -135,6 +135,12 @@ impl AccessorReader<'_> {
     }
 
     fn packed(&self, a: usize, semantic: &str) -> Result<Packed> {
+        self.packed_of(a, semantic, false)
+    }
+
+    /// `matrices`: MAT4 accessors are read too (skins' inverseBindMatrices), float only, whose
+    /// columns are 16 bytes with no padding.
+    fn packed_of(&self, a: usize, semantic: &str, matrices: bool) -> Result<Packed> {
         let who = format!("accessor {a} ({semantic})");
         let acc = self
             .root
@@ -146,7 +152,15 @@ impl AccessorReader<'_> {
             return Err(self.fail(format!("{who} has an invalid componentType or type")));
         };
         let component = component.0;
-        if matches!(ty, Type::Mat2 | Type::Mat3 | Type::Mat4) {
+        let float_mat4 = *ty == Type::Mat4 && component == ComponentType::F32;
+        if matrices && !float_mat4 {
+            return Err(self.fail(format!(
+                "{who} is a {} of {}; matrices are MAT4 of floats",
+                type_name(*ty),
+                component_name(component)
+            )));
+        }
+        if !matrices && matches!(ty, Type::Mat2 | Type::Mat3 | Type::Mat4) {
             return Err(self.fail(format!(
                 "{who} is a {}; vertex attributes and indices are scalars or vectors",
                 type_name(*ty)
@@ -243,6 +257,19 @@ impl AccessorReader<'_> {
             out.push(v);
         }
         Ok(out)
+    }
+
+    /// A MAT4 accessor of floats, column-major as glTF stores it.
+    pub fn mat4s(&self, a: usize, semantic: &str) -> Result<Vec<[f32; 16]>> {
+        let p = self.packed_of(a, semantic, true)?;
+        Ok(p.bytes
+            .chunks_exact(64)
+            .map(|m| {
+                std::array::from_fn(|i| {
+                    f32::from_le_bytes(m[4 * i..4 * i + 4].try_into().expect("4 bytes"))
+                })
+            })
+            .collect())
     }
 
     /// COLOR_n: RGB or RGBA of floats or of normalized unsigned bytes or shorts (the spec's

@@ -1,7 +1,8 @@
 //! Materials (spec Appendix B with KHR_materials_emissive_strength, KHR_materials_specular,
 //! KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat,
 //! KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence and
-//! KHR_texture_transform on every slot),
+//! KHR_texture_transform on every slot; translucency.rs reads KHR_materials_diffuse_transmission
+//! and KHR_materials_dispersion),
 //! samplers and textures.
 
 use glam::{Vec2, Vec3, Vec4};
@@ -10,6 +11,7 @@ use gltf::json::validation::Checked;
 use gltf::json::Value;
 
 use super::error::{object_name, Fault, GltfErrorKind, Result};
+use super::translucency;
 use crate::scene::{
     AlphaMode, Anisotropy, Clearcoat, Filter, Iridescence, Material, Sampler, Sheen, Texture,
     TextureRef, TextureTransform, Volume, Wrap,
@@ -39,9 +41,9 @@ fn transform_from_value(v: &Value) -> (TextureTransform, Option<u32>) {
     (transform, tex_coord)
 }
 
-struct Slots<'a> {
+pub(super) struct Slots<'a> {
     root: &'a json::Root,
-    object: String,
+    pub(super) object: String,
 }
 
 impl Slots<'_> {
@@ -143,6 +145,15 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
             Some(v) => Some(load_iridescence(&slots, v)?),
             None => None,
         };
+        let diffuse_transmission =
+            match ext.and_then(|e| e.others.get("KHR_materials_diffuse_transmission")) {
+                Some(v) => Some(translucency::load_diffuse_transmission(&slots, v)?),
+                None => None,
+            };
+        let dispersion = match ext.and_then(|e| e.others.get("KHR_materials_dispersion")) {
+            Some(v) => translucency::load_dispersion(&slots, v)?,
+            None => 0.0,
+        };
         let volume = match ext.and_then(|e| e.volume.as_ref()) {
             Some(v) => load_volume(&slots, v)?,
             None => None,
@@ -208,6 +219,8 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
             sheen,
             anisotropy,
             iridescence,
+            diffuse_transmission,
+            dispersion,
             alpha_mode,
         });
     }
@@ -216,7 +229,11 @@ pub(crate) fn load_materials(root: &json::Root) -> Result<Vec<Material>> {
 
 /// A textureInfo (or normalTextureInfo) the gltf crate leaves as JSON: index, texCoord and
 /// KHR_texture_transform.
-fn texture_from_value(slots: &Slots, slot: &str, v: Option<&Value>) -> Result<Option<TextureRef>> {
+pub(super) fn texture_from_value(
+    slots: &Slots,
+    slot: &str,
+    v: Option<&Value>,
+) -> Result<Option<TextureRef>> {
     let Some(v) = v else { return Ok(None) };
     let Some(index) = v.get("index").and_then(Value::as_u64) else {
         return Err(Fault::new(
@@ -280,7 +297,7 @@ fn load_clearcoat(slots: &Slots, v: &Value) -> Result<Option<Clearcoat>> {
 }
 
 /// Member `key` of extension `ext`'s object `v`: a number in [0, 1], 0 when absent.
-fn unit_number(slots: &Slots, ext: &str, v: &Value, key: &str) -> Result<f32> {
+pub(super) fn unit_number(slots: &Slots, ext: &str, v: &Value, key: &str) -> Result<f32> {
     match v.get(key) {
         None => Ok(0.0),
         Some(x) => match x.as_f64() {
@@ -295,7 +312,7 @@ fn unit_number(slots: &Slots, ext: &str, v: &Value, key: &str) -> Result<f32> {
 }
 
 /// An extension's value must be a JSON object (its members' defaults apply to `{}`).
-fn extension_object(slots: &Slots, ext: &str, v: &Value) -> Result<()> {
+pub(super) fn extension_object(slots: &Slots, ext: &str, v: &Value) -> Result<()> {
     if v.is_object() {
         Ok(())
     } else {

@@ -9,6 +9,7 @@ use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
 use super::accessors::AccessorReader;
+use super::deform::{self, Deform};
 use super::error::{object_name, Fault, GltfErrorKind, Result};
 use super::variants;
 use crate::scene::{Material, Mesh, Primitive, TextureRef};
@@ -38,7 +39,8 @@ impl MeshContext<'_> {
 
 /// The mesh with its triangle primitives; points and lines are skipped with a warning, and empty
 /// primitives are dropped, so the result may have no primitives at all.
-pub(crate) fn load_mesh(ctx: &mut MeshContext, m: usize) -> Result<Mesh> {
+/// Mesh `m`, posed by `deform` (morph weights and skin) when given.
+pub(crate) fn load_mesh(ctx: &mut MeshContext, m: usize, deform: Option<&Deform>) -> Result<Mesh> {
     let root = ctx.root;
     let Some(mesh) = root.meshes.get(m) else {
         return Err(Fault::new(
@@ -51,7 +53,7 @@ pub(crate) fn load_mesh(ctx: &mut MeshContext, m: usize) -> Result<Mesh> {
     let mut primitives = Vec::new();
     for (p, prim) in mesh.primitives.iter().enumerate() {
         let object = format!("{mesh_object} primitive {p}");
-        if let Some(prim) = load_primitive(ctx, prim, &object)? {
+        if let Some(prim) = load_primitive(ctx, prim, &object, deform)? {
             primitives.push(prim);
         }
     }
@@ -65,6 +67,7 @@ fn load_primitive(
     ctx: &mut MeshContext,
     prim: &json::mesh::Primitive,
     object: &str,
+    deform: Option<&Deform>,
 ) -> Result<Option<Primitive>> {
     let fail = |kind, message: String| Fault::new(kind, object, message);
     let mode = match prim.mode {
@@ -78,9 +81,6 @@ fn load_primitive(
         log::warn!("{object}: {mode:?} primitives are not rendered; skipped");
         return Ok(None);
     }
-    if prim.targets.as_ref().is_some_and(|t| !t.is_empty()) {
-        log::warn!("{object}: morph targets are not supported; the base shape is used");
-    }
     let reader = AccessorReader {
         root: ctx.root,
         buffers: ctx.buffers,
@@ -93,7 +93,7 @@ fn load_primitive(
             "has no POSITION attribute".into(),
         ));
     };
-    let positions: Vec<Vec3> = reader
+    let mut positions: Vec<Vec3> = reader
         .floats::<3>(pos, "POSITION")?
         .into_iter()
         .map(Vec3::from)
@@ -135,6 +135,24 @@ fn load_primitive(
             })
             .collect();
         same_count("TANGENT", a, tangents.len())?;
+    }
+    if let Some(d) = deform {
+        deform::apply(
+            &reader,
+            prim,
+            d,
+            deform::Attributes {
+                positions: &mut positions,
+                normals: &mut normals,
+                tangents: &mut tangents,
+            },
+        )?;
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(fail(
+                GltfErrorKind::Position,
+                format!("posed position {i} is not finite: {}", positions[i]),
+            ));
+        }
     }
     let mut uv = [Vec::new(), Vec::new()];
     for (set, out) in uv.iter_mut().enumerate() {

@@ -20,12 +20,16 @@
 //! material extensions.
 
 mod accessors;
+mod animation;
 mod buffers;
+mod deform;
 mod error;
 mod images;
 mod materials;
 mod meshes;
 mod nodes;
+mod posed;
+mod translucency;
 mod uris;
 mod variants;
 
@@ -52,6 +56,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_sheen",
     "KHR_materials_anisotropy",
     "KHR_materials_iridescence",
+    "KHR_materials_diffuse_transmission",
+    "KHR_materials_dispersion",
     "KHR_materials_variants",
     "KHR_texture_transform",
     "KHR_mesh_quantization",
@@ -78,6 +84,9 @@ pub struct LoadOptions {
     /// URI is an error naming it, so an untrusted scene cannot render any file the process can
     /// read into its image.
     pub allow_outside_paths: bool,
+    /// `--time`: the animations sampled at this many seconds (node TRS, morph weights, and the
+    /// skins they move); `None` is the rest pose (the nodes' own TRS and default weights).
+    pub time: Option<f32>,
 }
 
 impl Default for LoadOptions {
@@ -87,6 +96,7 @@ impl Default for LoadOptions {
             aspect: 1.0,
             variant: None,
             allow_outside_paths: false,
+            time: None,
         }
     }
 }
@@ -358,10 +368,32 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     }
     let mut materials = materials::load_materials(&root)?;
 
-    let placed = nodes::walk(&root)?;
-    // Only the meshes that the scene places, in the file's order, each once.
-    let mut mesh_map: BTreeMap<usize, Option<u32>> =
-        placed.instances.iter().map(|&(m, _)| (m, None)).collect();
+    let pose = match options.time {
+        Some(t) if !t.is_finite() => {
+            return Err(Fault::new(
+                GltfErrorKind::Invalid,
+                "animations",
+                format!("time {t} is not a finite number of seconds"),
+            ))
+        }
+        Some(t) => {
+            let reader = accessors::AccessorReader {
+                root: &root,
+                buffers: &buffers,
+                object: "animations".into(),
+            };
+            animation::sample(&root, &reader, t)?
+        }
+        None => Vec::new(),
+    };
+    let mut placed = nodes::walk(&root, &pose)?;
+    let deforms = posed::deforms(&root, &buffers, &pose, &mut placed)?;
+    // The meshes that the scene places undeformed, in the file's order, each once; then each
+    // deformed instance's own copy.
+    let mut mesh_map: BTreeMap<usize, Option<u32>> = (placed.instances.iter().zip(&deforms))
+        .filter(|(_, d)| d.is_none())
+        .map(|(&(m, _, _), _)| (m, None))
+        .collect();
     let mut meshes = Vec::new();
     let mut ctx = meshes::MeshContext {
         root: &root,
@@ -371,7 +403,7 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
         variant,
     };
     for (&m, slot) in mesh_map.iter_mut() {
-        let mesh = meshes::load_mesh(&mut ctx, m)?;
+        let mesh = meshes::load_mesh(&mut ctx, m, None)?;
         if mesh.primitives.is_empty() {
             let name = root.meshes.get(m).and_then(|x| x.name.as_deref());
             log::warn!(
@@ -383,17 +415,22 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
             meshes.push(mesh);
         }
     }
-    let instances: Vec<Instance> = placed
-        .instances
-        .iter()
-        .filter_map(|&(m, transform)| {
-            mesh_map
-                .get(&m)
-                .copied()
-                .flatten()
-                .map(|mesh| Instance { mesh, transform })
-        })
-        .collect();
+    let mut instances = Vec::new();
+    for (&(m, transform, _), deform) in placed.instances.iter().zip(&deforms) {
+        let mesh = match deform {
+            None => mesh_map.get(&m).copied().flatten(),
+            Some(d) => {
+                let mesh = meshes::load_mesh(&mut ctx, m, Some(d))?;
+                (!mesh.primitives.is_empty()).then(|| {
+                    meshes.push(mesh);
+                    meshes.len() as u32 - 1
+                })
+            }
+        };
+        if let Some(mesh) = mesh {
+            instances.push(Instance { mesh, transform });
+        }
+    }
 
     let mut scene = Scene {
         name: path

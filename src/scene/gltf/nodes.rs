@@ -5,26 +5,45 @@ use glam::{Mat4, Quat, Vec3};
 use gltf::json;
 use gltf::json::validation::Checked;
 
+use super::animation::NodeSample;
 use super::error::{object_name, Fault, GltfErrorKind, Result};
 use crate::scene::{Camera, NamedCamera, Projection, PunctualKind, PunctualLight};
 
-/// What the hierarchy places, before meshes are loaded: (glTF mesh, world transform) pairs in
-/// depth-first order, and cameras and lights in node order.
+/// What the hierarchy places, before meshes are loaded: (glTF mesh, world transform, node)
+/// in depth-first order, and cameras and lights in node order.
 #[derive(Default)]
 pub(crate) struct Placed {
-    pub instances: Vec<(usize, Mat4)>,
+    pub instances: Vec<(usize, Mat4, usize)>,
     pub cameras: Vec<NamedCamera>,
     pub lights: Vec<PunctualLight>,
 }
 
-/// A node's local transform: its matrix, or T x R x S.
-pub(crate) fn local_transform(node: &json::Node, object: &str) -> Result<Mat4> {
+/// A node's local transform: its matrix, or T x R x S, each of them as the animations set it
+/// at the time (`pose`; a node with a matrix cannot be animated, as the spec says).
+pub(crate) fn local_transform(
+    node: &json::Node,
+    object: &str,
+    pose: Option<&NodeSample>,
+) -> Result<Mat4> {
+    let animated =
+        pose.is_some_and(|p| p.translation.is_some() || p.rotation.is_some() || p.scale.is_some());
     let m = if let Some(m) = node.matrix {
+        if animated {
+            log::warn!(
+                "{object}: has a matrix, so its animation is ignored (glTF animates TRS only)"
+            );
+        }
         Mat4::from_cols_array(&m)
     } else {
-        let t = Vec3::from(node.translation.unwrap_or([0.0; 3]));
-        let s = Vec3::from(node.scale.unwrap_or([1.0; 3]));
-        let r = Quat::from_array(node.rotation.map_or([0.0, 0.0, 0.0, 1.0], |q| q.0));
+        let t = pose
+            .and_then(|p| p.translation)
+            .unwrap_or(Vec3::from(node.translation.unwrap_or([0.0; 3])));
+        let s = pose
+            .and_then(|p| p.scale)
+            .unwrap_or(Vec3::from(node.scale.unwrap_or([1.0; 3])));
+        let r = pose.and_then(|p| p.rotation).unwrap_or(Quat::from_array(
+            node.rotation.map_or([0.0, 0.0, 0.0, 1.0], |q| q.0),
+        ));
         let r = if r.length_squared() > 0.0 && r.is_finite() {
             r.normalize()
         } else {
@@ -67,7 +86,42 @@ fn roots(root: &json::Root) -> Vec<usize> {
     }
 }
 
-pub(crate) fn walk(root: &json::Root) -> Result<Placed> {
+/// The world transform of every node (identity for a node no scene reaches: a joint may lie
+/// outside the scene), at the pose.
+pub(crate) fn world_transforms(root: &json::Root, pose: &[NodeSample]) -> Result<Vec<Mat4>> {
+    let mut parent = vec![None; root.nodes.len()];
+    for (p, n) in root.nodes.iter().enumerate() {
+        for c in n.children.iter().flatten() {
+            if let Some(slot) = parent.get_mut(c.value()) {
+                *slot = Some(p);
+            }
+        }
+    }
+    // Down from every node that is no node's child: parents before children, each node once
+    // (walk() reports a cycle among the nodes a scene reaches).
+    let mut world = vec![Mat4::IDENTITY; root.nodes.len()];
+    let mut seen = vec![false; root.nodes.len()];
+    let mut stack: Vec<(usize, Mat4)> = (0..root.nodes.len())
+        .filter(|&k| parent[k].is_none())
+        .map(|k| (k, Mat4::IDENTITY))
+        .collect();
+    while let Some((k, above)) = stack.pop() {
+        if std::mem::replace(&mut seen[k], true) {
+            continue;
+        }
+        let node = &root.nodes[k];
+        let object = object_name("node", k, node.name.as_deref());
+        world[k] = above * local_transform(node, &object, pose.get(k))?;
+        for c in node.children.iter().flatten() {
+            if c.value() < root.nodes.len() {
+                stack.push((c.value(), world[k]));
+            }
+        }
+    }
+    Ok(world)
+}
+
+pub(crate) fn walk(root: &json::Root, pose: &[NodeSample]) -> Result<Placed> {
     let mut placed = Placed::default();
     let mut cameras: Vec<(usize, NamedCamera)> = Vec::new();
     let mut lights: Vec<(usize, PunctualLight)> = Vec::new();
@@ -93,12 +147,9 @@ pub(crate) fn walk(root: &json::Root) -> Result<Placed> {
                 "is reached twice from the scene's roots (nodes must form a tree with no cycles)",
             ));
         }
-        let world = parent * local_transform(node, &object)?;
+        let world = parent * local_transform(node, &object, pose.get(n))?;
         if let Some(mesh) = node.mesh {
-            if node.skin.is_some() {
-                log::warn!("{object}: skinning is not supported; the mesh is placed in its bind pose by the node's transform");
-            }
-            placed.instances.push((mesh.value(), world));
+            placed.instances.push((mesh.value(), world, n));
         }
         if let Some(c) = node.camera {
             let named = camera(root, c.value(), node, world, &object)?;
