@@ -71,6 +71,9 @@ pub enum AlphaMode {
     Blend,
 }
 
+/// How many texture slots a material has (`Material::texture_slots`).
+pub const TEXTURE_SLOTS: usize = 17;
+
 /// The glTF 2.0 metallic-roughness material (spec Appendix B) with KHR_materials_specular.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
@@ -353,6 +356,15 @@ impl Material {
     /// glTF defines base colour, emissive, specular colour, sheen colour and diffuse
     /// transmission colour) rather than data. The upload makes one view per (texture, space).
     pub fn texture_uses(&self) -> impl Iterator<Item = (&TextureRef, bool)> {
+        self.texture_slots()
+            .into_iter()
+            .filter_map(|(r, srgb)| r.map(|r| (r, srgb)))
+    }
+
+    /// The sampled slots in the material table's order (`MaterialData`'s `*_tex` members, which
+    /// the upload destructures this into), each with its colour space: the one list of them, so
+    /// the views uploaded and the slots that read them cannot disagree.
+    pub fn texture_slots(&self) -> [(Option<&TextureRef>, bool); TEXTURE_SLOTS] {
         let clearcoat = self.clearcoat.as_ref();
         let sheen = self.sheen.as_ref();
         let iridescence = self.iridescence.as_ref();
@@ -382,7 +394,5 @@ impl Material {
             (dt.and_then(|d| d.texture.as_ref()), false),
             (dt.and_then(|d| d.color_texture.as_ref()), true),
         ]
-        .into_iter()
-        .filter_map(|(r, srgb)| r.map(|r| (r, srgb)))
     }
 }

@@ -5,7 +5,7 @@ use super::textures::TextureSet;
 use crate::render::gpu_types::{GpuMaterial, GpuTextureSlot};
 use crate::scene::{AlphaMode, Material, TextureRef};
 
-fn texture_slot(r: &Option<TextureRef>, textures: &TextureSet, srgb: bool) -> GpuTextureSlot {
+fn texture_slot(r: Option<&TextureRef>, textures: &TextureSet, srgb: bool) -> GpuTextureSlot {
     let Some(r) = r else {
         return GpuTextureSlot::none();
     };
@@ -30,6 +30,16 @@ pub(super) fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
         AlphaMode::Mask { cutoff } => (1, cutoff),
         AlphaMode::Blend => (2, 0.0),
     };
+    // In MaterialData's order, each in the colour space its view was uploaded in (rustfmt
+    // would put the pattern on one line).
+    #[rustfmt::skip]
+    let [
+        base_color_tex, metallic_roughness_tex, normal_tex, emissive_tex, specular_tex,
+        specular_color_tex, transmission_tex, clearcoat_tex, clearcoat_roughness_tex,
+        clearcoat_normal_tex, sheen_color_tex, sheen_roughness_tex, anisotropy_tex,
+        iridescence_tex, iridescence_thickness_tex, diffuse_transmission_tex,
+        diffuse_transmission_color_tex,
+    ] = m.texture_slots().map(|(r, srgb)| texture_slot(r, textures, srgb));
     GpuMaterial {
         base_color: m.base_color.to_array(),
         emission_normal_scale: [m.emission.x, m.emission.y, m.emission.z, m.normal_scale],
@@ -61,46 +71,22 @@ pub(super) fn gpu_material(m: &Material, textures: &TextureSet) -> GpuMaterial {
         }),
         dispersion: [m.dispersion, 0.0, 0.0, 0.0],
         flags: [alpha_mode, m.volume.is_some() as u32, 0, 0],
-        base_color_tex: texture_slot(&m.base_color_texture, textures, true),
-        metallic_roughness_tex: texture_slot(&m.metallic_roughness_texture, textures, false),
-        normal_tex: texture_slot(&m.normal_texture, textures, false),
-        emissive_tex: texture_slot(&m.emissive_texture, textures, true),
-        specular_tex: texture_slot(&m.specular_texture, textures, false),
-        specular_color_tex: texture_slot(&m.specular_color_texture, textures, true),
-        transmission_tex: texture_slot(&m.transmission_texture, textures, false),
-        clearcoat_tex: texture_slot(&m.clearcoat.and_then(|c| c.texture), textures, false),
-        clearcoat_roughness_tex: texture_slot(
-            &m.clearcoat.and_then(|c| c.roughness_texture),
-            textures,
-            false,
-        ),
-        clearcoat_normal_tex: texture_slot(
-            &m.clearcoat.and_then(|c| c.normal_texture),
-            textures,
-            false,
-        ),
-        sheen_color_tex: texture_slot(&m.sheen.and_then(|s| s.color_texture), textures, true),
-        sheen_roughness_tex: texture_slot(
-            &m.sheen.and_then(|s| s.roughness_texture),
-            textures,
-            false,
-        ),
-        anisotropy_tex: texture_slot(&m.anisotropy.and_then(|a| a.texture), textures, false),
-        iridescence_tex: texture_slot(&m.iridescence.and_then(|i| i.texture), textures, false),
-        iridescence_thickness_tex: texture_slot(
-            &m.iridescence.and_then(|i| i.thickness_texture),
-            textures,
-            false,
-        ),
-        diffuse_transmission_tex: texture_slot(
-            &m.diffuse_transmission.and_then(|d| d.texture),
-            textures,
-            false,
-        ),
-        diffuse_transmission_color_tex: texture_slot(
-            &m.diffuse_transmission.and_then(|d| d.color_texture),
-            textures,
-            true,
-        ),
+        base_color_tex,
+        metallic_roughness_tex,
+        normal_tex,
+        emissive_tex,
+        specular_tex,
+        specular_color_tex,
+        transmission_tex,
+        clearcoat_tex,
+        clearcoat_roughness_tex,
+        clearcoat_normal_tex,
+        sheen_color_tex,
+        sheen_roughness_tex,
+        anisotropy_tex,
+        iridescence_tex,
+        iridescence_thickness_tex,
+        diffuse_transmission_tex,
+        diffuse_transmission_color_tex,
     }
 }
