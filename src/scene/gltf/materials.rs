@@ -329,19 +329,7 @@ pub(super) fn extension_object(slots: &Slots, ext: &str, v: &Value) -> Result<()
 fn load_sheen(slots: &Slots, v: &Value) -> Result<Sheen> {
     const EXT: &str = "KHR_materials_sheen";
     extension_object(slots, EXT, v)?;
-    let color = match v.get("sheenColorFactor") {
-        None => Vec3::ZERO,
-        Some(x) => {
-            let unit = |c: &Value| c.as_f64().filter(|f| (0.0..=1.0).contains(f));
-            match x.as_array().map(Vec::as_slice) {
-                Some([r, g, b]) => match (unit(r), unit(g), unit(b)) {
-                    (Some(r), Some(g), Some(b)) => Vec3::new(r as f32, g as f32, b as f32),
-                    _ => return Err(bad_sheen_color(slots, x)),
-                },
-                _ => return Err(bad_sheen_color(slots, x)),
-            }
-        }
-    };
+    let color = unit_color(slots, EXT, v, "sheenColorFactor", Vec3::ZERO)?;
     Ok(Sheen {
         color,
         color_texture: texture_from_value(slots, "sheenColorTexture", v.get("sheenColorTexture"))?,
@@ -354,11 +342,32 @@ fn load_sheen(slots: &Slots, v: &Value) -> Result<Sheen> {
     })
 }
 
-fn bad_sheen_color(slots: &Slots, x: &Value) -> Fault {
+/// An extension's colour member: three numbers in [0, 1], or `default` when absent.
+pub(super) fn unit_color(
+    slots: &Slots,
+    ext: &str,
+    v: &Value,
+    key: &str,
+    default: Vec3,
+) -> Result<Vec3> {
+    let Some(x) = v.get(key) else {
+        return Ok(default);
+    };
+    let unit = |c: &Value| c.as_f64().filter(|f| (0.0..=1.0).contains(f));
+    match x.as_array().map(Vec::as_slice) {
+        Some([r, g, b]) => match (unit(r), unit(g), unit(b)) {
+            (Some(r), Some(g), Some(b)) => Ok(Vec3::new(r as f32, g as f32, b as f32)),
+            _ => Err(bad_color(slots, ext, key, x)),
+        },
+        _ => Err(bad_color(slots, ext, key, x)),
+    }
+}
+
+fn bad_color(slots: &Slots, ext: &str, key: &str, x: &Value) -> Fault {
     Fault::new(
         GltfErrorKind::Invalid,
         slots.object.clone(),
-        format!("KHR_materials_sheen: sheenColorFactor {x} is not 3 numbers in [0, 1]"),
+        format!("{ext}: {key} {x} is not 3 numbers in [0, 1]"),
     )
 }
 

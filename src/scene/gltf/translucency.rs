@@ -6,26 +6,14 @@ use glam::Vec3;
 use gltf::json::Value;
 
 use super::error::{Fault, GltfErrorKind, Result};
-use super::materials::{extension_object, texture_from_value, unit_number, Slots};
+use super::materials::{extension_object, texture_from_value, unit_color, unit_number, Slots};
 use crate::scene::DiffuseTransmission;
 
 /// KHR_materials_diffuse_transmission. Present is Some, even with the default factor 0.
 pub(super) fn load_diffuse_transmission(slots: &Slots, v: &Value) -> Result<DiffuseTransmission> {
     const EXT: &str = "KHR_materials_diffuse_transmission";
     extension_object(slots, EXT, v)?;
-    let color = match v.get("diffuseTransmissionColorFactor") {
-        None => Vec3::ONE,
-        Some(x) => {
-            let unit = |c: &Value| c.as_f64().filter(|f| (0.0..=1.0).contains(f));
-            match x.as_array().map(Vec::as_slice) {
-                Some([r, g, b]) => match (unit(r), unit(g), unit(b)) {
-                    (Some(r), Some(g), Some(b)) => Vec3::new(r as f32, g as f32, b as f32),
-                    _ => return Err(bad_color(slots, x)),
-                },
-                _ => return Err(bad_color(slots, x)),
-            }
-        }
-    };
+    let color = unit_color(slots, EXT, v, "diffuseTransmissionColorFactor", Vec3::ONE)?;
     Ok(DiffuseTransmission {
         factor: unit_number(slots, EXT, v, "diffuseTransmissionFactor")?,
         texture: texture_from_value(
@@ -40,16 +28,6 @@ pub(super) fn load_diffuse_transmission(slots: &Slots, v: &Value) -> Result<Diff
             v.get("diffuseTransmissionColorTexture"),
         )?,
     })
-}
-
-fn bad_color(slots: &Slots, x: &Value) -> Fault {
-    Fault::new(
-        GltfErrorKind::Invalid,
-        slots.object.clone(),
-        format!(
-            "KHR_materials_diffuse_transmission: diffuseTransmissionColorFactor {x} is not 3 numbers in [0, 1]"
-        ),
-    )
 }
 
 /// KHR_materials_dispersion: `dispersion` (20 / the Abbe number), any finite number >= 0 (the
