@@ -347,6 +347,19 @@ impl mikktspace::Geometry for Mikk<'_> {
 /// to +v of the normal map, which is up in the image: MikkTSpace is given v flipped, as the
 /// tools that author glTF tangents do). Vertices whose corners get different tangents are split.
 fn generate_tangents(p: &mut Primitive, tex: &TextureRef, object: &str) {
+    // MikkTSpace buckets vertices on a grid over the positions' extent; an extent beyond f32's
+    // range (finite positions near +-3e38) sends every vertex to the first cell, and the crate
+    // then indexes past its table (a panic, found by tests/gltf_fuzz.rs).
+    let (lo, hi) = p.positions.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), &v| (lo.min(v), hi.max(v)),
+    );
+    if !(hi - lo).is_finite() {
+        log::warn!(
+            "{object}: positions span more than f32's range; no tangents are generated and the normal texture has no effect"
+        );
+        return;
+    }
     let uv_set = if tex.tex_coord == 0 { &p.uv0 } else { &p.uv1 };
     let uv = uv_set
         .iter()

@@ -102,3 +102,19 @@ text += b" " * (-len(text) % 4)
 glb = b"glTF" + struct.pack("<II", 2, 12 + 8 + len(text) + 8 + len(blob))
 glb += struct.pack("<I", len(text)) + b"JSON" + text + struct.pack("<I", len(blob)) + b"BIN\0" + blob
 open("many_images_one_view.glb", "wb").write(glb)
+
+# Finding: seed 33, case 22565: Beacon.glb with an accessor's byteOffset moved (5122), so its
+# positions read other bytes: finite, but spanning more than f32's range. MikkTSpace (generating
+# tangents for the normal map) put every vertex in its first grid cell and indexed past its
+# table: a panic. Minimised: one quad at x = -3e38 and +3e38 under a normal texture.
+subprocess.run(["convert", "-size", "1x1", "xc:#8080ff", "PNG24:huge_extent_normal.png"], check=True)
+doc = json.loads(quad_gltf("huge_extent_normal.png", "huge_extent_normal"))
+pos = [-3e38, 0, 0, 3e38, 0, 0, 3e38, 1, 0, -3e38, 1, 0]
+uv = [0, 1, 1, 1, 1, 0, 0, 0]
+idx = [0, 1, 2, 0, 2, 3]
+blob = struct.pack("<12f", *pos) + struct.pack("<8f", *uv) + struct.pack("<6H", *idx)
+blob += b"\0" * (-len(blob) % 4)
+doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(blob).decode()
+doc["accessors"][0]["min"], doc["accessors"][0]["max"] = [-3e38, 0, 0], [3e38, 1, 0]
+doc["materials"] = [{"normalTexture": {"index": 0}}]
+open("huge_extent_normal_map.gltf", "w").write(json.dumps(doc))
