@@ -3,8 +3,9 @@
 //! (`vkrt::scene::load::load`) and, when import succeeds, upload (`SceneGpu::upload`).
 //!
 //! Seeds are the real models in `tests/data/models/` (Beacon as .gltf and .glb, with JPEG and PNG
-//! textures; Suzanne), the test scenes in `tests/data/` (their .gltf, .bin and .exr files) and a
-//! small generated HDR.
+//! textures; Suzanne), the test scenes in `tests/data/` (their .gltf, .bin and .exr files), two
+//! compressed Khronos variants from `tests/data/khronos/` (meshopt, KTX2) and a small
+//! generated HDR.
 //! A case mutates one of a seed's files (the JSON by its structure: deleted, duplicated and
 //! retyped members, out-of-range indices, huge counts, negative and overflowing numbers, deep
 //! nesting; buffers by bit flips, truncation and extension; images by their headers' fields,
@@ -175,6 +176,9 @@ fn seeds(work: &Path) -> Vec<Seed> {
         gltf_seed(models.join("Suzanne/Suzanne.gltf")),
         gltf_seed(data.join("anisotropy/anisotropy.gltf")),
         gltf_seed(data.join("glass/glass.gltf")),
+        // Compressed geometry and textures: meshopt views with filters, KTX2.
+        gltf_seed(data.join("khronos/RiggedFigure/glTF-Meshopt/RiggedFigure.gltf")),
+        gltf_seed(data.join("khronos/CesiumMan/glTF/CesiumMan-KTX2-ETC1S.gltf")),
     ];
     let glb = models.join("Beacon/Beacon.glb");
     out.push(Seed {
@@ -419,6 +423,16 @@ const STRINGS: &[&str] = &[
     "1.99999999999999999999",
     "KHR_draco_mesh_compression",
     "KHR_texture_transform",
+    "KHR_texture_basisu",
+    "EXT_meshopt_compression",
+    "image/ktx2",
+    "ATTRIBUTES",
+    "TRIANGLES",
+    "INDICES",
+    "OCTAHEDRAL",
+    "QUATERNION",
+    "EXPONENTIAL",
+    "COLOR",
 ];
 
 fn random_value(rng: &mut Rng) -> J {

@@ -1015,15 +1015,7 @@ fn missing_normals_under_a_normal_texture_are_flat_and_get_tangents() {
     w.add("images", json!({ "uri": "n.png" }));
     w.add("textures", json!({ "source": 0 }));
     w.add("materials", json!({ "normalTexture": { "index": 0 } }));
-    let quad = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
-    let p = w.positions(&quad);
-    let uv = w.vec2(&[
-        Vec2::new(0.0, 1.0),
-        Vec2::new(1.0, 1.0),
-        Vec2::new(1.0, 0.0),
-        Vec2::ZERO,
-    ]);
-    let i = w.indices_u16(&[0, 1, 2, 0, 2, 3]);
+    let (p, uv, i) = w.uv_quad();
     let m = w.mesh(vec![
         json!({ "attributes": { "POSITION": p, "TEXCOORD_0": uv }, "indices": i, "material": 0 }),
     ]);
@@ -1302,12 +1294,12 @@ fn unsupported_required_extension_fails_unknown_used_one_warns() {
     w.use_extension("EXT_unknown_thing", false);
     w.write_embedded(&path);
     load_ok(&path);
-    w.use_extension("KHR_draco_mesh_compression", true);
+    w.use_extension("EXT_texture_webp", true);
     w.write_embedded(&path);
     assert_eq!(
         load_err(&path),
         format!(
-            "{}: extensionsRequired: extension KHR_draco_mesh_compression is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence, KHR_materials_diffuse_transmission, KHR_materials_dispersion, KHR_materials_variants, KHR_texture_transform, KHR_mesh_quantization)",
+            "{}: extensionsRequired: extension EXT_texture_webp is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence, KHR_materials_diffuse_transmission, KHR_materials_dispersion, KHR_materials_variants, KHR_texture_transform, KHR_texture_basisu, KHR_mesh_quantization, EXT_meshopt_compression, KHR_meshopt_compression)",
             path.display()
         )
     );

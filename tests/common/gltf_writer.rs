@@ -150,6 +150,19 @@ impl GltfWriter {
         self.data(i, UNSIGNED_INT, "SCALAR", i.len(), false)
     }
 
+    /// The unit quad in z = 0 with its image's top row at y = 1: (POSITION, TEXCOORD_0,
+    /// indices) accessors.
+    pub fn uv_quad(&mut self) -> (usize, usize, usize) {
+        let p = self.positions(&[Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y]);
+        let uv = self.vec2(&[
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::ZERO,
+        ]);
+        (p, uv, self.indices_u16(&[0, 1, 2, 0, 2, 3]))
+    }
+
     pub fn mesh(&mut self, primitives: Vec<Value>) -> usize {
         self.add("meshes", json!({ "primitives": primitives }))
     }

@@ -1,5 +1,6 @@
 //! Buffers: files under the glTF file's folder, data URIs (both read by [`super::uris`]), and the
-//! GLB binary chunk.
+//! GLB binary chunk. A meshopt fallback buffer without a uri is left empty: its views are
+//! decoded from their compressed bytes instead.
 
 use gltf::json;
 
@@ -20,6 +21,11 @@ pub(crate) fn load_buffers(
             .map_err(|_| fail(format!("byteLength {} is too large", buffer.byte_length.0)))?;
         let (mut data, source) = match &buffer.uri {
             Some(uri) => (read_uri(uri, folder).map_err(fail)?, describe_uri(uri)),
+            // Its views are decoded into buffers of their own (meshopt.rs), never read here.
+            None if !(i == 0 && blob.is_some()) && super::meshopt::is_dataless_fallback(buffer) => {
+                out.push(Vec::new());
+                continue;
+            }
             None if i == 0 => match blob.take() {
                 Some(b) => (b, "the GLB binary chunk".to_string()),
                 None => {
@@ -45,4 +51,23 @@ pub(crate) fn load_buffers(
         out.push(data);
     }
     Ok(out)
+}
+
+/// Appends decoded bytes (a decompressed view) as a buffer of the file's, with a JSON entry
+/// (no uri, its byteLength) so that the root's buffers stay index for index with `buffers`;
+/// views' bounds are checked against the bytes. Returns its index.
+pub(crate) fn push_decoded(
+    root: &mut json::Root,
+    buffers: &mut Vec<Vec<u8>>,
+    bytes: Vec<u8>,
+) -> u32 {
+    root.buffers.push(json::Buffer {
+        byte_length: json::validation::USize64(bytes.len() as u64),
+        name: None,
+        uri: None,
+        extensions: None,
+        extras: Default::default(),
+    });
+    buffers.push(bytes);
+    buffers.len() as u32 - 1
 }

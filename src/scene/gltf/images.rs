@@ -1,6 +1,8 @@
-//! Images: PNG and JPEG from files, data URIs or buffer views, decoded to RGBA8 in parallel. A
-//! header's claimed size is checked (at most `MAX_IMAGE_DIMENSION` a side, and no more pixels
-//! than the file's bytes can encode) before the decoder allocates anything for it.
+//! Images: PNG, JPEG and KTX2 (KHR_texture_basisu, see `basisu.rs`) from files, data URIs or
+//! buffer views, decoded to RGBA8 in parallel. A header's claimed size is checked (at most
+//! `MAX_IMAGE_DIMENSION` a side, and no more pixels than the file's bytes can encode, where the
+//! format bounds that: not supercompressed KTX2, see `basisu::min_bytes`) before the decoder
+//! allocates anything for it.
 
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -9,6 +11,7 @@ use std::sync::Mutex;
 
 use gltf::json;
 
+use super::basisu;
 use super::error::{object_name, Fault, GltfErrorKind, Result};
 use super::uris::{describe_uri, read_uri, ModelFolder};
 use crate::scene::texture::{check_claimed_size, DEFLATE_MAX_RATIO, MAX_IMAGE_DIMENSION};
@@ -138,10 +141,31 @@ fn with_article(name: &str) -> String {
     format!("{} {name}", if vowel { "an" } else { "a" })
 }
 
-/// A PNG's or JPEG's format and the size its header claims, checked against
+/// How an image is encoded: what the image crate reads, or KTX2 with Basis Universal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Codec {
+    Raster(image::ImageFormat),
+    Ktx2,
+}
+
+/// A PNG's, JPEG's or KTX2's codec and the size its header claims, checked against
 /// [`MAX_IMAGE_DIMENSION`] and against what the file's bytes can hold, so a forged header
 /// costs an error, not an allocation of its claimed size.
-fn probe(e: &Encoded) -> Result<(image::ImageFormat, u32, u32)> {
+fn probe(e: &Encoded) -> Result<(Codec, u32, u32)> {
+    let fail = |m: String| Fault::new(GltfErrorKind::Image, e.object.clone(), m);
+    if basisu::is_ktx2(&e.bytes) || e.mime.as_deref() == Some("image/ktx2") {
+        let (w, h) = basisu::probe(&e.bytes).map_err(|m| fail(format!("{}: {m}", e.source)))?;
+        let (w64, h64) = (u64::from(w), u64::from(h));
+        check_claimed_size("KTX2 header", w64, h64, e.bytes.len() as u64, |w, h| {
+            basisu::min_bytes(&e.bytes, w, h)
+        })
+        .map_err(|m| fail(format!("{}: {m}", e.source)))?;
+        return Ok((Codec::Ktx2, w, h));
+    }
+    probe_raster(e).map(|(f, w, h)| (Codec::Raster(f), w, h))
+}
+
+fn probe_raster(e: &Encoded) -> Result<(image::ImageFormat, u32, u32)> {
     use image::ImageFormat;
     let fail = |m: String| Fault::new(GltfErrorKind::Image, e.object.clone(), m);
     let claimed = match e.mime.as_deref() {
@@ -155,7 +179,7 @@ fn probe(e: &Encoded) -> Result<(image::ImageFormat, u32, u32)> {
         (Ok(f @ (ImageFormat::Png | ImageFormat::Jpeg)), _) => f,
         (Ok(other), _) => {
             return Err(fail(format!(
-                "{}: is {} image; glTF textures are PNG or JPEG",
+                "{}: is {} image; glTF textures are PNG, JPEG or KTX2 (KHR_texture_basisu)",
                 e.source,
                 with_article(format_name(other))
             )))
@@ -194,7 +218,25 @@ fn probe(e: &Encoded) -> Result<(image::ImageFormat, u32, u32)> {
 }
 
 /// Decodes an image [`probe`] accepted, at most the size it checked.
-fn decode(e: Encoded, format: image::ImageFormat, width: u32, height: u32) -> Result<Image> {
+fn decode(e: Encoded, codec: Codec, width: u32, height: u32) -> Result<Image> {
+    let format = match codec {
+        Codec::Raster(f) => f,
+        Codec::Ktx2 => {
+            let (width, height, pixels) = basisu::decode(&e.bytes).map_err(|m| {
+                Fault::new(
+                    GltfErrorKind::Image,
+                    e.object.clone(),
+                    format!("{}: {m}", e.source),
+                )
+            })?;
+            return Ok(Image {
+                name: e.name,
+                width,
+                height,
+                pixels,
+            });
+        }
+    };
     let fail = |m: String| Fault::new(GltfErrorKind::Image, e.object.clone(), m);
     let name = format_name(format);
     let reader = || image::ImageReader::with_format(std::io::Cursor::new(&e.bytes[..]), format);
@@ -259,7 +301,7 @@ pub(crate) fn load_images(
         .collect();
     let mut canonical: Vec<u32> = (0..n as u32).collect();
     // Images to decode: (index, bytes, format, width, height).
-    let mut jobs: Vec<(usize, Encoded, image::ImageFormat, u32, u32)> = Vec::new();
+    let mut jobs: Vec<(usize, Encoded, Codec, u32, u32)> = Vec::new();
     let mut by_uri: HashMap<&str, usize> = HashMap::new();
     let mut by_content: HashMap<(usize, u64), Vec<usize>> = HashMap::new();
     let (mut total, budget) = (0u64, images_budget());
@@ -318,7 +360,7 @@ pub(crate) fn load_images(
             .map(|(_, e, f, w, h)| decode(e, f, w, h))
             .collect()
     } else {
-        type Job<'a> = (usize, Encoded<'a>, image::ImageFormat, u32, u32);
+        type Job<'a> = (usize, Encoded<'a>, Codec, u32, u32);
         let work: Vec<Mutex<Option<Job>>> = jobs.into_iter().map(|j| Mutex::new(Some(j))).collect();
         let results: Vec<Mutex<Option<Result<Image>>>> =
             (0..count).map(|_| Mutex::new(None)).collect();

@@ -510,6 +510,26 @@ pub(crate) fn sampler(s: &json::texture::Sampler) -> Sampler {
     }
 }
 
+/// The image a texture samples: KHR_texture_basisu's KTX2 image where the texture has one
+/// (its `source`, if any, is the fallback for readers without the extension), else `source`.
+fn texture_source(t: &json::Texture) -> std::result::Result<usize, String> {
+    let basisu = t
+        .extensions
+        .as_ref()
+        .and_then(|e| e.others.get("KHR_texture_basisu"));
+    match basisu {
+        Some(ext) => match ext.get("source").and_then(json::Value::as_u64) {
+            Some(i) => Ok(i as usize),
+            None => Err("KHR_texture_basisu has no source image".into()),
+        },
+        // gltf-json marks a missing `source` as u32::MAX (allow_empty_texture).
+        None if t.source.value() == u32::MAX as usize => {
+            Err("has no source image (and no KHR_texture_basisu image)".into())
+        }
+        None => Ok(t.source.value()),
+    }
+}
+
 /// Samplers (glTF's, then `Sampler::gltf_default()` once if some texture has none) and textures,
 /// index for index with the file's.
 pub(crate) fn load_textures(root: &json::Root) -> Result<(Vec<Sampler>, Vec<Texture>)> {
@@ -518,7 +538,8 @@ pub(crate) fn load_textures(root: &json::Root) -> Result<(Vec<Sampler>, Vec<Text
     let mut textures = Vec::with_capacity(root.textures.len());
     for (i, t) in root.textures.iter().enumerate() {
         let object = object_name("texture", i, t.name.as_deref());
-        let image = t.source.value();
+        let image =
+            texture_source(t).map_err(|m| Fault::new(GltfErrorKind::Invalid, &object, m))?;
         if image >= root.images.len() {
             return Err(Fault::new(
                 GltfErrorKind::Invalid,

@@ -6,27 +6,32 @@
 //! Supported: the default scene's node hierarchy (matrix or T x R x S), meshes shared by every
 //! node that places them, triangle lists, strips and fans, indexed or not, with POSITION, NORMAL,
 //! TANGENT, TEXCOORD_0/1, COLOR_0 through any accessor layout (byteStride, normalized and quantized
-//! components, sparse); metallic-roughness materials with KHR_materials_emissive_strength,
-//! KHR_materials_specular, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume,
-//! KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy,
-//! KHR_materials_iridescence, KHR_materials_variants (`LoadOptions::variant`) and
-//! KHR_texture_transform; PNG and JPEG images;
-//! samplers; perspective and orthographic cameras; KHR_lights_punctual. Missing normals give flat
-//! shading; missing tangents under a normal texture are generated with MikkTSpace.
+//! components, sparse), KHR_mesh_quantization and EXT_/KHR_meshopt_compression (`meshopt.rs`);
+//! animations sampled at `LoadOptions::time` into node TRS, morph weights and skins
+//! (`animation.rs`, `posed.rs`); metallic-roughness materials with
+//! KHR_materials_emissive_strength, KHR_materials_specular, KHR_materials_ior,
+//! KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat,
+//! KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence,
+//! KHR_materials_diffuse_transmission, KHR_materials_dispersion, KHR_materials_variants
+//! (`LoadOptions::variant`) and KHR_texture_transform; PNG and JPEG images, and KTX2 through
+//! KHR_texture_basisu (`basisu.rs`); samplers; perspective and orthographic cameras;
+//! KHR_lights_punctual. Missing normals give flat shading; missing tangents under a normal
+//! texture are generated with MikkTSpace.
 //!
-//! Not supported: animation, skinning and morph targets (the static base pose is imported),
-//! COLOR_1 and beyond, occlusion textures (a path tracer computes occlusion), texture sets beyond
-//! TEXCOORD_1, compressed geometry or textures (Draco, meshopt, KTX2/Basis, WebP), and other
-//! material extensions.
+//! Not supported: COLOR_1 and beyond, occlusion textures (a path tracer computes occlusion),
+//! texture sets beyond TEXCOORD_1, KHR_draco_mesh_compression, WebP, and other material
+//! extensions.
 
 mod accessors;
 mod animation;
+mod basisu;
 mod buffers;
 mod deform;
 mod error;
 mod images;
 mod materials;
 mod meshes;
+mod meshopt;
 mod nodes;
 mod posed;
 mod translucency;
@@ -60,7 +65,10 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_dispersion",
     "KHR_materials_variants",
     "KHR_texture_transform",
+    "KHR_texture_basisu",
     "KHR_mesh_quantization",
+    "EXT_meshopt_compression",
+    "KHR_meshopt_compression",
 ];
 
 /// Which of the file's cameras renders (`--camera NAME|INDEX`); indices and names are those of
@@ -335,7 +343,7 @@ fn validate_schema(root: &json::Root) -> Result<()> {
 fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     let bytes = std::fs::read(path)
         .map_err(|e| Fault::new(GltfErrorKind::Io, "", format!("cannot read: {e}")))?;
-    let (root, blob) = parse(&bytes)?;
+    let (mut root, blob) = parse(&bytes)?;
     drop(bytes);
     check_extensions(&root)?;
     check_primitive_accessors(&root)?;
@@ -351,7 +359,10 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
         allow_outside: options.allow_outside_paths,
     };
 
-    let buffers = buffers::load_buffers(&root, folder, blob)?;
+    let mut buffers = buffers::load_buffers(&root, folder, blob)?;
+    // Half the machine's memory, as for images: what a file's compressed views may claim.
+    let decoded_budget = crate::process_memory::machine_total().map_or(16 << 30, |t| t / 2);
+    meshopt::decompress(&mut root, &mut buffers, decoded_budget)?;
     let (samplers, mut textures) = materials::load_textures(&root)?;
     let mut used = vec![false; root.images.len()];
     for t in &textures {
