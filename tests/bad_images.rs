@@ -439,13 +439,13 @@ fn broken_textures_are_errors_naming_the_image() {
             "hdr_as_texture",
             "hdr",
             hdr(8, 8),
-            vec!["Radiance HDR", "glTF textures are PNG or JPEG"],
+            vec!["Radiance HDR", "glTF textures are PNG, JPEG or KTX2"],
         ),
         (
             "exr_as_texture",
             "exr",
             exr(&dir, 8, 8),
-            vec!["OpenEXR", "glTF textures are PNG or JPEG"],
+            vec!["OpenEXR", "glTF textures are PNG, JPEG or KTX2"],
         ),
     ];
     for (name, ext, bytes, must) in cases {
