@@ -321,23 +321,22 @@ fn basis_file(p: &Parsed, uastc_blocks: Option<&[u8]>) -> Result<Vec<u8>, String
     Ok(out)
 }
 
-/// The width and height a KTX2 file claims, once its payload is known to be transcodable.
-pub(crate) fn probe(bytes: &[u8]) -> Result<(u32, u32), String> {
+/// The width and height a KTX2 file claims, once its payload is known to be transcodable, and
+/// the fewest bytes that can hold its level 0: UASTC stores 16 bytes a 4x4 block uncompressed.
+/// BasisLZ and Zstandard have no useful bound (their run lengths are unbounded, so a flat image
+/// compresses to almost nothing): a small file may claim up to the size limit, and only the
+/// images' memory budget holds it. What it costs is what a genuine image of that size costs: a
+/// Zstandard stream that ends early fails before anything of the claimed size is allocated;
+/// ETC1S allocates the RGBA output before its slices decode.
+pub(crate) fn probe(bytes: &[u8]) -> Result<(u32, u32, u64), String> {
     let p = parse(bytes)?;
-    Ok((p.width, p.height))
-}
-
-/// The fewest bytes that can hold level 0 of a `width` x `height` KTX2 file: UASTC stores 16
-/// bytes a 4x4 block uncompressed. BasisLZ and Zstandard have no useful bound (their run
-/// lengths are unbounded, so a flat image compresses to almost nothing): a small file may claim
-/// up to the size limit, and only the images' memory budget holds it. What it costs is what a
-/// genuine image of that size costs: a Zstandard stream that ends early fails before anything
-/// of the claimed size is allocated; ETC1S allocates the RGBA output before its slices decode.
-pub(crate) fn min_bytes(bytes: &[u8], width: u64, height: u64) -> u64 {
-    match parse(bytes).map(|p| p.payload) {
-        Ok(Payload::Uastc { zstd: false, .. }) => width.div_ceil(4) * height.div_ceil(4) * 16,
+    let min_bytes = match p.payload {
+        Payload::Uastc { zstd: false, .. } => {
+            u64::from(p.width.div_ceil(4)) * u64::from(p.height.div_ceil(4)) * 16
+        }
         _ => 0,
-    }
+    };
+    Ok((p.width, p.height, min_bytes))
 }
 
 /// Level 0 as RGBA8, `width * height * 4` bytes, rows top to bottom (KTX2's glTF profile

@@ -1,7 +1,7 @@
 //! Images: PNG, JPEG and KTX2 (KHR_texture_basisu, see `basisu.rs`) from files, data URIs or
 //! buffer views, decoded to RGBA8 in parallel. A header's claimed size is checked (at most
 //! `MAX_IMAGE_DIMENSION` a side, and no more pixels than the file's bytes can encode, where the
-//! format bounds that: not supercompressed KTX2, see `basisu::min_bytes`) before the decoder
+//! format bounds that: not supercompressed KTX2, see `basisu::probe`) before the decoder
 //! allocates anything for it.
 
 use std::borrow::Cow;
@@ -154,10 +154,11 @@ enum Codec {
 fn probe(e: &Encoded) -> Result<(Codec, u32, u32)> {
     let fail = |m: String| Fault::new(GltfErrorKind::Image, e.object.clone(), m);
     if basisu::is_ktx2(&e.bytes) || e.mime.as_deref() == Some("image/ktx2") {
-        let (w, h) = basisu::probe(&e.bytes).map_err(|m| fail(format!("{}: {m}", e.source)))?;
+        let (w, h, min_bytes) =
+            basisu::probe(&e.bytes).map_err(|m| fail(format!("{}: {m}", e.source)))?;
         let (w64, h64) = (u64::from(w), u64::from(h));
-        check_claimed_size("KTX2 header", w64, h64, e.bytes.len() as u64, |w, h| {
-            basisu::min_bytes(&e.bytes, w, h)
+        check_claimed_size("KTX2 header", w64, h64, e.bytes.len() as u64, |_, _| {
+            min_bytes
         })
         .map_err(|m| fail(format!("{}: {m}", e.source)))?;
         return Ok((Codec::Ktx2, w, h));
