@@ -1,10 +1,9 @@
 //! Compressed glTF assets against their uncompressed twins (tests/data/khronos, see its README):
-//! EXT_/KHR_meshopt_compression gives the twin's triangles, in world space at rest and posed,
-//! within the quantization step; KHR_texture_basisu's KTX2
+//! EXT_/KHR_meshopt_compression and KHR_draco_mesh_compression give the twin's triangles, in
+//! world space at rest and posed, within the quantization step; KHR_texture_basisu's KTX2
 //! textures decode bit for bit as Binomial's own transcoder decodes them (basisu 2, through
 //! PyPI's alktx2, hashes in tests/data/ktx2/basisu_decodes.json) and within the codec's error of
-//! the twin's JPEG; and broken files give errors that name the object, as does the Draco
-//! variant (KHR_draco_mesh_compression is not read yet).
+//! the twin's JPEG; and broken files give errors that name the object (Draco's: draco_meshes.rs).
 
 use glam::{Vec2, Vec3};
 use serde_json::{json, Value};
@@ -171,12 +170,12 @@ enum Posed {
 /// `variant` of `model` against its plain glTF twin, at rest and at `times`. The tolerance is
 /// the variant's quantization: two steps of `position_bits` over the model's extent (one for
 /// the encoder's rounding, one for the skin's joints moving it), plus, posed, what `posed`
-/// says. Normals and uvs get two of their 8- and 12-bit steps.
+/// says. Normals get two of their 8-bit steps, uvs two of `uv_bits`'.
 fn against_twin(
     model: &str,
     variant: &str,
     times: &[Option<f32>],
-    position_bits: u32,
+    (position_bits, uv_bits): (u32, u32),
     posed: Posed,
 ) {
     let twin = data(&format!("khronos/{model}/glTF/{model}.gltf"));
@@ -196,7 +195,7 @@ fn against_twin(
         let tol = Tolerance {
             position: 2.0 * step + animation,
             normal: 2.0 / 127.0,
-            uv: 2.0 / 4095.0,
+            uv: 2.0 / ((1u32 << uv_bits) - 1) as f32,
         };
         let worst = same_triangles(&a, &b, tol)
             .unwrap_or_else(|e| panic!("{model}/{variant} at {time:?}: {e}"));
@@ -208,17 +207,17 @@ fn against_twin(
 fn meshopt_variants_have_their_twins_triangles() {
     // gltfpack -cc (tests/data/khronos/README.md): 14-bit positions, octahedral 8-bit normals,
     // 12-bit uvs; in the animations 12-bit quaternion-filtered rotations and 8-bit weights.
-    against_twin("Box", "glTF-Meshopt", &[None], 14, Posed::Exact);
+    against_twin("Box", "glTF-Meshopt", &[None], (14, 12), Posed::Exact);
     let times = [None, Some(0.4), Some(1.1)];
     let skin = Posed::Rotations(12);
-    against_twin("RiggedFigure", "glTF-Meshopt", &times, 14, skin);
-    against_twin("RiggedFigure", "glTF-Meshopt-KHR", &times, 14, skin);
+    against_twin("RiggedFigure", "glTF-Meshopt", &times, (14, 12), skin);
+    against_twin("RiggedFigure", "glTF-Meshopt-KHR", &times, (14, 12), skin);
     // -vpf: float positions through the exponential filter.
     against_twin(
         "RiggedFigure",
         "glTF-Meshopt-FloatPositions",
         &times,
-        14,
+        (14, 12),
         skin,
     );
     let morph = Posed::Weights {
@@ -229,8 +228,27 @@ fn meshopt_variants_have_their_twins_triangles() {
         "AnimatedMorphCube",
         "glTF-Meshopt",
         &[None, Some(0.5), Some(1.5)],
-        14,
+        (14, 12),
         morph,
+    );
+}
+
+#[test]
+fn draco_variants_have_their_twins_triangles() {
+    // Upstream's Draco files: 11-bit positions and 10-bit uvs (Box's are not quantized), 8-bit
+    // octahedral normals; the animations are not compressed. MorphPrimitivesTest's morph
+    // target (weight 0.5 at rest) is beside the stream: it lines up only if the decoded
+    // points keep the encoder's order.
+    let bits = (11, 10);
+    against_twin("Box", "glTF-Draco", &[None], bits, Posed::Exact);
+    let times = [None, Some(0.4), Some(1.1)];
+    against_twin("RiggedFigure", "glTF-Draco", &times, bits, Posed::Exact);
+    against_twin(
+        "MorphPrimitivesTest",
+        "glTF-Draco",
+        &[None],
+        bits,
+        Posed::Exact,
     );
 }
 
@@ -360,7 +378,7 @@ fn ktx2_alpha_and_odd_sizes_decode_as_basisu_does() {
     }
 }
 
-fn load_err(path: &Path) -> String {
+pub(crate) fn load_err(path: &Path) -> String {
     match load(path, &LoadOptions::default()) {
         Ok(_) => panic!("{} loaded", path.display()),
         Err(e) => e.to_string(),
@@ -368,7 +386,12 @@ fn load_err(path: &Path) -> String {
 }
 
 /// A copy of `model/variant` in a folder of the test's, with `edit` applied to its JSON.
-fn edited(test: &str, model: &str, variant: &str, edit: impl FnOnce(&mut Value)) -> PathBuf {
+pub(crate) fn edited(
+    test: &str,
+    model: &str,
+    variant: &str,
+    edit: impl FnOnce(&mut Value),
+) -> PathBuf {
     let dir = tmp(test);
     let src = data(&format!("khronos/{model}/{variant}"));
     for f in std::fs::read_dir(&src).expect("variant folder").flatten() {
@@ -417,13 +440,6 @@ fn broken_compressed_files_give_errors_naming_the_object() {
     let e = load_err(&p);
     assert!(
         e.contains("buffer view 0") && e.contains("Quaternion"),
-        "{e}"
-    );
-    // KHR_draco_mesh_compression is refused by name (no decoder yet is safe on untrusted
-    // streams, see README's glTF section).
-    let e = load_err(&data("khronos/Box/glTF-Draco/Box.gltf"));
-    assert!(
-        e.contains("KHR_draco_mesh_compression is required but not supported"),
         "{e}"
     );
     // KTX2 files cut short, not Basis Universal, and with a forged size.
@@ -480,6 +496,11 @@ fn compressed_variants_render_like_their_twins() {
         ("Box/glTF-Meshopt/Box.gltf", "Box/glTF/Box.gltf", None),
         (
             "RiggedFigure/glTF-Meshopt/RiggedFigure.gltf",
+            "RiggedFigure/glTF/RiggedFigure.gltf",
+            Some(0.4),
+        ),
+        (
+            "RiggedFigure/glTF-Draco/RiggedFigure.gltf",
             "RiggedFigure/glTF/RiggedFigure.gltf",
             Some(0.4),
         ),

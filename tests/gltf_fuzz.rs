@@ -4,7 +4,7 @@
 //!
 //! Seeds are the real models in `tests/data/models/` (Beacon as .gltf and .glb, with JPEG and PNG
 //! textures; Suzanne), the test scenes in `tests/data/` (their .gltf, .bin and .exr files), two
-//! compressed Khronos variants from `tests/data/khronos/` (meshopt, KTX2) and a small
+//! compressed Khronos variants from `tests/data/khronos/` (meshopt, KTX2, Draco) and a small
 //! generated HDR.
 //! A case mutates one of a seed's files (the JSON by its structure: deleted, duplicated and
 //! retyped members, out-of-range indices, huge counts, negative and overflowing numbers, deep
@@ -176,9 +176,12 @@ fn seeds(work: &Path) -> Vec<Seed> {
         gltf_seed(models.join("Suzanne/Suzanne.gltf")),
         gltf_seed(data.join("anisotropy/anisotropy.gltf")),
         gltf_seed(data.join("glass/glass.gltf")),
-        // Compressed geometry and textures: meshopt views with filters, KTX2.
+        // Compressed geometry and textures: meshopt views with filters, KTX2, Draco (a skin;
+        // morph targets beside the stream).
         gltf_seed(data.join("khronos/RiggedFigure/glTF-Meshopt/RiggedFigure.gltf")),
         gltf_seed(data.join("khronos/CesiumMan/glTF/CesiumMan-KTX2-ETC1S.gltf")),
+        gltf_seed(data.join("khronos/RiggedFigure/glTF-Draco/RiggedFigure.gltf")),
+        gltf_seed(data.join("khronos/MorphPrimitivesTest/glTF-Draco/MorphPrimitivesTest.gltf")),
     ];
     let glb = models.join("Beacon/Beacon.glb");
     out.push(Seed {

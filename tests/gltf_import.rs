@@ -1299,7 +1299,7 @@ fn unsupported_required_extension_fails_unknown_used_one_warns() {
     assert_eq!(
         load_err(&path),
         format!(
-            "{}: extensionsRequired: extension EXT_texture_webp is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence, KHR_materials_diffuse_transmission, KHR_materials_dispersion, KHR_materials_variants, KHR_texture_transform, KHR_texture_basisu, KHR_mesh_quantization, EXT_meshopt_compression, KHR_meshopt_compression)",
+            "{}: extensionsRequired: extension EXT_texture_webp is required but not supported (vkrt supports KHR_lights_punctual, KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_transmission, KHR_materials_volume, KHR_materials_clearcoat, KHR_materials_sheen, KHR_materials_anisotropy, KHR_materials_iridescence, KHR_materials_diffuse_transmission, KHR_materials_dispersion, KHR_materials_variants, KHR_texture_transform, KHR_texture_basisu, KHR_mesh_quantization, EXT_meshopt_compression, KHR_meshopt_compression, KHR_draco_mesh_compression)",
             path.display()
         )
     );

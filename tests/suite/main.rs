@@ -69,6 +69,8 @@ mod diffuse_transmission;
 mod dispersion;
 #[path = "../docs.rs"]
 mod docs;
+#[path = "../draco_meshes.rs"]
+mod draco_meshes;
 #[path = "../environment_sampling.rs"]
 mod environment_sampling;
 #[path = "../firefly_clamp.rs"]

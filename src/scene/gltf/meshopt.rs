@@ -198,11 +198,12 @@ fn decode(c: &Compressed, src: &[u8]) -> std::result::Result<Vec<u8>, String> {
 /// Decodes every compressed view into a buffer of its own (appended to `buffers`) and points
 /// the view at it. `budget` caps the decoded bytes of the whole file, since a view's count is
 /// the file's claim and the compressed stream can be far smaller than what it decodes to.
+/// Returns the bytes decoded.
 pub(crate) fn decompress(
     root: &mut json::Root,
     buffers: &mut Vec<Vec<u8>>,
     budget: u64,
-) -> Result<()> {
+) -> Result<u64> {
     let mut total = 0u64;
     for v in 0..root.buffer_views.len() {
         let view = &root.buffer_views[v];
@@ -271,7 +272,7 @@ pub(crate) fn decompress(
             ));
         }
     }
-    Ok(())
+    Ok(total)
 }
 
 #[cfg(test)]

@@ -6,7 +6,8 @@
 //! Supported: the default scene's node hierarchy (matrix or T x R x S), meshes shared by every
 //! node that places them, triangle lists, strips and fans, indexed or not, with POSITION, NORMAL,
 //! TANGENT, TEXCOORD_0/1, COLOR_0 through any accessor layout (byteStride, normalized and quantized
-//! components, sparse), KHR_mesh_quantization and EXT_/KHR_meshopt_compression (`meshopt.rs`);
+//! components, sparse), KHR_mesh_quantization, EXT_/KHR_meshopt_compression (`meshopt.rs`) and
+//! KHR_draco_mesh_compression (`draco.rs`);
 //! animations sampled at `LoadOptions::time` into node TRS, morph weights and skins
 //! (`animation.rs`, `posed.rs`); metallic-roughness materials with
 //! KHR_materials_emissive_strength, KHR_materials_specular, KHR_materials_ior,
@@ -19,14 +20,14 @@
 //! texture are generated with MikkTSpace.
 //!
 //! Not supported: COLOR_1 and beyond, occlusion textures (a path tracer computes occlusion),
-//! texture sets beyond TEXCOORD_1, KHR_draco_mesh_compression, WebP, and other material
-//! extensions.
+//! texture sets beyond TEXCOORD_1, WebP, and other material extensions.
 
 mod accessors;
 mod animation;
 mod basisu;
 mod buffers;
 mod deform;
+mod draco;
 mod error;
 mod images;
 mod materials;
@@ -69,6 +70,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     "EXT_meshopt_compression",
     "KHR_meshopt_compression",
+    "KHR_draco_mesh_compression",
 ];
 
 /// Which of the file's cameras renders (`--camera NAME|INDEX`); indices and names are those of
@@ -312,17 +314,31 @@ fn check_primitive_accessors(root: &json::Root) -> Result<()> {
     Ok(())
 }
 
+/// When the schema is checked: once as read, with accessors' data still to be decoded
+/// (KHR_draco_mesh_compression's accessors have no buffer view until `draco.rs` gives them
+/// one), and again once it is, with every rule.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    Compressed,
+    Decoded,
+}
+
 /// The schema's checks (dangling indices, invalid enums, strides), less two that are ours: the
 /// required extensions (checked above against our list, not the gltf crate's) and POSITION's
 /// min/max, which we never read.
-fn validate_schema(root: &json::Root) -> Result<()> {
+fn validate_schema(root: &json::Root, stage: Stage) -> Result<()> {
     let mut first: Option<(String, String)> = None;
     root.validate(root, json::Path::new, &mut |path, error| {
         if first.is_some() {
             return;
         }
         let path = path().to_string();
-        if path.starts_with("extensionsRequired")
+        let undecoded = stage == Stage::Compressed
+            && path.starts_with("accessors[")
+            && path.ends_with("].bufferView")
+            && matches!(error, json::validation::Error::Missing);
+        if undecoded
+            || path.starts_with("extensionsRequired")
             || path.ends_with("[\"POSITION\"].min")
             || path.ends_with("[\"POSITION\"].max")
         {
@@ -347,7 +363,7 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     drop(bytes);
     check_extensions(&root)?;
     check_primitive_accessors(&root)?;
-    validate_schema(&root)?;
+    validate_schema(&root, Stage::Compressed)?;
     // Before any buffer or image is read: a variant the file lacks fails at once.
     let variant_names = variants::names(&root)?;
     let variant = match &options.variant {
@@ -362,7 +378,13 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<Scene> {
     let mut buffers = buffers::load_buffers(&root, folder, blob)?;
     // Half the machine's memory, as for images: what a file's compressed views may claim.
     let decoded_budget = crate::process_memory::machine_total().map_or(16 << 30, |t| t / 2);
-    meshopt::decompress(&mut root, &mut buffers, decoded_budget)?;
+    let meshopt_bytes = meshopt::decompress(&mut root, &mut buffers, decoded_budget)?;
+    draco::decompress(
+        &mut root,
+        &mut buffers,
+        decoded_budget.saturating_sub(meshopt_bytes),
+    )?;
+    validate_schema(&root, Stage::Decoded)?;
     let (samplers, mut textures) = materials::load_textures(&root)?;
     let mut used = vec![false; root.images.len()];
     for t in &textures {
