@@ -37,11 +37,11 @@ const N: u32 = 1_000_000;
 const VNDF_HEITZ: u32 = 0;
 const VNDF_CAPS: u32 = 1;
 const ALPHA_MIN: f64 = 1e-3;
-const IOR: f32 = 1.5;
+pub(crate) const IOR: f32 = 1.5;
 const TINT: [f32; 3] = [0.9, 0.6, 0.3];
 
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Side {
+pub(crate) enum Side {
     /// wo in air, the far side glass: eta = 1.5.
     Entering,
     /// wo inside glass: eta = 1 / 1.5, with total internal reflection past 41.8 degrees.
@@ -51,7 +51,7 @@ enum Side {
 }
 
 impl Side {
-    fn eta(self) -> f32 {
+    pub(crate) fn eta(self) -> f32 {
         match self {
             Side::Leaving => 1.0 / IOR,
             _ => IOR,
@@ -92,7 +92,7 @@ fn unfold(w: V3) -> V3 {
 }
 
 /// Fresnel reflectance of a dielectric for unpolarised light from the eta_i side (Born & Wolf).
-fn fresnel(cos_i: f64, eta: f64) -> f64 {
+pub(crate) fn fresnel(cos_i: f64, eta: f64) -> f64 {
     let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
     if sin2_t >= 1.0 {
         return 1.0;

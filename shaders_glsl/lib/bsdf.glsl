@@ -50,7 +50,8 @@
 // the microfacet's v.h replaces the specular lobe's Schlick Fresnel by the factor, as the
 // extension defines, over the dielectric's F0 (ior and specular colour) and over the metal's
 // base colour; the dielectric share keeps its specular factor. The transmissive share (the glass
-// lobe) keeps its exact Fresnel without the film. The film may reflect more than Schlick where
+// lobe) mixes the film into its exact Fresnel by the same factor (bsdf_dielectric.glsl), with
+// transmission taking what it does not reflect. The film may reflect more than Schlick where
 // its interference is constructive, so the diffuse below is layered by the larger of the two
 // (the film's reflectance at wo.z in the same Schlick-shaped bound). That is exact for smooth
 // surfaces but not a bound for rough ones, whose microfacets see the film at other angles:
@@ -326,6 +327,10 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     l.glass.fresnel_scale = m.specular;
     l.glass.alpha = l.alpha;
     l.glass.thin = m.thin_walled;
+    l.glass.film = l.iridescence;
+    l.glass.film_ior = l.film_ior;
+    l.glass.film_thickness = l.film_thickness;
+    l.glass.film_f0 = l.film_f0_dielectric;
     // Lobe choice by estimated albedo: the same bound for the specular lobe's reflectance, and
     // the glass's reflectance at the normal plus the tinted rest.
     vec3 e_spec = e_lobe;
@@ -334,7 +339,7 @@ BsdfLobes bsdf_lobes(BsdfMaterial m, vec3 wo) {
     float w_diffuse = max(0.0, l.diffuse.x + l.diffuse.y + l.diffuse.z);
     l.glass_albedo = vec3(0.0);
     if (l.glass_weight > 0.0) {
-        float fr = glass_reflectance(l.glass, wo.z);
+        vec3 fr = glass_fresnel(l.glass, wo.z);
         l.glass_albedo = l.glass_weight * (fr + (1.0 - fr) * l.glass.tint);
     }
     float w_glass = max(0.0, l.glass_albedo.x + l.glass_albedo.y + l.glass_albedo.z);

@@ -10,10 +10,20 @@
 // IOR over wo's side (1.5 entering glass from air, 1/1.5 leaving it). Values are f |wi.z|, in
 // radiance: transmission carries pbrt's and Mitsuba's 1 / eta^2 (radiance is compressed into the
 // denser medium's smaller solid angle and expands leaving it); a closed object undoes it.
+//
+// KHR_materials_iridescence's film lies on the glass too: its reflectance (lib/iridescence.glsl,
+// the extension's formula over the glass's F0) replaces the exact Fresnel by the factor, per
+// channel, and transmission takes the rest, so reflection plus transmission stays 1 in every
+// channel. The event is then chosen by the mean of the three channels' reflectances and each
+// event weighted by its channel's share over that probability. The film is on the surface's
+// outside; from inside a volume it is seen at the refracted angle outside, where a lossless
+// stack reflects the same (and past the critical angle everything reflects, film or not).
 #ifndef VKRT_BSDF_DIELECTRIC_GLSL
 #define VKRT_BSDF_DIELECTRIC_GLSL
 
+#include "features.glsl"
 #include "ggx.glsl"
+#include "iridescence.glsl"
 
 // |eta - 1| below this is an index-matched interface: light passes straight through, a delta
 // the integrator follows without weighting against light sampling (no rough lobe is defined
@@ -69,10 +79,41 @@ struct Glass {
     float fresnel_scale;  // KHR_materials_specular's factor on the reflectance
     float alpha;
     bool thin;
+    float film;           // KHR_materials_iridescence's factor (0: the exact Fresnel alone)
+    float film_ior;
+    float film_thickness; // nm
+    vec3 film_f0;         // the glass's F0 under the film (its IOR and specular colour)
 };
 
 float glass_reflectance(Glass g, float cos_om) {
     return min(1.0, g.fresnel_scale * fresnel_dielectric(cos_om, g.eta));
+}
+
+// The reflectance per channel at a facet seen at cos_om: the exact Fresnel, with the film mixed
+// in by its factor.
+vec3 glass_fresnel(Glass g, float cos_om) {
+    float fr = glass_reflectance(g, cos_om);
+#ifndef VKRT_PLANTED_GLASS_NO_FILM
+    // (Planted, tests/iridescence.rs: the glass without its film.)
+    if (FEATURE_IRIDESCENCE && g.film > 0.0 && fr < 1.0) {
+        // The angle on the film's side: cos_om itself unless wo is inside the volume (eta < 1).
+        float c = clamp(cos_om, 0.0, 1.0);
+        if (!g.thin && g.eta < 1.0) {
+            c = sqrt(max(0.0, 1.0 - (1.0 - c * c) / (g.eta * g.eta)));
+        }
+        vec3 film = iridescence_fresnel(1.0, g.film_ior, c, g.film_thickness, g.film_f0);
+        film = min(vec3(1.0), g.fresnel_scale * film);
+        return mix(vec3(fr), film, g.film);
+    }
+#endif
+    return vec3(fr);
+}
+
+// The probability of choosing reflection given the channels' reflectances: their mean, or,
+// without a film (three equal channels), the reflectance itself, bit for bit as before the film
+// (the reference images are bit-exact).
+float glass_reflect_probability(Glass g, vec3 f) {
+    return FEATURE_IRIDESCENCE && g.film > 0.0 ? (f.x + f.y + f.z) / 3.0 : f.x;
 }
 
 bool glass_index_matched(Glass g) {
@@ -108,13 +149,14 @@ vec3 glass_eval_pdf(Glass g, vec3 wo, vec3 wi, out float pdf) {
         if (woh <= 0.0 || dot(wr, h) <= 0.0) {
             return vec3(0.0);
         }
-        float fr = glass_reflectance(g, woh);
-        float event = reflected ? fr : 1.0 - fr;
+        vec3 fr = glass_fresnel(g, woh);
+        float pr = glass_reflect_probability(g, fr);
+        vec3 event = reflected ? fr : 1.0 - fr;
         float d = ggx_d_vec(h, g.alpha);
         // As the specular lobe: D G2 / (4 wo.z wr.z) times |wi.z| = wr.z; pdf G1 D / (4 wo.z).
-        pdf = event * smith_g1(wo, g.alpha) * d / (4.0 * wo.z);
-        float f = event * d * glass_g2(wo, wr, g.alpha) / (4.0 * wo.z);
-        return reflected ? vec3(f) : g.tint * f;
+        pdf = (reflected ? pr : 1.0 - pr) * smith_g1(wo, g.alpha) * d / (4.0 * wo.z);
+        vec3 f = event * d * glass_g2(wo, wr, g.alpha) / (4.0 * wo.z);
+        return reflected ? f : g.tint * f;
     }
     if (glass_index_matched(g)) {
         return vec3(0.0); // a delta: only sampling finds it
@@ -133,13 +175,14 @@ vec3 glass_eval_pdf(Glass g, vec3 wo, vec3 wi, out float pdf) {
     if (woh <= 0.0 || wih >= 0.0) {
         return vec3(0.0); // a facet seen from behind by one of the two directions
     }
-    float ft = 1.0 - glass_reflectance(g, woh);
+    vec3 fr = glass_fresnel(g, woh);
+    vec3 ft = 1.0 - fr;
     float denom = wih + woh / g.eta;
     float denom2 = denom * denom;
     float d = ggx_d_vec(h, g.alpha);
     // dh/dwi = |wi.h| / (wi.h + wo.h / eta)^2 (Walter eq. 17 in pbrt-v4's form).
-    pdf = ft * vndf_pdf(wo, h, g.alpha) * (-wih / denom2);
-    float f = ft * d * glass_g2(wo, wi, g.alpha) * (-wih) * woh / (wo.z * denom2) * glass_radiance_scale(g.eta);
+    pdf = (1.0 - glass_reflect_probability(g, fr)) * vndf_pdf(wo, h, g.alpha) * (-wih / denom2);
+    vec3 f = ft * d * glass_g2(wo, wi, g.alpha) * (-wih) * woh / (wo.z * denom2) * glass_radiance_scale(g.eta);
     return g.tint * f;
 }
 
@@ -172,21 +215,24 @@ bool glass_sample(Glass g, vec3 wo, vec3 u, uint vndf_variant, out GlassSample s
     if (wom <= 0.0) {
         return false;
     }
-    float fr = glass_reflectance(g, wom);
+    vec3 fr = glass_fresnel(g, wom);
+    float pr = glass_reflect_probability(g, fr);
     float vndf = vndf_pdf(wo, m, g.alpha);
     float g1 = smith_g1(wo, g.alpha);
-    if (u.x < fr || g.thin) {
+    if (u.x < pr || g.thin) {
         vec3 wr = normalize(2.0 * wom * m - wo);
         if (wr.z <= 0.0) {
             return false;
         }
-        bool reflect = u.x < fr;
-        float event = reflect ? fr : 1.0 - fr;
+        bool reflect = u.x < pr;
+        float p_event = reflect ? pr : 1.0 - pr;
+        vec3 event = reflect ? fr : 1.0 - fr;
         s.wi = reflect ? wr : glass_thin_unfold(wr);
-        s.pdf = event * vndf / (4.0 * wom);
-        // f |wi.z| / pdf = event D G2 / (4 wo.z) / (event G1 wo.m D / (wo.z 4 wo.m)) = G2 / G1
-        float w = glass_g2(wo, wr, g.alpha) / g1;
-        s.weight = reflect ? vec3(w) : g.tint * w;
+        s.pdf = p_event * vndf / (4.0 * wom);
+        // f |wi.z| / pdf = event D G2 / (4 wo.z) / (p_event G1 wo.m D / (wo.z 4 wo.m))
+        //                = (event / p_event) G2 / G1 (1 without a film: event = p_event)
+        vec3 w = event / p_event * (glass_g2(wo, wr, g.alpha) / g1);
+        s.weight = reflect ? w : g.tint * w;
         s.transmitted = !reflect;
         return s.pdf > 0.0;
     }
@@ -205,9 +251,9 @@ bool glass_sample(Glass g, vec3 wo, vec3 u, uint vndf_variant, out GlassSample s
     }
     float denom = wim + wom / g.eta;
     s.wi = wt;
-    s.pdf = (1.0 - fr) * vndf * (-wim / (denom * denom));
-    // f |wi.z| / pdf = G2 / (G1 eta^2): D, the Jacobian and (1 - F) cancel.
-    s.weight = g.tint * (glass_g2(wo, wt, g.alpha) / g1 * glass_radiance_scale(g.eta));
+    s.pdf = (1.0 - pr) * vndf * (-wim / (denom * denom));
+    // f |wi.z| / pdf = (1 - F) / (1 - pr) G2 / (G1 eta^2): D and the Jacobian cancel.
+    s.weight = g.tint * (1.0 - fr) / (1.0 - pr) * (glass_g2(wo, wt, g.alpha) / g1 * glass_radiance_scale(g.eta));
     s.transmitted = true;
     return s.pdf > 0.0;
 }

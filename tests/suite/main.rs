@@ -99,6 +99,8 @@ mod graph_random;
 mod instance_order;
 #[path = "../iridescence.rs"]
 mod iridescence;
+#[path = "../iridescent_glass.rs"]
+mod iridescent_glass;
 #[path = "../light_bvh.rs"]
 mod light_bvh;
 #[path = "../light_transport.rs"]
