@@ -193,9 +193,9 @@ fn rough_iridescent_glass_samples_what_it_evaluates_and_gains_no_energy() {
             for r in records.chunks_exact(3).filter(|r| r[0][3] != 0.0) {
                 let (pdf, pdf_eval) = (r[1][3] as f64, r[2][3] as f64);
                 worst_pdf = worst_pdf.max((pdf - pdf_eval).abs() / pdf.max(pdf_eval));
-                for c in 0..3 {
-                    let want = r[2][c] as f64 / pdf_eval;
-                    worst_weight = worst_weight.max((r[1][c] as f64 - want).abs() / want.max(1e-3));
+                for (&weight, &eval) in r[1][..3].iter().zip(&r[2][..3]) {
+                    let want = eval as f64 / pdf_eval;
+                    worst_weight = worst_weight.max((weight as f64 - want).abs() / want.max(1e-3));
                 }
             }
             let case = format!("{side:?} roughness {roughness} {film:?} at {degrees} deg");
