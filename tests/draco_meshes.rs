@@ -1,7 +1,8 @@
 //! KHR_draco_mesh_compression's errors: a Draco file that is wrong in any of the ways the
 //! extension constrains (its stream, its attribute ids, its accessors' counts and types, its
-//! mode, an accessor claimed twice) fails to load with a message naming the primitive and
-//! what is wrong; and an accessor the streams leave without data is still the schema's error.
+//! mode, an accessor claimed by two streams) fails to load with a message naming the primitive
+//! and what is wrong; primitives that share one stream and its accessors load; and an accessor
+//! the streams leave without data is still the schema's error.
 //! What decodes is checked against the uncompressed twins in compressed_assets.rs.
 
 use serde_json::{json, Value};
@@ -115,8 +116,28 @@ fn the_primitive_must_be_triangles_with_indices() {
 
 #[test]
 fn an_accessor_is_filled_by_one_stream_and_none_is_left_empty() {
-    let e = box_error("draco-shared", |g| {
+    // Primitives sharing one stream and its accessors (glTF-Transform writes identical geometry
+    // so): decoded once, both placed.
+    let shared = edited("draco-shared", "Box", "glTF-Draco", |g| {
         let p = g["meshes"][0]["primitives"][0].clone();
+        g["meshes"][0]["primitives"]
+            .as_array_mut()
+            .expect("primitives")
+            .push(p);
+    });
+    let s = vkrt::scene::gltf::load(&shared, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+    let triangles: Vec<usize> = s.meshes[0]
+        .primitives
+        .iter()
+        .map(|p| p.indices.len() / 3)
+        .collect();
+    assert_eq!(triangles, [12, 12]);
+    // Another stream (a second view of the same bytes) claiming the same accessors.
+    let e = box_error("draco-claimed", |g| {
+        let v = g["bufferViews"][0].clone();
+        g["bufferViews"].as_array_mut().expect("views").push(v);
+        let mut p = g["meshes"][0]["primitives"][0].clone();
+        p["extensions"]["KHR_draco_mesh_compression"]["bufferView"] = json!(1);
         g["meshes"][0]["primitives"]
             .as_array_mut()
             .expect("primitives")

@@ -89,13 +89,25 @@ float glass_reflectance(Glass g, float cos_om) {
     return min(1.0, g.fresnel_scale * fresnel_dielectric(cos_om, g.eta));
 }
 
+bool glass_index_matched(Glass g) {
+    return !g.thin && abs(g.eta - 1.0) < GLASS_INDEX_MATCHED;
+}
+
+// Whether the film changes the glass's Fresnel. Not at an index-matched interface: that is a
+// straight pass, sampled as a delta with no reflection, so a film there would be evaluated
+// (by light sampling) but never sampled.
+bool glass_has_film(Glass g) {
+#ifdef VKRT_PLANTED_GLASS_NO_FILM
+    return false; // (Planted, tests/iridescent_glass.rs: the glass without its film.)
+#endif
+    return FEATURE_IRIDESCENCE && g.film > 0.0 && !glass_index_matched(g);
+}
+
 // The reflectance per channel at a facet seen at cos_om: the exact Fresnel, with the film mixed
 // in by its factor.
 vec3 glass_fresnel(Glass g, float cos_om) {
     float fr = glass_reflectance(g, cos_om);
-#ifndef VKRT_PLANTED_GLASS_NO_FILM
-    // (Planted, tests/iridescence.rs: the glass without its film.)
-    if (FEATURE_IRIDESCENCE && g.film > 0.0 && fr < 1.0) {
+    if (glass_has_film(g) && fr < 1.0) {
         // The angle on the film's side: cos_om itself unless wo is inside the volume (eta < 1).
         float c = clamp(cos_om, 0.0, 1.0);
         if (!g.thin && g.eta < 1.0) {
@@ -105,7 +117,6 @@ vec3 glass_fresnel(Glass g, float cos_om) {
         film = min(vec3(1.0), g.fresnel_scale * film);
         return mix(vec3(fr), film, g.film);
     }
-#endif
     return vec3(fr);
 }
 
@@ -113,12 +124,9 @@ vec3 glass_fresnel(Glass g, float cos_om) {
 // without a film (three equal channels), the reflectance itself, bit for bit as before the film
 // (the reference images are bit-exact).
 float glass_reflect_probability(Glass g, vec3 f) {
-    return FEATURE_IRIDESCENCE && g.film > 0.0 ? (f.x + f.y + f.z) / 3.0 : f.x;
+    return glass_has_film(g) ? (f.x + f.y + f.z) / 3.0 : f.x;
 }
 
-bool glass_index_matched(Glass g) {
-    return !g.thin && abs(g.eta - 1.0) < GLASS_INDEX_MATCHED;
-}
 
 // The mirror image through the surface plane of a thin-walled transmission direction: the
 // reflection it was made from.
@@ -230,8 +238,10 @@ bool glass_sample(Glass g, vec3 wo, vec3 u, uint vndf_variant, out GlassSample s
         s.wi = reflect ? wr : glass_thin_unfold(wr);
         s.pdf = p_event * vndf / (4.0 * wom);
         // f |wi.z| / pdf = event D G2 / (4 wo.z) / (p_event G1 wo.m D / (wo.z 4 wo.m))
-        //                = (event / p_event) G2 / G1 (1 without a film: event = p_event)
-        vec3 w = event / p_event * (glass_g2(wo, wr, g.alpha) / g1);
+        //                = (event / p_event) G2 / G1; without a film event = p_event, and the
+        // ratio is left out rather than computed (a GPU's division need not give exactly 1).
+        vec3 split = glass_has_film(g) ? event / p_event : vec3(1.0);
+        vec3 w = split * (glass_g2(wo, wr, g.alpha) / g1);
         s.weight = reflect ? w : g.tint * w;
         s.transmitted = !reflect;
         return s.pdf > 0.0;
@@ -252,8 +262,10 @@ bool glass_sample(Glass g, vec3 wo, vec3 u, uint vndf_variant, out GlassSample s
     float denom = wim + wom / g.eta;
     s.wi = wt;
     s.pdf = (1.0 - pr) * vndf * (-wim / (denom * denom));
-    // f |wi.z| / pdf = (1 - F) / (1 - pr) G2 / (G1 eta^2): D and the Jacobian cancel.
-    s.weight = g.tint * (1.0 - fr) / (1.0 - pr) * (glass_g2(wo, wt, g.alpha) / g1 * glass_radiance_scale(g.eta));
+    // f |wi.z| / pdf = (1 - F) / (1 - pr) G2 / (G1 eta^2): D and the Jacobian cancel (and the
+    // ratio without a film, as above).
+    vec3 split = glass_has_film(g) ? (1.0 - fr) / (1.0 - pr) : vec3(1.0);
+    s.weight = g.tint * (split * (glass_g2(wo, wt, g.alpha) / g1 * glass_radiance_scale(g.eta)));
     s.transmitted = true;
     return s.pdf > 0.0;
 }

@@ -115,168 +115,209 @@ fn draco_type(c: ComponentType) -> draco_core::DataType {
     }
 }
 
-/// The decoded triangles as `c` indices, little-endian.
-fn index_bytes(mesh: &Mesh, c: ComponentType) -> std::result::Result<Vec<u8>, String> {
-    let size = match c {
-        ComponentType::U8 => 1,
-        ComponentType::U16 => 2,
-        ComponentType::U32 => 4,
-        _ => {
-            return Err(format!(
-                "indices of component type {c:?} are not an unsigned type"
-            ))
-        }
-    };
-    let max = (1u64 << (8 * size)) - 1;
-    let mut out = Vec::with_capacity(mesh.num_faces() * 3 * size);
-    for &PointIndex(p) in mesh.faces().as_flattened() {
-        if u64::from(p) > max {
-            return Err(format!("index {p} does not fit the accessor's {c:?}"));
-        }
-        out.extend_from_slice(&p.to_le_bytes()[..size]);
+/// What a stream fills: the indices accessor, or an attribute's (its Draco id).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Source {
+    Indices,
+    Attribute(u32),
+}
+
+/// The accessors a primitive's stream fills, from the JSON alone (before anything is decoded).
+fn targets(
+    prim: &json::mesh::Primitive,
+    c: &Compressed,
+) -> std::result::Result<Vec<(usize, Source, String)>, String> {
+    let indices = prim
+        .indices
+        .ok_or("the primitive has no indices accessor for the stream's triangles")?;
+    let mut out = vec![(indices.value(), Source::Indices, "indices".to_string())];
+    for (semantic, id) in &c.attributes {
+        let i = (prim.attributes.iter())
+            .find(|(s, _)| matches!(s, Checked::Valid(s) if s.to_string() == *semantic))
+            .map(|(_, a)| a.value())
+            .ok_or_else(|| {
+                format!("{semantic} is compressed, but the primitive has no {semantic} attribute")
+            })?;
+        out.push((i, Source::Attribute(*id), semantic.clone()));
     }
     Ok(out)
 }
 
-/// Attribute `id`'s value for every point, each `element` bytes, tightly packed.
-fn attribute_bytes(
+/// One accessor's share of the decoded buffer: its element size and count, checked against
+/// the decoded mesh.
+fn element_size(
+    root: &json::Root,
     mesh: &Mesh,
-    id: u32,
-    acc: &json::Accessor,
-) -> std::result::Result<Vec<u8>, String> {
-    let att = mesh
-        .attribute_by_unique_id(id)
-        .ok_or_else(|| format!("the Draco stream has no attribute with id {id}"))?;
-    let c = component_type(acc).ok_or("the accessor's component type is invalid")?;
-    let components = match acc.type_ {
-        Checked::Valid(t) => t.multiplicity(),
-        Checked::Invalid => return Err("the accessor's type is invalid".into()),
-    };
-    if att.data_type() != draco_type(c) || usize::from(att.num_components()) != components {
+    (i, source, name): &(usize, Source, String),
+) -> std::result::Result<(usize, usize), String> {
+    let acc = (root.accessors.get(*i)).ok_or_else(|| format!("accessor {i} does not exist"))?;
+    if acc.sparse.is_some() {
         return Err(format!(
-            "Draco attribute {id} decodes to {} x {:?}, the accessor is {components} x {c:?}",
-            att.num_components(),
-            att.data_type()
+            "accessor {i} is sparse, but its data is Draco-compressed"
         ));
     }
-    let element = components * c.size();
+    let c = component_type(acc)
+        .ok_or_else(|| format!("{name}: the accessor's component type is invalid"))?;
+    let (decoded, what, size) = match *source {
+        Source::Indices => {
+            if !matches!(
+                c,
+                ComponentType::U8 | ComponentType::U16 | ComponentType::U32
+            ) {
+                return Err(format!(
+                    "indices of component type {c:?} are not an unsigned type"
+                ));
+            }
+            (mesh.num_faces().saturating_mul(3), "indices", c.size())
+        }
+        Source::Attribute(id) => {
+            let att = (mesh.attribute_by_unique_id(id))
+                .ok_or_else(|| format!("{name}: the Draco stream has no attribute with id {id}"))?;
+            let components = match acc.type_ {
+                Checked::Valid(t) => t.multiplicity(),
+                Checked::Invalid => return Err(format!("{name}: the accessor's type is invalid")),
+            };
+            if att.data_type() != draco_type(c) || usize::from(att.num_components()) != components {
+                return Err(format!(
+                    "{name}: Draco attribute {id} decodes to {} x {:?}, the accessor is {components} x {c:?}",
+                    att.num_components(),
+                    att.data_type()
+                ));
+            }
+            (mesh.num_points(), "points", components * c.size())
+        }
+    };
+    if acc.count.0 != decoded as u64 {
+        return Err(format!(
+            "accessor {i} has count {}, but the Draco stream decodes {decoded} {what}",
+            acc.count.0
+        ));
+    }
+    Ok((size, decoded))
+}
+
+/// Appends the decoded triangles as `size`-byte indices, little-endian.
+fn write_indices(mesh: &Mesh, size: usize, out: &mut Vec<u8>) -> std::result::Result<(), String> {
+    let max = (1u64 << (8 * size)) - 1;
+    for &PointIndex(p) in mesh.faces().as_flattened() {
+        if u64::from(p) > max {
+            return Err(format!(
+                "index {p} does not fit the accessor's {size} bytes"
+            ));
+        }
+        out.extend_from_slice(&p.to_le_bytes()[..size]);
+    }
+    Ok(())
+}
+
+/// Appends attribute `id`'s value for every point, each `element` bytes.
+fn write_attribute(
+    mesh: &Mesh,
+    id: u32,
+    element: usize,
+    out: &mut Vec<u8>,
+) -> std::result::Result<(), String> {
+    let Some(att) = mesh.attribute_by_unique_id(id) else {
+        return Err(format!("the Draco stream has no attribute with id {id}"));
+    };
     let stride = usize::try_from(att.byte_stride()).unwrap_or(0);
     let data = att.buffer().data();
-    let points = mesh.num_points();
-    let mut out = Vec::with_capacity(points * element);
-    for p in 0..points {
+    for p in 0..mesh.num_points() {
         let value = att.mapped_index(PointIndex(p as u32)).0 as usize;
         let bytes = (value.checked_mul(stride)).and_then(|s| data.get(s..s.checked_add(element)?));
         out.extend_from_slice(
             bytes.ok_or_else(|| format!("Draco attribute {id} has no value for point {p}"))?,
         );
     }
-    Ok(out)
-}
-
-/// What one primitive's stream fills: (accessor, its elements' bytes).
-fn fill(
-    root: &json::Root,
-    prim: &json::mesh::Primitive,
-    c: &Compressed,
-    mesh: &Mesh,
-) -> std::result::Result<Vec<(usize, Vec<u8>)>, String> {
-    let accessor = |i: usize| {
-        root.accessors
-            .get(i)
-            .ok_or_else(|| format!("accessor {i} does not exist"))
-    };
-    let check_count = |i: usize, acc: &json::Accessor, decoded: usize, what: &str| {
-        if acc.sparse.is_some() {
-            return Err(format!(
-                "accessor {i} is sparse, but its data is Draco-compressed"
-            ));
-        }
-        if acc.count.0 != decoded as u64 {
-            return Err(format!(
-                "accessor {i} has count {}, but the Draco stream decodes {decoded} {what}",
-                acc.count.0
-            ));
-        }
-        Ok(())
-    };
-    let mut out = Vec::new();
-    let indices = prim
-        .indices
-        .ok_or("the primitive has no indices accessor for the stream's triangles")?
-        .value();
-    let acc = accessor(indices)?;
-    check_count(indices, acc, mesh.num_faces() * 3, "indices")?;
-    let c_idx = component_type(acc).ok_or("the indices accessor's component type is invalid")?;
-    out.push((indices, index_bytes(mesh, c_idx)?));
-    for (semantic, id) in &c.attributes {
-        let i = prim
-            .attributes
-            .iter()
-            .find(|(s, _)| matches!(s, Checked::Valid(s) if s.to_string() == *semantic))
-            .map(|(_, a)| a.value())
-            .ok_or_else(|| {
-                format!("{semantic} is compressed, but the primitive has no {semantic} attribute")
-            })?;
-        let acc = accessor(i)?;
-        check_count(i, acc, mesh.num_points(), "points")?;
-        let bytes = attribute_bytes(mesh, *id, acc).map_err(|m| format!("{semantic}: {m}"))?;
-        out.push((i, bytes));
-    }
-    Ok(out)
+    Ok(())
 }
 
 /// Decodes every compressed primitive and points its accessors at the decoded data, in a
 /// buffer of their own (appended to `buffers`). `budget` caps the decoded bytes of the whole
 /// file: a stream's counts are its claim, and Draco's entropy coding lets a tiny stream claim
-/// a huge mesh. Returns the bytes decoded.
+/// a huge mesh, so what the accessors will take is summed from the counts and checked before
+/// it is allocated. Returns the bytes decoded.
+///
+/// Primitives may share a stream and its accessors (glTF-Transform writes identical geometry
+/// so): a primitive whose accessors the same view has already filled the same way is not
+/// decoded again. Any other accessor claimed twice is an error.
 pub(crate) fn decompress(
     root: &mut json::Root,
     buffers: &mut Vec<Vec<u8>>,
     budget: u64,
 ) -> Result<u64> {
     let mut total = 0u64;
-    // Which primitive filled each accessor, so that two streams cannot both claim one.
-    let mut filled: HashMap<usize, (usize, usize)> = HashMap::new();
+    // Which view and source filled each accessor, and for which primitive.
+    let mut filled: HashMap<usize, (usize, Source, usize, usize)> = HashMap::new();
     for m in 0..root.meshes.len() {
         for p in 0..root.meshes[m].primitives.len() {
             let prim = &root.meshes[m].primitives[p];
             let object = format!("meshes[{m}].primitives[{p}]");
-            let fail = |m: String| Fault::new(GltfErrorKind::Accessor, object.clone(), m);
+            let fail = |m: String| {
+                Fault::new(
+                    GltfErrorKind::Accessor,
+                    object.clone(),
+                    format!("{NAME}: {m}"),
+                )
+            };
             let ext = prim.extensions.as_ref().and_then(|e| e.others.get(NAME));
             let Some(ext) = ext else { continue };
-            let c = parse(ext).map_err(|m| fail(format!("{NAME}: {m}")))?;
+            let c = parse(ext).map_err(fail)?;
             match prim.mode {
                 Checked::Valid(Mode::Triangles | Mode::TriangleStrip) => {}
-                _ => {
-                    return Err(fail(format!(
-                        "{NAME}: the mode is not TRIANGLES or TRIANGLE_STRIP"
-                    )))
-                }
+                _ => return Err(fail("the mode is not TRIANGLES or TRIANGLE_STRIP".into())),
             }
-            let stream =
-                view_bytes(root, buffers, c.view).map_err(|m| fail(format!("{NAME}: {m}")))?;
-            let mesh = decode(stream, budget.saturating_sub(total))
-                .map_err(|m| fail(format!("{NAME}: {m}")))?;
-            let parts = fill(root, prim, &c, &mesh).map_err(|m| fail(format!("{NAME}: {m}")))?;
-            let mut bytes = Vec::new();
-            let mut views = Vec::with_capacity(parts.len());
-            for (accessor, data) in parts {
-                if let Some((m0, p0)) = filled.insert(accessor, (m, p)) {
-                    return Err(fail(format!(
-                        "{NAME}: accessor {accessor} is also filled by meshes[{m0}].primitives[{p0}]'s stream"
-                    )));
-                }
-                // Views start 4-byte aligned, as the accessors' components require.
-                bytes.resize(bytes.len().next_multiple_of(4), 0);
-                views.push((accessor, bytes.len(), data.len()));
-                bytes.extend_from_slice(&data);
+            let targets = targets(prim, &c).map_err(fail)?;
+            let same = |&(a, source, _): &(usize, Source, String)| {
+                filled
+                    .get(&a)
+                    .is_some_and(|&(v, s, _, _)| v == c.view && s == source)
+            };
+            if targets.iter().all(same) {
+                root.meshes[m].primitives[p].mode = Checked::Valid(Mode::Triangles);
+                continue;
             }
-            total = total.saturating_add(bytes.len() as u64);
+            if let Some((a, (_, _, m0, p0))) =
+                (targets.iter()).find_map(|t| filled.get(&t.0).map(|f| (t.0, *f)))
+            {
+                return Err(fail(format!(
+                    "accessor {a} is also filled by meshes[{m0}].primitives[{p0}]'s stream"
+                )));
+            }
+            let stream = view_bytes(root, buffers, c.view).map_err(fail)?;
+            let mesh = decode(stream, budget.saturating_sub(total)).map_err(fail)?;
+            let mut sizes = Vec::with_capacity(targets.len());
+            let mut need = 0u64;
+            for t in &targets {
+                let (size, count) = element_size(root, &mesh, t).map_err(fail)?;
+                // Each part starts 4-byte aligned, as the accessors' components require.
+                need = need
+                    .next_multiple_of(4)
+                    .saturating_add((size as u64).saturating_mul(count as u64));
+                sizes.push(size);
+            }
+            total = total.saturating_add(need);
             if total > budget {
                 return Err(fail(format!(
-                    "{NAME}: the file's compressed meshes decode to {total} bytes, more than half this machine's memory ({budget})"
+                    "the file's compressed meshes decode to {total} bytes, more than half this machine's memory ({budget})"
                 )));
+            }
+            let mut bytes = Vec::with_capacity(need as usize);
+            let mut views = Vec::with_capacity(targets.len());
+            for (&(a, source, ref name), &size) in targets.iter().zip(&sizes) {
+                if filled.insert(a, (c.view, source, m, p)).is_some() {
+                    return Err(fail(format!(
+                        "accessor {a} is filled twice by this primitive's stream"
+                    )));
+                }
+                bytes.resize(bytes.len().next_multiple_of(4), 0);
+                let offset = bytes.len();
+                match source {
+                    Source::Indices => write_indices(&mesh, size, &mut bytes),
+                    Source::Attribute(id) => write_attribute(&mesh, id, size, &mut bytes),
+                }
+                .map_err(|e| fail(format!("{name}: {e}")))?;
+                views.push((a, offset, bytes.len() - offset));
             }
             let b = super::buffers::push_decoded(root, buffers, bytes);
             for (accessor, offset, length) in views {
