@@ -112,6 +112,19 @@ fn the_primitive_must_be_triangles_with_indices() {
         g["accessors"][0]["componentType"] = json!(5121);
     });
     vkrt::scene::gltf::load(&ok, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+    // RiggedFigure's stream has 370 points.
+    let e = load_err(&edited(
+        "draco-u8-short",
+        "RiggedFigure",
+        "glTF-Draco",
+        |g| {
+            let i = g["meshes"][0]["primitives"][0]["indices"]
+                .as_u64()
+                .expect("indices");
+            g["accessors"][i as usize]["componentType"] = json!(5121);
+        },
+    ));
+    expect(&e, &[PRIMITIVE, "does not fit the accessor's 1 bytes"]);
 }
 
 #[test]
