@@ -11,7 +11,7 @@
 # Renders are kept in OUT_DIR and reused when present (delete them after changing the renderer).
 # Scoring is `denoise::with_oidn::denoise_quality_table` in tests/denoise.rs (ignored unless
 # asked for), so before and after are computed by vkrt's own denoise module, and relMSE and FLIP
-# by vkrt::image_error (relMSE per pixel with the reference's own noise taken away; FLIP after
+# by vkrt::compare::metrics (relMSE per pixel with the reference's own noise taken away; FLIP after
 # tonemapping to sRGB, the reference's noise left in). About 16 minutes of rendering on 2 cores
 # (lavapipe, shared with a build), plus the suite's build if it is not built.
 set -euo pipefail

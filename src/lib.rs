@@ -4,10 +4,10 @@
 //! (`render::techniques`, composed by `render::compose` and driven by a `session`) -> an image -> `output` (EXR/PNG). `gpu` never imports `scene` or
 //! `render`; `scene` never imports `gpu`.
 
+pub mod compare;
 pub mod denoise;
 pub mod gpu;
 pub mod graph;
-pub mod image_error;
 pub mod output;
 pub mod process_memory;
 pub mod render;
@@ -15,9 +15,3 @@ pub mod scene;
 pub mod session;
 pub mod shaders;
 pub mod viewer;
-
-// Test statistics live with the tests; the lib's own unit tests (scene::lights) use them too.
-#[cfg(test)]
-#[allow(dead_code)]
-#[path = "../tests/support/stats.rs"]
-mod stats;

@@ -1,4 +1,4 @@
-//! The vkrt command line: render | info | bench | view. Each subcommand is a module of `cli`;
+//! The vkrt command line: render | info | bench | view | merge | compare | .... Each subcommand is a module of `cli`;
 //! this file parses the arguments and maps errors to exit codes.
 
 mod cli;
@@ -25,12 +25,15 @@ fn main() -> ExitCode {
         Command::Merge(args) => cli::merge::run(args),
         Command::Cameras(args) => cli::cameras::run(args),
         Command::SceneInfo(args) => cli::scene_info::run(args),
+        Command::Compare(args) => cli::compare::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("vkrt: {e:#}");
-            if let Some(i) = e.downcast_ref::<cli::interrupt::Interrupted>() {
+            if e.downcast_ref::<cli::compare::Different>().is_some() {
+                ExitCode::FAILURE
+            } else if let Some(i) = e.downcast_ref::<cli::interrupt::Interrupted>() {
                 ExitCode::from(i.status)
             } else if e.downcast_ref::<cli::UsageError>().is_some() {
                 ExitCode::from(EXIT_USAGE)

@@ -20,7 +20,7 @@ mod with_oidn {
     use common::cli::stderr;
     use std::path::Path;
     use std::sync::Arc;
-    use vkrt::image_error::Reference;
+    use vkrt::compare::metrics::Reference;
     use vkrt::render::SceneGpu;
     use vkrt::session::{Progressive, RenderSettings};
 
@@ -309,7 +309,8 @@ mod with_oidn {
                 let aux = vkrt::denoise::Auxiliaries::noisy(&aov);
                 let before =
                     vkrt::denoise::denoise_guided(w, h, &noisy, &aux, false).expect("denoise");
-                let flip = |i: &[f32]| vkrt::image_error::flip(&reference.mean_rgba(), i, w, h);
+                let flip =
+                    |i: &[f32]| vkrt::compare::metrics::flip(&reference.mean_rgba(), i, w, h);
                 let e = |i: &[f32]| reference.relmse_against(i);
                 println!(
                     "| {scene} | {spp} | {:.4} | {:.4} | {:.4e} | {:.4e} |",

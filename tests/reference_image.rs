@@ -322,7 +322,7 @@ fn same_expectation(golden: &[f32], image: &[f32], blocks: &[Vec<f64>]) -> Toler
         }
     }
     let rgb: Vec<usize> = (0..golden.len()).filter(|i| i % 4 != 3).collect();
-    let w = |i: usize| 1.0 / (mean[i].powi(2) + vkrt::image_error::EPSILON).sqrt();
+    let w = |i: usize| 1.0 / (mean[i].powi(2) + vkrt::compare::metrics::EPSILON).sqrt();
     // Less the rounding allowance, so that where the image has no noise rounding counts as none.
     let diff = |x: f64, y: f64, i: usize| {
         ((x - y).abs() - ROUNDING * x.abs().max(y.abs())).max(0.0) * w(i)
@@ -340,7 +340,7 @@ fn same_expectation(golden: &[f32], image: &[f32], blocks: &[Vec<f64>]) -> Toler
     let relmse = (rgb.iter())
         .map(|&i| {
             let g = golden[i] as f64;
-            (image[i] as f64 - g).powi(2) / (g * g + vkrt::image_error::EPSILON)
+            (image[i] as f64 - g).powi(2) / (g * g + vkrt::compare::metrics::EPSILON)
         })
         .sum::<f64>()
         / rgb.len() as f64;
@@ -427,7 +427,7 @@ fn comparison(path: &Path, rgba: &[f32], run: &mut Run) -> (bool, String) {
         return (true, format!("{}: bit-identical", path.display()));
     }
     let t = same_expectation(&golden, rgba, &run.blocks());
-    let flip = vkrt::image_error::flip(&golden, rgba, SIZE, SIZE);
+    let flip = vkrt::compare::metrics::flip(&golden, rgba, SIZE, SIZE);
     let text = format!(
         "{}: {differ} of {} values differ; FLIP {flip:.4}; tolerance {}",
         path.display(),

@@ -13,7 +13,7 @@ use crate::common;
 
 use glam::{Vec3, Vec4Swizzles};
 use std::sync::Arc;
-use vkrt::image_error::Reference;
+use vkrt::compare::metrics::Reference;
 use vkrt::render::techniques::svgf::{SvgfOutput, SvgfSettings, TemporalShader};
 use vkrt::render::SceneGpu;
 use vkrt::scene::{Camera, Scene};

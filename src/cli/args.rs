@@ -38,9 +38,46 @@ pub enum Command {
     /// extensions (read or ignored) and lights; a `section: count` line, then `INDEX<TAB>NAME`
     /// lines.
     SceneInfo(CamerasArgs),
+    /// Whether two renders estimate the same image: a statistical test over blocks of pixels
+    /// at a family-wise false-positive rate, with relMSE, FLIP, the luminance ratio and the
+    /// smallest bias the test would catch. Exit 0 same, 1 different, 2 for a usage error or an
+    /// unreadable or mismatched file.
+    Compare(CompareArgs),
     /// Write a scene for another renderer: world-space OBJ files and scene.json (camera,
     /// environment, materials), for the Mitsuba 3 comparison (scripts/mitsuba/).
     Export(ExportArgs),
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    /// The render under test: an EXR, with a variance layer (`vkrt render --aov variance`).
+    #[arg(value_name = "TEST.exr")]
+    pub test: PathBuf,
+    /// What it should match: an EXR from vkrt (its variance layer, or else its recorded samples,
+    /// give its noise) or from another renderer (exact, unless --reference-spp says otherwise).
+    #[arg(value_name = "REF.exr")]
+    pub reference: PathBuf,
+    /// The family-wise probability of calling two renders of the same image different.
+    #[arg(long, default_value_t = 0.01)]
+    pub alpha: f64,
+    /// The side of the square blocks of pixels tested, besides the whole image.
+    #[arg(long, default_value_t = 8)]
+    pub block: u32,
+    /// The samples per pixel of a reference without a variance layer (a Mitsuba or Cycles
+    /// EXR): its noise is taken as the test's per-sample variance over this many samples.
+    /// Without it such a reference counts as exact.
+    #[arg(long, value_name = "SPP")]
+    pub reference_spp: Option<f64>,
+    /// Write a picture of where the images differ (PNG).
+    #[arg(long, value_name = "OUT.png")]
+    pub heatmap: Option<PathBuf>,
+    /// The heatmap: each block's z on a scale saturating at the verdict's limit (white 0, red
+    /// brighter, blue darker), or FLIP per pixel.
+    #[arg(long, value_enum, default_value = "z")]
+    pub heatmap_kind: vkrt::compare::heatmap::HeatmapKind,
+    /// Print the report as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args)]

@@ -5,8 +5,8 @@
 use super::args::BenchArgs;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use vkrt::compare::metrics::{efficiency, Reference};
 use vkrt::gpu::Context;
-use vkrt::image_error::{efficiency, Reference};
 use vkrt::render::{SamplerKind, SceneGpu};
 use vkrt::scene::Scene;
 use vkrt::session::{Progressive, RenderSettings};

@@ -10,6 +10,7 @@ mod bench_denoise;
 mod bench_lights;
 mod bench_samplers;
 pub mod cameras;
+pub mod compare;
 pub mod export;
 pub mod info;
 pub mod interrupt;

@@ -17,7 +17,7 @@ mod format;
 mod png;
 pub mod saved;
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 mod tonemap;
 
 pub use exr::{

@@ -5,8 +5,7 @@
 pub mod cli;
 pub mod compute;
 pub mod dot;
-#[path = "../support/stats.rs"]
-pub mod stats;
+pub use vkrt::compare::stats;
 #[path = "../support/strict.rs"]
 pub mod strict;
 

@@ -56,6 +56,8 @@ mod clearcoat_bsdf;
 mod cli;
 #[path = "../cli_flags.rs"]
 mod cli_flags;
+#[path = "../compare_cli.rs"]
+mod compare_cli;
 #[path = "../compressed_assets.rs"]
 mod compressed_assets;
 // Also a target of its own (Cargo.toml: `test = false`), built without Open Image Denoise.

@@ -98,7 +98,7 @@ pub fn alias_column(bits: u32, n: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::{chi_square_p, gamma_q, ln_gamma};
+    use crate::compare::stats::{chi_square_p, gamma_q, ln_gamma};
 
     /// 24-bit uniforms from a 64-bit LCG, like a shader turning random bits into a float.
     struct Lcg(u64);

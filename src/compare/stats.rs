@@ -1,7 +1,6 @@
-//! Statistics for tests of sampling code: Pearson's chi-square goodness of fit, with the p-value
-//! from the regularised incomplete gamma function.
-//! Test code only, not the product's: `common::stats` in the test binaries (tests/common/mod.rs),
-//! and `crate::stats` in the lib's own unit tests (src/lib.rs).
+//! The distributions behind `vkrt compare`'s verdict and the suite's sampling tests: Student's t
+//! (the block tests), the normal (their power), Pearson's chi-square goodness of fit (the
+//! sampling tests, `common::stats` in the test binaries), and Sidak's family-wise correction.
 
 /// Regularised upper incomplete gamma Q(a, x), Numerical Recipes style: the series for
 /// x < a + 1, the continued fraction (modified Lentz) otherwise.
@@ -182,6 +181,75 @@ pub fn sidak(alpha: f64, tests: usize) -> f64 {
     1.0 - (1.0 - alpha).powf(1.0 / tests.max(1) as f64)
 }
 
+/// The standard normal's cumulative distribution, from erfc = Q(1/2, x^2) (good to about 1e-15).
+pub fn normal_cdf(x: f64) -> f64 {
+    let tail = 0.5 * gamma_q(0.5, 0.5 * x * x);
+    if x >= 0.0 {
+        1.0 - tail
+    } else {
+        tail
+    }
+}
+
+/// Above this many degrees of freedom Student's t is taken as the normal (their critical values
+/// differ by under 1e-4 at p = 1e-6; the t's continued fraction slows as the root of dof).
+pub const NORMAL_DOF: f64 = 1e5;
+
+/// Two-sided p of Student's t, or of the normal above `NORMAL_DOF` degrees of freedom.
+pub fn t_or_normal_two_sided_p(t: f64, dof: f64) -> f64 {
+    if !t.is_finite() {
+        return 0.0;
+    }
+    match dof < NORMAL_DOF {
+        true => student_t_two_sided_p(t, dof),
+        // erfc(|t| / sqrt 2), without 1 - cdf's cancellation in the tail.
+        false => gamma_q(0.5, 0.5 * t * t),
+    }
+}
+
+/// The |t| whose two-sided p (`t_or_normal_two_sided_p`) with `dof` degrees of freedom is `p`,
+/// by bisection. 0 < p <= 1.
+pub fn student_t_critical(p: f64, dof: f64) -> f64 {
+    let p_of = |t: f64| t_or_normal_two_sided_p(t, dof);
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    while p_of(hi) > p && hi < 1e6 {
+        hi *= 2.0;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if p_of(mid) > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Standard normal draws from a seeded xorshift64* by Box-Muller: the power's simulation and the
+/// tests' synthetic images, reproducible from their seeds.
+pub struct Normals(u64);
+
+impl Normals {
+    pub fn new(seed: u64) -> Normals {
+        Normals(seed.max(1))
+    }
+
+    /// Uniform on (0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    #[allow(clippy::should_implement_trait)]
+    pub fn next(&mut self) -> f64 {
+        let (a, b) = (self.uniform(), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -206,6 +274,11 @@ mod tests {
         assert!(welch_p(0.0, 1.0, 50.0, 2.0, 1.0, 50.0) < 1e-12);
         assert_eq!(welch_p(3.0, 0.0, 4.0, 3.0, 0.0, 4.0), 1.0);
         assert_eq!(welch_p(3.0, 0.0, 4.0, 3.5, 0.0, 4.0), 0.0);
+        // Normal and t quantiles: z(0.975) = 1.959964, t(0.995, 3) = 5.840909.
+        assert!((normal_cdf(1.959_964) - 0.975).abs() < 1e-6);
+        assert!((normal_cdf(-1.959_964) - 0.025).abs() < 1e-6);
+        assert!((student_t_critical(0.05, f64::INFINITY) - 1.959_964).abs() < 1e-5);
+        assert!((student_t_critical(0.01, 3.0) - 5.840_909).abs() < 1e-5);
         let a = sidak(0.01, 1000);
         assert!((1.0 - (1.0 - a).powi(1000) - 0.01).abs() < 1e-12);
     }

@@ -1,7 +1,8 @@
 //! Error of a rendered image against a reference: relative MSE, the measure renderer
 //! comparisons use (Mitsuba's and pbrt's test suites, Burley 2020): the mean over pixels and
 //! colour channels of (x - r)^2 / (r^2 + EPSILON), with the small EPSILON keeping black pixels
-//! from dominating.
+//! from dominating. Its global form (the MSE over the squared mean) and FLIP are here too, and
+//! the ratio of mean luminances: what `vkrt compare` reports beside its verdict.
 //!
 //! A reference rendered at finite samples has noise of its own, which adds its variance to the
 //! measured error. Rendered as two independent halves, the reference is their mean, and its
@@ -55,14 +56,10 @@ impl Reference {
             4 * self.mean.len(),
             "image and reference differ in size"
         );
-        let mut sum = 0.0;
-        for ((px, r), v) in image.chunks_exact(4).zip(&self.mean).zip(&self.variance) {
-            for c in 0..3 {
-                let w = 1.0 / (r[c] * r[c] + EPSILON);
-                sum += ((px[c] as f64 - r[c]).powi(2) - v[c]) * w;
-            }
-        }
-        sum / (3 * self.mean.len()).max(1) as f64
+        let image: Vec<[f64; 3]> = (image.chunks_exact(4))
+            .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+            .collect();
+        relmse(&image, &self.mean, Some(&self.variance))
     }
 
     /// The reference's own estimated relMSE (what `relmse_against` takes away).
@@ -77,6 +74,45 @@ impl Reference {
     }
 }
 
+/// Per-pixel relMSE of `image` against `reference` (RGB per pixel, the same length), less the
+/// reference's own noise where its variance (of each pixel's mean) is given.
+pub fn relmse(image: &[[f64; 3]], reference: &[[f64; 3]], variance: Option<&[[f64; 3]]>) -> f64 {
+    let mut sum = 0.0;
+    for (i, (px, r)) in image.iter().zip(reference).enumerate() {
+        for c in 0..3 {
+            let v = variance.map_or(0.0, |v| v[i][c]);
+            let v = if v.is_finite() { v } else { 0.0 };
+            sum += ((px[c] - r[c]).powi(2) - v) / (r[c] * r[c] + EPSILON);
+        }
+    }
+    sum / (3 * reference.len()).max(1) as f64
+}
+
+/// The global relative MSE: the MSE over the square of the reference's mean (what DESIGN.md
+/// calls dominated by a few pixels; reported beside the per-pixel form, not instead of it).
+pub fn relmse_global(image: &[[f64; 3]], reference: &[[f64; 3]]) -> f64 {
+    let n = (3 * reference.len()).max(1) as f64;
+    let (mut se, mut mean) = (0.0, 0.0);
+    for (px, r) in image.iter().zip(reference) {
+        for c in 0..3 {
+            se += (px[c] - r[c]).powi(2);
+            mean += r[c];
+        }
+    }
+    (se / n) / (mean / n).powi(2).max(1e-300)
+}
+
+/// Rec. 709 luminance.
+pub fn luminance(rgb: [f64; 3]) -> f64 {
+    0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]
+}
+
+/// The image's mean luminance over the reference's.
+pub fn luminance_ratio(image: &[[f64; 3]], reference: &[[f64; 3]]) -> f64 {
+    let sum = |x: &[[f64; 3]]| x.iter().map(|&p| luminance(p)).sum::<f64>();
+    sum(image) / sum(reference).max(1e-300)
+}
+
 /// Efficiency of a render: 1 / (time x relMSE), higher is better; the ratio of two renderers'
 /// (or samplers') efficiencies is the ratio of the times they need for equal error.
 pub fn efficiency(seconds: f64, relmse: f64) -> f64 {
@@ -88,6 +124,16 @@ pub fn efficiency(seconds: f64, relmse: f64) -> f64 {
 /// Neutral) to 8-bit sRGB, seen at FLIP's default 67 pixels per degree. 0 is identical, 1 the
 /// largest perceived difference.
 pub fn flip(reference: &[f32], image: &[f32], width: u32, height: u32) -> f64 {
+    nv_flip::FlipPool::from_image(&flip_map(reference, image, width, height)).mean() as f64
+}
+
+/// FLIP per pixel, as `flip` computes it.
+pub fn flip_map(
+    reference: &[f32],
+    image: &[f32],
+    width: u32,
+    height: u32,
+) -> nv_flip::FlipImageFloat {
     let rgb8 = |rgba: &[f32]| -> nv_flip::FlipImageRgb8 {
         let bytes: Vec<u8> = crate::output::tonemap_to_rgba8(rgba)
             .chunks_exact(4)
@@ -95,12 +141,11 @@ pub fn flip(reference: &[f32], image: &[f32], width: u32, height: u32) -> f64 {
             .collect();
         nv_flip::FlipImageRgb8::with_data(width, height, &bytes)
     };
-    let map = nv_flip::flip(
+    nv_flip::flip(
         rgb8(reference),
         rgb8(image),
         nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    nv_flip::FlipPool::from_image(&map).mean() as f64
+    )
 }
 
 #[cfg(test)]
