@@ -5,8 +5,8 @@
 //! roughconductor (GGX, alpha_u and alpha_v from the extension, a perfect mirror's Fresnel) with
 //! its shading frame's s along the glTF anisotropy direction, two halves of 16384 spp, `path`.
 //!
-//! The comparison is tests/support/mitsuba_compare.rs's (8 x 8 blocks per channel against both
-//! renderers' noise, Sidak-corrected, and chi-square), on the pipeline backend with
+//! The comparison is tests/support/mitsuba_compare.rs's (`vkrt compare`'s blocks and whole image
+//! per channel, Mitsuba's image as a reference without variance), on the pipeline backend with
 //! VKRT_TEST_SEPARABLE_G (Mitsuba's masking, G1 G1; tests/anisotropic_bsdf.rs tests the shipped
 //! height-correlated G2 against its own model). It must reject a planted integrator that turns
 //! the anisotropy direction clockwise.
@@ -33,5 +33,6 @@ fn brushed_metal_agrees_with_mitsuba_and_a_clockwise_rotation_does_not() {
         DEPTH,
         &TESTS_TRACE_SEPARABLE_G_RGEN,
         (&TESTS_TRACE_ANISO_CLOCKWISE_RGEN, "clockwise rotation"),
+        mitsuba_compare::MitsubaNoise::Stated,
     );
 }

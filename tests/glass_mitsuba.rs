@@ -4,8 +4,11 @@
 //! halves of 16384 spp (dielectric, roughdielectric GGX at alpha = roughness^2, a homogeneous
 //! absorbing interior medium, volpath).
 //!
-//! The comparison (tests/support/mitsuba_compare.rs): 8 x 8 blocks per channel against both
-//! renderers' noise, estimated from independent halves, Sidak-corrected, and chi-square.
+//! The comparison (tests/support/mitsuba_compare.rs) is `vkrt compare`'s: 8 x 8 blocks and the
+//! whole image per channel, vkrt's noise from its variance layer and Mitsuba's from its halves.
+//! Stated as 2 x 16384 spp of vkrt's per-sample variance instead, Mitsuba's noise is too small
+//! here: two blocks of the red channel reject at |z| 4.2 and 4.3, where its volpath's glass is
+//! noisier per sample than vkrt's.
 //!
 //! Mitsuba's rough dielectric shadows with the separable G1(wo) G1(wi); vkrt's with the
 //! height-correlated G2 (pbrt-v4's choice, and vkrt's reflection's). They differ by a few per
@@ -34,5 +37,6 @@ fn glass_agrees_with_mitsuba_and_missing_absorption_does_not() {
         DEPTH,
         &TESTS_TRACE_SEPARABLE_G_RGEN,
         (&TESTS_TRACE_GLASS_NO_ABSORPTION_RGEN, "no absorption"),
+        mitsuba_compare::MitsubaNoise::Halves,
     );
 }

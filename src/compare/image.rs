@@ -54,6 +54,32 @@ impl Estimate {
         }
     }
 
+    /// From two independent halves of one render (RGB per pixel), as another renderer's
+    /// reference can be made to carry its noise: the mean of the halves, and each pixel's variance
+    /// of it from their difference, (a - b)^2 / 4, an estimate of one degree of freedom
+    /// (`samples` counts the halves).
+    pub fn from_halves(
+        path: impl Into<PathBuf>,
+        width: u32,
+        height: u32,
+        a: &[[f64; 3]],
+        b: &[[f64; 3]],
+    ) -> Self {
+        let mean = a
+            .iter()
+            .zip(b)
+            .map(|(a, b)| [0, 1, 2].map(|c| 0.5 * (a[c] + b[c])));
+        let variance = a
+            .iter()
+            .zip(b)
+            .map(|(a, b)| [0, 1, 2].map(|c| (a[c] - b[c]).powi(2) / 4.0));
+        Estimate {
+            variance: Some(variance.collect()),
+            samples: Some(vec![2.0; a.len()]),
+            ..Estimate::from_mean(path, width, height, mean.collect())
+        }
+    }
+
     /// From linear RGBA rows (alpha ignored).
     pub fn from_rgba(path: impl Into<PathBuf>, width: u32, height: u32, rgba: &[f32]) -> Self {
         let mean = (rgba.chunks_exact(4))

@@ -60,6 +60,8 @@ mod cli_flags;
 mod compare_cli;
 #[path = "../compressed_assets.rs"]
 mod compressed_assets;
+#[path = "../render_compare.rs"]
+mod render_compare;
 // Also a target of its own (Cargo.toml: `test = false`), built without Open Image Denoise.
 #[path = "../denoise.rs"]
 mod denoise;
