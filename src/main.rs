@@ -1,4 +1,4 @@
-//! The vkrt command line: render | info | bench | view | merge | compare | .... Each subcommand is a module of `cli`;
+//! The vkrt command line: render | info | bench | view | merge | compare | test | .... Each subcommand is a module of `cli`;
 //! this file parses the arguments and maps errors to exit codes.
 
 mod cli;
@@ -26,6 +26,7 @@ fn main() -> ExitCode {
         Command::Cameras(args) => cli::cameras::run(args),
         Command::SceneInfo(args) => cli::scene_info::run(args),
         Command::Compare(args) => cli::compare::run(args),
+        Command::Test(args) => cli::test_run::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -215,8 +215,9 @@ const BLOCKS: u32 = 32;
 const TILE: usize = 8;
 /// The tolerance check's family-wise false-alarm rate, shared out over its mean tests (Sidak).
 const ALPHA: f64 = 1e-3;
-/// Noise a value may have beyond what the blocks measured, relative to it: a driver's rounding
-/// where the image has no noise (an emitter seen directly, the furnace's constant pixels).
+/// The difference a value may have beyond its noise in the spread measure, relative to it: a
+/// driver's rounding where the image has no noise (an emitter seen directly, the furnace's
+/// constant pixels). The mean tests allow `vkrt::compare::verdict::ROUNDING`.
 const ROUNDING: f64 = 1e-3;
 /// The median relative difference from the golden over the median between two independent
 /// blocks. Independent noise of the golden's size gives 1 (measured 0.9-1.1), a new driver's
@@ -226,6 +227,8 @@ const ROUNDING: f64 = 1e-3;
 const SPREAD_RATIO: f64 = 1.25;
 
 struct Tolerance {
+    /// The mean tests' verdict.
+    same: bool,
     /// The largest |z| of a mean test, where, and the |z| the family allows.
     worst_z: f64,
     worst_at: String,
@@ -240,8 +243,7 @@ struct Tolerance {
 
 impl Tolerance {
     fn passed(&self) -> bool {
-        self.worst_z <= self.z_max
-            && (self.spread == 0.0 || self.spread <= SPREAD_RATIO * self.null_spread)
+        self.same && (self.spread == 0.0 || self.spread <= SPREAD_RATIO * self.null_spread)
     }
 
     fn summary(&self) -> String {
@@ -264,63 +266,39 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Whether `image` (linear RGBA) estimates what `golden` estimates: a driver change that is only
-/// rounding does, a change in what is computed does not. Each 8x8 tile's and the whole image's
-/// sum of each channel must agree within their noise: var(image - golden) <= 2 var(an 8-spp
-/// image), which `blocks` measure; equality holds for independent noise, and a new driver's
-/// image shares the golden's random numbers, so it is only more alike. And the typical per-value
-/// difference must be no larger than between two independent images, which catches more noise
-/// and changes in detail finer than a tile.
+/// rounding does, a change in what is computed does not. The mean tests are `vkrt compare`'s
+/// (`vkrt::compare::verdict`): each 8x8 tile's and the whole image's mean of each channel must
+/// agree within their noise, with each image's per-value variance that of an 8-spp image, which
+/// `blocks` measure (its 31 degrees of freedom per value make the normal exact enough). Equality
+/// holds for independent noise, and a new driver's image shares the golden's random numbers, so
+/// it is only more alike. And the typical per-value difference must be no larger than between
+/// two independent images, which catches more noise and changes in detail finer than a tile.
 fn same_expectation(golden: &[f32], image: &[f32], blocks: &[Vec<f64>]) -> Tolerance {
-    let n = SIZE as usize;
+    use vkrt::compare::{verdict::verdict, Estimate, Options};
     let b = blocks.len() as f64;
     let mean: Vec<f64> = (0..golden.len())
         .map(|i| blocks.iter().map(|x| x[i]).sum::<f64>() / b)
         .collect();
-    // Per value: the variance of (image - golden) if they were independent.
-    let var2: Vec<f64> = (0..golden.len())
-        .map(|i| {
-            let s2 = blocks.iter().map(|x| (x[i] - mean[i]).powi(2)).sum::<f64>() / (b - 1.0);
-            2.0 * s2 + (ROUNDING * golden[i].abs() as f64).powi(2)
-        })
+    // Per value: the variance of one 8-spp image.
+    let var: Vec<f64> = (0..golden.len())
+        .map(|i| blocks.iter().map(|x| (x[i] - mean[i]).powi(2)).sum::<f64>() / (b - 1.0))
         .collect();
-    let mut regions: Vec<(String, Vec<usize>)> = Vec::new();
-    for c in 0..3 {
-        let channel = ["R", "G", "B"][c];
-        for ty in 0..n / TILE {
-            for tx in 0..n / TILE {
-                let idx = (0..TILE * TILE)
-                    .map(|k| ((ty * TILE + k / TILE) * n + tx * TILE + k % TILE) * 4 + c)
-                    .collect();
-                regions.push((format!("{channel} of tile ({tx}, {ty})"), idx));
-            }
-        }
-        regions.push((
-            format!("{channel} of the whole image"),
-            (0..n * n).map(|p| p * 4 + c).collect(),
-        ));
-    }
-    let level = crate::common::stats::sidak(ALPHA, regions.len());
-    // The |z| whose two-sided p is `level` (bisection; thousands of dof: normal).
-    let (mut lo, mut hi) = (0.0, 20.0);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if crate::common::stats::student_t_two_sided_p(mid, 1e4) > level {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let (mut worst_z, mut worst_at) = (0.0f64, String::new());
-    for (name, idx) in &regions {
-        let d: f64 = (idx.iter())
-            .map(|&i| image[i] as f64 - golden[i] as f64)
-            .sum();
-        let v: f64 = idx.iter().map(|&i| var2[i]).sum();
-        let z = if d == 0.0 { 0.0 } else { d.abs() / v.sqrt() };
-        if z > worst_z {
-            (worst_z, worst_at) = (z, name.clone());
-        }
-    }
+    let with_noise = |name: &str, rgba: &[f32]| Estimate {
+        variance: Some((var.chunks_exact(4)).map(|v| [v[0], v[1], v[2]]).collect()),
+        ..Estimate::from_rgba(name, SIZE, SIZE, rgba)
+    };
+    let options = Options {
+        alpha: ALPHA,
+        block: TILE as u32,
+        reference_spp: None,
+    };
+    let v = verdict(
+        &with_noise("image", image),
+        &with_noise("golden", golden),
+        &options,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let worst = v.worst(1)[0];
     let rgb: Vec<usize> = (0..golden.len()).filter(|i| i % 4 != 3).collect();
     let w = |i: usize| 1.0 / (mean[i].powi(2) + vkrt::compare::metrics::EPSILON).sqrt();
     // Less the rounding allowance, so that where the image has no noise rounding counts as none.
@@ -345,9 +323,10 @@ fn same_expectation(golden: &[f32], image: &[f32], blocks: &[Vec<f64>]) -> Toler
         .sum::<f64>()
         / rgb.len() as f64;
     Tolerance {
-        worst_z,
-        worst_at,
-        z_max: 0.5 * (lo + hi),
+        same: v.same(),
+        worst_z: worst.z.abs(),
+        worst_at: worst.describe(),
+        z_max: vkrt::compare::stats::student_t_critical(v.level, f64::INFINITY),
         spread,
         null_spread,
         relmse,

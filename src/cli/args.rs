@@ -43,9 +43,31 @@ pub enum Command {
     /// smallest bias the test would catch. Exit 0 same, 1 different, 2 for a usage error or an
     /// unreadable or mismatched file.
     Compare(CompareArgs),
+    /// Render the cases of a TOML manifest and compare each with its reference, as `compare`
+    /// does; writes a report folder (Markdown summary, PNG strips, JUnit XML). Exit 0 when all
+    /// are the same, 1 when one differs, 2 when one cannot be run. docs/render-tests.md.
+    Test(TestArgs),
     /// Write a scene for another renderer: world-space OBJ files and scene.json (camera,
     /// environment, materials), for the Mitsuba 3 comparison (scripts/mitsuba/).
     Export(ExportArgs),
+}
+
+#[derive(Args)]
+pub struct TestArgs {
+    /// The manifest: `[[case]]` tables, each a scene, its render settings and a reference EXR.
+    #[arg(value_name = "MANIFEST.toml")]
+    pub manifest: PathBuf,
+    /// Render every case's reference (with its own variance and samples) and write it, instead
+    /// of testing. Nothing is rewritten without it.
+    #[arg(long)]
+    pub update: bool,
+    /// Where the report goes (made if missing).
+    #[arg(long, value_name = "DIR", default_value = "vkrt-test-report")]
+    pub report: PathBuf,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    #[command(flatten)]
+    pub device: DeviceArgs,
 }
 
 #[derive(Args)]

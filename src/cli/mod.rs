@@ -21,6 +21,9 @@ mod render_pt;
 mod report;
 pub mod scene_info;
 mod test_hold;
+mod test_manifest;
+mod test_report;
+pub mod test_run;
 pub mod view;
 
 use anyhow::Context as _;

@@ -11,9 +11,9 @@
 //!
 //! over the block's m pixels, with vt and vr the variances of each pixel's mean. Each pixel's
 //! variance is estimated from its n samples, so carries n - 1 degrees of freedom; the block's
-//! follow by Satterthwaite. `rounding` allows each value a relative 1e-5 (f32 accumulation over
-//! many samples; a constant sky seen directly has no noise, and two drivers may round it
-//! differently). The tests' family-wise false-positive rate is `alpha`, by Sidak: each test
+//! follow by Satterthwaite. `rounding` allows each value a relative 1e-4 (f32 accumulation over
+//! thousands of samples errs by about that; a constant sky seen directly has no noise, and two
+//! drivers may round it differently). The tests' family-wise false-positive rate is `alpha`, by Sidak: each test
 //! rejects at 1 - (1 - alpha)^(1/T) for T tests. Sidak's bound holds for the tests' correlated
 //! normal statistics (the whole image against its blocks, a block's three channels), so the
 //! rate is at most `alpha`, and below it where the channels' noise is alike.
@@ -25,7 +25,7 @@ use super::image::{Estimate, ImageError};
 use super::stats::{sidak, t_or_normal_two_sided_p};
 
 /// The relative allowance of each value for rounding (module docs).
-pub const ROUNDING: f64 = 1e-5;
+pub const ROUNDING: f64 = 1e-4;
 /// The probability of detection that `Verdict::detectable_bias` is quoted at.
 pub const POWER: f64 = 0.95;
 

@@ -230,16 +230,7 @@ pub fn lcg(state: &mut u64) -> f32 {
     (*state >> 40) as f32 / (1u64 << 24) as f32
 }
 
-/// What `tracer` has rendered, as `vkrt compare` reads a render's EXR: the mean, the variance
-/// layer and the samples per pixel (the render must trace AOVs, `RenderSettings::aov`).
+/// What `tracer` has rendered, as `vkrt compare` reads a render's EXR (`RenderSettings::aov`).
 pub fn estimate(tracer: &mut Progressive, name: &str) -> vkrt::compare::Estimate {
-    let s = tracer.settings().clone();
-    let rgba = tracer.read_image().expect("readback");
-    let counts = tracer.read_sample_counts().expect("sample counts");
-    let aovs = tracer.read_aovs().expect("AOVs (RenderSettings::aov)");
-    vkrt::compare::Estimate {
-        variance: Some((aovs.variance.iter()).map(|v| v.map(f64::from)).collect()),
-        samples: Some(counts.iter().map(|&c| f64::from(c)).collect()),
-        ..vkrt::compare::Estimate::from_rgba(name, s.width, s.height, &rgba)
-    }
+    tracer.read_estimate(name).expect("estimate")
 }

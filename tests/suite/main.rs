@@ -62,6 +62,8 @@ mod compare_cli;
 mod compressed_assets;
 #[path = "../render_compare.rs"]
 mod render_compare;
+#[path = "../render_tests_cli.rs"]
+mod render_tests_cli;
 // Also a target of its own (Cargo.toml: `test = false`), built without Open Image Denoise.
 #[path = "../denoise.rs"]
 mod denoise;

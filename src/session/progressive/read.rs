@@ -101,6 +101,29 @@ impl Progressive {
             .ok_or_else(|| GpuError::Invalid("AOV readback".into()))
     }
 
+    /// The image so far as `vkrt compare` reads a render: the mean, the variance of each pixel's
+    /// mean and the samples each pixel accepted, all from one state read (`settings.aov` must be
+    /// on), named `name` in messages.
+    pub fn read_estimate(&mut self, name: &str) -> GpuResult<crate::compare::Estimate> {
+        if !self.settings.aov {
+            return Err(GpuError::Invalid(
+                "the path tracer was made without AOVs: no variance to compare with".into(),
+            ));
+        }
+        let state = self.read_state()?;
+        let aovs = (state.aov_images()).ok_or_else(|| GpuError::Invalid("AOV readback".into()))?;
+        let rgba = state.beauty();
+        Ok(crate::compare::Estimate {
+            variance: Some(aovs.variance.iter().map(|v| v.map(f64::from)).collect()),
+            samples: Some(
+                (state.accumulation.chunks_exact(4))
+                    .map(|p| f64::from(p[3]))
+                    .collect(),
+            ),
+            ..crate::compare::Estimate::from_rgba(name, state.width, state.height, &rgba)
+        })
+    }
+
     /// The estimator's state so far: the accumulation, and the AOVs' state when it traces
     /// them.
     pub fn read_state(&mut self) -> GpuResult<RenderState> {
