@@ -7,7 +7,7 @@
 //! - **flip**: FLIP per pixel through FLIP's magma map (black 0, light yellow 1).
 
 use super::metrics::flip_map;
-use super::stats::student_t_critical;
+use super::power::criticals;
 use super::Comparison;
 
 /// Which picture.
@@ -46,11 +46,11 @@ fn z_map(c: &Comparison) -> Vec<u8> {
     let v = &c.verdict;
     let (w, h) = (c.test.width as usize, c.test.height as usize);
     let mut out = vec![[230u8, 230, 230, 255]; w * h];
-    let limit = |t: &super::BlockTest| student_t_critical(v.level, t.dof.max(1.0));
+    let limits = criticals(&v.tests, v.level);
     // The worst channel of each region (the tests come three channels to a region).
     let mut worst: Vec<(&super::BlockTest, f64)> = Vec::new();
-    for t in &v.tests {
-        let s = t.z / limit(t);
+    for (t, limit) in v.tests.iter().zip(&limits) {
+        let s = t.z / limit;
         match worst.last_mut() {
             Some((last, ls)) if last.region == t.region && last.whole == t.whole => {
                 if s.abs() > ls.abs() {

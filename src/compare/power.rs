@@ -23,7 +23,7 @@ fn draws(tests: usize) -> usize {
 
 /// Critical |t| per test at `level`, cached on the log of the dof in 1% steps (a block's dof
 /// differ little, and the critical value moves by far less than 1% between them).
-fn criticals(tests: &[BlockTest], level: f64) -> Vec<f64> {
+pub(super) fn criticals(tests: &[BlockTest], level: f64) -> Vec<f64> {
     let mut cache: HashMap<i64, f64> = HashMap::new();
     (tests.iter())
         .map(|t| {

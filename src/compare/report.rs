@@ -1,6 +1,6 @@
 //! A comparison written out: lines for a person, JSON for a program.
 
-use super::verdict::POWER;
+use super::verdict::{samples_text, POWER};
 use super::{BlockTest, Comparison, Estimate, Noise};
 use serde_json::{json, Value};
 
@@ -12,15 +12,7 @@ pub const WORST: usize = 5;
 fn samples(e: &Estimate) -> String {
     match &e.samples {
         None => "samples not recorded".into(),
-        Some(s) => {
-            let (lo, hi) = (s.iter().copied()).fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
-                (lo.min(x), hi.max(x))
-            });
-            match lo == hi {
-                true => format!("{lo} spp"),
-                false => format!("{lo} to {hi} spp"),
-            }
-        }
+        Some(s) => format!("{} spp", samples_text(s)),
     }
 }
 

@@ -177,7 +177,8 @@ fn dof_of(samples: Option<&Vec<f64>>, i: usize) -> f64 {
     samples.map_or(f64::INFINITY, |s| s[i] - 1.0)
 }
 
-fn samples_text(samples: &[f64]) -> String {
+/// A pixel count range as text: `8`, or `4 to 16` where pixels differ (adaptive sampling).
+pub(super) fn samples_text(samples: &[f64]) -> String {
     let (lo, hi) = (samples.iter().copied()).fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
         (lo.min(s), hi.max(s))
     });
